@@ -1,0 +1,34 @@
+//! The scene layer: everything a planner, the metric and the renderer need at one decision time t0.
+//!
+//! A [`Scene`] is one sample: the map around the ego ([`Map`]: typed polygons, lanes with their graph,
+//! stop lines), the [`Route`], the [`Ego`] (vehicle parameters, state at t0, 2 Hz history, the recorded
+//! future if there is one, a [`DrivingCommand`]), the other road users ([`Agent`], 41 frames at 10 Hz over
+//! the 4 s horizon) and the traffic-light states of the lane connectors ([`TrafficLight`]).
+//! A [`Dataset`] is an ordered collection of scenes with stable string ids, each with the same ego's
+//! sample 0.5 s earlier (EC and EPO's consistency term compare consecutive frames); it is stored in one
+//! versioned binary file ([`Dataset::save`], [`Dataset::load`]).
+//!
+//! Conventions (shared/specs/epdms.md section 0): metres, seconds, radians; one global Cartesian frame per
+//! scene; ego poses are **rear-axle** poses; ego velocity and acceleration are body-frame values; agent
+//! poses are box centres and agent velocities are global-frame vectors. Box corners are ordered
+//! front-left, rear-left, rear-right, front-right ([`box_corners`]).
+//!
+//! What this crate does not do: parse source formats (that is `ztrs-import`), score anything (that is
+//! `ztrs-epdms`) or draw (that is `ztrs-viz`). It depends on no other workspace crate.
+
+mod dataset;
+mod error;
+mod geometry;
+mod scene;
+
+pub use dataset::{DATASET_FORMAT_VERSION, DATASET_MAGIC, Dataset, DatasetEntry, write_atomically};
+pub use error::{Error, Result};
+pub use geometry::{Point, Pose, box_corners, normalize_angle, polyline_length, principal_value};
+pub use scene::{
+    Agent, AgentClass, AgentState, DrivingCommand, Ego, EgoState, LightState, Map, MapLayer,
+    MapPolygon, NUM_FRAMES, FRAME_DT_S, Lane, Route, Scene, SceneSource, StopLine, TimedEgoState,
+    TrafficLight, TurnDirection, VehicleParameters,
+};
+
+#[cfg(test)]
+mod tests;

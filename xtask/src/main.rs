@@ -1,0 +1,2 @@
+//! The ztrs driver: `cargo xtask <command>`.
+fn main() {}
