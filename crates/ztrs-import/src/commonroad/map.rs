@@ -1,0 +1,392 @@
+//! Lanelets into the scene map: lane and lane-connector polygons (left bound + reversed right bound),
+//! roadblocks (the union of same-direction neighbours), intersections (the union of the connectors of an
+//! `<intersection>`, or of lanelets typed `intersection`), stop lines, speed limits, and lanes extended
+//! straight past dead ends at the map edge.
+
+use super::xml::RawScenario;
+use crate::report::ImportReport;
+use geo::{BooleanOps, LineString, MultiPolygon, Polygon};
+use std::collections::{BTreeMap, BTreeSet, HashMap};
+use ztrs_scene::{Lane, Map, MapLayer, MapPolygon, Point, StopLine, TurnDirection};
+
+/// The map plus the lookups the sample builder needs.
+pub(crate) struct BuiltMap {
+    pub(crate) map: Map,
+    /// Lane id → index into `map.lanes`.
+    pub(crate) lane_index: HashMap<String, usize>,
+    /// Per lane (same order as `map.lanes`): its polygon ring and bounding box.
+    pub(crate) lane_rings: Vec<Vec<Point>>,
+    pub(crate) lane_boxes: Vec<[f64; 4]>,
+    /// Lights: connector id → ids of the lights that govern it (sorted).
+    pub(crate) connector_lights: BTreeMap<String, Vec<String>>,
+}
+
+fn lerp(a: Point, b: Point, t: f64) -> Point {
+    [a[0] + (b[0] - a[0]) * t, a[1] + (b[1] - a[1]) * t]
+}
+
+/// `n` points spaced evenly by arc length along `line`.
+fn resample(line: &[Point], n: usize) -> Vec<Point> {
+    let mut cumulative = vec![0.0];
+    for w in line.windows(2) {
+        let last = cumulative[cumulative.len() - 1];
+        cumulative.push(last + (w[1][0] - w[0][0]).hypot(w[1][1] - w[0][1]));
+    }
+    let total = cumulative[cumulative.len() - 1];
+    if total <= 0.0 || n < 2 {
+        return vec![line[0]; n.max(1)];
+    }
+    let mut out = Vec::with_capacity(n);
+    let mut seg = 0;
+    for i in 0..n {
+        let s = total * i as f64 / (n - 1) as f64;
+        while seg + 2 < cumulative.len() && cumulative[seg + 1] < s {
+            seg += 1;
+        }
+        let len = cumulative[seg + 1] - cumulative[seg];
+        let t = if len > 0.0 { ((s - cumulative[seg]) / len).clamp(0.0, 1.0) } else { 0.0 };
+        out.push(lerp(line[seg], line[seg + 1], t));
+    }
+    out
+}
+
+/// The centre line between two bounds given in the driving direction.
+pub(crate) fn centerline(left: &[Point], right: &[Point]) -> Vec<Point> {
+    let n = left.len().max(right.len()).max(2);
+    let l = resample(left, n);
+    let r = resample(right, n);
+    l.iter().zip(&r).map(|(a, b)| lerp(*a, *b, 0.5)).collect()
+}
+
+/// Left bound followed by the reversed right bound, without repeated consecutive points.
+fn lane_ring(left: &[Point], right: &[Point]) -> Vec<Point> {
+    let mut ring: Vec<Point> = Vec::with_capacity(left.len() + right.len());
+    for p in left.iter().chain(right.iter().rev()) {
+        if ring.last().is_none_or(|q| (q[0] - p[0]).abs() > 1e-9 || (q[1] - p[1]).abs() > 1e-9) {
+            ring.push(*p);
+        }
+    }
+    while ring.len() > 1 && ring.first() == ring.last() {
+        let _ = ring.pop();
+    }
+    ring
+}
+
+fn bbox(ring: &[Point]) -> [f64; 4] {
+    let mut b = [f64::INFINITY, f64::INFINITY, f64::NEG_INFINITY, f64::NEG_INFINITY];
+    for p in ring {
+        b[0] = b[0].min(p[0]);
+        b[1] = b[1].min(p[1]);
+        b[2] = b[2].max(p[0]);
+        b[3] = b[3].max(p[1]);
+    }
+    b
+}
+
+fn to_geo(ring: &[Point]) -> Polygon<f64> {
+    Polygon::new(LineString::from(ring.iter().map(|p| (p[0], p[1])).collect::<Vec<_>>()), vec![])
+}
+
+fn from_geo(multi: &MultiPolygon<f64>) -> Vec<(Vec<Point>, Vec<Vec<Point>>)> {
+    let ring = |ls: &LineString<f64>| -> Vec<Point> {
+        let mut pts: Vec<Point> = ls.coords().map(|c| [c.x, c.y]).collect();
+        if pts.len() > 1 && pts.first() == pts.last() {
+            let _ = pts.pop();
+        }
+        pts
+    };
+    multi
+        .0
+        .iter()
+        .map(|p| (ring(p.exterior()), p.interiors().iter().map(ring).collect()))
+        .filter(|(ext, _)| ext.len() >= 3)
+        .collect()
+}
+
+/// Union of rings, as polygons with holes. Degenerate rings are left out of the union.
+fn union(rings: &[&Vec<Point>]) -> Vec<(Vec<Point>, Vec<Vec<Point>>)> {
+    let polygons: Vec<Polygon<f64>> = rings.iter().filter(|r| r.len() >= 3).map(|r| to_geo(r)).collect();
+    let mut acc = MultiPolygon::<f64>(vec![]);
+    for polygon in &polygons {
+        acc = acc.union(&MultiPolygon(vec![polygon.clone()]));
+    }
+    from_geo(&acc)
+}
+
+struct UnionFind(Vec<usize>);
+
+impl UnionFind {
+    fn find(&mut self, i: usize) -> usize {
+        let mut root = i;
+        while self.0[root] != root {
+            root = self.0[root];
+        }
+        let mut i = i;
+        while self.0[i] != root {
+            let next = self.0[i];
+            self.0[i] = root;
+            i = next;
+        }
+        root
+    }
+    fn join(&mut self, a: usize, b: usize) {
+        let (ra, rb) = (self.find(a), self.find(b));
+        if ra != rb {
+            let (lo, hi) = if ra < rb { (ra, rb) } else { (rb, ra) };
+            self.0[hi] = lo;
+        }
+    }
+}
+
+/// Builds the map of one file. `extend_m` > 0 extends dead-end lanes straight by that length.
+pub(crate) fn build(raw: &RawScenario, extend_m: f64, file: &str, report: &mut ImportReport) -> BuiltMap {
+    let mut lanelets: Vec<_> = Vec::new();
+    for lanelet in &raw.lanelets {
+        if lanelet.allows_cars {
+            lanelets.push(lanelet);
+        } else {
+            report.skip(
+                file,
+                format!("lanelet {} (line {})", lanelet.id, lanelet.line),
+                "lanelet-not-for-cars",
+                "its users exclude cars (e.g. a bicycle lane); not a lane for the ego".into(),
+            );
+        }
+    }
+    let ids: BTreeSet<&str> = lanelets.iter().map(|l| l.id.as_str()).collect();
+
+    // Connectors and their turn direction.
+    let mut turns: HashMap<&str, Vec<TurnDirection>> = HashMap::new();
+    let mut intersection_members: Vec<(String, Vec<&str>)> = Vec::new();
+    for intersection in &raw.intersections {
+        let mut members = Vec::new();
+        for incoming in &intersection.incomings {
+            for (list, turn) in [
+                (&incoming.left, TurnDirection::Left),
+                (&incoming.straight, TurnDirection::Straight),
+                (&incoming.right, TurnDirection::Right),
+            ] {
+                for id in list {
+                    if let Some(id) = ids.get(id.as_str()) {
+                        let entry = turns.entry(id).or_default();
+                        if !entry.contains(&turn) {
+                            entry.push(turn);
+                        }
+                        members.push(*id);
+                    }
+                }
+            }
+        }
+        members.sort_unstable();
+        members.dedup();
+        intersection_members.push((intersection.id.clone(), members));
+    }
+    let typed_intersection: Vec<&str> = lanelets
+        .iter()
+        .filter(|l| l.types.iter().any(|t| t == "intersection") && !turns.contains_key(l.id.as_str()))
+        .map(|l| l.id.as_str())
+        .collect();
+    let is_connector = |id: &str| turns.contains_key(id) || typed_intersection.contains(&id);
+
+    // Roadblocks: same-direction neighbours of the same kind (lane or connector).
+    let position: HashMap<&str, usize> = lanelets.iter().enumerate().map(|(i, l)| (l.id.as_str(), i)).collect();
+    let mut groups = UnionFind((0..lanelets.len()).collect());
+    for (i, lanelet) in lanelets.iter().enumerate() {
+        for (neighbour, same) in lanelet.adjacent_left.iter().chain(lanelet.adjacent_right.iter()) {
+            if let Some(&j) = position.get(neighbour.as_str()) {
+                if *same && is_connector(&lanelet.id) == is_connector(neighbour) {
+                    groups.join(i, j);
+                }
+            }
+        }
+    }
+    let roadblock_id = |groups: &mut UnionFind, i: usize| -> String {
+        let root = groups.find(i);
+        let prefix = if is_connector(&lanelets[root].id) { "connectors" } else { "roadblock" };
+        format!("{prefix}:{}", lanelets[root].id)
+    };
+
+    let speed_of_sign: HashMap<&str, f64> = raw.speed_signs.iter().map(|(id, v)| (id.as_str(), *v)).collect();
+    let neighbour = |adj: &Option<(String, bool)>| {
+        adj.as_ref().filter(|(id, same)| *same && ids.contains(id.as_str())).map(|(id, _)| id.clone())
+    };
+    let mut lanes: Vec<Lane> = Vec::new();
+    for (i, lanelet) in lanelets.iter().enumerate() {
+        let turn = match turns.get(lanelet.id.as_str()) {
+            Some(set) if set.len() == 1 => set[0],
+            _ => TurnDirection::Unknown,
+        };
+        let speed_limit_mps = lanelet
+            .speed_limit
+            .or_else(|| lanelet.sign_refs.iter().find_map(|r| speed_of_sign.get(r.as_str()).copied()));
+        lanes.push(Lane {
+            id: lanelet.id.clone(),
+            is_connector: is_connector(&lanelet.id),
+            roadblock_id: roadblock_id(&mut groups, i),
+            centerline: centerline(&lanelet.left, &lanelet.right),
+            left_boundary: lanelet.left.clone(),
+            right_boundary: lanelet.right.clone(),
+            successors: lanelet.successors.iter().filter(|s| ids.contains(s.as_str())).cloned().collect(),
+            predecessors: lanelet.predecessors.iter().filter(|s| ids.contains(s.as_str())).cloned().collect(),
+            left_neighbour: neighbour(&lanelet.adjacent_left),
+            right_neighbour: neighbour(&lanelet.adjacent_right),
+            speed_limit_mps,
+            turn,
+            synthetic: false,
+        });
+    }
+
+    // Extend dead ends (no successor, not a connector) straight on.
+    if extend_m > 0.0 {
+        let dead: BTreeSet<String> = lanes
+            .iter()
+            .filter(|l| l.successors.is_empty() && !l.is_connector)
+            .map(|l| l.id.clone())
+            .collect();
+        let ext_id = |id: &str| format!("{id}~ext");
+        let mut extensions = Vec::new();
+        for lane in lanes.iter_mut().filter(|l| dead.contains(&l.id)) {
+            let extend = |bound: &[Point], dir: Point| -> Vec<Point> {
+                let end = bound[bound.len() - 1];
+                vec![end, [end[0] + dir[0] * extend_m, end[1] + dir[1] * extend_m]]
+            };
+            let c = &lane.centerline;
+            let (a, b) = (c[c.len() - 2], c[c.len() - 1]);
+            let norm = (b[0] - a[0]).hypot(b[1] - a[1]);
+            if norm <= 1e-6 {
+                continue;
+            }
+            let dir = [(b[0] - a[0]) / norm, (b[1] - a[1]) / norm];
+            let left = extend(&lane.left_boundary, dir);
+            let right = extend(&lane.right_boundary, dir);
+            let id = ext_id(&lane.id);
+            lane.successors.push(id.clone());
+            extensions.push(Lane {
+                id,
+                is_connector: false,
+                roadblock_id: lane.roadblock_id.clone(),
+                centerline: centerline(&left, &right),
+                left_boundary: left,
+                right_boundary: right,
+                successors: vec![],
+                predecessors: vec![lane.id.clone()],
+                left_neighbour: lane.left_neighbour.as_ref().filter(|n| dead.contains(*n)).map(|n| ext_id(n)),
+                right_neighbour: lane.right_neighbour.as_ref().filter(|n| dead.contains(*n)).map(|n| ext_id(n)),
+                speed_limit_mps: lane.speed_limit_mps,
+                turn: TurnDirection::Unknown,
+                synthetic: true,
+            });
+        }
+        lanes.extend(extensions);
+    }
+
+    let lane_rings: Vec<Vec<Point>> = lanes.iter().map(|l| lane_ring(&l.left_boundary, &l.right_boundary)).collect();
+    let lane_boxes = lane_rings.iter().map(|r| bbox(r)).collect();
+    let lane_index: HashMap<String, usize> = lanes.iter().enumerate().map(|(i, l)| (l.id.clone(), i)).collect();
+
+    let mut polygons = Vec::new();
+    for (lane, ring) in lanes.iter().zip(&lane_rings) {
+        if ring.len() < 3 {
+            report.skip(file, format!("lanelet {}", lane.id), "lanelet-degenerate", "its polygon has fewer than 3 distinct points".into());
+            continue;
+        }
+        let layer = if lane.is_connector { MapLayer::LaneConnector } else { MapLayer::Lane };
+        polygons.push(MapPolygon { id: lane.id.clone(), layer, exterior: ring.clone(), holes: vec![] });
+    }
+    let mut by_roadblock: BTreeMap<&str, Vec<&Vec<Point>>> = BTreeMap::new();
+    for (lane, ring) in lanes.iter().zip(&lane_rings) {
+        if !lane.is_connector {
+            by_roadblock.entry(lane.roadblock_id.as_str()).or_default().push(ring);
+        }
+    }
+    let push_union = |polygons: &mut Vec<MapPolygon>, id: &str, layer: MapLayer, rings: &[&Vec<Point>]| {
+        let parts = union(rings);
+        let n = parts.len();
+        for (k, (exterior, holes)) in parts.into_iter().enumerate() {
+            let id = if n == 1 { id.to_string() } else { format!("{id}#{k}") };
+            polygons.push(MapPolygon { id, layer, exterior, holes });
+        }
+    };
+    for (id, rings) in &by_roadblock {
+        push_union(&mut polygons, id, MapLayer::Roadblock, rings);
+    }
+    for (id, members) in &intersection_members {
+        let rings: Vec<&Vec<Point>> = members.iter().filter_map(|m| lane_index.get(*m)).map(|&i| &lane_rings[i]).collect();
+        if !rings.is_empty() {
+            push_union(&mut polygons, &format!("intersection:{id}"), MapLayer::Intersection, &rings);
+        }
+    }
+    if !typed_intersection.is_empty() {
+        let rings: Vec<&Vec<Point>> =
+            typed_intersection.iter().filter_map(|m| lane_index.get(*m)).map(|&i| &lane_rings[i]).collect();
+        push_union(&mut polygons, "intersection:typed", MapLayer::Intersection, &rings);
+    }
+
+    // Stop lines: their points, or the lanelet's end when the file gives none.
+    let mut stop_lines = Vec::new();
+    for lanelet in &lanelets {
+        if let Some(points) = &lanelet.stop_line {
+            let (start, end) = if points.len() >= 2 {
+                (points[0], points[points.len() - 1])
+            } else {
+                (lanelet.left[lanelet.left.len() - 1], lanelet.right[lanelet.right.len() - 1])
+            };
+            stop_lines.push(StopLine { lane_id: lanelet.id.clone(), start, end });
+        }
+    }
+
+    // Which connectors each light governs: a light referenced by a connector governs it; referenced by an
+    // incoming lane it governs the lane's connector successors (restricted by the light's direction).
+    let light_direction: HashMap<&str, Option<&str>> =
+        raw.lights.iter().map(|l| (l.id.as_str(), l.direction.as_deref())).collect();
+    let mut connector_lights: BTreeMap<String, Vec<String>> = BTreeMap::new();
+    for lanelet in &lanelets {
+        for light in &lanelet.light_refs {
+            let Some(direction) = light_direction.get(light.as_str()) else { continue };
+            let governed: Vec<&Lane> = if is_connector(&lanelet.id) {
+                lane_index.get(&lanelet.id).map(|&i| &lanes[i]).into_iter().collect()
+            } else {
+                lanelet
+                    .successors
+                    .iter()
+                    .filter_map(|s| lane_index.get(s))
+                    .map(|&i| &lanes[i])
+                    .filter(|l| l.is_connector)
+                    .collect()
+            };
+            for connector in governed {
+                if direction_allows(*direction, connector.turn) {
+                    let entry = connector_lights.entry(connector.id.clone()).or_default();
+                    entry.push(light.clone());
+                    entry.sort();
+                    entry.dedup();
+                }
+            }
+        }
+    }
+
+    BuiltMap {
+        map: Map { name: raw.benchmark_id.clone(), polygons, lanes, stop_lines },
+        lane_index,
+        lane_rings,
+        lane_boxes,
+        connector_lights,
+    }
+}
+
+fn direction_allows(direction: Option<&str>, turn: TurnDirection) -> bool {
+    let Some(direction) = direction else { return true };
+    if turn == TurnDirection::Unknown {
+        return true;
+    }
+    let d = direction.to_ascii_lowercase();
+    match d.as_str() {
+        "all" => true,
+        _ => match turn {
+            TurnDirection::Left => d.contains("left"),
+            TurnDirection::Straight => d.contains("straight"),
+            TurnDirection::Right => d.contains("right"),
+            TurnDirection::Unknown => true,
+        },
+    }
+}

@@ -1,0 +1,178 @@
+//! CommonRoad XML (2018b and 2020a, plain or gzipped) into scenes.
+//!
+//! One file yields many samples: every recorded `car` that is present without gaps over
+//! [t0 − 2.0 s, t0 + 4.0 s] can be an ego (1.5 s of history for the sample and 0.5 s more for its
+//! previous frame), at t0 = first appearance + 2.0 s, then every `t0_spacing_s`. The ego is removed from
+//! the agents. Rules and their reasons:
+//! - **Time step.** The effective step is measured: the median of (displacement per step) / (speed ×
+//!   header step) over moving samples. SinD files say 0.1 s but are sampled at 0.5 s (ratio 5); such a
+//!   file is read at the header step times the rounded ratio. Agents are resampled to 10 Hz, linearly in
+//!   position and speed, along the shortest arc in heading.
+//! - **Ego pose.** CommonRoad positions are box centres; NAVSIM's ego is the Pacifica box (5.176 m,
+//!   longer than most recorded cars). With `ego_alignment = "front-bumper"` the Pacifica's front bumper is
+//!   put on the recorded car's, so a car waiting at a stop line does not cross it; `"center"` centres the
+//!   boxes. Body velocity: vx = the recorded signed speed, vy = 0; ax = recorded acceleration, or the
+//!   central difference of the speed where the file has none (SinD); ay = vx × yaw rate (central
+//!   difference of the heading).
+//! - **Parked cars.** A car that never moves more than `parked_max_displacement_m` and is not on a car
+//!   lane at its first t0 is not an ego (SinD's curb-parked cars). Any sample whose ego centre is not on
+//!   a car lane at t0 is skipped.
+//! - **Route.** The lanes the ego centre follows from t0 on (at each tick the containing lane with the
+//!   smallest heading error), expanded to their roadblocks (inside intersections: only the connector group
+//!   the ego follows), then the lane graph is followed from the t0 lane along successors (preferring
+//!   lanes the ego used, then the straightest) for `route_extension_m` beyond the recorded end. The
+//!   centre line is the chain's joined lane centre lines. The driving command compares the ego heading
+//!   with the centre line's heading 50 m ahead (±0.5 rad).
+//! - **Agents.** Every other obstacle that comes within `agent_radius_m` of the ego's t0 position
+//!   during the horizon, with its 41 frames (absent frames are `None`).
+//! - **Lights.** A light referenced by an incoming lane (or its stop line) governs that lane's connector
+//!   successors whose turn its `direction` allows. Colours map to red / red-yellow / yellow / green /
+//!   unknown; only red is red (NAVSIM). Groups listed in `ignore_lights_on_right_turns` (SinD, where the
+//!   signal does not govern right turns) leave right-turn connectors ungoverned. NGSIM's cycles are
+//!   synthetic: its scenes are flagged `lights_scorable = false`.
+//! - **Map.** See the `map` module: lanes, connectors, roadblock and intersection unions, stop lines, and
+//!   dead ends extended straight by `extend_dead_ends_m` (the maps are cropped just past the recorded area).
+
+mod map;
+mod samples;
+mod track;
+mod xml;
+
+use crate::error::{Error, Result};
+use crate::report::ImportReport;
+use serde::Deserialize;
+use std::path::Path;
+use ztrs_scene::DatasetEntry;
+
+/// How the ego box is placed on a recorded car.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum EgoAlignment {
+    /// Front bumpers coincide.
+    FrontBumper,
+    /// Box centres coincide.
+    Center,
+}
+
+/// Settings of the CommonRoad importer (see `configs/import.toml`). Values are validated by
+/// [`CommonRoadConfig::validate`]; there is no `Default`: experiments state their settings.
+#[derive(Clone, Debug, PartialEq, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct CommonRoadConfig {
+    /// Seconds between two t0 values of one ego (a positive multiple of 0.1 s).
+    pub t0_spacing_s: f64,
+    /// Where the ego box sits on the recorded car.
+    pub ego_alignment: EgoAlignment,
+    /// A car whose samples never leave a circle of this radius (m) around its first one, and that is off
+    /// the car lanes, is parked.
+    pub parked_max_displacement_m: f64,
+    /// Length (m) by which lanes ending at the map edge are extended straight on (0 = off).
+    pub extend_dead_ends_m: f64,
+    /// Agents that never come closer than this (m) to the ego's position at t0 during the horizon are
+    /// left out (NAVSIM sees what its sensors see; its map radius is 100 m).
+    pub agent_radius_m: f64,
+    /// How far (m) the route continues along the lane graph beyond the recorded future.
+    pub route_extension_m: f64,
+    /// Data groups (`sind`, `ngsim`, `sumo`, `commonroad`) whose lights do not govern right turns.
+    pub ignore_lights_on_right_turns: Vec<String>,
+}
+
+/// The part of an import configuration file this importer reads.
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct ConfigFile {
+    commonroad: CommonRoadConfig,
+}
+
+impl CommonRoadConfig {
+    /// Reads `[commonroad]` from a TOML file and validates it.
+    ///
+    /// # Errors
+    /// [`Error::Io`], [`Error::Config`] naming the field.
+    pub fn from_toml_file(path: &Path) -> Result<Self> {
+        let text = std::fs::read_to_string(path).map_err(|source| Error::Io { path: path.to_path_buf(), source })?;
+        Self::from_toml_str(&text, path)
+    }
+
+    /// Parses `[commonroad]` from TOML text; `path` names it in errors.
+    ///
+    /// # Errors
+    /// [`Error::Config`] naming the field.
+    pub fn from_toml_str(text: &str, path: &Path) -> Result<Self> {
+        let file: ConfigFile = toml::from_str(text).map_err(|e| Error::Config {
+            path: path.to_path_buf(),
+            field: "commonroad".into(),
+            reason: e.to_string().trim().to_string(),
+        })?;
+        file.commonroad.validate(path)?;
+        Ok(file.commonroad)
+    }
+
+    /// Checks every value.
+    ///
+    /// # Errors
+    /// [`Error::Config`] naming the field.
+    pub fn validate(&self, path: &Path) -> Result<()> {
+        let fail = |field: &str, reason: &str| {
+            Err(Error::Config { path: path.to_path_buf(), field: format!("commonroad.{field}"), reason: reason.into() })
+        };
+        let ticks = self.t0_spacing_s * 10.0;
+        if !(ticks.is_finite() && ticks >= 1.0 && (ticks - ticks.round()).abs() < 1e-9) {
+            return fail("t0_spacing_s", "expected a positive multiple of 0.1 s");
+        }
+        for (field, value) in [
+            ("parked_max_displacement_m", self.parked_max_displacement_m),
+            ("extend_dead_ends_m", self.extend_dead_ends_m),
+            ("route_extension_m", self.route_extension_m),
+            ("agent_radius_m", self.agent_radius_m),
+        ] {
+            if !(value.is_finite() && value >= 0.0) {
+                return fail(field, "expected a finite number >= 0");
+            }
+        }
+        for group in &self.ignore_lights_on_right_turns {
+            if !["sind", "ngsim", "sumo", "commonroad"].contains(&group.as_str()) {
+                return fail("ignore_lights_on_right_turns", "groups are sind, ngsim, sumo, commonroad");
+            }
+        }
+        Ok(())
+    }
+}
+
+/// The samples of one file and what the import saw.
+pub struct FileImport {
+    /// One entry per sample, with its previous frame.
+    pub entries: Vec<DatasetEntry>,
+    /// Counts and skips.
+    pub report: ImportReport,
+    /// The data group the file was recognised as (`sind`, `ngsim`, `sumo`, `commonroad`).
+    pub group: String,
+    /// The time step used, seconds.
+    pub dt_s: f64,
+    /// The format version of the file.
+    pub format_version: String,
+}
+
+/// Imports one CommonRoad file (`.xml` or `.xml.gz`).
+///
+/// # Errors
+/// [`Error::Io`], [`Error::Encoding`], [`Error::Xml`] (with line and column) or [`Error::Invalid`] (with
+/// the line, element and field) when the file cannot be used at all; items that cannot be used are
+/// counted as skips in the report instead.
+pub fn import_file(path: &Path, config: &CommonRoadConfig) -> Result<FileImport> {
+    let text = crate::read_text(path)?;
+    import_str(&text, path, config)
+}
+
+/// Imports CommonRoad XML text; `path` names the source in ids and errors.
+///
+/// # Errors
+/// As [`import_file`].
+pub fn import_str(text: &str, path: &Path, config: &CommonRoadConfig) -> Result<FileImport> {
+    let mut report = ImportReport { files: 1, ..ImportReport::default() };
+    let raw = xml::parse(text, path, &mut report)?;
+    samples::build(&raw, path, config, report)
+}
+
+#[cfg(test)]
+mod tests;

@@ -1,0 +1,479 @@
+//! Egos, t0 values, agents, lights and routes: from parsed records to dataset entries.
+
+use super::map::{self, BuiltMap};
+use super::track::Track;
+use super::xml::RawScenario;
+use super::{CommonRoadConfig, EgoAlignment, FileImport};
+use crate::error::{Error, Result};
+use crate::report::ImportReport;
+use std::collections::BTreeSet;
+use std::path::Path;
+use std::sync::Arc;
+use ztrs_scene::{
+    Agent, AgentClass, AgentState, DatasetEntry, DrivingCommand, Ego, EgoState, LightState, NUM_FRAMES,
+    Point, Pose, Route, Scene, SceneSource, TimedEgoState, TrafficLight, TurnDirection, VehicleParameters,
+    normalize_angle,
+};
+
+const TICK_S: f64 = 0.1;
+/// History before t0 in ticks (1.5 s), and the previous frame's offset (0.5 s).
+const HISTORY_TICKS: i64 = 15;
+const PREVIOUS_TICKS: i64 = 5;
+const HORIZON_TICKS: i64 = 40;
+
+fn group_of(source: &str) -> &'static str {
+    let s = source.to_ascii_uppercase();
+    if s.contains("SIND") {
+        "sind"
+    } else if s.contains("NGSIM") {
+        "ngsim"
+    } else if s.contains("SUMO") || s.contains("OTS") {
+        "sumo"
+    } else {
+        "commonroad"
+    }
+}
+
+fn class_of(kind: &str) -> Option<AgentClass> {
+    Some(match kind {
+        "car" | "truck" | "bus" | "motorcycle" | "priorityVehicle" | "taxi" | "parkedVehicle" | "train" => {
+            AgentClass::Vehicle
+        }
+        "bicycle" => AgentClass::Bicycle,
+        "pedestrian" => AgentClass::Pedestrian,
+        "constructionZone" | "roadBoundary" | "building" | "pillar" | "median_strip" | "unknown" => {
+            AgentClass::GenericObject
+        }
+        _ => return None,
+    })
+}
+
+/// The effective time step: the header's, times the rounded median ratio of displacement per step to
+/// speed × header step when that ratio is clearly an integer above 1 (SinD).
+fn effective_dt(raw: &RawScenario) -> f64 {
+    let mut ratios = Vec::new();
+    for obstacle in &raw.obstacles {
+        for w in obstacle.states.windows(2) {
+            let (a, b) = (&w[0], &w[1]);
+            let (Some(va), Some(vb)) = (a.velocity, b.velocity) else { continue };
+            let v = 0.5 * (va.abs() + vb.abs());
+            if b.step - a.step != 1 || v < 1.0 {
+                continue;
+            }
+            ratios.push((b.x - a.x).hypot(b.y - a.y) / (v * raw.header_dt));
+        }
+    }
+    if ratios.len() < 20 {
+        return raw.header_dt;
+    }
+    ratios.sort_by(f64::total_cmp);
+    let median = ratios[ratios.len() / 2];
+    let rounded = median.round();
+    if rounded >= 2.0 && (median - rounded).abs() < 0.1 * rounded {
+        raw.header_dt * rounded
+    } else {
+        raw.header_dt
+    }
+}
+
+fn point_in_ring(ring: &[Point], p: Point) -> bool {
+    let mut inside = false;
+    let n = ring.len();
+    let mut j = n - 1;
+    for i in 0..n {
+        let (a, b) = (ring[i], ring[j]);
+        if (a[1] > p[1]) != (b[1] > p[1]) {
+            let x = a[0] + (p[1] - a[1]) / (b[1] - a[1]) * (b[0] - a[0]);
+            if p[0] < x {
+                inside = !inside;
+            }
+        }
+        j = i;
+    }
+    inside
+}
+
+/// Direction of the centre-line segment closest to `p`.
+fn lane_heading_near(centerline: &[Point], p: Point) -> f64 {
+    let mut best = (f64::INFINITY, 0.0);
+    for w in centerline.windows(2) {
+        let (a, b) = (w[0], w[1]);
+        let (dx, dy) = (b[0] - a[0], b[1] - a[1]);
+        let len2 = dx * dx + dy * dy;
+        if len2 <= 0.0 {
+            continue;
+        }
+        let t = (((p[0] - a[0]) * dx + (p[1] - a[1]) * dy) / len2).clamp(0.0, 1.0);
+        let d = (a[0] + t * dx - p[0]).hypot(a[1] + t * dy - p[1]);
+        if d < best.0 {
+            best = (d, dy.atan2(dx));
+        }
+    }
+    best.1
+}
+
+/// The car lane that contains `p` with the smallest heading error (below 90°), if any.
+fn best_lane(built: &BuiltMap, p: Point, heading: f64) -> Option<usize> {
+    let mut best: Option<(f64, usize)> = None;
+    for (i, b) in built.lane_boxes.iter().enumerate() {
+        if p[0] < b[0] || p[0] > b[2] || p[1] < b[1] || p[1] > b[3] {
+            continue;
+        }
+        let ring = &built.lane_rings[i];
+        if ring.len() < 3 || !point_in_ring(ring, p) {
+            continue;
+        }
+        let error = normalize_angle(heading - lane_heading_near(&built.map.lanes[i].centerline, p)).abs();
+        if error < std::f64::consts::FRAC_PI_2 && best.is_none_or(|(e, _)| error < e) {
+            best = Some((error, i));
+        }
+    }
+    best.map(|(_, i)| i)
+}
+
+fn lane_start_heading(line: &[Point]) -> f64 {
+    (line[1][1] - line[0][1]).atan2(line[1][0] - line[0][0])
+}
+
+fn lane_end_heading(line: &[Point]) -> f64 {
+    let n = line.len();
+    (line[n - 1][1] - line[n - 2][1]).atan2(line[n - 1][0] - line[n - 2][0])
+}
+
+struct Ctx<'a> {
+    raw: &'a RawScenario,
+    built: &'a BuiltMap,
+    map: Arc<ztrs_scene::Map>,
+    config: &'a CommonRoadConfig,
+    tracks: Vec<Track<'a>>,
+    file: String,
+    group: &'static str,
+    dt: f64,
+}
+
+impl Ctx<'_> {
+    fn ego_state(&self, track: &Track<'_>, tick: i64) -> Option<EgoState> {
+        let s = track.at(tick)?;
+        let vehicle = VehicleParameters::pacifica();
+        // Rear axle of the Pacifica box placed on the recorded car.
+        let back = match self.config.ego_alignment {
+            EgoAlignment::FrontBumper => vehicle.front_length - track.obstacle.length / 2.0,
+            EgoAlignment::Center => vehicle.rear_axle_to_center(),
+        };
+        let pose = Pose::new(s.x, s.y, s.heading);
+        let axle = pose.offset(-back, 0.0);
+        Some(EgoState {
+            pose: Pose::new(axle[0], axle[1], s.heading),
+            vx: s.speed,
+            vy: 0.0,
+            ax: track.acceleration(tick, TICK_S),
+            ay: s.speed * track.yaw_rate(tick, TICK_S),
+        })
+    }
+
+    /// The sample of the ego `track` at tick `t0`, or the reason it cannot be made.
+    fn scene(&self, track: &Track<'_>, t0: i64, id: String) -> std::result::Result<Scene, (&'static str, String)> {
+        let timed = |tick: i64| -> Option<TimedEgoState> {
+            Some(TimedEgoState { t: (tick - t0) as f64 * TICK_S, state: self.ego_state(track, tick)? })
+        };
+        let history: Option<Vec<TimedEgoState>> = (0..4).map(|i| timed(t0 - HISTORY_TICKS + 5 * i)).collect();
+        let future: Option<Vec<TimedEgoState>> = (1..=HORIZON_TICKS).map(|k| timed(t0 + k)).collect();
+        let (Some(history), Some(future)) = (history, future) else {
+            return Err(("ego-track-too-short", format!("no recorded state over the window of t0 = {:.1} s", t0 as f64 * TICK_S)));
+        };
+        let current = history[3].state;
+
+        // Lanes the ego centre follows from t0 on.
+        let centre_at = |tick: i64| track.at(tick).map(|s| ([s.x, s.y], s.heading));
+        let Some((p0, h0)) = centre_at(t0) else { return Err(("ego-track-too-short", String::new())) };
+        let Some(start_lane) = best_lane(self.built, p0, h0) else {
+            return Err(("ego-off-lanes", format!("ego centre ({:.2}, {:.2}) is on no car lane at t0", p0[0], p0[1])));
+        };
+        let mut sequence = vec![start_lane];
+        for tick in t0 + 1..=t0 + HORIZON_TICKS {
+            if let Some((p, h)) = centre_at(tick) {
+                if let Some(lane) = best_lane(self.built, p, h) {
+                    if sequence.last() != Some(&lane) {
+                        sequence.push(lane);
+                    }
+                }
+            }
+        }
+        let route = self.route(start_lane, &sequence);
+        let command = command_of(&route.centerline, &current.pose);
+
+        // Agents: every other obstacle present at some frame of the horizon.
+        let mut agents = Vec::new();
+        for other in &self.tracks {
+            if std::ptr::eq(other.obstacle, track.obstacle) {
+                continue;
+            }
+            if other.last_tick() < t0 || other.first_tick() > t0 + HORIZON_TICKS {
+                continue;
+            }
+            let Some(class) = class_of(&other.obstacle.kind) else { continue };
+            let near = (0..=HORIZON_TICKS).any(|k| {
+                other.at(t0 + k).is_some_and(|s| (s.x - p0[0]).hypot(s.y - p0[1]) <= self.config.agent_radius_m)
+            });
+            if !near {
+                continue;
+            }
+            let frames = (0..NUM_FRAMES as i64)
+                .map(|k| {
+                    other.at(t0 + k).map(|s| AgentState {
+                        x: s.x,
+                        y: s.y,
+                        heading: s.heading,
+                        vx: s.speed * s.heading.cos(),
+                        vy: s.speed * s.heading.sin(),
+                    })
+                })
+                .collect();
+            agents.push(Agent {
+                id: other.obstacle.id.clone(),
+                class,
+                length: other.obstacle.length,
+                width: other.obstacle.width,
+                frames,
+            });
+        }
+
+        let ticks_per_step = (self.dt / TICK_S).round() as i64;
+        let ignore_right = self.config.ignore_lights_on_right_turns.iter().any(|g| g == self.group);
+        let mut traffic_lights = Vec::new();
+        for (connector, lights) in &self.built.connector_lights {
+            let Some(&lane_idx) = self.built.lane_index.get(connector) else { continue };
+            if ignore_right && self.built.map.lanes[lane_idx].turn == TurnDirection::Right {
+                continue;
+            }
+            let Some(light) = lights.first().and_then(|id| self.raw.lights.iter().find(|l| &l.id == id)) else {
+                continue;
+            };
+            let states: Vec<LightState> =
+                (0..NUM_FRAMES as i64).map(|k| light.state_at((t0 + k).div_euclid(ticks_per_step))).collect();
+            traffic_lights.push(TrafficLight { lane_connector_id: connector.clone(), states });
+        }
+
+        Ok(Scene {
+            id,
+            source: SceneSource {
+                file: self.file.clone(),
+                group: self.group.to_string(),
+                ego_object_id: Some(track.obstacle.id.clone()),
+                t0_s: t0 as f64 * TICK_S,
+                lights_scorable: self.group != "ngsim",
+            },
+            map: Arc::clone(&self.map),
+            route,
+            ego: Ego {
+                vehicle: VehicleParameters::pacifica(),
+                current,
+                history,
+                recorded_future: Some(future),
+                command,
+            },
+            agents,
+            traffic_lights,
+            reference_plan: None,
+        })
+    }
+
+    /// Route lanes and centre line from the lane sequence the ego follows.
+    fn route(&self, start_lane: usize, sequence: &[usize]) -> Route {
+        let lanes = &self.built.map.lanes;
+        let index = &self.built.lane_index;
+        let used: BTreeSet<usize> = sequence.iter().copied().collect();
+        let mut roadblocks: BTreeSet<&str> = sequence.iter().map(|&i| lanes[i].roadblock_id.as_str()).collect();
+        let last_used = sequence.last().copied().unwrap_or(start_lane);
+
+        let mut chain = vec![start_lane];
+        let mut visited: BTreeSet<usize> = chain.iter().copied().collect();
+        let mut passed_end = start_lane == last_used;
+        let mut beyond_end = 0.0;
+        let mut current = start_lane;
+        while chain.len() < 200 {
+            if passed_end && beyond_end >= self.config.route_extension_m {
+                break;
+            }
+            let successors: Vec<usize> = lanes[current]
+                .successors
+                .iter()
+                .filter_map(|s| index.get(s).copied())
+                .filter(|s| !visited.contains(s))
+                .collect();
+            let end_heading = lane_end_heading(&lanes[current].centerline);
+            let straightest = |candidates: &mut dyn Iterator<Item = usize>| {
+                candidates.min_by(|&a, &b| {
+                    let ea = normalize_angle(lane_start_heading(&lanes[a].centerline) - end_heading).abs();
+                    let eb = normalize_angle(lane_start_heading(&lanes[b].centerline) - end_heading).abs();
+                    ea.total_cmp(&eb).then_with(|| lanes[a].id.cmp(&lanes[b].id))
+                })
+            };
+            let next = straightest(&mut successors.iter().copied().filter(|s| used.contains(s)))
+                .or_else(|| {
+                    straightest(
+                        &mut successors.iter().copied().filter(|s| roadblocks.contains(lanes[*s].roadblock_id.as_str())),
+                    )
+                })
+                .or_else(|| if passed_end { straightest(&mut successors.iter().copied()) } else { None });
+            let Some(next) = next else { break };
+            if passed_end {
+                beyond_end += ztrs_scene::polyline_length(&lanes[next].centerline);
+                let _ = roadblocks.insert(lanes[next].roadblock_id.as_str());
+            }
+            if next == last_used {
+                passed_end = true;
+            }
+            let _ = visited.insert(next);
+            chain.push(next);
+            current = next;
+            if !passed_end && !used.contains(&next) && chain.len() > sequence.len() + 10 {
+                // The recorded path left this chain (e.g. a lane change into another branch).
+                passed_end = true;
+            }
+        }
+        let mut centerline: Vec<Point> = Vec::new();
+        for &lane in &chain {
+            for p in &lanes[lane].centerline {
+                if centerline.last().is_none_or(|q| (q[0] - p[0]).hypot(q[1] - p[1]) > 1e-6) {
+                    centerline.push(*p);
+                }
+            }
+        }
+        let lane_ids = lanes
+            .iter()
+            .filter(|l| roadblocks.contains(l.roadblock_id.as_str()))
+            .map(|l| l.id.clone())
+            .collect();
+        Route { lane_ids, centerline }
+    }
+}
+
+/// Left / right when the route centre line 50 m ahead of the ego turns by more than 0.5 rad.
+fn command_of(centerline: &[Point], ego: &Pose) -> DrivingCommand {
+    if centerline.len() < 2 {
+        return DrivingCommand::Unknown;
+    }
+    // Closest vertex to the ego, then walk 50 m along the line.
+    let start = (0..centerline.len())
+        .min_by(|&a, &b| {
+            let da = (centerline[a][0] - ego.x).hypot(centerline[a][1] - ego.y);
+            let db = (centerline[b][0] - ego.x).hypot(centerline[b][1] - ego.y);
+            da.total_cmp(&db)
+        })
+        .unwrap_or(0);
+    let mut walked = 0.0;
+    let mut heading = None;
+    for w in centerline[start..].windows(2) {
+        let len = (w[1][0] - w[0][0]).hypot(w[1][1] - w[0][1]);
+        if len > 1e-6 {
+            heading = Some((w[1][1] - w[0][1]).atan2(w[1][0] - w[0][0]));
+        }
+        walked += len;
+        if walked >= 50.0 {
+            break;
+        }
+    }
+    match heading.map(|h| normalize_angle(h - ego.heading)) {
+        Some(d) if d > 0.5 => DrivingCommand::Left,
+        Some(d) if d < -0.5 => DrivingCommand::Right,
+        Some(_) => DrivingCommand::Straight,
+        None => DrivingCommand::Unknown,
+    }
+}
+
+pub(super) fn build(
+    raw: &RawScenario,
+    path: &Path,
+    config: &CommonRoadConfig,
+    mut report: ImportReport,
+) -> Result<FileImport> {
+    let file = path.display().to_string();
+    let group = group_of(&raw.source);
+    let dt = effective_dt(raw);
+    let ticks_per_step = dt / TICK_S;
+    if (ticks_per_step - ticks_per_step.round()).abs() > 1e-6 || ticks_per_step.round() < 1.0 {
+        return Err(Error::Invalid {
+            path: path.to_path_buf(),
+            line: 1,
+            element: "commonRoad".into(),
+            field: "timeStepSize".into(),
+            reason: format!("time step {dt} s is not a whole number of 0.1 s ticks"),
+        });
+    }
+    let ticks_per_step = ticks_per_step.round() as i64;
+    let built = map::build(raw, config.extend_dead_ends_m, &file, &mut report);
+    let map = Arc::new(built.map.clone());
+    let mut tracks = Vec::new();
+    for obstacle in &raw.obstacles {
+        if class_of(&obstacle.kind).is_none() {
+            report.skip(
+                &file,
+                format!("obstacle {} (line {})", obstacle.id, obstacle.line),
+                "obstacle-unknown-type",
+                format!("type `{}` is not a known CommonRoad obstacle type", obstacle.kind),
+            );
+            continue;
+        }
+        tracks.push(Track::new(obstacle, ticks_per_step, dt));
+    }
+    let ctx = Ctx { raw, built: &built, map, config, tracks, file: file.clone(), group, dt };
+
+    let spacing = (config.t0_spacing_s / TICK_S).round() as i64;
+    let before = HISTORY_TICKS + PREVIOUS_TICKS;
+    let mut entries = Vec::new();
+    for track in &ctx.tracks {
+        if track.obstacle.kind != "car" {
+            continue;
+        }
+        let element = format!("obstacle {}", track.obstacle.id);
+        let first_t0 = track.first_tick() + before;
+        if first_t0 + HORIZON_TICKS > track.last_tick() {
+            report.skip(&file, element, "ego-too-short", format!(
+                "present {:.1} s, an ego needs {:.1} s",
+                (track.last_tick() - track.first_tick()) as f64 * TICK_S,
+                (before + HORIZON_TICKS) as f64 * TICK_S
+            ));
+            continue;
+        }
+        if track.max_displacement() <= config.parked_max_displacement_m {
+            let s = track.at(first_t0);
+            let on_lane = s.is_some_and(|s| best_lane(&built, [s.x, s.y], s.heading).is_some());
+            if !on_lane {
+                report.skip(&file, element, "parked-off-lane", "never moves and is on no car lane".into());
+                continue;
+            }
+        }
+        let mut produced = 0;
+        let mut t0 = first_t0;
+        while t0 + HORIZON_TICKS <= track.last_tick() {
+            let id = format!("{}/ego-{}/t{:.1}", raw.benchmark_id, track.obstacle.id, t0 as f64 * TICK_S);
+            let sample = format!("{element} t0 {:.1} s", t0 as f64 * TICK_S);
+            if !track.covers_without_gap(t0 - before, t0 + HORIZON_TICKS) {
+                report.skip(&file, sample, "ego-track-gap", "the recorded track has a gap in the window".into());
+                t0 += spacing;
+                continue;
+            }
+            let scene = ctx.scene(track, t0, id.clone());
+            let previous = ctx.scene(track, t0 - PREVIOUS_TICKS, format!("{id}/prev"));
+            match (scene, previous) {
+                (Ok(scene), Ok(previous)) => {
+                    scene.validate().map_err(|source| Error::Scene { path: path.to_path_buf(), source })?;
+                    previous.validate().map_err(|source| Error::Scene { path: path.to_path_buf(), source })?;
+                    entries.push(DatasetEntry { scene, previous: Some(previous) });
+                    produced += 1;
+                }
+                (Err((reason, detail)), _) => report.skip(&file, sample, reason, detail),
+                (_, Err((reason, detail))) => {
+                    report.skip(&file, sample, reason, format!("previous frame (t0 − 0.5 s): {detail}"))
+                }
+            }
+            t0 += spacing;
+        }
+        if produced > 0 {
+            report.egos += 1;
+        }
+    }
+    report.scenes = entries.len();
+    Ok(FileImport { entries, report, group: group.to_string(), dt_s: dt, format_version: raw.version.clone() })
+}

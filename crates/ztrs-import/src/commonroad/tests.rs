@@ -1,0 +1,326 @@
+//! Tests of the CommonRoad importer on the fixtures (SinD, NGSIM 2018b and 2020a, SUMO) and on small
+//! hand-written documents for the rules and the bad-input cases.
+
+use super::*;
+use std::path::PathBuf;
+use ztrs_scene::{LightState, Scene};
+
+fn fixture(rel: &str) -> PathBuf {
+    PathBuf::from(concat!(env!("CARGO_MANIFEST_DIR"), "/../../data-fixtures/commonroad")).join(rel)
+}
+
+fn config() -> CommonRoadConfig {
+    let path = PathBuf::from(concat!(env!("CARGO_MANIFEST_DIR"), "/../../configs/import.toml"));
+    CommonRoadConfig::from_toml_file(&path).expect("the checked-in import config is valid")
+}
+
+const SIND: &str = "sind/CHN_SIND-8021_1_T-75.cr.xml.gz";
+
+fn scene<'a>(import: &'a FileImport, id: &str) -> &'a Scene {
+    import
+        .entries
+        .iter()
+        .map(|e| &e.scene)
+        .find(|s| s.id == id)
+        .unwrap_or_else(|| panic!("no scene {id}"))
+}
+
+#[test]
+fn sind_is_read_at_its_real_half_second_step() {
+    let import = import_file(&fixture(SIND), &config()).unwrap();
+    assert_eq!(import.dt_s, 0.5);
+    assert_eq!(import.group, "sind");
+    assert_eq!(import.format_version, "2020a");
+    assert_eq!(import.report.scenes, import.entries.len());
+    assert!(import.report.scenes >= 20, "{:?}", import.report);
+    for entry in &import.entries {
+        let scene = &entry.scene;
+        let ego = scene.source.ego_object_id.as_deref().unwrap();
+        assert!(scene.agents.iter().all(|a| a.id != ego), "{}: the ego is removed from the agents", scene.id);
+        assert!(!scene.agents.is_empty());
+        assert!(scene.source.lights_scorable);
+        assert_eq!(scene.ego.history.len(), 4);
+        assert_eq!(scene.ego.recorded_future.as_ref().map(Vec::len), Some(40));
+        assert!(!scene.route.lane_ids.is_empty() && scene.route.centerline.len() >= 2);
+    }
+}
+
+#[test]
+fn a_known_agent_is_where_the_file_says_at_10_hz() {
+    let import = import_file(&fixture(SIND), &config()).unwrap();
+    let scene = scene(&import, "CHN_SIND-8021_1_T-75/ego-10008/t2.0");
+    let moto = scene.agents.iter().find(|a| a.id == "10001").unwrap();
+    assert_eq!(moto.class, ztrs_scene::AgentClass::Vehicle);
+    // File step 10 (5.0 s) is frame 30 of a scene at t0 = 2.0 s: x 19.7687, y 31.4806, heading 2.0932,
+    // speed 2.597.
+    let s = moto.frames[30].unwrap();
+    assert!((s.x - 19.7687).abs() < 1e-9 && (s.y - 31.4806).abs() < 1e-9 && (s.heading - 2.0932).abs() < 1e-9);
+    assert!((s.vx.hypot(s.vy) - 2.597).abs() < 1e-9);
+    // Frame 33 lies 60 % of the way to step 11 (19.2978, 32.9014).
+    let s = moto.frames[33].unwrap();
+    assert!((s.x - (19.7687 + 0.6 * (19.2978 - 19.7687))).abs() < 1e-9);
+    assert!((s.y - (31.4806 + 0.6 * (32.9014 - 31.4806))).abs() < 1e-9);
+    // The motorcycle's last step is 14 (7.0 s = frame 50): absent after frame 40? No: frame 40 = 6.0 s.
+    assert!(moto.frames[40].is_some());
+    // A pedestrian circle becomes a square box of the diameter.
+    let ped = scene.agents.iter().find(|a| a.id == "10613").unwrap();
+    assert_eq!(ped.class, ztrs_scene::AgentClass::Pedestrian);
+    assert_eq!(ped.length, ped.width);
+}
+
+#[test]
+fn the_ego_box_shares_the_recorded_front_bumper() {
+    let import = import_file(&fixture(SIND), &config()).unwrap();
+    let scene = scene(&import, "CHN_SIND-8021_1_T-75/ego-10008/t2.0");
+    let text = crate::read_text(&fixture(SIND)).unwrap();
+    let mut report = ImportReport::default();
+    let raw = xml::parse(&text, &fixture(SIND), &mut report).unwrap();
+    let car = raw.obstacles.iter().find(|o| o.id == "10008").unwrap();
+    let state = car.states.iter().find(|s| s.step == 4).unwrap(); // 2.0 s
+    let pose = scene.ego.current.pose;
+    let back = 4.049 - car.length / 2.0;
+    assert!((pose.x - (state.x - back * state.heading.cos())).abs() < 1e-9);
+    assert!((pose.y - (state.y - back * state.heading.sin())).abs() < 1e-9);
+    assert!((scene.ego.current.vx - state.velocity.unwrap()).abs() < 1e-9);
+    assert_eq!(scene.ego.current.vy, 0.0);
+}
+
+#[test]
+fn every_sample_has_its_previous_frame_half_a_second_earlier() {
+    let import = import_file(&fixture(SIND), &config()).unwrap();
+    for entry in &import.entries {
+        let previous = entry.previous.as_ref().unwrap();
+        assert!((entry.scene.source.t0_s - previous.source.t0_s - 0.5).abs() < 1e-9);
+        assert_eq!(previous.source.ego_object_id, entry.scene.source.ego_object_id);
+        // The previous frame's t0 state is this frame's history at −0.5 s.
+        assert_eq!(previous.ego.current, entry.scene.ego.history[2].state);
+        assert!(std::sync::Arc::ptr_eq(&previous.map, &entry.scene.map));
+    }
+}
+
+#[test]
+fn recorded_light_turns_yellow_at_step_19() {
+    // Light 105 is green for 19 steps, yellow for 6, then red; it governs the connectors after
+    // lanelets 18 and 19. Step 19 is 9.5 s (the raw SinD log: 9.68 s).
+    let import = import_file(&fixture(SIND), &config()).unwrap();
+    let governed = ["45", "46", "37", "38", "39", "41", "24"];
+    let mut checked = 0;
+    for scene in import.entries.iter().map(|e| &e.scene) {
+        let t0_tick = (scene.source.t0_s * 10.0).round() as i64;
+        if !(56..=95).contains(&t0_tick) {
+            continue;
+        }
+        for light in scene.traffic_lights.iter().filter(|l| governed.contains(&l.lane_connector_id.as_str())) {
+            let switch = (95 - t0_tick) as usize; // the frame at 9.5 s
+            assert!(light.states[..switch].iter().all(|s| *s == LightState::Green), "{}", scene.id);
+            assert_eq!(light.states[switch], LightState::Yellow, "{}", scene.id);
+            let red = switch + 30; // 6 yellow steps of 0.5 s
+            if red < light.states.len() {
+                assert_eq!(light.states[red], LightState::Red);
+                assert!(light.states[red].is_red() && !light.states[switch].is_red());
+            }
+            checked += 1;
+        }
+    }
+    assert!(checked > 0, "some scene sees light 105 change");
+}
+
+#[test]
+fn sind_right_turns_are_not_governed_by_the_signal() {
+    let import = import_file(&fixture(SIND), &config()).unwrap();
+    let scene = &import.entries[0].scene;
+    for light in &scene.traffic_lights {
+        let lane = scene.map.lane(&light.lane_connector_id).unwrap();
+        assert!(lane.is_connector);
+        assert_ne!(lane.turn, ztrs_scene::TurnDirection::Right);
+    }
+    let mut with_right = config();
+    with_right.ignore_lights_on_right_turns.clear();
+    let import = import_file(&fixture(SIND), &with_right).unwrap();
+    let lights = &import.entries[0].scene.traffic_lights;
+    assert!(lights.len() > scene.traffic_lights.len());
+}
+
+#[test]
+fn ngsim_2018b_and_2020a_both_import() {
+    let old = import_file(&fixture("ngsim/USA_Peach-4_4_T-1.xml.gz"), &config()).unwrap();
+    let new = import_file(&fixture("ngsim/USA_Peach-4_8_T-1.xml.gz"), &config()).unwrap();
+    assert_eq!(old.format_version, "2018b");
+    assert_eq!(new.format_version, "2020a");
+    for import in [&old, &new] {
+        assert_eq!(import.group, "ngsim");
+        assert_eq!(import.dt_s, 0.1);
+        assert!(import.report.scenes > 0);
+        assert!(import.entries.iter().all(|e| !e.scene.source.lights_scorable));
+    }
+    assert!(new.entries.iter().any(|e| !e.scene.traffic_lights.is_empty()), "2020a NGSIM has synthetic lights");
+    let freeway = import_file(&fixture("ngsim/USA_US101-16_1_T-1.xml.gz"), &config()).unwrap();
+    assert!(freeway.report.scenes > 0);
+    let speeds: Vec<f64> = freeway.entries.iter().map(|e| e.scene.ego.current.vx).collect();
+    assert!(speeds.iter().all(|v| v.is_finite() && *v >= 0.0));
+}
+
+#[test]
+fn projected_coordinates_of_millions_of_metres_stay_exact() {
+    let import = import_file(&fixture("sumo/DEU_Muc-17_1_T-1.xml.gz"), &config()).unwrap();
+    assert_eq!(import.group, "sumo");
+    assert!(import.report.scenes > 0);
+    let pose = import.entries[0].scene.ego.current.pose;
+    assert!(pose.x.abs().max(pose.y.abs()) > 1e6, "{pose:?}");
+    for scene in import.entries.iter().map(|e| &e.scene) {
+        assert!(scene.ego.current.pose.heading.abs() <= std::f64::consts::PI);
+        scene.validate().unwrap();
+    }
+}
+
+#[test]
+fn gzipped_and_plain_files_give_the_same_scenes() {
+    let gz = fixture(SIND);
+    let dir = std::env::temp_dir().join(format!("ztrs-import-plain-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let plain = dir.join("CHN_SIND-8021_1_T-75.cr.xml");
+    std::fs::write(&plain, crate::read_text(&gz).unwrap()).unwrap();
+    let a = import_file(&gz, &config()).unwrap();
+    let b = import_file(&plain, &config()).unwrap();
+    assert_eq!(a.entries.len(), b.entries.len());
+    for (x, y) in a.entries.iter().zip(&b.entries) {
+        let mut y = y.scene.clone();
+        y.source.file = x.scene.source.file.clone();
+        assert_eq!(x.scene, y);
+    }
+    std::fs::remove_dir_all(&dir).unwrap();
+}
+
+/// A 2020a document: two lanelets in a row along +x (each 100 m, 3.5 m wide) and the given obstacles.
+fn document(obstacles: &str, extra: &str) -> String {
+    let bound = |x0: f64, y: f64| {
+        (0..=4)
+            .map(|i| format!("<point><x>{}</x><y>{y}</y></point>", x0 + 25.0 * i as f64))
+            .collect::<String>()
+    };
+    format!(
+        r#"<commonRoad timeStepSize="0.1" commonRoadVersion="2020a" benchmarkID="TEST-1" source="test">
+  <lanelet id="1"><leftBound>{}</leftBound><rightBound>{}</rightBound><successor ref="2"/></lanelet>
+  <lanelet id="2"><leftBound>{}</leftBound><rightBound>{}</rightBound><predecessor ref="1"/></lanelet>
+  {extra}
+  {obstacles}
+</commonRoad>"#,
+        bound(0.0, 1.75),
+        bound(0.0, -1.75),
+        bound(100.0, 1.75),
+        bound(100.0, -1.75),
+    )
+}
+
+/// A car along y = 0 from x = `x0` at `v` m/s, states at steps 0..=n.
+fn car(id: &str, x0: f64, v: f64, n: usize) -> String {
+    let state = |k: usize| {
+        format!(
+            "<time><exact>{k}</exact></time><position><point><x>{}</x><y>0.0</y></point></position>\
+             <orientation><exact>0.0</exact></orientation><velocity><exact>{v}</exact></velocity>",
+            x0 + v * 0.1 * k as f64
+        )
+    };
+    let trajectory: String = (1..=n).map(|k| format!("<state>{}</state>", state(k))).collect();
+    format!(
+        r#"<dynamicObstacle id="{id}"><type>car</type><shape><rectangle><length>4.0</length><width>1.8</width></rectangle></shape>
+        <initialState>{}</initialState><trajectory>{trajectory}</trajectory></dynamicObstacle>"#,
+        state(0)
+    )
+}
+
+fn import_text(text: &str) -> Result<FileImport> {
+    import_str(text, Path::new("test.xml"), &config())
+}
+
+#[test]
+fn a_straight_road_gives_samples_every_two_seconds() {
+    let import = import_text(&document(&(car("7", 5.0, 10.0, 80) + &car("8", 40.0, 8.0, 30)), "")).unwrap();
+    // Car 7 is present 8.0 s: t0 = 2.0 s and 4.0 s. Car 8 is too short to be an ego.
+    let ids: Vec<&str> = import.entries.iter().map(|e| e.scene.id.as_str()).collect();
+    assert_eq!(ids, ["TEST-1/ego-7/t2.0", "TEST-1/ego-7/t4.0"]);
+    assert_eq!(import.report.egos, 1);
+    assert_eq!(import.report.skipped.get("ego-too-short"), Some(&1));
+    let scene = &import.entries[0].scene;
+    assert_eq!(scene.ego.command, ztrs_scene::DrivingCommand::Straight);
+    assert!((scene.ego.current.vx - 10.0).abs() < 1e-9 && scene.ego.current.ax.abs() < 1e-9);
+    // Front bumper at 5 + 20 + 2 = 27 m: rear axle at 27 − 4.049.
+    assert!((scene.ego.current.pose.x - (27.0 - 4.049)).abs() < 1e-9);
+    let mut lanes = scene.route.lane_ids.clone();
+    lanes.sort();
+    assert_eq!(lanes, ["1", "2", "2~ext"], "the route follows the road and its extension");
+    let other = scene.agents.iter().find(|a| a.id == "8").unwrap();
+    assert!((other.frames[0].unwrap().x - (40.0 + 8.0 * 2.0)).abs() < 1e-9);
+    assert!(other.frames[11].is_none(), "car 8 ends at 3.0 s = frame 10");
+    // Map: two lanes and the extension of the second; lanes in a row are separate roadblocks (the
+    // extension joins its predecessor's).
+    let layers: Vec<_> = scene.map.polygons.iter().map(|p| p.layer).collect();
+    assert_eq!(layers.iter().filter(|l| **l == ztrs_scene::MapLayer::Lane).count(), 3);
+    assert_eq!(layers.iter().filter(|l| **l == ztrs_scene::MapLayer::Roadblock).count(), 2);
+    let extension = scene.map.lane("2~ext").unwrap();
+    assert!(extension.synthetic && extension.roadblock_id == scene.map.lane("2").unwrap().roadblock_id);
+}
+
+#[test]
+fn malformed_xml_names_the_line() {
+    let text = document(&car("7", 5.0, 10.0, 80), "").replacen("</lanelet>", "</lanelot>", 1);
+    match import_text(&text) {
+        Err(Error::Xml { line, .. }) => assert_eq!(line, 2),
+        other => panic!("expected an XML error, got {:?}", other.err()),
+    }
+}
+
+#[test]
+fn unusable_items_are_counted_skips_with_the_element() {
+    let bad_lanelet = r#"<lanelet id="9"><leftBound><point><x>0</x><y>5</y></point></leftBound>
+        <rightBound><point><x>0</x><y>9</y></point><point><x>5</x><y>9</y></point></rightBound></lanelet>"#;
+    let nan_lanelet = r#"<lanelet id="10"><leftBound><point><x>abc</x><y>5</y></point><point><x>1</x><y>5</y></point></leftBound>
+        <rightBound><point><x>0</x><y>9</y></point><point><x>5</x><y>9</y></point></rightBound></lanelet>"#;
+    let no_states = r#"<dynamicObstacle id="20"><type>car</type><shape><rectangle><length>4</length><width>2</width></rectangle></shape></dynamicObstacle>"#;
+    let nan_state = car("21", 0.0, 5.0, 10).replacen("<x>0</x>", "<x>NaN</x>", 1).replacen("<exact>5</exact>", "<exact>NaN</exact>", 1);
+    let unknown = "<weather>rain</weather>";
+    let odd_type = car("22", 0.0, 5.0, 10).replace("<type>car</type>", "<type>hovercraft</type>");
+    let extra = format!("{bad_lanelet}{nan_lanelet}{no_states}{nan_state}{unknown}{odd_type}");
+    let import = import_text(&document(&car("7", 5.0, 10.0, 80), &extra)).unwrap();
+    let reasons: Vec<(&str, &str)> =
+        import.report.skips.iter().map(|s| (s.element.as_str(), s.reason.as_str())).collect();
+    assert!(reasons.contains(&("lanelet 9", "lanelet-too-few-points")), "{reasons:?}");
+    assert!(reasons.contains(&("lanelet 10", "lanelet-bad-point")), "{reasons:?}");
+    assert!(reasons.contains(&("dynamicObstacle 20", "obstacle-without-states")), "{reasons:?}");
+    assert!(reasons.contains(&("dynamicObstacle 21", "obstacle-bad-state")), "{reasons:?}");
+    assert!(reasons.iter().any(|(e, r)| e.starts_with("<weather>") && *r == "unknown-element"), "{reasons:?}");
+    assert!(reasons.iter().any(|(e, r)| e.starts_with("obstacle 22") && *r == "obstacle-unknown-type"), "{reasons:?}");
+    let detail = &import.report.skips.iter().find(|s| s.element == "lanelet 10").unwrap().detail;
+    assert!(detail.contains("`abc` is not a number"), "{detail}");
+    // The good car still gives its samples.
+    assert_eq!(import.report.scenes, 2);
+}
+
+#[test]
+fn unusable_files_are_errors_naming_the_field() {
+    let text = document("", "").replace("2020a", "2017a");
+    match import_text(&text) {
+        Err(Error::Invalid { field, .. }) => assert_eq!(field, "commonRoadVersion"),
+        other => panic!("{:?}", other.err()),
+    }
+    let text = document("", "").replace(r#"timeStepSize="0.1""#, r#"timeStepSize="-1""#);
+    assert!(matches!(import_text(&text), Err(Error::Invalid { field, .. }) if field == "timeStepSize"));
+    assert!(matches!(import_text("<html/>"), Err(Error::Invalid { field, .. }) if field == "root"));
+    assert!(matches!(
+        import_file(Path::new("/no/such/file.xml"), &config()),
+        Err(Error::Io { .. })
+    ));
+}
+
+#[test]
+fn the_config_is_validated() {
+    let base = std::fs::read_to_string(concat!(env!("CARGO_MANIFEST_DIR"), "/../../configs/import.toml")).unwrap();
+    let path = Path::new("import.toml");
+    let bad = base.replace("t0_spacing_s = 2.0", "t0_spacing_s = 0.05");
+    assert!(matches!(CommonRoadConfig::from_toml_str(&bad, path), Err(Error::Config { field, .. }) if field == "commonroad.t0_spacing_s"));
+    let unknown = base.replace("[commonroad]", "[commonroad]\nsurprise = 1");
+    let err = CommonRoadConfig::from_toml_str(&unknown, path).unwrap_err().to_string();
+    assert!(err.contains("surprise"), "{err}");
+    let groups = base.replace(r#"["sind"]"#, r#"["mars"]"#);
+    assert!(CommonRoadConfig::from_toml_str(&groups, path).is_err());
+}

@@ -1,0 +1,173 @@
+//! `cargo xtask import`: CommonRoad files and conformance cases into one dataset file.
+
+use crate::util::{collect_files, progress, write_json};
+use anyhow::{Context, Result};
+use rayon::prelude::*;
+use serde::Serialize;
+use std::collections::BTreeMap;
+use std::path::{Path, PathBuf};
+use std::time::Instant;
+use ztrs_import::commonroad::{self, CommonRoadConfig};
+use ztrs_import::ImportReport;
+use ztrs_scene::{Dataset, DatasetEntry};
+
+#[derive(clap::Args)]
+pub(crate) struct Args {
+    /// CommonRoad files or folders (`*.xml`, `*.xml.gz`; `*.solution.xml*` are ignored).
+    #[arg(long, num_args = 1..)]
+    commonroad: Vec<PathBuf>,
+    /// Conformance-suite folders or files (`epdms-case-v1` JSON).
+    #[arg(long, num_args = 1..)]
+    conformance: Vec<PathBuf>,
+    /// The dataset file to write.
+    #[arg(long)]
+    out: PathBuf,
+    /// Import settings (TOML with a `[commonroad]` table).
+    #[arg(long, default_value = "configs/import.toml")]
+    config: PathBuf,
+    /// Where to write the machine-readable report (default: `<out>.import.json`).
+    #[arg(long)]
+    report: Option<PathBuf>,
+    /// Count files that cannot be read as skips instead of failing the import.
+    #[arg(long)]
+    skip_bad_files: bool,
+}
+
+/// What the import saw, for the JSON report.
+#[derive(Serialize)]
+pub(crate) struct Summary {
+    pub(crate) files: usize,
+    pub(crate) scenes: usize,
+    pub(crate) egos: usize,
+    pub(crate) skipped: BTreeMap<String, usize>,
+    pub(crate) by_group: BTreeMap<String, GroupCounts>,
+    pub(crate) dataset_hash: String,
+    pub(crate) seconds: f64,
+    pub(crate) skips: Vec<ztrs_import::Skip>,
+}
+
+#[derive(Serialize, Default)]
+pub(crate) struct GroupCounts {
+    pub(crate) files: usize,
+    pub(crate) scenes: usize,
+    pub(crate) egos: usize,
+}
+
+pub(crate) fn run(args: Args) -> Result<()> {
+    let config = CommonRoadConfig::from_toml_file(&args.config)?;
+    let (dataset, summary) = import(&args.commonroad, &args.conformance, &config, args.skip_bad_files)?;
+    print_summary(&summary);
+    dataset.save(&args.out)?;
+    let report = args.report.unwrap_or_else(|| with_suffix(&args.out, ".import.json"));
+    write_json(&report, &summary)?;
+    println!("wrote {} ({} scenes) and {}", args.out.display(), dataset.len(), report.display());
+    Ok(())
+}
+
+pub(crate) fn with_suffix(path: &Path, suffix: &str) -> PathBuf {
+    let mut name = path.file_name().map(|n| n.to_os_string()).unwrap_or_default();
+    name.push(suffix);
+    path.with_file_name(name)
+}
+
+/// Imports everything and returns the dataset and its summary.
+pub(crate) fn import(
+    commonroad_inputs: &[PathBuf],
+    conformance_inputs: &[PathBuf],
+    config: &CommonRoadConfig,
+    skip_bad_files: bool,
+) -> Result<(Dataset, Summary)> {
+    let start = Instant::now();
+    let is_scene_xml = |name: &str| {
+        (name.ends_with(".xml") || name.ends_with(".xml.gz")) && !name.contains(".solution.")
+    };
+    let files = collect_files(commonroad_inputs, &is_scene_xml)?;
+    let bar = progress(files.len() as u64, "import");
+    let results: Vec<_> = files
+        .par_iter()
+        .map(|path| {
+            let result = commonroad::import_file(path, config);
+            bar.inc(1);
+            result
+        })
+        .collect();
+    bar.finish_and_clear();
+
+    let mut dataset = Dataset::new();
+    let mut report = ImportReport::default();
+    let mut by_group: BTreeMap<String, GroupCounts> = BTreeMap::new();
+    let mut failures = Vec::new();
+    for (path, result) in files.iter().zip(results) {
+        match result {
+            Ok(file) => {
+                let counts = by_group.entry(file.group.clone()).or_default();
+                counts.files += 1;
+                counts.scenes += file.report.scenes;
+                counts.egos += file.report.egos;
+                report.merge(file.report);
+                for entry in file.entries {
+                    dataset.push(entry).with_context(|| format!("{}", path.display()))?;
+                }
+            }
+            Err(error) if skip_bad_files => {
+                report.files += 1;
+                report.skip(&path.display().to_string(), "file".into(), "file-error", error.to_string());
+            }
+            Err(error) => failures.push(error.to_string()),
+        }
+    }
+    if !failures.is_empty() {
+        for failure in &failures {
+            eprintln!("error: {failure}");
+        }
+        anyhow::bail!("{} of {} files could not be imported (use --skip-bad-files to count them as skips)", failures.len(), files.len());
+    }
+
+    let case_files = collect_files(conformance_inputs, &|name: &str| name.ends_with(".json") || name.ends_with(".json.gz"))?;
+    for path in &case_files {
+        match ztrs_import::conformance::read_case_scene(path) {
+            Ok(scene) => {
+                let counts = by_group.entry("conformance".into()).or_default();
+                counts.files += 1;
+                counts.scenes += 1;
+                counts.egos += 1;
+                report.files += 1;
+                report.scenes += 1;
+                report.egos += 1;
+                dataset.push(DatasetEntry { scene, previous: None })?;
+            }
+            Err(ztrs_import::Error::Invalid { field, reason, .. }) if field == "format" => {
+                report.files += 1;
+                report.skip(&path.display().to_string(), "case".into(), "not-a-scene-case", reason);
+            }
+            Err(error) => return Err(error.into()),
+        }
+    }
+    let summary = Summary {
+        files: report.files,
+        scenes: report.scenes,
+        egos: report.egos,
+        skipped: report.skipped,
+        by_group,
+        dataset_hash: dataset.content_hash()?,
+        seconds: start.elapsed().as_secs_f64(),
+        skips: report.skips,
+    };
+    Ok((dataset, summary))
+}
+
+pub(crate) fn print_summary(summary: &Summary) {
+    println!(
+        "files: {}  scenes: {}  egos: {}  ({:.1} s)",
+        summary.files, summary.scenes, summary.egos, summary.seconds
+    );
+    for (group, counts) in &summary.by_group {
+        println!("  {group:<12} files {:>4}  scenes {:>6}  egos {:>5}", counts.files, counts.scenes, counts.egos);
+    }
+    if !summary.skipped.is_empty() {
+        println!("skipped:");
+        for (reason, n) in &summary.skipped {
+            println!("  {reason:<26} {n}");
+        }
+    }
+}

@@ -1,0 +1,57 @@
+//! Shared helpers of the driver: progress bars, file discovery, atomic JSON output.
+
+use anyhow::{Context, Result};
+use indicatif::{ProgressBar, ProgressStyle};
+use std::path::{Path, PathBuf};
+
+/// A progress bar with a count, a rate and an ETA (drawn only on a terminal).
+pub(crate) fn progress(len: u64, what: &str) -> ProgressBar {
+    let bar = ProgressBar::new(len);
+    let style = ProgressStyle::with_template(&format!(
+        "{{spinner}} {what} [{{bar:40}}] {{pos}}/{{len}} ({{per_sec}}, eta {{eta}}) {{msg}}"
+    ))
+    .unwrap_or_else(|_| ProgressStyle::default_bar())
+    .progress_chars("=> ");
+    bar.set_style(style);
+    bar
+}
+
+/// Files under `inputs` (files as given, folders walked recursively, sorted) whose name satisfies `keep`.
+pub(crate) fn collect_files(inputs: &[PathBuf], keep: &dyn Fn(&str) -> bool) -> Result<Vec<PathBuf>> {
+    let mut out = Vec::new();
+    for input in inputs {
+        if input.is_dir() {
+            walk(input, keep, &mut out)?;
+        } else if input.is_file() {
+            out.push(input.clone());
+        } else {
+            anyhow::bail!("{}: no such file or folder", input.display());
+        }
+    }
+    Ok(out)
+}
+
+fn walk(dir: &Path, keep: &dyn Fn(&str) -> bool, out: &mut Vec<PathBuf>) -> Result<()> {
+    let mut entries: Vec<PathBuf> = std::fs::read_dir(dir)
+        .with_context(|| format!("{}: cannot list folder", dir.display()))?
+        .map(|e| e.map(|e| e.path()))
+        .collect::<std::result::Result<_, _>>()
+        .with_context(|| format!("{}: cannot list folder", dir.display()))?;
+    entries.sort();
+    for path in entries {
+        if path.is_dir() {
+            walk(&path, keep, out)?;
+        } else if path.file_name().and_then(|n| n.to_str()).is_some_and(keep) {
+            out.push(path);
+        }
+    }
+    Ok(())
+}
+
+/// Writes pretty JSON atomically.
+pub(crate) fn write_json(path: &Path, value: &impl serde::Serialize) -> Result<()> {
+    let mut bytes = serde_json::to_vec_pretty(value)?;
+    bytes.push(b'\n');
+    ztrs_scene::write_atomically(path, &bytes)?;
+    Ok(())
+}
