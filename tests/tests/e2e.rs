@@ -1,1 +1,10 @@
-//! End-to-end tests over data-fixtures/.
+//! End-to-end tests over data-fixtures/: the pipeline as it exists (import -> dataset file -> picture),
+//! and the workspace's written rules (layering, crate docs, README/CI agreement).
+
+#![expect(
+    clippy::unwrap_used,
+    reason = "a broken fixture should fail the test loudly"
+)]
+
+mod pipeline;
+mod tidy;

@@ -7,8 +7,8 @@ use serde::Serialize;
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 use std::time::Instant;
-use ztrs_import::commonroad::{self, CommonRoadConfig};
 use ztrs_import::ImportReport;
+use ztrs_import::commonroad::{self, CommonRoadConfig};
 use ztrs_scene::{Dataset, DatasetEntry};
 
 #[derive(clap::Args)]
@@ -55,17 +55,32 @@ pub(crate) struct GroupCounts {
 
 pub(crate) fn run(args: Args) -> Result<()> {
     let config = CommonRoadConfig::from_toml_file(&args.config)?;
-    let (dataset, summary) = import(&args.commonroad, &args.conformance, &config, args.skip_bad_files)?;
+    let (dataset, summary) = import(
+        &args.commonroad,
+        &args.conformance,
+        &config,
+        args.skip_bad_files,
+    )?;
     print_summary(&summary);
     dataset.save(&args.out)?;
-    let report = args.report.unwrap_or_else(|| with_suffix(&args.out, ".import.json"));
+    let report = args
+        .report
+        .unwrap_or_else(|| with_suffix(&args.out, ".import.json"));
     write_json(&report, &summary)?;
-    println!("wrote {} ({} scenes) and {}", args.out.display(), dataset.len(), report.display());
+    println!(
+        "wrote {} ({} scenes) and {}",
+        args.out.display(),
+        dataset.len(),
+        report.display()
+    );
     Ok(())
 }
 
 pub(crate) fn with_suffix(path: &Path, suffix: &str) -> PathBuf {
-    let mut name = path.file_name().map(|n| n.to_os_string()).unwrap_or_default();
+    let mut name = path
+        .file_name()
+        .map(|n| n.to_os_string())
+        .unwrap_or_default();
     name.push(suffix);
     path.with_file_name(name)
 }
@@ -106,12 +121,19 @@ pub(crate) fn import(
                 counts.egos += file.report.egos;
                 report.merge(file.report);
                 for entry in file.entries {
-                    dataset.push(entry).with_context(|| format!("{}", path.display()))?;
+                    dataset
+                        .push(entry)
+                        .with_context(|| format!("{}", path.display()))?;
                 }
             }
             Err(error) if skip_bad_files => {
                 report.files += 1;
-                report.skip(&path.display().to_string(), "file".into(), "file-error", error.to_string());
+                report.skip(
+                    &path.display().to_string(),
+                    "file".into(),
+                    "file-error",
+                    error.to_string(),
+                );
             }
             Err(error) => failures.push(error.to_string()),
         }
@@ -120,10 +142,16 @@ pub(crate) fn import(
         for failure in &failures {
             eprintln!("error: {failure}");
         }
-        anyhow::bail!("{} of {} files could not be imported (use --skip-bad-files to count them as skips)", failures.len(), files.len());
+        anyhow::bail!(
+            "{} of {} files could not be imported (use --skip-bad-files to count them as skips)",
+            failures.len(),
+            files.len()
+        );
     }
 
-    let case_files = collect_files(conformance_inputs, &|name: &str| name.ends_with(".json") || name.ends_with(".json.gz"))?;
+    let case_files = collect_files(conformance_inputs, &|name: &str| {
+        name.ends_with(".json") || name.ends_with(".json.gz")
+    })?;
     for path in &case_files {
         match ztrs_import::conformance::read_case_scene(path) {
             Ok(scene) => {
@@ -134,11 +162,19 @@ pub(crate) fn import(
                 report.files += 1;
                 report.scenes += 1;
                 report.egos += 1;
-                dataset.push(DatasetEntry { scene, previous: None })?;
+                dataset.push(DatasetEntry {
+                    scene,
+                    previous: None,
+                })?;
             }
             Err(ztrs_import::Error::Invalid { field, reason, .. }) if field == "format" => {
                 report.files += 1;
-                report.skip(&path.display().to_string(), "case".into(), "not-a-scene-case", reason);
+                report.skip(
+                    &path.display().to_string(),
+                    "case".into(),
+                    "not-a-scene-case",
+                    reason,
+                );
             }
             Err(error) => return Err(error.into()),
         }
@@ -162,7 +198,10 @@ pub(crate) fn print_summary(summary: &Summary) {
         summary.files, summary.scenes, summary.egos, summary.seconds
     );
     for (group, counts) in &summary.by_group {
-        println!("  {group:<12} files {:>4}  scenes {:>6}  egos {:>5}", counts.files, counts.scenes, counts.egos);
+        println!(
+            "  {group:<12} files {:>4}  scenes {:>6}  egos {:>5}",
+            counts.files, counts.scenes, counts.egos
+        );
     }
     if !summary.skipped.is_empty() {
         println!("skipped:");

@@ -9,7 +9,11 @@ mod util;
 use clap::{Parser, Subcommand};
 
 #[derive(Parser)]
-#[command(name = "cargo xtask", about = "ztrs: rewards without demonstrations", version)]
+#[command(
+    name = "cargo xtask",
+    about = "ztrs: rewards without demonstrations",
+    version
+)]
 struct Cli {
     #[command(subcommand)]
     command: Command,

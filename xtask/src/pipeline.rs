@@ -1,3 +1,182 @@
-//! placeholder
-pub(crate) fn run(_args: Args) -> anyhow::Result<()> { anyhow::bail!("not yet") }
-#[derive(clap::Args)] pub(crate) struct Args {}
+//! `cargo xtask pipeline`: the main job on the embedded default data (data-fixtures/), as far as the
+//! pipeline exists: import -> pictures -> summary. Later stages (reference plans, vocabulary, rewards,
+//! training, evaluation) join here as their issues land.
+
+use crate::import::{Summary, import, print_summary};
+use crate::show_scene::save_scene_png;
+use crate::util::write_json;
+use anyhow::{Context, Result};
+use serde::Serialize;
+use std::fmt::Write as _;
+use std::path::PathBuf;
+use ztrs_import::commonroad::CommonRoadConfig;
+use ztrs_scene::Scene;
+
+#[derive(clap::Args)]
+pub(crate) struct Args {
+    /// Output folder.
+    #[arg(long, default_value = "out/pipeline")]
+    out: PathBuf,
+    /// CommonRoad input (files or folders).
+    #[arg(long, default_value = "data-fixtures/commonroad")]
+    commonroad: Vec<PathBuf>,
+    /// Conformance cases.
+    #[arg(long, default_value = "data-fixtures/conformance")]
+    conformance: Vec<PathBuf>,
+    /// Import settings.
+    #[arg(long, default_value = "configs/import.toml")]
+    config: PathBuf,
+}
+
+#[derive(Serialize)]
+struct StageReport {
+    stage: &'static str,
+    status: &'static str,
+    detail: String,
+}
+
+#[derive(Serialize)]
+struct PipelineSummary {
+    dataset: String,
+    import: Summary,
+    scene_stats: SceneStats,
+    pictures: Vec<String>,
+    stages: Vec<StageReport>,
+}
+
+#[derive(Serialize, Default)]
+struct SceneStats {
+    agents_mean: f64,
+    lights_mean: f64,
+    route_lanes_mean: f64,
+    ego_speed_mean_mps: f64,
+    commands: std::collections::BTreeMap<String, usize>,
+}
+
+fn stats<'a>(scenes: impl ExactSizeIterator<Item = &'a Scene>) -> SceneStats {
+    let n = scenes.len().max(1) as f64;
+    let mut s = SceneStats::default();
+    for scene in scenes {
+        s.agents_mean += scene.agents.len() as f64 / n;
+        s.lights_mean += scene.traffic_lights.len() as f64 / n;
+        s.route_lanes_mean += scene.route.lane_ids.len() as f64 / n;
+        s.ego_speed_mean_mps += scene.ego.current.vx.hypot(scene.ego.current.vy) / n;
+        *s.commands
+            .entry(format!("{:?}", scene.ego.command))
+            .or_insert(0) += 1;
+    }
+    s
+}
+
+pub(crate) fn run(args: Args) -> Result<()> {
+    std::fs::create_dir_all(&args.out)
+        .with_context(|| format!("{}: cannot create folder", args.out.display()))?;
+    let config = CommonRoadConfig::from_toml_file(&args.config)?;
+    println!("[1/3] import");
+    let (dataset, import_summary) = import(&args.commonroad, &args.conformance, &config, false)?;
+    print_summary(&import_summary);
+    let dataset_path = args.out.join("dataset.ztrs");
+    dataset.save(&dataset_path)?;
+
+    println!("[2/3] pictures");
+    let mut pictures = Vec::new();
+    let mut seen_groups = Vec::new();
+    for scene in dataset.scenes() {
+        if seen_groups.contains(&scene.source.group) {
+            continue;
+        }
+        seen_groups.push(scene.source.group.clone());
+        let path = args.out.join(format!("scene-{}.png", scene.source.group));
+        let options = if scene.source.group == "conformance" {
+            ztrs_viz::BevOptions::fit(1000, 1000)
+        } else {
+            ztrs_viz::BevOptions::ego_view(1000, 1000, 0.1)
+        };
+        save_scene_png(scene, &options, &path)?;
+        println!("  {} -> {}", scene.id, path.display());
+        pictures.push(path.display().to_string());
+    }
+
+    println!("[3/3] summary");
+    let stages = vec![
+        StageReport {
+            stage: "import",
+            status: "done",
+            detail: format!("{} scenes", dataset.len()),
+        },
+        StageReport {
+            stage: "reference plans (PDM-Closed)",
+            status: "not built yet",
+            detail: "issue 4".into(),
+        },
+        StageReport {
+            stage: "vocabulary",
+            status: "not built yet",
+            detail: "issue 5".into(),
+        },
+        StageReport {
+            stage: "rewards",
+            status: "not built yet",
+            detail: "issues 3 and 6".into(),
+        },
+    ];
+    let summary = PipelineSummary {
+        dataset: dataset_path.display().to_string(),
+        scene_stats: stats(dataset.scenes()),
+        import: import_summary,
+        pictures,
+        stages,
+    };
+    write_json(&args.out.join("summary.json"), &summary)?;
+    let markdown = markdown(&summary);
+    ztrs_scene::write_atomically(&args.out.join("summary.md"), markdown.as_bytes())?;
+    println!("wrote {}/summary.json and summary.md", args.out.display());
+    Ok(())
+}
+
+fn markdown(summary: &PipelineSummary) -> String {
+    let mut md = String::from("# ztrs pipeline summary\n\n");
+    let i = &summary.import;
+    let _ = writeln!(
+        md,
+        "Dataset `{}`: {} files, {} scenes, {} egos (hash `{}`).\n",
+        summary.dataset,
+        i.files,
+        i.scenes,
+        i.egos,
+        &i.dataset_hash[..16]
+    );
+    md.push_str("| group | files | scenes | egos |\n|---|---|---|---|\n");
+    for (group, c) in &i.by_group {
+        let _ = writeln!(md, "| {group} | {} | {} | {} |", c.files, c.scenes, c.egos);
+    }
+    md.push_str("\n| skipped because | count |\n|---|---|\n");
+    for (reason, n) in &i.skipped {
+        let _ = writeln!(md, "| {reason} | {n} |");
+    }
+    let s = &summary.scene_stats;
+    let _ = writeln!(
+        md,
+        "\nPer scene: {:.1} agents, {:.1} lights, {:.1} route lanes, ego speed {:.2} m/s; commands {:?}.\n",
+        s.agents_mean, s.lights_mean, s.route_lanes_mean, s.ego_speed_mean_mps, s.commands
+    );
+    md.push_str("| stage | status | detail |\n|---|---|---|\n");
+    for stage in &summary.stages {
+        let _ = writeln!(
+            md,
+            "| {} | {} | {} |",
+            stage.stage, stage.status, stage.detail
+        );
+    }
+    for picture in &summary.pictures {
+        let _ = writeln!(
+            md,
+            "\n![{picture}]({})",
+            std::path::Path::new(picture)
+                .file_name()
+                .map(|n| n.to_string_lossy())
+                .unwrap_or_default()
+        );
+    }
+    md
+}

@@ -17,7 +17,10 @@ pub(crate) fn progress(len: u64, what: &str) -> ProgressBar {
 }
 
 /// Files under `inputs` (files as given, folders walked recursively, sorted) whose name satisfies `keep`.
-pub(crate) fn collect_files(inputs: &[PathBuf], keep: &dyn Fn(&str) -> bool) -> Result<Vec<PathBuf>> {
+pub(crate) fn collect_files(
+    inputs: &[PathBuf],
+    keep: &dyn Fn(&str) -> bool,
+) -> Result<Vec<PathBuf>> {
     let mut out = Vec::new();
     for input in inputs {
         if input.is_dir() {

@@ -26,8 +26,9 @@ use std::fmt;
 use std::path::{Path, PathBuf};
 use std::sync::Arc;
 use ztrs_scene::{
-    Agent, AgentClass, AgentState, DrivingCommand, Ego, EgoState, LightState, Map, MapLayer, MapPolygon,
-    NUM_FRAMES, Point, Pose, Route, Scene, SceneSource, TimedEgoState, TrafficLight, VehicleParameters,
+    Agent, AgentClass, AgentState, DrivingCommand, Ego, EgoState, LightState, Map, MapLayer,
+    MapPolygon, NUM_FRAMES, Point, Pose, Route, Scene, SceneSource, TimedEgoState, TrafficLight,
+    VehicleParameters,
 };
 
 /// The `format` string of a scene case.
@@ -167,14 +168,19 @@ struct RawReferencePlan {
 struct FormatProbe(Option<String>);
 
 impl<'de> Deserialize<'de> for FormatProbe {
-    fn deserialize<D: de::Deserializer<'de>>(deserializer: D) -> std::result::Result<Self, D::Error> {
+    fn deserialize<D: de::Deserializer<'de>>(
+        deserializer: D,
+    ) -> std::result::Result<Self, D::Error> {
         struct ProbeVisitor;
         impl<'de> Visitor<'de> for ProbeVisitor {
             type Value = FormatProbe;
             fn expecting(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
                 f.write_str("a JSON object (a conformance case)")
             }
-            fn visit_map<A: MapAccess<'de>>(self, mut map: A) -> std::result::Result<FormatProbe, A::Error> {
+            fn visit_map<A: MapAccess<'de>>(
+                self,
+                mut map: A,
+            ) -> std::result::Result<FormatProbe, A::Error> {
                 let mut format: Option<String> = None;
                 while let Some(key) = map.next_key::<String>()? {
                     if key == "format" {
@@ -472,7 +478,9 @@ fn vehicle(path: &Path, v: &RawVehicle) -> Result<VehicleParameters> {
                 path,
                 element,
                 field,
-                format!("{given} disagrees with {expected} derived from front_length and rear_length"),
+                format!(
+                    "{given} disagrees with {expected} derived from front_length and rear_length"
+                ),
             ));
         }
     }
@@ -666,7 +674,10 @@ fn build_scene(raw: RawCase, path: &Path) -> Result<Scene> {
             path,
             &case,
             "centerline",
-            format!("a polyline needs at least 2 points, found {}", centerline.len()),
+            format!(
+                "a polyline needs at least 2 points, found {}",
+                centerline.len()
+            ),
         ));
     }
 
@@ -695,7 +706,13 @@ fn build_scene(raw: RawCase, path: &Path) -> Result<Scene> {
         let states = light
             .red
             .iter()
-            .map(|&red| if red { LightState::Red } else { LightState::Green })
+            .map(|&red| {
+                if red {
+                    LightState::Red
+                } else {
+                    LightState::Green
+                }
+            })
             .collect();
         lights.push(TrafficLight {
             lane_connector_id: light.lane_connector_id.clone(),
@@ -806,7 +823,10 @@ mod tests {
 
     /// A fresh temporary folder for one test.
     fn temp_dir(test: &str) -> PathBuf {
-        let dir = std::env::temp_dir().join(format!("ztrs-import-conformance-{test}-{}", std::process::id()));
+        let dir = std::env::temp_dir().join(format!(
+            "ztrs-import-conformance-{test}-{}",
+            std::process::id()
+        ));
         let _ = std::fs::remove_dir_all(&dir);
         std::fs::create_dir_all(&dir).unwrap();
         dir
@@ -824,7 +844,10 @@ mod tests {
         assert_eq!(scene.route.lane_ids.len(), len(&json["route_lane_ids"]));
         assert_eq!(scene.route.centerline.len(), len(&json["centerline"]));
         assert_eq!(scene.ego.history.len(), 4);
-        assert_eq!(scene.reference_plan.as_ref().map(Vec::len), Some(NUM_FRAMES));
+        assert_eq!(
+            scene.reference_plan.as_ref().map(Vec::len),
+            Some(NUM_FRAMES)
+        );
         for (agent, raw) in scene.agents.iter().zip(json["agents"].as_array().unwrap()) {
             assert_eq!(agent.id, raw["id"].as_str().unwrap());
             assert_eq!(agent.class.navsim_name(), raw["type"].as_str().unwrap());
@@ -920,7 +943,13 @@ mod tests {
                 .collect();
             let states: Vec<LightState> = red
                 .iter()
-                .map(|&r| if r { LightState::Red } else { LightState::Green })
+                .map(|&r| {
+                    if r {
+                        LightState::Red
+                    } else {
+                        LightState::Green
+                    }
+                })
                 .collect();
             assert_eq!(light.states, states);
         }
@@ -945,7 +974,10 @@ mod tests {
             MapLayer::LaneConnector
         );
         let ped = &scene.agents[0];
-        assert_eq!((ped.id.as_str(), ped.class), ("ped_1", AgentClass::Pedestrian));
+        assert_eq!(
+            (ped.id.as_str(), ped.class),
+            ("ped_1", AgentClass::Pedestrian)
+        );
         assert_eq!(ped.frames[0].unwrap().x, 9.270373);
     }
 
@@ -1048,7 +1080,10 @@ mod tests {
             let _ = json["agents"][0]["frames"].as_array_mut().unwrap().pop();
         });
         let message = expect_invalid(result, "agent ped_1", "frames");
-        assert!(message.contains("expected 41 entries, found 40"), "{message}");
+        assert!(
+            message.contains("expected 41 entries, found 40"),
+            "{message}"
+        );
 
         let (_, result) = write_modified("red", |json| {
             json["traffic_lights"][2]["red"]
@@ -1059,14 +1094,19 @@ mod tests {
         let _ = expect_invalid(result, "traffic light W_Cright0", "red");
 
         let (_, result) = write_modified("plan", |json| {
-            let _ = json["reference_plan"]["poses"].as_array_mut().unwrap().pop();
+            let _ = json["reference_plan"]["poses"]
+                .as_array_mut()
+                .unwrap()
+                .pop();
         });
         let _ = expect_invalid(result, "reference_plan", "poses");
     }
 
     #[test]
     fn unknown_types_and_dangling_ids_are_refused() {
-        let (_, result) = write_modified("agent-type", |json| json["agents"][0]["type"] = "UNICORN".into());
+        let (_, result) = write_modified("agent-type", |json| {
+            json["agents"][0]["type"] = "UNICORN".into()
+        });
         let message = expect_invalid(result, "agent ped_1", "type");
         assert!(message.contains("\"UNICORN\""), "{message}");
 
@@ -1098,7 +1138,8 @@ mod tests {
     fn non_finite_values_are_refused() {
         // JSON cannot spell NaN, so the parsed case is edited before the scene is built.
         let path = fixture("v_intersection_red_1091");
-        let parse = || serde_json::from_str::<RawCase>(&fixture_text("v_intersection_red_1091")).unwrap();
+        let parse =
+            || serde_json::from_str::<RawCase>(&fixture_text("v_intersection_red_1091")).unwrap();
         let mut raw = parse();
         if let Some(Some(frame)) = raw.agents[0].frames.get_mut(7) {
             frame[0] = f64::NAN;
@@ -1124,7 +1165,8 @@ mod tests {
         .unwrap();
         let message = expect_invalid(read_case_scene(&path), "case file", "format");
         assert!(
-            message.contains("\"epdms-ec-case-v1\"") && message.contains("expected \"epdms-case-v1\""),
+            message.contains("\"epdms-ec-case-v1\"")
+                && message.contains("expected \"epdms-case-v1\""),
             "{message}"
         );
 

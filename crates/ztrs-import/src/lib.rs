@@ -29,16 +29,24 @@ use std::path::Path;
 /// # Errors
 /// [`Error::Io`] or [`Error::Encoding`] naming the path.
 pub fn read_text(path: &Path) -> Result<String> {
-    let bytes = std::fs::read(path).map_err(|source| Error::Io { path: path.to_path_buf(), source })?;
+    let bytes = std::fs::read(path).map_err(|source| Error::Io {
+        path: path.to_path_buf(),
+        source,
+    })?;
     let bytes = if bytes.starts_with(&[0x1f, 0x8b]) {
         let mut out = Vec::with_capacity(bytes.len() * 8);
         flate2::read::MultiGzDecoder::new(&bytes[..])
             .read_to_end(&mut out)
-            .map_err(|e| Error::Encoding { path: path.to_path_buf(), reason: format!("gzip: {e}") })?;
+            .map_err(|e| Error::Encoding {
+                path: path.to_path_buf(),
+                reason: format!("gzip: {e}"),
+            })?;
         out
     } else {
         bytes
     };
-    String::from_utf8(bytes)
-        .map_err(|e| Error::Encoding { path: path.to_path_buf(), reason: format!("not UTF-8: {e}") })
+    String::from_utf8(bytes).map_err(|e| Error::Encoding {
+        path: path.to_path_buf(),
+        reason: format!("not UTF-8: {e}"),
+    })
 }

@@ -35,7 +35,12 @@ impl ImportReport {
     /// Records a skip.
     pub fn skip(&mut self, file: &str, element: String, reason: &str, detail: String) {
         *self.skipped.entry(reason.to_string()).or_insert(0) += 1;
-        self.skips.push(Skip { file: file.to_string(), element, reason: reason.to_string(), detail });
+        self.skips.push(Skip {
+            file: file.to_string(),
+            element,
+            reason: reason.to_string(),
+            detail,
+        });
     }
 
     /// Adds another report's counts to this one.

@@ -73,7 +73,9 @@ impl Dataset {
         if self.index.contains_key(&entry.scene.id) {
             return Err(Error::DuplicateId(entry.scene.id.clone()));
         }
-        let _ = self.index.insert(entry.scene.id.clone(), self.entries.len());
+        let _ = self
+            .index
+            .insert(entry.scene.id.clone(), self.entries.len());
         self.entries.push(entry);
         Ok(())
     }
@@ -141,15 +143,22 @@ impl Dataset {
         };
         let mut entries = Vec::with_capacity(self.entries.len());
         for entry in &self.entries {
-            let scene = StoredScene { map_index: map_index(&entry.scene.map), scene: entry.scene.clone() };
-            let previous = entry
-                .previous
-                .as_ref()
-                .map(|p| StoredScene { map_index: map_index(&p.map), scene: p.clone() });
+            let scene = StoredScene {
+                map_index: map_index(&entry.scene.map),
+                scene: entry.scene.clone(),
+            };
+            let previous = entry.previous.as_ref().map(|p| StoredScene {
+                map_index: map_index(&p.map),
+                scene: p.clone(),
+            });
             entries.push(StoredEntry { scene, previous });
         }
-        let payload = Payload { maps: maps.iter().map(|m| Map::clone(m)).collect(), entries };
-        bincode::serde::encode_to_vec(&payload, bincode::config::standard()).map_err(|e| e.to_string())
+        let payload = Payload {
+            maps: maps.iter().map(|m| Map::clone(m)).collect(),
+            entries,
+        };
+        bincode::serde::encode_to_vec(&payload, bincode::config::standard())
+            .map_err(|e| e.to_string())
     }
 
     /// A content hash of the dataset (blake3 of the payload that [`Dataset::save`] writes, as hex).
@@ -157,9 +166,10 @@ impl Dataset {
     /// # Errors
     /// [`Error::Codec`] if encoding fails.
     pub fn content_hash(&self) -> Result<String> {
-        let payload = self
-            .encode_payload()
-            .map_err(|detail| Error::Codec { path: "<memory>".into(), detail })?;
+        let payload = self.encode_payload().map_err(|detail| Error::Codec {
+            path: "<memory>".into(),
+            detail,
+        })?;
         Ok(blake3::hash(&payload).to_hex().to_string())
     }
 
@@ -168,8 +178,10 @@ impl Dataset {
     /// # Errors
     /// [`Error::Io`] or [`Error::Codec`], naming the path.
     pub fn save(&self, path: &Path) -> Result<()> {
-        let payload =
-            self.encode_payload().map_err(|detail| Error::Codec { path: path.to_path_buf(), detail })?;
+        let payload = self.encode_payload().map_err(|detail| Error::Codec {
+            path: path.to_path_buf(),
+            detail,
+        })?;
         let mut bytes = Vec::with_capacity(HEADER_LEN + payload.len());
         bytes.extend_from_slice(&DATASET_MAGIC);
         bytes.extend_from_slice(&DATASET_FORMAT_VERSION.to_le_bytes());
@@ -186,8 +198,10 @@ impl Dataset {
     /// [`Error::BadMagic`], [`Error::Version`], [`Error::Corrupt`] (truncated file or checksum mismatch),
     /// [`Error::Codec`], [`Error::Io`], all naming the path.
     pub fn load(path: &Path) -> Result<Dataset> {
-        let bytes =
-            std::fs::read(path).map_err(|source| Error::Io { path: path.to_path_buf(), source })?;
+        let bytes = std::fs::read(path).map_err(|source| Error::Io {
+            path: path.to_path_buf(),
+            source,
+        })?;
         Dataset::from_bytes(&bytes, path)
     }
 
@@ -201,12 +215,21 @@ impl Dataset {
             return Err(Error::BadMagic { path: path_buf });
         }
         if bytes.len() < HEADER_LEN {
-            return Err(Error::Corrupt { path: path_buf, detail: "header is truncated".into() });
+            return Err(Error::Corrupt {
+                path: path_buf,
+                detail: "header is truncated".into(),
+            });
         }
-        let u32_at = |at: usize| u32::from_le_bytes([bytes[at], bytes[at + 1], bytes[at + 2], bytes[at + 3]]);
+        let u32_at = |at: usize| {
+            u32::from_le_bytes([bytes[at], bytes[at + 1], bytes[at + 2], bytes[at + 3]])
+        };
         let version = u32_at(8);
         if version != DATASET_FORMAT_VERSION {
-            return Err(Error::Version { path: path_buf, found: version, expected: DATASET_FORMAT_VERSION });
+            return Err(Error::Version {
+                path: path_buf,
+                found: version,
+                expected: DATASET_FORMAT_VERSION,
+            });
         }
         let mut len_bytes = [0u8; 8];
         len_bytes.copy_from_slice(&bytes[16..24]);
@@ -215,21 +238,38 @@ impl Dataset {
         if payload.len() as u64 != payload_len {
             return Err(Error::Corrupt {
                 path: path_buf,
-                detail: format!("payload is {} bytes, header says {payload_len}", payload.len()),
+                detail: format!(
+                    "payload is {} bytes, header says {payload_len}",
+                    payload.len()
+                ),
             });
         }
         if blake3::hash(payload).as_bytes()[..] != bytes[24..56] {
-            return Err(Error::Corrupt { path: path_buf, detail: "checksum mismatch".into() });
+            return Err(Error::Corrupt {
+                path: path_buf,
+                detail: "checksum mismatch".into(),
+            });
         }
         let (stored, _): (Payload, usize) =
-            bincode::serde::decode_from_slice(payload, bincode::config::standard())
-                .map_err(|e| Error::Codec { path: path_buf.clone(), detail: e.to_string() })?;
+            bincode::serde::decode_from_slice(payload, bincode::config::standard()).map_err(
+                |e| Error::Codec {
+                    path: path_buf.clone(),
+                    detail: e.to_string(),
+                },
+            )?;
         let maps: Vec<Arc<Map>> = stored.maps.into_iter().map(Arc::new).collect();
         let relink = |stored: StoredScene| -> Result<Scene> {
-            let map = maps.get(stored.map_index as usize).ok_or_else(|| Error::Corrupt {
-                path: path_buf.clone(),
-                detail: format!("scene {} names map {} of {}", stored.scene.id, stored.map_index, maps.len()),
-            })?;
+            let map = maps
+                .get(stored.map_index as usize)
+                .ok_or_else(|| Error::Corrupt {
+                    path: path_buf.clone(),
+                    detail: format!(
+                        "scene {} names map {} of {}",
+                        stored.scene.id,
+                        stored.map_index,
+                        maps.len()
+                    ),
+                })?;
             let mut scene = stored.scene;
             scene.map = Arc::clone(map);
             Ok(scene)
@@ -250,8 +290,14 @@ impl Dataset {
 /// # Errors
 /// [`Error::Io`] naming the path.
 pub fn write_atomically(path: &Path, bytes: &[u8]) -> Result<()> {
-    let io = |source| Error::Io { path: path.to_path_buf(), source };
-    let file_name = path.file_name().map(|n| n.to_string_lossy().into_owned()).unwrap_or_default();
+    let io = |source| Error::Io {
+        path: path.to_path_buf(),
+        source,
+    };
+    let file_name = path
+        .file_name()
+        .map(|n| n.to_string_lossy().into_owned())
+        .unwrap_or_default();
     let tmp = path.with_file_name(format!(".{file_name}.{}.tmp", std::process::id()));
     let result = (|| {
         let mut file = std::fs::File::create(&tmp)?;

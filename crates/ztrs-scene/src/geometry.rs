@@ -31,7 +31,10 @@ impl Pose {
     /// The point `forward` metres ahead of and `left` metres to the left of this pose.
     pub fn offset(&self, forward: f64, left: f64) -> Point {
         let (s, c) = self.heading.sin_cos();
-        [self.x + c * forward - s * left, self.y + s * forward + c * left]
+        [
+            self.x + c * forward - s * left,
+            self.y + s * forward + c * left,
+        ]
     }
 
     /// Expresses the global point `p` in this pose's frame (x forward, y left).

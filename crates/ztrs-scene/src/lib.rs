@@ -25,8 +25,8 @@ pub use dataset::{DATASET_FORMAT_VERSION, DATASET_MAGIC, Dataset, DatasetEntry, 
 pub use error::{Error, Result};
 pub use geometry::{Point, Pose, box_corners, normalize_angle, polyline_length, principal_value};
 pub use scene::{
-    Agent, AgentClass, AgentState, DrivingCommand, Ego, EgoState, LightState, Map, MapLayer,
-    MapPolygon, NUM_FRAMES, FRAME_DT_S, Lane, Route, Scene, SceneSource, StopLine, TimedEgoState,
+    Agent, AgentClass, AgentState, DrivingCommand, Ego, EgoState, FRAME_DT_S, Lane, LightState,
+    Map, MapLayer, MapPolygon, NUM_FRAMES, Route, Scene, SceneSource, StopLine, TimedEgoState,
     TrafficLight, TurnDirection, VehicleParameters,
 };
 

@@ -44,7 +44,10 @@ pub enum MapLayer {
 impl MapLayer {
     /// `true` for the layers whose union is the drivable area (roadblock, intersection, car park).
     pub fn is_drivable(self) -> bool {
-        matches!(self, MapLayer::Roadblock | MapLayer::Intersection | MapLayer::Carpark)
+        matches!(
+            self,
+            MapLayer::Roadblock | MapLayer::Intersection | MapLayer::Carpark
+        )
     }
 
     /// The NAVSIM name of the layer (`ROADBLOCK`, `LANE`, ...).
@@ -222,7 +225,12 @@ pub struct VehicleParameters {
 impl VehicleParameters {
     /// nuPlan's "Pacifica", the vehicle of NAVSIM and of every score in this project.
     pub fn pacifica() -> Self {
-        VehicleParameters { width: 2.297, front_length: 4.049, rear_length: 1.127, wheel_base: 3.089 }
+        VehicleParameters {
+            width: 2.297,
+            front_length: 4.049,
+            rear_length: 1.127,
+            wheel_base: 3.089,
+        }
     }
 
     /// Bumper to bumper.
@@ -317,7 +325,10 @@ pub enum AgentClass {
 impl AgentClass {
     /// `true` for static objects (NC scores a collision with them 0.5; they count as stopped).
     pub fn is_static(self) -> bool {
-        !matches!(self, AgentClass::Vehicle | AgentClass::Pedestrian | AgentClass::Bicycle)
+        !matches!(
+            self,
+            AgentClass::Vehicle | AgentClass::Pedestrian | AgentClass::Bicycle
+        )
     }
 
     /// The NAVSIM name (`VEHICLE`, `TRAFFIC_CONE`, ...).
@@ -438,25 +449,39 @@ impl Scene {
         if let Some(future) = &self.ego.recorded_future {
             for (i, h) in future.iter().enumerate() {
                 if !ego_ok(&h.state) || !h.t.is_finite() {
-                    return Err(fail(format!("ego.recorded_future[{i}]"), "non-finite value"));
+                    return Err(fail(
+                        format!("ego.recorded_future[{i}]"),
+                        "non-finite value",
+                    ));
                 }
             }
         }
         for agent in &self.agents {
             if agent.frames.len() != NUM_FRAMES {
-                return Err(fail(format!("agents[{}].frames", agent.id), "expected 41 frames"));
+                return Err(fail(
+                    format!("agents[{}].frames", agent.id),
+                    "expected 41 frames",
+                ));
             }
             if !(agent.length.is_finite() && agent.width.is_finite())
                 || agent.length <= 0.0
                 || agent.width <= 0.0
             {
-                return Err(fail(format!("agents[{}].length/width", agent.id), "not a positive size"));
+                return Err(fail(
+                    format!("agents[{}].length/width", agent.id),
+                    "not a positive size",
+                ));
             }
             for (k, s) in agent.frames.iter().enumerate() {
                 if let Some(s) = s {
-                    let finite = [s.x, s.y, s.heading, s.vx, s.vy].iter().all(|v| v.is_finite());
+                    let finite = [s.x, s.y, s.heading, s.vx, s.vy]
+                        .iter()
+                        .all(|v| v.is_finite());
                     if !finite {
-                        return Err(fail(format!("agents[{}].frames[{k}]", agent.id), "non-finite value"));
+                        return Err(fail(
+                            format!("agents[{}].frames[{k}]", agent.id),
+                            "non-finite value",
+                        ));
                     }
                 }
             }
@@ -471,7 +496,10 @@ impl Scene {
         }
         for polygon in &self.map.polygons {
             if polygon.exterior.len() < 3 {
-                return Err(fail(format!("map.polygons[{}]", polygon.id), "fewer than 3 points"));
+                return Err(fail(
+                    format!("map.polygons[{}]", polygon.id),
+                    "fewer than 3 points",
+                ));
             }
             let finite = polygon
                 .exterior
@@ -479,16 +507,24 @@ impl Scene {
                 .chain(polygon.holes.iter().flatten())
                 .all(|p| p[0].is_finite() && p[1].is_finite());
             if !finite {
-                return Err(fail(format!("map.polygons[{}]", polygon.id), "non-finite point"));
+                return Err(fail(
+                    format!("map.polygons[{}]", polygon.id),
+                    "non-finite point",
+                ));
             }
         }
-        if self.route.centerline.iter().any(|p| !(p[0].is_finite() && p[1].is_finite())) {
+        if self
+            .route
+            .centerline
+            .iter()
+            .any(|p| !(p[0].is_finite() && p[1].is_finite()))
+        {
             return Err(fail("route.centerline".into(), "non-finite point"));
         }
-        if let Some(plan) = &self.reference_plan {
-            if plan.iter().any(|p| !p.is_finite()) {
-                return Err(fail("reference_plan".into(), "non-finite pose"));
-            }
+        if let Some(plan) = &self.reference_plan
+            && plan.iter().any(|p| !p.is_finite())
+        {
+            return Err(fail("reference_plan".into(), "non-finite pose"));
         }
         Ok(())
     }

@@ -4,12 +4,26 @@ use super::*;
 use std::sync::Arc;
 
 fn ego_state(x: f64) -> EgoState {
-    EgoState { pose: Pose::new(x, 0.0, 0.0), vx: 5.0, vy: 0.0, ax: 0.0, ay: 0.0 }
+    EgoState {
+        pose: Pose::new(x, 0.0, 0.0),
+        vx: 5.0,
+        vy: 0.0,
+        ax: 0.0,
+        ay: 0.0,
+    }
 }
 
 fn scene(id: &str, map: &Arc<Map>) -> Scene {
     let frames = (0..NUM_FRAMES)
-        .map(|k| Some(AgentState { x: 20.0 + k as f64, y: 0.0, heading: 0.0, vx: 10.0, vy: 0.0 }))
+        .map(|k| {
+            Some(AgentState {
+                x: 20.0 + k as f64,
+                y: 0.0,
+                heading: 0.0,
+                vx: 10.0,
+                vy: 0.0,
+            })
+        })
         .collect();
     Scene {
         id: id.to_string(),
@@ -21,17 +35,29 @@ fn scene(id: &str, map: &Arc<Map>) -> Scene {
             lights_scorable: true,
         },
         map: Arc::clone(map),
-        route: Route { lane_ids: vec!["lane".into()], centerline: vec![[0.0, 0.0], [100.0, 0.0]] },
+        route: Route {
+            lane_ids: vec!["lane".into()],
+            centerline: vec![[0.0, 0.0], [100.0, 0.0]],
+        },
         ego: Ego {
             vehicle: VehicleParameters::pacifica(),
             current: ego_state(0.0),
             history: (0..4)
-                .map(|i| TimedEgoState { t: -1.5 + 0.5 * i as f64, state: ego_state(-7.5 + 2.5 * i as f64) })
+                .map(|i| TimedEgoState {
+                    t: -1.5 + 0.5 * i as f64,
+                    state: ego_state(-7.5 + 2.5 * i as f64),
+                })
                 .collect(),
             recorded_future: None,
             command: DrivingCommand::Straight,
         },
-        agents: vec![Agent { id: "a".into(), class: AgentClass::Vehicle, length: 4.5, width: 1.8, frames }],
+        agents: vec![Agent {
+            id: "a".into(),
+            class: AgentClass::Vehicle,
+            length: 4.5,
+            width: 1.8,
+            frames,
+        }],
         traffic_lights: vec![TrafficLight {
             lane_connector_id: "lane".into(),
             states: vec![LightState::Green; NUM_FRAMES],
@@ -60,9 +86,17 @@ fn pacifica_corners_follow_the_spec() {
     assert!((vehicle.rear_axle_to_center() - 1.461).abs() < 1e-12);
     let corners = vehicle.corners(&Pose::new(0.0, 0.0, 0.0));
     // FL, RL, RR, FR.
-    let expected = [[4.049, 1.1485], [-1.127, 1.1485], [-1.127, -1.1485], [4.049, -1.1485]];
+    let expected = [
+        [4.049, 1.1485],
+        [-1.127, 1.1485],
+        [-1.127, -1.1485],
+        [4.049, -1.1485],
+    ];
     for (c, e) in corners.iter().zip(expected) {
-        assert!((c[0] - e[0]).abs() < 1e-12 && (c[1] - e[1]).abs() < 1e-12, "{c:?} vs {e:?}");
+        assert!(
+            (c[0] - e[0]).abs() < 1e-12 && (c[1] - e[1]).abs() < 1e-12,
+            "{c:?} vs {e:?}"
+        );
     }
 }
 
@@ -80,7 +114,12 @@ fn dataset_round_trips_and_shares_maps() {
     let mut dataset = Dataset::new();
     for i in 0..3 {
         let previous = scene(&format!("s{i}/prev"), &shared);
-        dataset.push(DatasetEntry { scene: scene(&format!("s{i}"), &shared), previous: Some(previous) }).unwrap();
+        dataset
+            .push(DatasetEntry {
+                scene: scene(&format!("s{i}"), &shared),
+                previous: Some(previous),
+            })
+            .unwrap();
     }
     assert_eq!(dataset.n_maps(), 1);
     let dir = std::env::temp_dir().join(format!("ztrs-scene-test-{}", std::process::id()));
@@ -89,10 +128,17 @@ fn dataset_round_trips_and_shares_maps() {
     dataset.save(&path).unwrap();
     let loaded = Dataset::load(&path).unwrap();
     assert_eq!(loaded, dataset);
-    assert_eq!(loaded.n_maps(), 1, "maps are stored once and shared again after loading");
+    assert_eq!(
+        loaded.n_maps(),
+        1,
+        "maps are stored once and shared again after loading"
+    );
     assert_eq!(loaded.previous(1).map(|s| s.id.as_str()), Some("s1/prev"));
     assert_eq!(loaded.get("s2").map(|s| s.id.as_str()), Some("s2"));
-    assert_eq!(loaded.content_hash().unwrap(), dataset.content_hash().unwrap());
+    assert_eq!(
+        loaded.content_hash().unwrap(),
+        dataset.content_hash().unwrap()
+    );
 
     let bytes = std::fs::read(&path).unwrap();
     let truncated = Dataset::from_bytes(&bytes[..bytes.len() - 10], &path).unwrap_err();
@@ -100,11 +146,20 @@ fn dataset_round_trips_and_shares_maps() {
     let mut flipped = bytes.clone();
     let last = flipped.len() - 1;
     flipped[last] ^= 1;
-    assert!(matches!(Dataset::from_bytes(&flipped, &path).unwrap_err(), Error::Corrupt { .. }));
+    assert!(matches!(
+        Dataset::from_bytes(&flipped, &path).unwrap_err(),
+        Error::Corrupt { .. }
+    ));
     let mut version = bytes.clone();
     version[8] = 99;
-    assert!(matches!(Dataset::from_bytes(&version, &path).unwrap_err(), Error::Version { found: 99, .. }));
-    assert!(matches!(Dataset::from_bytes(b"not a dataset", &path).unwrap_err(), Error::BadMagic { .. }));
+    assert!(matches!(
+        Dataset::from_bytes(&version, &path).unwrap_err(),
+        Error::Version { found: 99, .. }
+    ));
+    assert!(matches!(
+        Dataset::from_bytes(b"not a dataset", &path).unwrap_err(),
+        Error::BadMagic { .. }
+    ));
     std::fs::remove_dir_all(&dir).unwrap();
 }
 
@@ -112,10 +167,35 @@ fn dataset_round_trips_and_shares_maps() {
 fn invalid_scenes_are_refused_with_the_field() {
     let mut dataset = Dataset::new();
     let mut bad = scene("bad", &map());
-    bad.agents[0].frames[3] = Some(AgentState { x: f64::NAN, y: 0.0, heading: 0.0, vx: 0.0, vy: 0.0 });
-    let err = dataset.push(DatasetEntry { scene: bad, previous: None }).unwrap_err();
-    assert_eq!(err.to_string(), "scene bad: field `agents[a].frames[3]`: non-finite value");
+    bad.agents[0].frames[3] = Some(AgentState {
+        x: f64::NAN,
+        y: 0.0,
+        heading: 0.0,
+        vx: 0.0,
+        vy: 0.0,
+    });
+    let err = dataset
+        .push(DatasetEntry {
+            scene: bad,
+            previous: None,
+        })
+        .unwrap_err();
+    assert_eq!(
+        err.to_string(),
+        "scene bad: field `agents[a].frames[3]`: non-finite value"
+    );
     let ok = scene("ok", &map());
-    dataset.push(DatasetEntry { scene: ok.clone(), previous: None }).unwrap();
-    assert!(matches!(dataset.push(DatasetEntry { scene: ok, previous: None }), Err(Error::DuplicateId(_))));
+    dataset
+        .push(DatasetEntry {
+            scene: ok.clone(),
+            previous: None,
+        })
+        .unwrap();
+    assert!(matches!(
+        dataset.push(DatasetEntry {
+            scene: ok,
+            previous: None
+        }),
+        Err(Error::DuplicateId(_))
+    ));
 }

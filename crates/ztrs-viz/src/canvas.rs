@@ -3,7 +3,9 @@
 use crate::error::{Error, Result};
 use crate::palette::Rgba;
 use crate::view::{PxRect, ViewTransform, clip_ring, clip_segment};
-use tiny_skia::{FillRule, LineCap, LineJoin, Paint, PathBuilder, Pixmap, Stroke, StrokeDash, Transform};
+use tiny_skia::{
+    FillRule, LineCap, LineJoin, Paint, PathBuilder, Pixmap, Stroke, StrokeDash, Transform,
+};
 use ztrs_scene::Point;
 
 /// How far outside the picture geometry is kept, pixels (more than the widest stroke, so the edges that
@@ -31,21 +33,35 @@ pub(crate) struct Line {
 
 impl Line {
     pub(crate) const fn solid(width: f32) -> Self {
-        Line { width, dash: None, round: true }
+        Line {
+            width,
+            dash: None,
+            round: true,
+        }
     }
 }
 
 impl Canvas {
     pub(crate) fn new(view: ViewTransform, width: u32, height: u32) -> Result<Self> {
-        let pixmap = Pixmap::new(width, height)
-            .ok_or_else(|| Error::InvalidOptions(format!("cannot allocate a {width}x{height} px picture")))?;
+        let pixmap = Pixmap::new(width, height).ok_or_else(|| {
+            Error::InvalidOptions(format!("cannot allocate a {width}x{height} px picture"))
+        })?;
         let m = CLIP_MARGIN_PX;
         let clip = [-m, -m, f64::from(width) + m, f64::from(height) + m];
-        Ok(Canvas { pixmap, view, clip, scratch: Vec::new() })
+        Ok(Canvas {
+            pixmap,
+            view,
+            clip,
+            scratch: Vec::new(),
+        })
     }
 
     /// The pixel position of one world point, or [`Error::NonFiniteGeometry`] naming `what`.
-    pub(crate) fn project_point(&self, p: Point, what: impl FnOnce() -> String) -> Result<[f64; 2]> {
+    pub(crate) fn project_point(
+        &self,
+        p: Point,
+        what: impl FnOnce() -> String,
+    ) -> Result<[f64; 2]> {
         let px = self.view.world_to_pixel(p);
         if px[0].is_finite() && px[1].is_finite() {
             Ok(px)
@@ -72,34 +88,56 @@ impl Canvas {
             finite &= px[0].is_finite() && px[1].is_finite();
             buffer.push(px);
         }
-        let result =
-            if finite { Ok(use_points(&buffer)) } else { Err(Error::NonFiniteGeometry { what: what() }) };
+        let result = if finite {
+            Ok(use_points(&buffer))
+        } else {
+            Err(Error::NonFiniteGeometry { what: what() })
+        };
         self.scratch = buffer;
         result
     }
 
     /// Fills `shape` with `colour`.
     pub(crate) fn fill(&mut self, shape: Shape, colour: Rgba, rule: FillRule) {
-        let Some(path) = shape.builder.finish() else { return };
-        self.pixmap.fill_path(&path, &paint(colour), rule, Transform::identity(), None);
+        let Some(path) = shape.builder.finish() else {
+            return;
+        };
+        self.pixmap
+            .fill_path(&path, &paint(colour), rule, Transform::identity(), None);
     }
 
     /// Strokes `shape` with `colour` and `line`.
     pub(crate) fn stroke(&mut self, shape: Shape, colour: Rgba, line: Line) {
-        let Some(path) = shape.builder.finish() else { return };
+        let Some(path) = shape.builder.finish() else {
+            return;
+        };
         let stroke = Stroke {
             width: line.width,
             miter_limit: 4.0,
-            line_cap: if line.round { LineCap::Round } else { LineCap::Butt },
-            line_join: if line.round { LineJoin::Round } else { LineJoin::Miter },
-            dash: line.dash.and_then(|(on, off)| StrokeDash::new(vec![on, off], 0.0)),
+            line_cap: if line.round {
+                LineCap::Round
+            } else {
+                LineCap::Butt
+            },
+            line_join: if line.round {
+                LineJoin::Round
+            } else {
+                LineJoin::Miter
+            },
+            dash: line
+                .dash
+                .and_then(|(on, off)| StrokeDash::new(vec![on, off], 0.0)),
         };
-        self.pixmap.stroke_path(&path, &paint(colour), &stroke, Transform::identity(), None);
+        self.pixmap
+            .stroke_path(&path, &paint(colour), &stroke, Transform::identity(), None);
     }
 
     /// An empty shape to add rings, polylines and dots to.
     pub(crate) fn shape(&self) -> Shape {
-        Shape { builder: PathBuilder::new(), clip: self.clip }
+        Shape {
+            builder: PathBuilder::new(),
+            clip: self.clip,
+        }
     }
 }
 
@@ -132,8 +170,10 @@ impl Shape {
     pub(crate) fn circle(&mut self, c: [f64; 2], radius: f64) {
         let r = radius + 1.0;
         let clip = &self.clip;
-        if c[0] + r >= clip[0] && c[0] - r <= clip[2] && c[1] + r >= clip[1] && c[1] - r <= clip[3] {
-            self.builder.push_circle(c[0] as f32, c[1] as f32, radius as f32);
+        if c[0] + r >= clip[0] && c[0] - r <= clip[2] && c[1] + r >= clip[1] && c[1] - r <= clip[3]
+        {
+            self.builder
+                .push_circle(c[0] as f32, c[1] as f32, radius as f32);
         }
     }
 }
@@ -161,7 +201,12 @@ fn add_polyline(builder: &mut PathBuilder, points: &[[f64; 2]], clip: &PxRect) {
             pen_at_end = false;
             continue;
         };
-        let at = |t: f64| [(a[0] + t * (b[0] - a[0])) as f32, (a[1] + t * (b[1] - a[1])) as f32];
+        let at = |t: f64| {
+            [
+                (a[0] + t * (b[0] - a[0])) as f32,
+                (a[1] + t * (b[1] - a[1])) as f32,
+            ]
+        };
         if !(pen_at_end && t0 == 0.0) {
             let s = at(t0);
             builder.move_to(s[0], s[1]);

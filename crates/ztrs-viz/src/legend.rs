@@ -42,8 +42,8 @@ pub(crate) fn draw_legend(canvas: &mut Canvas, with_scores: bool) {
     let (w, h) = (f64::from(w), f64::from(h));
     let bar = (SCALE_BAR_M * canvas.view.px_per_metre()).min(w - 4.0 * GAP);
     let gradient = if with_scores { 6.0 * SQUARE } else { 0.0 };
-    let squares_w =
-        SQUARES.len() as f64 * (SQUARE + GAP) - GAP + if with_scores { GAP + gradient } else { 0.0 };
+    let squares_w = SQUARES.len() as f64 * (SQUARE + GAP) - GAP
+        + if with_scores { GAP + gradient } else { 0.0 };
     let panel_w = bar.max(squares_w) + 2.0 * GAP;
     let panel_h = 3.0 * GAP + 8.0 + SQUARE;
     let (x0, y0) = (GAP, h - GAP - panel_h);
@@ -57,7 +57,15 @@ pub(crate) fn draw_legend(canvas: &mut Canvas, with_scores: bool) {
     let mut ticks = canvas.shape();
     ticks.polyline(&[[bx + 0.5, by - 4.0], [bx + 0.5, by + 4.0]]);
     ticks.polyline(&[[bx + bar - 0.5, by - 4.0], [bx + bar - 0.5, by + 4.0]]);
-    canvas.stroke(ticks, palette::LEGEND_INK, Line { width: 1.0, dash: None, round: false });
+    canvas.stroke(
+        ticks,
+        palette::LEGEND_INK,
+        Line {
+            width: 1.0,
+            dash: None,
+            round: false,
+        },
+    );
 
     let sy = by + 4.0 + GAP;
     let mut x = x0 + GAP;

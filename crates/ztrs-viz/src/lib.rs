@@ -77,12 +77,22 @@ pub struct BevOptions {
 impl BevOptions {
     /// A view centred on the ego, heading up, at `metres_per_px` (0.1 shows ±40 m in 800 px).
     pub fn ego_view(width_px: u32, height_px: u32, metres_per_px: f64) -> Self {
-        BevOptions { width_px, height_px, metres_per_px, center: BevCenter::Ego }
+        BevOptions {
+            width_px,
+            height_px,
+            metres_per_px,
+            center: BevCenter::Ego,
+        }
     }
 
     /// A north-up view that fits the whole map, never finer than 0.05 m per pixel.
     pub fn fit(width_px: u32, height_px: u32) -> Self {
-        BevOptions { width_px, height_px, metres_per_px: 0.05, center: BevCenter::Fit }
+        BevOptions {
+            width_px,
+            height_px,
+            metres_per_px: 0.05,
+            center: BevCenter::Fit,
+        }
     }
 }
 
@@ -109,7 +119,11 @@ pub struct ScoredTrajectory {
 /// # Errors
 /// [`Error::InvalidOptions`] for options that describe no picture; [`Error::NonFiniteGeometry`] naming
 /// the first element that has a non-finite point; [`Error::InvalidScore`] for a non-finite overlay score.
-pub fn render_bev(scene: &Scene, options: &BevOptions, overlay: Option<&Overlay>) -> Result<Pixmap> {
+pub fn render_bev(
+    scene: &Scene,
+    options: &BevOptions,
+    overlay: Option<&Overlay>,
+) -> Result<Pixmap> {
     let view = ViewTransform::new(scene, options)?;
     if let Some(overlay) = overlay {
         render::validate_overlay(overlay)?;
@@ -125,12 +139,16 @@ pub fn render_bev(scene: &Scene, options: &BevOptions, overlay: Option<&Overlay>
 /// # Errors
 /// [`Error::PngEncode`] or [`Error::Io`], naming the path.
 pub fn save_png(pixmap: &Pixmap, path: &Path) -> Result<()> {
-    let bytes = pixmap
-        .encode_png()
-        .map_err(|e| Error::PngEncode { path: path.to_path_buf(), detail: e.to_string() })?;
+    let bytes = pixmap.encode_png().map_err(|e| Error::PngEncode {
+        path: path.to_path_buf(),
+        detail: e.to_string(),
+    })?;
     ztrs_scene::write_atomically(path, &bytes).map_err(|e| match e {
         ztrs_scene::Error::Io { path, source } => Error::Io { path, source },
-        other => Error::Io { path: path.to_path_buf(), source: std::io::Error::other(other.to_string()) },
+        other => Error::Io {
+            path: path.to_path_buf(),
+            source: std::io::Error::other(other.to_string()),
+        },
     })
 }
 

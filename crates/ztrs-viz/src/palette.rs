@@ -57,9 +57,10 @@ pub(crate) fn agent(class: AgentClass) -> Rgba {
         AgentClass::Vehicle => VEHICLE,
         AgentClass::Pedestrian => PEDESTRIAN,
         AgentClass::Bicycle => BICYCLE,
-        AgentClass::TrafficCone | AgentClass::Barrier | AgentClass::CzoneSign | AgentClass::GenericObject => {
-            STATIC_OBJECT
-        }
+        AgentClass::TrafficCone
+        | AgentClass::Barrier
+        | AgentClass::CzoneSign
+        | AgentClass::GenericObject => STATIC_OBJECT,
     }
 }
 
@@ -80,7 +81,11 @@ pub(crate) fn score(score: f32) -> Rgba {
     const YELLOW: [f32; 3] = [245.0, 215.0, 40.0];
     const GREEN: [f32; 3] = [40.0, 215.0, 72.0];
     let s = score.clamp(0.0, 1.0);
-    let (a, b, t) = if s < 0.5 { (RED, YELLOW, s * 2.0) } else { (YELLOW, GREEN, s * 2.0 - 1.0) };
+    let (a, b, t) = if s < 0.5 {
+        (RED, YELLOW, s * 2.0)
+    } else {
+        (YELLOW, GREEN, s * 2.0 - 1.0)
+    };
     let mix = |i: usize| (a[i] + (b[i] - a[i]) * t).round() as u8;
     Rgba::rgb(mix(0), mix(1), mix(2))
 }

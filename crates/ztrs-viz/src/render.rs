@@ -21,14 +21,23 @@ struct MapIndex<'a> {
 impl<'a> MapIndex<'a> {
     fn new(scene: &'a Scene) -> Self {
         MapIndex {
-            polygons: scene.map.polygons.iter().map(|p| (p.id.as_str(), p)).collect(),
+            polygons: scene
+                .map
+                .polygons
+                .iter()
+                .map(|p| (p.id.as_str(), p))
+                .collect(),
             lanes: scene.map.lanes.iter().map(|l| (l.id.as_str(), l)).collect(),
         }
     }
 }
 
 /// Draws every layer of `scene` (and `overlay`) onto `canvas`.
-pub(crate) fn draw_scene(canvas: &mut Canvas, scene: &Scene, overlay: Option<&Overlay>) -> Result<()> {
+pub(crate) fn draw_scene(
+    canvas: &mut Canvas,
+    scene: &Scene,
+    overlay: Option<&Overlay>,
+) -> Result<()> {
     let index = MapIndex::new(scene);
     canvas.pixmap.fill(color(palette::BACKGROUND));
     draw_map_polygons(canvas, scene)?;
@@ -56,7 +65,11 @@ fn polygon_what(polygon: &MapPolygon) -> String {
 /// Adds the exterior and holes of `polygon` to `shape`.
 fn add_polygon(canvas: &mut Canvas, shape: &mut Shape, polygon: &MapPolygon) -> Result<()> {
     for ring in std::iter::once(&polygon.exterior).chain(polygon.holes.iter()) {
-        canvas.with_projected(ring.iter().copied(), || polygon_what(polygon), |px| shape.ring(px))?;
+        canvas.with_projected(
+            ring.iter().copied(),
+            || polygon_what(polygon),
+            |px| shape.ring(px),
+        )?;
     }
     Ok(())
 }
@@ -76,14 +89,24 @@ fn draw_map_polygons(canvas: &mut Canvas, scene: &Scene) -> Result<()> {
             canvas.fill(shape, colour, FillRule::EvenOdd);
         }
     }
-    let outlines =
-        [(MapLayer::Lane, palette::LANE_OUTLINE), (MapLayer::LaneConnector, palette::CONNECTOR_OUTLINE)];
+    let outlines = [
+        (MapLayer::Lane, palette::LANE_OUTLINE),
+        (MapLayer::LaneConnector, palette::CONNECTOR_OUTLINE),
+    ];
     for (layer, colour) in outlines {
         let mut shape = canvas.shape();
         for polygon in scene.map.polygons.iter().filter(|p| p.layer == layer) {
             add_polygon(canvas, &mut shape, polygon)?;
         }
-        canvas.stroke(shape, colour, Line { width: 1.0, dash: None, round: false });
+        canvas.stroke(
+            shape,
+            colour,
+            Line {
+                width: 1.0,
+                dash: None,
+                round: false,
+            },
+        );
     }
     Ok(())
 }
@@ -102,7 +125,13 @@ fn midpoint_and_direction(px: &[[f64; 2]], min_len: f64) -> Option<([f64; 2], [f
         if len > 0.0 && remaining <= len {
             let t = remaining / len;
             let dir = [(w[1][0] - w[0][0]) / len, (w[1][1] - w[0][1]) / len];
-            return Some(([w[0][0] + t * (w[1][0] - w[0][0]), w[0][1] + t * (w[1][1] - w[0][1])], dir));
+            return Some((
+                [
+                    w[0][0] + t * (w[1][0] - w[0][0]),
+                    w[0][1] + t * (w[1][1] - w[0][1]),
+                ],
+                dir,
+            ));
         }
         remaining -= len;
     }
@@ -113,7 +142,10 @@ fn draw_centerlines(canvas: &mut Canvas, scene: &Scene) -> Result<()> {
     let arrow = (1.4 * canvas.view.px_per_metre()).clamp(4.0, 9.0);
     let mut lines = canvas.shape();
     let mut arrows = canvas.shape();
-    let (w, h) = (f64::from(canvas.pixmap.width()), f64::from(canvas.pixmap.height()));
+    let (w, h) = (
+        f64::from(canvas.pixmap.width()),
+        f64::from(canvas.pixmap.height()),
+    );
     for lane in &scene.map.lanes {
         let what = || format!("map.lanes[{}].centerline", lane.id);
         canvas.with_projected(lane.centerline.iter().copied(), what, |px| {
@@ -129,13 +161,24 @@ fn draw_centerlines(canvas: &mut Canvas, scene: &Scene) -> Result<()> {
                 let half = arrow * 0.5;
                 let tip = [m[0] + d[0] * half, m[1] + d[1] * half];
                 let back = |side: f64| {
-                    [m[0] - d[0] * half + side * n[0] * half, m[1] - d[1] * half + side * n[1] * half]
+                    [
+                        m[0] - d[0] * half + side * n[0] * half,
+                        m[1] - d[1] * half + side * n[1] * half,
+                    ]
                 };
                 arrows.polyline(&[back(1.0), tip, back(-1.0)]);
             }
         })?;
     }
-    canvas.stroke(lines, palette::CENTERLINE, Line { width: 1.0, dash: Some((5.0, 5.0)), round: false });
+    canvas.stroke(
+        lines,
+        palette::CENTERLINE,
+        Line {
+            width: 1.0,
+            dash: Some((5.0, 5.0)),
+            round: false,
+        },
+    );
     canvas.stroke(arrows, palette::CENTERLINE_ARROW, Line::solid(1.3));
     Ok(())
 }
@@ -147,7 +190,15 @@ fn draw_stop_lines(canvas: &mut Canvas, scene: &Scene) -> Result<()> {
         canvas.with_projected([stop.start, stop.end], what, |px| shape.polyline(px))?;
     }
     let width = (0.5 * canvas.view.px_per_metre()).clamp(2.5, 10.0) as f32;
-    canvas.stroke(shape, palette::STOP_LINE, Line { width, dash: None, round: false });
+    canvas.stroke(
+        shape,
+        palette::STOP_LINE,
+        Line {
+            width,
+            dash: None,
+            round: false,
+        },
+    );
     Ok(())
 }
 
@@ -158,7 +209,11 @@ fn draw_route(canvas: &mut Canvas, scene: &Scene, index: &MapIndex<'_>) -> Resul
             add_polygon(canvas, &mut shape, polygon)?;
         } else if let Some(lane) = index.lanes.get(id.as_str()) {
             // No polygon: the area between the lane's boundaries.
-            let ring = lane.left_boundary.iter().chain(lane.right_boundary.iter().rev()).copied();
+            let ring = lane
+                .left_boundary
+                .iter()
+                .chain(lane.right_boundary.iter().rev())
+                .copied();
             let what = || format!("map.lanes[{}] boundaries", lane.id);
             canvas.with_projected(ring, what, |px| shape.ring(px))?;
         }
@@ -186,14 +241,20 @@ fn centroid(ring: &[Point]) -> Point {
     let (mut area2, mut cx, mut cy) = (0.0, 0.0, 0.0);
     for i in 0..n {
         let a = [ring[i][0] - origin[0], ring[i][1] - origin[1]];
-        let b = [ring[(i + 1) % n][0] - origin[0], ring[(i + 1) % n][1] - origin[1]];
+        let b = [
+            ring[(i + 1) % n][0] - origin[0],
+            ring[(i + 1) % n][1] - origin[1],
+        ];
         let cross = a[0] * b[1] - b[0] * a[1];
         area2 += cross;
         cx += (a[0] + b[0]) * cross;
         cy += (a[1] + b[1]) * cross;
     }
     if area2.abs() > 1e-12 {
-        [origin[0] + cx / (3.0 * area2), origin[1] + cy / (3.0 * area2)]
+        [
+            origin[0] + cx / (3.0 * area2),
+            origin[1] + cy / (3.0 * area2),
+        ]
     } else {
         let mean = |k: usize| ring.iter().map(|p| p[k]).sum::<f64>() / n as f64;
         [mean(0), mean(1)]
@@ -211,7 +272,10 @@ fn draw_traffic_lights(canvas: &mut Canvas, scene: &Scene, index: &MapIndex<'_>)
             add_polygon(canvas, &mut outline, polygon)?;
             canvas.stroke(outline, colour.alpha(210), Line::solid(2.0));
         }
-        let start = match (index.lanes.get(id).and_then(|l| l.centerline.first()), polygon) {
+        let start = match (
+            index.lanes.get(id).and_then(|l| l.centerline.first()),
+            polygon,
+        ) {
             (Some(first), _) => *first,
             (None, Some(polygon)) => centroid(&polygon.exterior),
             (None, None) => continue,
@@ -247,11 +311,17 @@ fn draw_agents(canvas: &mut Canvas, scene: &Scene) -> Result<()> {
             }
         }
         flush(canvas, &mut piece)?;
-        canvas.stroke(shape, palette::agent(agent.class).alpha(170), Line::solid(1.2));
+        canvas.stroke(
+            shape,
+            palette::agent(agent.class).alpha(170),
+            Line::solid(1.2),
+        );
     }
     let ppm = canvas.view.px_per_metre();
     for agent in &scene.agents {
-        let (Some(Some(s)), Some(corners)) = (agent.frames.first(), agent.corners(0)) else { continue };
+        let (Some(Some(s)), Some(corners)) = (agent.frames.first(), agent.corners(0)) else {
+            continue;
+        };
         let colour = palette::agent(agent.class);
         let what = || format!("agents[{}] box at frame 0", agent.id);
         let centre = canvas.project_point([s.x, s.y], what)?;
@@ -265,7 +335,10 @@ fn draw_agents(canvas: &mut Canvas, scene: &Scene) -> Result<()> {
         let mut body = canvas.shape();
         canvas.with_projected(corners, what, |px| body.ring(px))?;
         canvas.fill(body, colour, FillRule::Winding);
-        let front = [(corners[0][0] + corners[3][0]) / 2.0, (corners[0][1] + corners[3][1]) / 2.0];
+        let front = [
+            (corners[0][0] + corners[3][0]) / 2.0,
+            (corners[0][1] + corners[3][1]) / 2.0,
+        ];
         let mut tick = canvas.shape();
         canvas.with_projected([[s.x, s.y], front], what, |px| tick.polyline(px))?;
         canvas.stroke(tick, palette::AGENT_TICK, Line::solid(1.5));
@@ -288,19 +361,31 @@ fn draw_overlay(canvas: &mut Canvas, overlay: &Overlay) -> Result<()> {
         let step = (score * (SCORE_STEPS - 1) as f32).round() as usize;
         let mut shape = steps[step].take().unwrap_or_else(|| canvas.shape());
         let what = || format!("overlay.trajectories[{i}].poses");
-        canvas.with_projected(pose_points(&trajectory.poses), what, |px| shape.polyline(px))?;
+        canvas.with_projected(pose_points(&trajectory.poses), what, |px| {
+            shape.polyline(px)
+        })?;
         steps[step] = Some(shape);
     }
     for (step, shape) in steps.into_iter().enumerate() {
         if let Some(shape) = shape {
             let colour = palette::score(step as f32 / (SCORE_STEPS - 1) as f32);
-            canvas.stroke(shape, colour.alpha(200), Line { width: 1.0, dash: None, round: false });
+            canvas.stroke(
+                shape,
+                colour.alpha(200),
+                Line {
+                    width: 1.0,
+                    dash: None,
+                    round: false,
+                },
+            );
         }
     }
     if let Some((i, score)) = best {
         let mut shape = canvas.shape();
         let what = || format!("overlay.trajectories[{i}].poses");
-        canvas.with_projected(pose_points(&overlay.trajectories[i].poses), what, |px| shape.polyline(px))?;
+        canvas.with_projected(pose_points(&overlay.trajectories[i].poses), what, |px| {
+            shape.polyline(px)
+        })?;
         canvas.stroke(shape, palette::score(score), Line::solid(2.5));
     }
     Ok(())
@@ -318,8 +403,13 @@ fn draw_ego(canvas: &mut Canvas, scene: &Scene) -> Result<()> {
     }
     if let Some(future) = &ego.recorded_future {
         let mut shape = canvas.shape();
-        let points = std::iter::once(start).chain(future.iter().map(|s| [s.state.pose.x, s.state.pose.y]));
-        canvas.with_projected(points, || "ego.recorded_future".into(), |px| shape.polyline(px))?;
+        let points =
+            std::iter::once(start).chain(future.iter().map(|s| [s.state.pose.x, s.state.pose.y]));
+        canvas.with_projected(
+            points,
+            || "ego.recorded_future".into(),
+            |px| shape.polyline(px),
+        )?;
         canvas.stroke(shape, palette::EGO_FUTURE, Line::solid(1.5));
     }
     let n = ego.history.len();
@@ -337,7 +427,15 @@ fn draw_ego(canvas: &mut Canvas, scene: &Scene) -> Result<()> {
     let mut rim = canvas.shape();
     canvas.with_projected(corners, || "ego box".into(), |px| rim.ring(px))?;
     canvas.fill(body, palette::EGO, FillRule::Winding);
-    canvas.stroke(rim, palette::EGO_OUTLINE, Line { width: 1.0, dash: None, round: false });
+    canvas.stroke(
+        rim,
+        palette::EGO_OUTLINE,
+        Line {
+            width: 1.0,
+            dash: None,
+            round: false,
+        },
+    );
     let centre = current.offset(ego.vehicle.rear_axle_to_center(), 0.0);
     let front = current.offset(ego.vehicle.front_length, 0.0);
     let mut tick = canvas.shape();
@@ -357,7 +455,10 @@ fn draw_ego(canvas: &mut Canvas, scene: &Scene) -> Result<()> {
 pub(crate) fn validate_overlay(overlay: &Overlay) -> Result<()> {
     for (index, trajectory) in overlay.trajectories.iter().enumerate() {
         if !trajectory.score.is_finite() {
-            return Err(Error::InvalidScore { index, score: trajectory.score });
+            return Err(Error::InvalidScore {
+                index,
+                score: trajectory.score,
+            });
         }
     }
     Ok(())

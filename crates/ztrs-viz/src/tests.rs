@@ -9,8 +9,8 @@ use std::sync::Arc;
 use std::time::Instant;
 use ztrs_scene::{
     Agent, AgentClass, AgentState, DrivingCommand, Ego, EgoState, Lane, LightState, Map, MapLayer,
-    MapPolygon, NUM_FRAMES, Point, Route, SceneSource, StopLine, TimedEgoState, TrafficLight, TurnDirection,
-    VehicleParameters,
+    MapPolygon, NUM_FRAMES, Point, Route, SceneSource, StopLine, TimedEgoState, TrafficLight,
+    TurnDirection, VehicleParameters,
 };
 
 /// The road's frame: far from the origin (as UTM coordinates are) and not axis-aligned.
@@ -33,11 +33,20 @@ fn rect(s0: f64, s1: f64, d0: f64, d1: f64) -> Vec<Point> {
 }
 
 fn polygon(id: &str, layer: MapLayer, exterior: Vec<Point>, holes: Vec<Vec<Point>>) -> MapPolygon {
-    MapPolygon { id: id.into(), layer, exterior, holes }
+    MapPolygon {
+        id: id.into(),
+        layer,
+        exterior,
+        holes,
+    }
 }
 
 fn lane(id: &str, connector: bool, s0: f64, s1: f64, d: f64) -> Lane {
-    let line = |d: f64| (0..=10).map(|i| at(s0 + (s1 - s0) * f64::from(i) / 10.0, d)).collect::<Vec<_>>();
+    let line = |d: f64| {
+        (0..=10)
+            .map(|i| at(s0 + (s1 - s0) * f64::from(i) / 10.0, d))
+            .collect::<Vec<_>>()
+    };
     Lane {
         id: id.into(),
         is_connector: connector,
@@ -56,7 +65,13 @@ fn lane(id: &str, connector: bool, s0: f64, s1: f64, d: f64) -> Lane {
 }
 
 fn ego_state(s: f64) -> EgoState {
-    EgoState { pose: pose(s, -1.75), vx: 5.0, vy: 0.0, ax: 0.0, ay: 0.0 }
+    EgoState {
+        pose: pose(s, -1.75),
+        vx: 5.0,
+        vy: 0.0,
+        ax: 0.0,
+        ay: 0.0,
+    }
 }
 
 fn agent(id: &str, class: AgentClass, s: f64, d: f64, speed: f64, size: (f64, f64)) -> Agent {
@@ -64,10 +79,22 @@ fn agent(id: &str, class: AgentClass, s: f64, d: f64, speed: f64, size: (f64, f6
         .map(|k| {
             let p = at(s + speed * 0.1 * k as f64, d);
             let (sin, cos) = HEADING.sin_cos();
-            Some(AgentState { x: p[0], y: p[1], heading: HEADING, vx: speed * cos, vy: speed * sin })
+            Some(AgentState {
+                x: p[0],
+                y: p[1],
+                heading: HEADING,
+                vx: speed * cos,
+                vy: speed * sin,
+            })
         })
         .collect();
-    Agent { id: id.into(), class, length: size.0, width: size.1, frames }
+    Agent {
+        id: id.into(),
+        class,
+        length: size.0,
+        width: size.1,
+        frames,
+    }
 }
 
 /// A straight two-lane road (right lane on the route, the ego on it), an intersection ahead with a
@@ -77,32 +104,69 @@ fn test_scene() -> Scene {
     let map = Map {
         name: "synthetic".into(),
         polygons: vec![
-            polygon("rb", MapLayer::Roadblock, rect(-60.0, 35.0, -3.5, 3.5), vec![]),
-            polygon("ix", MapLayer::Intersection, rect(35.0, 50.0, -10.0, 10.0), vec![]),
+            polygon(
+                "rb",
+                MapLayer::Roadblock,
+                rect(-60.0, 35.0, -3.5, 3.5),
+                vec![],
+            ),
+            polygon(
+                "ix",
+                MapLayer::Intersection,
+                rect(35.0, 50.0, -10.0, 10.0),
+                vec![],
+            ),
             polygon(
                 "cp",
                 MapLayer::Carpark,
                 rect(-30.0, -8.0, 12.0, 30.0),
                 vec![rect(-25.0, -13.0, 17.0, 25.0)],
             ),
-            polygon("l_right", MapLayer::Lane, rect(-60.0, 35.0, -3.5, 0.0), vec![]),
-            polygon("l_left", MapLayer::Lane, rect(-60.0, 35.0, 0.0, 3.5), vec![]),
-            polygon("c1", MapLayer::LaneConnector, rect(35.0, 50.0, -3.5, 0.0), vec![]),
+            polygon(
+                "l_right",
+                MapLayer::Lane,
+                rect(-60.0, 35.0, -3.5, 0.0),
+                vec![],
+            ),
+            polygon(
+                "l_left",
+                MapLayer::Lane,
+                rect(-60.0, 35.0, 0.0, 3.5),
+                vec![],
+            ),
+            polygon(
+                "c1",
+                MapLayer::LaneConnector,
+                rect(35.0, 50.0, -3.5, 0.0),
+                vec![],
+            ),
         ],
         lanes: vec![
             lane("l_right", false, -60.0, 35.0, -1.75),
             lane("l_left", false, -60.0, 35.0, 1.75),
             lane("c1", true, 35.0, 50.0, -1.75),
         ],
-        stop_lines: vec![StopLine { lane_id: "l_right".into(), start: at(35.0, -3.5), end: at(35.0, 0.0) }],
+        stop_lines: vec![StopLine {
+            lane_id: "l_right".into(),
+            start: at(35.0, -3.5),
+            end: at(35.0, 0.0),
+        }],
     };
     let history = (0..4)
-        .map(|i| TimedEgoState { t: -1.5 + 0.5 * f64::from(i), state: ego_state(-6.0 + 2.0 * f64::from(i)) })
+        .map(|i| TimedEgoState {
+            t: -1.5 + 0.5 * f64::from(i),
+            state: ego_state(-6.0 + 2.0 * f64::from(i)),
+        })
         .collect();
     let future = (1..=40)
-        .map(|k| TimedEgoState { t: 0.1 * f64::from(k), state: ego_state(0.5 * f64::from(k)) })
+        .map(|k| TimedEgoState {
+            t: 0.1 * f64::from(k),
+            state: ego_state(0.5 * f64::from(k)),
+        })
         .collect();
-    let route_line = (0..=11).map(|i| at(-60.0 + 10.0 * f64::from(i), -1.75)).collect();
+    let route_line = (0..=11)
+        .map(|i| at(-60.0 + 10.0 * f64::from(i), -1.75))
+        .collect();
     Scene {
         id: "viz-test".into(),
         source: SceneSource {
@@ -113,7 +177,10 @@ fn test_scene() -> Scene {
             lights_scorable: true,
         },
         map: Arc::new(map),
-        route: Route { lane_ids: vec!["l_right".into(), "c1".into()], centerline: route_line },
+        route: Route {
+            lane_ids: vec!["l_right".into(), "c1".into()],
+            centerline: route_line,
+        },
         ego: Ego {
             vehicle: VehicleParameters::pacifica(),
             current: ego_state(0.0),
@@ -167,7 +234,10 @@ fn ego_options() -> BevOptions {
 }
 
 fn rgb(pixmap: &Pixmap, x: u32, y: u32) -> [u8; 3] {
-    let p = pixmap.pixel(x, y).expect("pixel inside the picture").demultiply();
+    let p = pixmap
+        .pixel(x, y)
+        .expect("pixel inside the picture")
+        .demultiply();
     [p.red(), p.green(), p.blue()]
 }
 
@@ -200,42 +270,86 @@ fn the_ego_view_puts_each_thing_where_it_is_in_its_colour() {
         save_png(&pixmap, &path).unwrap();
         let fit = render_bev(&scene, &BevOptions::fit(800, 600), None).unwrap();
         save_png(&fit, &path.with_extension("fit.png")).unwrap();
-        let zoom = render_bev(&scene, &BevOptions::ego_view(640, 640, 0.05), Some(&overlay)).unwrap();
+        let zoom = render_bev(
+            &scene,
+            &BevOptions::ego_view(640, 640, 0.05),
+            Some(&overlay),
+        )
+        .unwrap();
         save_png(&zoom, &path.with_extension("zoom.png")).unwrap();
     }
 
     // Ego at the centre, heading up: a point 20 m ahead on the ego's lane is straight above it.
     let centre = view.world_to_pixel(at(0.0, -1.75));
-    assert!((centre[0] - 320.0).abs() < 1e-6 && (centre[1] - 320.0).abs() < 1e-6, "{centre:?}");
+    assert!(
+        (centre[0] - 320.0).abs() < 1e-6 && (centre[1] - 320.0).abs() < 1e-6,
+        "{centre:?}"
+    );
     let ahead = view.world_to_pixel(at(20.0, -1.75));
-    assert!((ahead[0] - 320.0).abs() < 1e-6 && (ahead[1] - (320.0 - 20.0 / MPP)).abs() < 1e-6, "{ahead:?}");
+    assert!(
+        (ahead[0] - 320.0).abs() < 1e-6 && (ahead[1] - (320.0 - 20.0 / MPP)).abs() < 1e-6,
+        "{ahead:?}"
+    );
     let left = view.world_to_pixel(at(0.0, 3.25));
     assert!(
         left[0] < 320.0 - 30.0 && (left[1] - 320.0).abs() < 1e-6,
         "the road's left is the picture's left"
     );
     let back = view.pixel_to_world(ahead);
-    assert!((back[0] - at(20.0, -1.75)[0]).abs() < 1e-6 && (back[1] - at(20.0, -1.75)[1]).abs() < 1e-6);
+    assert!(
+        (back[0] - at(20.0, -1.75)[0]).abs() < 1e-6 && (back[1] - at(20.0, -1.75)[1]).abs() < 1e-6
+    );
 
     for dy in -3..=3 {
         for dx in -3..=3 {
             let (x, y) = ((320 + dx) as u32, (320 + dy) as u32);
-            assert_colour(rgb(&pixmap, x, y), palette::EGO, &format!("ego at ({x}, {y})"));
+            assert_colour(
+                rgb(&pixmap, x, y),
+                palette::EGO,
+                &format!("ego at ({x}, {y})"),
+            );
         }
     }
     // The car ahead: its rear half (the tick runs from the centre to the front).
-    assert_colour(rgb_at(&pixmap, &view, at(18.8, -1.4)), palette::VEHICLE, "car");
+    assert_colour(
+        rgb_at(&pixmap, &view, at(18.8, -1.4)),
+        palette::VEHICLE,
+        "car",
+    );
     // The left lane behind the ego: roadblock only (lane outlines and centre line are elsewhere).
-    assert_colour(rgb_at(&pixmap, &view, at(-20.0, 0.8)), palette::ROADBLOCK, "roadblock");
+    assert_colour(
+        rgb_at(&pixmap, &view, at(-20.0, 0.8)),
+        palette::ROADBLOCK,
+        "roadblock",
+    );
     // Far off the map (top-left corner) and in the car park's hole: background.
     assert_colour(rgb(&pixmap, 4, 4), palette::BACKGROUND, "corner");
-    assert_colour(rgb_at(&pixmap, &view, at(-19.0, 21.0)), palette::BACKGROUND, "car park hole");
-    assert_colour(rgb_at(&pixmap, &view, at(-10.0, 14.0)), palette::CARPARK, "car park ring");
-    assert_colour(rgb_at(&pixmap, &view, at(45.0, 7.0)), palette::INTERSECTION, "intersection");
+    assert_colour(
+        rgb_at(&pixmap, &view, at(-19.0, 21.0)),
+        palette::BACKGROUND,
+        "car park hole",
+    );
+    assert_colour(
+        rgb_at(&pixmap, &view, at(-10.0, 14.0)),
+        palette::CARPARK,
+        "car park ring",
+    );
+    assert_colour(
+        rgb_at(&pixmap, &view, at(45.0, 7.0)),
+        palette::INTERSECTION,
+        "intersection",
+    );
     // The red light: a red dot at the connector's start and a red outline along its side.
-    assert_colour(rgb_at(&pixmap, &view, at(35.0, -1.75)), palette::LIGHT_RED, "light dot");
+    assert_colour(
+        rgb_at(&pixmap, &view, at(35.0, -1.75)),
+        palette::LIGHT_RED,
+        "light dot",
+    );
     let edge = rgb_at(&pixmap, &view, at(42.0, -3.5));
-    assert!(edge[0] > 200 && edge[1] < 90 && edge[2] < 90, "connector outline is red: {edge:?}");
+    assert!(
+        edge[0] > 200 && edge[1] < 90 && edge[2] < 90,
+        "connector outline is red: {edge:?}"
+    );
     // The route's lane is tinted blue next to the untinted roadblock.
     let tinted = rgb_at(&pixmap, &view, at(-20.0, -0.8));
     assert!(
@@ -244,7 +358,10 @@ fn the_ego_view_puts_each_thing_where_it_is_in_its_colour() {
     );
     // The route centre line behind the ego is cyan.
     let route = rgb_at(&pixmap, &view, at(-20.0, -1.75));
-    assert!(route[0] < 80 && route[1] > 180 && route[2] > 180, "route line {route:?}");
+    assert!(
+        route[0] < 80 && route[1] > 180 && route[2] > 180,
+        "route line {route:?}"
+    );
 
     // The score-1 trajectory (lane change to the left) is green along its length.
     let greenish = |c: [u8; 3]| c[1] > 170 && c[0] < 110 && c[2] < 130;
@@ -252,7 +369,13 @@ fn the_ego_view_puts_each_thing_where_it_is_in_its_colour() {
     let near = |p: Point, test: &dyn Fn([u8; 3]) -> bool| {
         let c = view.world_to_pixel(p);
         (-2..=2).any(|dy: i32| {
-            (-2..=2).any(|dx: i32| test(rgb(&pixmap, (c[0] as i32 + dx) as u32, (c[1] as i32 + dy) as u32)))
+            (-2..=2).any(|dx: i32| {
+                test(rgb(
+                    &pixmap,
+                    (c[0] as i32 + dx) as u32,
+                    (c[1] as i32 + dy) as u32,
+                ))
+            })
         })
     };
     let on_fan = |end_d: f64, length: f64, s: f64| {
@@ -260,15 +383,25 @@ fn the_ego_view_puts_each_thing_where_it_is_in_its_colour() {
         at(s, -1.75 + (end_d + 1.75) * (u * u * (3.0 - 2.0 * u)))
     };
     for s in [25.0, 30.0, 35.0, 39.0] {
-        assert!(near(on_fan(1.75, 40.0, s), &greenish), "green trajectory at s = {s}");
+        assert!(
+            near(on_fan(1.75, 40.0, s), &greenish),
+            "green trajectory at s = {s}"
+        );
     }
     // ... and the score-0 swerve is red.
     for s in [15.0, 20.0] {
-        assert!(near(on_fan(-7.0, 22.0, s), &redish), "red trajectory at s = {s}");
+        assert!(
+            near(on_fan(-7.0, 22.0, s), &redish),
+            "red trajectory at s = {s}"
+        );
     }
     // Without the overlay, the same spot is the lane's plain roadblock grey.
     let plain = render_bev(&scene, &options, None).unwrap();
-    assert_colour(rgb_at(&plain, &view, at(30.0, 1.0)), palette::ROADBLOCK, "no overlay");
+    assert_colour(
+        rgb_at(&plain, &view, at(30.0, 1.0)),
+        palette::ROADBLOCK,
+        "no overlay",
+    );
 }
 
 #[test]
@@ -290,9 +423,19 @@ fn the_fit_view_shows_the_whole_map_north_up() {
     let a = view.world_to_pixel([ORIGIN[0], ORIGIN[1]]);
     let north = view.world_to_pixel([ORIGIN[0], ORIGIN[1] + 10.0]);
     let east = view.world_to_pixel([ORIGIN[0] + 10.0, ORIGIN[1]]);
-    assert!(north[1] < a[1] && (north[0] - a[0]).abs() < 1e-9, "north is up");
-    assert!(east[0] > a[0] && (east[1] - a[1]).abs() < 1e-9, "east is right");
-    assert_colour(rgb_at(&pixmap, &view, at(-40.0, 0.8)), palette::ROADBLOCK, "roadblock in the fit view");
+    assert!(
+        north[1] < a[1] && (north[0] - a[0]).abs() < 1e-9,
+        "north is up"
+    );
+    assert!(
+        east[0] > a[0] && (east[1] - a[1]).abs() < 1e-9,
+        "east is right"
+    );
+    assert_colour(
+        rgb_at(&pixmap, &view, at(-40.0, 0.8)),
+        palette::ROADBLOCK,
+        "roadblock in the fit view",
+    );
 
     // A scene without a map still renders (the ego and agents are fitted), and the minimum scale holds.
     let mut bare = scene.clone();
@@ -310,15 +453,24 @@ fn geometry_far_beyond_the_picture_is_clipped_not_lost() {
     let mut scene = test_scene();
     let mut map = Map::clone(&scene.map);
     let huge = vec![at(-1e7, -1e7), at(1e7, -1e7), at(1e7, 1e7), at(-1e7, 1e7)];
-    map.polygons.insert(0, polygon("huge", MapLayer::Carpark, huge, vec![]));
+    map.polygons
+        .insert(0, polygon("huge", MapLayer::Carpark, huge, vec![]));
     map.lanes.push(lane("long", false, -1e6, 1e6, 40.0));
     scene.map = Arc::new(map);
     scene.agents.clear();
     let options = BevOptions::ego_view(200, 200, 0.05);
     let pixmap = render_bev(&scene, &options, None).unwrap();
-    assert_colour(rgb(&pixmap, 2, 2), palette::ROADBLOCK, "inside the roadblock at the corner");
+    assert_colour(
+        rgb(&pixmap, 2, 2),
+        palette::ROADBLOCK,
+        "inside the roadblock at the corner",
+    );
     let wide = render_bev(&scene, &BevOptions::ego_view(200, 200, 1.0), None).unwrap();
-    assert_colour(rgb(&wide, 2, 2), palette::CARPARK, "the huge car park fills the corner");
+    assert_colour(
+        rgb(&wide, 2, 2),
+        palette::CARPARK,
+        "the huge car park fills the corner",
+    );
 }
 
 #[test]
@@ -332,11 +484,17 @@ fn invalid_options_and_geometry_are_errors() {
         BevOptions::ego_view(100, 100, f64::NAN),
         BevOptions::ego_view(100, 100, f64::INFINITY),
         BevOptions::ego_view(100_000, 100, 0.1),
-        BevOptions { metres_per_px: f64::NAN, ..BevOptions::fit(100, 100) },
+        BevOptions {
+            metres_per_px: f64::NAN,
+            ..BevOptions::fit(100, 100)
+        },
     ];
     for options in bad_options {
         let err = render_bev(&scene, &options, None).unwrap_err();
-        assert!(matches!(err, Error::InvalidOptions(_)), "{options:?}: {err}");
+        assert!(
+            matches!(err, Error::InvalidOptions(_)),
+            "{options:?}: {err}"
+        );
     }
 
     let mut broken = scene.clone();
@@ -344,17 +502,26 @@ fn invalid_options_and_geometry_are_errors() {
     map.lanes[1].centerline[3] = [f64::NAN, 0.0];
     broken.map = Arc::new(map);
     let err = render_bev(&broken, &ego_options(), None).unwrap_err();
-    assert!(matches!(&err, Error::NonFiniteGeometry { what } if what.contains("l_left")), "{err}");
+    assert!(
+        matches!(&err, Error::NonFiniteGeometry { what } if what.contains("l_left")),
+        "{err}"
+    );
 
     let mut lost = scene.clone();
     lost.ego.current.pose.x = f64::INFINITY;
     let err = render_bev(&lost, &ego_options(), None).unwrap_err();
-    assert!(matches!(&err, Error::NonFiniteGeometry { what } if what == "ego.current.pose"), "{err}");
+    assert!(
+        matches!(&err, Error::NonFiniteGeometry { what } if what == "ego.current.pose"),
+        "{err}"
+    );
 
     let mut overlay = test_overlay();
     overlay.trajectories[2].poses[5].y = f64::NAN;
     let err = render_bev(&scene, &ego_options(), Some(&overlay)).unwrap_err();
-    assert!(matches!(&err, Error::NonFiniteGeometry { what } if what.contains("trajectories[2]")), "{err}");
+    assert!(
+        matches!(&err, Error::NonFiniteGeometry { what } if what.contains("trajectories[2]")),
+        "{err}"
+    );
     let mut overlay = test_overlay();
     overlay.trajectories[1].score = f32::NAN;
     let err = render_bev(&scene, &ego_options(), Some(&overlay)).unwrap_err();
@@ -375,15 +542,25 @@ fn save_png_writes_a_png_atomically() {
     save_png(&pixmap, &path).unwrap(); // overwriting works too
     let bytes = std::fs::read(&path).unwrap();
     assert_eq!(&bytes[..8], b"\x89PNG\r\n\x1a\n");
-    let names: Vec<_> = std::fs::read_dir(&dir).unwrap().map(|e| e.unwrap().file_name()).collect();
-    assert_eq!(names, vec![std::ffi::OsString::from("scene.png")], "no temporary file is left behind");
+    let names: Vec<_> = std::fs::read_dir(&dir)
+        .unwrap()
+        .map(|e| e.unwrap().file_name())
+        .collect();
+    assert_eq!(
+        names,
+        vec![std::ffi::OsString::from("scene.png")],
+        "no temporary file is left behind"
+    );
     let decoded = Pixmap::decode_png(&bytes).unwrap();
     assert_eq!((decoded.width(), decoded.height()), (120, 90));
     assert_eq!(decoded.data(), pixmap.data());
 
     let missing = dir.join("no-such-folder").join("scene.png");
     let err = save_png(&pixmap, &missing).unwrap_err();
-    assert!(matches!(&err, Error::Io { path, .. } if path == &missing), "{err}");
+    assert!(
+        matches!(&err, Error::Io { path, .. } if path == &missing),
+        "{err}"
+    );
     std::fs::remove_dir_all(&dir).unwrap();
 }
 
@@ -397,7 +574,10 @@ fn small_pictures_and_scores_get_the_right_colours() {
     assert_eq!(palette::score(1.0), Rgba::rgb(40, 215, 72));
     assert_eq!(palette::score(0.5), Rgba::rgb(245, 215, 40));
     assert_eq!(palette::score(-3.0), palette::score(0.0));
-    assert_eq!(palette::light(LightState::RedYellow), palette::LIGHT_RED_YELLOW);
+    assert_eq!(
+        palette::light(LightState::RedYellow),
+        palette::LIGHT_RED_YELLOW
+    );
 }
 
 /// A grid town: `n × n` blocks, each road two lanes per direction, intersections with connectors,
@@ -426,8 +606,10 @@ fn grid_scene(n: usize) -> Scene {
             });
             for (dir, (dx, dy)) in [(1.0, 0.0), (0.0, 1.0)].into_iter().enumerate() {
                 let rb = format!("rb{i}_{j}_{dir}");
-                let (a, b) =
-                    ([x0 + 7.0 * dx, y0 + 7.0 * dy], [x0 + (block - 7.0) * dx, y0 + (block - 7.0) * dy]);
+                let (a, b) = (
+                    [x0 + 7.0 * dx, y0 + 7.0 * dy],
+                    [x0 + (block - 7.0) * dx, y0 + (block - 7.0) * dy],
+                );
                 let (nx, ny) = (-dy, dx);
                 let off = |p: [f64; 2], d: f64| [p[0] + nx * d, p[1] + ny * d];
                 polygons.push(MapPolygon {
@@ -520,13 +702,23 @@ fn grid_scene(n: usize) -> Scene {
         }
     }
     let mut scene = test_scene();
-    scene.map = Arc::new(Map { name: "grid".into(), polygons, lanes, stop_lines });
+    scene.map = Arc::new(Map {
+        name: "grid".into(),
+        polygons,
+        lanes,
+        stop_lines,
+    });
     scene.agents = agents;
     scene.traffic_lights = lights;
     scene.route.lane_ids = route_ids;
     let centre = block * n as f64 / 2.0;
-    let ego =
-        EgoState { pose: Pose::new(centre + 20.0, centre - 1.75, 0.0), vx: 5.0, vy: 0.0, ax: 0.0, ay: 0.0 };
+    let ego = EgoState {
+        pose: Pose::new(centre + 20.0, centre - 1.75, 0.0),
+        vx: 5.0,
+        vy: 0.0,
+        ax: 0.0,
+        ay: 0.0,
+    };
     scene.ego.current = ego;
     scene.ego.history = vec![TimedEgoState { t: 0.0, state: ego }];
     scene.ego.recorded_future = None;
@@ -549,15 +741,30 @@ fn a_few_hundred_lanes_render_quickly() {
                     Pose::new(p.x + s, p.y + curve * s * s, 2.0 * curve * s)
                 })
                 .collect();
-            ScoredTrajectory { poses, score: i as f32 / 2047.0 }
+            ScoredTrajectory {
+                poses,
+                score: i as f32 / 2047.0,
+            }
         })
         .collect();
     let overlay = Overlay { trajectories };
     let cases = [
-        ("ego view 1000x1000 at 0.1 m/px", BevOptions::ego_view(1000, 1000, 0.1), None),
-        ("ego view 1000x1000 at 0.5 m/px", BevOptions::ego_view(1000, 1000, 0.5), None),
+        (
+            "ego view 1000x1000 at 0.1 m/px",
+            BevOptions::ego_view(1000, 1000, 0.1),
+            None,
+        ),
+        (
+            "ego view 1000x1000 at 0.5 m/px",
+            BevOptions::ego_view(1000, 1000, 0.5),
+            None,
+        ),
         ("fit 1200x1200", BevOptions::fit(1200, 1200), None),
-        ("ego view + 2048 trajectories", BevOptions::ego_view(1000, 1000, 0.1), Some(&overlay)),
+        (
+            "ego view + 2048 trajectories",
+            BevOptions::ego_view(1000, 1000, 0.1),
+            Some(&overlay),
+        ),
     ];
     for (name, options, overlay) in cases {
         let _ = render_bev(&scene, &options, overlay).unwrap(); // warm-up
@@ -568,11 +775,19 @@ fn a_few_hundred_lanes_render_quickly() {
         }
         let ms = start.elapsed().as_secs_f64() * 1000.0 / f64::from(runs);
         println!("{name}: {ms:.1} ms per picture");
-        let limit = if cfg!(debug_assertions) { 2000.0 } else { 100.0 };
+        let limit = if cfg!(debug_assertions) {
+            2000.0
+        } else {
+            100.0
+        };
         assert!(ms < limit, "{name}: {ms:.1} ms");
     }
     if let Some(path) = std::env::var_os("ZTRS_VIZ_TEST_PNG") {
         let path = std::path::PathBuf::from(path).with_extension("grid.png");
-        save_png(&render_bev(&scene, &BevOptions::fit(1000, 1000), None).unwrap(), &path).unwrap();
+        save_png(
+            &render_bev(&scene, &BevOptions::fit(1000, 1000), None).unwrap(),
+            &path,
+        )
+        .unwrap();
     }
 }

@@ -42,7 +42,9 @@ impl ViewTransform {
             BevCenter::Ego => {
                 let pose = scene.ego.current.pose;
                 if !pose.is_finite() {
-                    return Err(Error::NonFiniteGeometry { what: "ego.current.pose".into() });
+                    return Err(Error::NonFiniteGeometry {
+                        what: "ego.current.pose".into(),
+                    });
                 }
                 ([pose.x, pose.y], pose.heading, options.metres_per_px)
             }
@@ -56,8 +58,19 @@ impl ViewTransform {
                 (center, std::f64::consts::FRAC_PI_2, mpp)
             }
         };
-        let (sin_up, cos_up) = if options.center == BevCenter::Fit { (1.0, 0.0) } else { up.sin_cos() };
-        Ok(ViewTransform { center, cos_up, sin_up, px_per_m: 1.0 / mpp, half_w: w / 2.0, half_h: h / 2.0 })
+        let (sin_up, cos_up) = if options.center == BevCenter::Fit {
+            (1.0, 0.0)
+        } else {
+            up.sin_cos()
+        };
+        Ok(ViewTransform {
+            center,
+            cos_up,
+            sin_up,
+            px_per_m: 1.0 / mpp,
+            half_w: w / 2.0,
+            half_h: h / 2.0,
+        })
     }
 
     /// The pixel coordinates `[x, y]` of the global point `p`.
@@ -66,7 +79,10 @@ impl ViewTransform {
         let dy = p[1] - self.center[1];
         let forward = self.cos_up * dx + self.sin_up * dy;
         let left = -self.sin_up * dx + self.cos_up * dy;
-        [self.half_w - left * self.px_per_m, self.half_h - forward * self.px_per_m]
+        [
+            self.half_w - left * self.px_per_m,
+            self.half_h - forward * self.px_per_m,
+        ]
     }
 
     /// The global point at pixel coordinates `[x, y]` (the inverse of [`ViewTransform::world_to_pixel`]).
@@ -108,8 +124,14 @@ fn fit_bounds(scene: &Scene) -> (Point, Point) {
         }
     };
     let map = &scene.map;
-    map.polygons.iter().flat_map(|p| p.exterior.iter()).for_each(|p| add(*p));
-    map.lanes.iter().flat_map(|l| l.centerline.iter()).for_each(|p| add(*p));
+    map.polygons
+        .iter()
+        .flat_map(|p| p.exterior.iter())
+        .for_each(|p| add(*p));
+    map.lanes
+        .iter()
+        .flat_map(|l| l.centerline.iter())
+        .for_each(|p| add(*p));
     map.stop_lines.iter().for_each(|s| {
         add(s.start);
         add(s.end);
@@ -135,7 +157,10 @@ impl BevOptions {
     pub(crate) fn validate(&self) -> Result<()> {
         let bad = |reason: String| Err(Error::InvalidOptions(reason));
         if self.width_px == 0 || self.height_px == 0 {
-            return bad(format!("picture size {}x{} px has a zero side", self.width_px, self.height_px));
+            return bad(format!(
+                "picture size {}x{} px has a zero side",
+                self.width_px, self.height_px
+            ));
         }
         if self.width_px > MAX_SIDE_PX || self.height_px > MAX_SIDE_PX {
             return bad(format!(
@@ -144,7 +169,10 @@ impl BevOptions {
             ));
         }
         if !(self.metres_per_px.is_finite() && self.metres_per_px > 0.0) {
-            return bad(format!("metres_per_px {} is not a positive finite number", self.metres_per_px));
+            return bad(format!(
+                "metres_per_px {} is not a positive finite number",
+                self.metres_per_px
+            ));
         }
         Ok(())
     }
@@ -159,8 +187,12 @@ pub(crate) fn clip_segment(a: [f64; 2], b: [f64; 2], rect: &PxRect) -> Option<(f
     let d = [b[0] - a[0], b[1] - a[1]];
     let mut t0: f64 = 0.0;
     let mut t1: f64 = 1.0;
-    let checks =
-        [(-d[0], a[0] - rect[0]), (d[0], rect[2] - a[0]), (-d[1], a[1] - rect[1]), (d[1], rect[3] - a[1])];
+    let checks = [
+        (-d[0], a[0] - rect[0]),
+        (d[0], rect[2] - a[0]),
+        (-d[1], a[1] - rect[1]),
+        (d[1], rect[3] - a[1]),
+    ];
     for (p, q) in checks {
         if p == 0.0 {
             if q < 0.0 {
@@ -184,19 +216,31 @@ pub(crate) fn clip_segment(a: [f64; 2], b: [f64; 2], rect: &PxRect) -> Option<(f
 /// Clips a closed ring to `rect` (Sutherland–Hodgman). The result may have edges along the rectangle's
 /// border; the renderer's clip rectangle lies outside the picture, so they are never seen.
 pub(crate) fn clip_ring(ring: &[[f64; 2]], rect: &PxRect) -> Vec<[f64; 2]> {
-    let inside_all =
-        ring.iter().all(|p| p[0] >= rect[0] && p[0] <= rect[2] && p[1] >= rect[1] && p[1] <= rect[3]);
+    let inside_all = ring
+        .iter()
+        .all(|p| p[0] >= rect[0] && p[0] <= rect[2] && p[1] >= rect[1] && p[1] <= rect[3]);
     if inside_all {
         return ring.to_vec();
     }
     let mut current = ring.to_vec();
     // Each edge: axis (0 = x, 1 = y), bound, keep the side `>= bound` (true) or `<= bound` (false).
-    let edges = [(0, rect[0], true), (0, rect[2], false), (1, rect[1], true), (1, rect[3], false)];
+    let edges = [
+        (0, rect[0], true),
+        (0, rect[2], false),
+        (1, rect[1], true),
+        (1, rect[3], false),
+    ];
     for (axis, bound, keep_above) in edges {
         if current.is_empty() {
             break;
         }
-        let inside = |p: &[f64; 2]| if keep_above { p[axis] >= bound } else { p[axis] <= bound };
+        let inside = |p: &[f64; 2]| {
+            if keep_above {
+                p[axis] >= bound
+            } else {
+                p[axis] <= bound
+            }
+        };
         let mut next = Vec::with_capacity(current.len() + 4);
         for i in 0..current.len() {
             let a = current[i];

@@ -44,7 +44,11 @@ fn resample(line: &[Point], n: usize) -> Vec<Point> {
             seg += 1;
         }
         let len = cumulative[seg + 1] - cumulative[seg];
-        let t = if len > 0.0 { ((s - cumulative[seg]) / len).clamp(0.0, 1.0) } else { 0.0 };
+        let t = if len > 0.0 {
+            ((s - cumulative[seg]) / len).clamp(0.0, 1.0)
+        } else {
+            0.0
+        };
         out.push(lerp(line[seg], line[seg + 1], t));
     }
     out
@@ -62,7 +66,10 @@ pub(crate) fn centerline(left: &[Point], right: &[Point]) -> Vec<Point> {
 fn lane_ring(left: &[Point], right: &[Point]) -> Vec<Point> {
     let mut ring: Vec<Point> = Vec::with_capacity(left.len() + right.len());
     for p in left.iter().chain(right.iter().rev()) {
-        if ring.last().is_none_or(|q| (q[0] - p[0]).abs() > 1e-9 || (q[1] - p[1]).abs() > 1e-9) {
+        if ring
+            .last()
+            .is_none_or(|q| (q[0] - p[0]).abs() > 1e-9 || (q[1] - p[1]).abs() > 1e-9)
+        {
             ring.push(*p);
         }
     }
@@ -73,7 +80,12 @@ fn lane_ring(left: &[Point], right: &[Point]) -> Vec<Point> {
 }
 
 fn bbox(ring: &[Point]) -> [f64; 4] {
-    let mut b = [f64::INFINITY, f64::INFINITY, f64::NEG_INFINITY, f64::NEG_INFINITY];
+    let mut b = [
+        f64::INFINITY,
+        f64::INFINITY,
+        f64::NEG_INFINITY,
+        f64::NEG_INFINITY,
+    ];
     for p in ring {
         b[0] = b[0].min(p[0]);
         b[1] = b[1].min(p[1]);
@@ -84,7 +96,10 @@ fn bbox(ring: &[Point]) -> [f64; 4] {
 }
 
 fn to_geo(ring: &[Point]) -> Polygon<f64> {
-    Polygon::new(LineString::from(ring.iter().map(|p| (p[0], p[1])).collect::<Vec<_>>()), vec![])
+    Polygon::new(
+        LineString::from(ring.iter().map(|p| (p[0], p[1])).collect::<Vec<_>>()),
+        vec![],
+    )
 }
 
 fn from_geo(multi: &MultiPolygon<f64>) -> Vec<(Vec<Point>, Vec<Vec<Point>>)> {
@@ -105,7 +120,11 @@ fn from_geo(multi: &MultiPolygon<f64>) -> Vec<(Vec<Point>, Vec<Vec<Point>>)> {
 
 /// Union of rings, as polygons with holes. Degenerate rings are left out of the union.
 fn union(rings: &[&Vec<Point>]) -> Vec<(Vec<Point>, Vec<Vec<Point>>)> {
-    let polygons: Vec<Polygon<f64>> = rings.iter().filter(|r| r.len() >= 3).map(|r| to_geo(r)).collect();
+    let polygons: Vec<Polygon<f64>> = rings
+        .iter()
+        .filter(|r| r.len() >= 3)
+        .map(|r| to_geo(r))
+        .collect();
     let mut acc = MultiPolygon::<f64>(vec![]);
     for polygon in &polygons {
         acc = acc.union(&MultiPolygon(vec![polygon.clone()]));
@@ -139,7 +158,12 @@ impl UnionFind {
 }
 
 /// Builds the map of one file. `extend_m` > 0 extends dead-end lanes straight by that length.
-pub(crate) fn build(raw: &RawScenario, extend_m: f64, file: &str, report: &mut ImportReport) -> BuiltMap {
+pub(crate) fn build(
+    raw: &RawScenario,
+    extend_m: f64,
+    file: &str,
+    report: &mut ImportReport,
+) -> BuiltMap {
     let mut lanelets: Vec<_> = Vec::new();
     for lanelet in &raw.lanelets {
         if lanelet.allows_cars {
@@ -183,32 +207,53 @@ pub(crate) fn build(raw: &RawScenario, extend_m: f64, file: &str, report: &mut I
     }
     let typed_intersection: Vec<&str> = lanelets
         .iter()
-        .filter(|l| l.types.iter().any(|t| t == "intersection") && !turns.contains_key(l.id.as_str()))
+        .filter(|l| {
+            l.types.iter().any(|t| t == "intersection") && !turns.contains_key(l.id.as_str())
+        })
         .map(|l| l.id.as_str())
         .collect();
     let is_connector = |id: &str| turns.contains_key(id) || typed_intersection.contains(&id);
 
     // Roadblocks: same-direction neighbours of the same kind (lane or connector).
-    let position: HashMap<&str, usize> = lanelets.iter().enumerate().map(|(i, l)| (l.id.as_str(), i)).collect();
+    let position: HashMap<&str, usize> = lanelets
+        .iter()
+        .enumerate()
+        .map(|(i, l)| (l.id.as_str(), i))
+        .collect();
     let mut groups = UnionFind((0..lanelets.len()).collect());
     for (i, lanelet) in lanelets.iter().enumerate() {
-        for (neighbour, same) in lanelet.adjacent_left.iter().chain(lanelet.adjacent_right.iter()) {
-            if let Some(&j) = position.get(neighbour.as_str()) {
-                if *same && is_connector(&lanelet.id) == is_connector(neighbour) {
-                    groups.join(i, j);
-                }
+        for (neighbour, same) in lanelet
+            .adjacent_left
+            .iter()
+            .chain(lanelet.adjacent_right.iter())
+        {
+            if let Some(&j) = position.get(neighbour.as_str())
+                && *same
+                && is_connector(&lanelet.id) == is_connector(neighbour)
+            {
+                groups.join(i, j);
             }
         }
     }
     let roadblock_id = |groups: &mut UnionFind, i: usize| -> String {
         let root = groups.find(i);
-        let prefix = if is_connector(&lanelets[root].id) { "connectors" } else { "roadblock" };
+        let prefix = if is_connector(&lanelets[root].id) {
+            "connectors"
+        } else {
+            "roadblock"
+        };
         format!("{prefix}:{}", lanelets[root].id)
     };
 
-    let speed_of_sign: HashMap<&str, f64> = raw.speed_signs.iter().map(|(id, v)| (id.as_str(), *v)).collect();
+    let speed_of_sign: HashMap<&str, f64> = raw
+        .speed_signs
+        .iter()
+        .map(|(id, v)| (id.as_str(), *v))
+        .collect();
     let neighbour = |adj: &Option<(String, bool)>| {
-        adj.as_ref().filter(|(id, same)| *same && ids.contains(id.as_str())).map(|(id, _)| id.clone())
+        adj.as_ref()
+            .filter(|(id, same)| *same && ids.contains(id.as_str()))
+            .map(|(id, _)| id.clone())
     };
     let mut lanes: Vec<Lane> = Vec::new();
     for (i, lanelet) in lanelets.iter().enumerate() {
@@ -216,9 +261,12 @@ pub(crate) fn build(raw: &RawScenario, extend_m: f64, file: &str, report: &mut I
             Some(set) if set.len() == 1 => set[0],
             _ => TurnDirection::Unknown,
         };
-        let speed_limit_mps = lanelet
-            .speed_limit
-            .or_else(|| lanelet.sign_refs.iter().find_map(|r| speed_of_sign.get(r.as_str()).copied()));
+        let speed_limit_mps = lanelet.speed_limit.or_else(|| {
+            lanelet
+                .sign_refs
+                .iter()
+                .find_map(|r| speed_of_sign.get(r.as_str()).copied())
+        });
         lanes.push(Lane {
             id: lanelet.id.clone(),
             is_connector: is_connector(&lanelet.id),
@@ -226,8 +274,18 @@ pub(crate) fn build(raw: &RawScenario, extend_m: f64, file: &str, report: &mut I
             centerline: centerline(&lanelet.left, &lanelet.right),
             left_boundary: lanelet.left.clone(),
             right_boundary: lanelet.right.clone(),
-            successors: lanelet.successors.iter().filter(|s| ids.contains(s.as_str())).cloned().collect(),
-            predecessors: lanelet.predecessors.iter().filter(|s| ids.contains(s.as_str())).cloned().collect(),
+            successors: lanelet
+                .successors
+                .iter()
+                .filter(|s| ids.contains(s.as_str()))
+                .cloned()
+                .collect(),
+            predecessors: lanelet
+                .predecessors
+                .iter()
+                .filter(|s| ids.contains(s.as_str()))
+                .cloned()
+                .collect(),
             left_neighbour: neighbour(&lanelet.adjacent_left),
             right_neighbour: neighbour(&lanelet.adjacent_right),
             speed_limit_mps,
@@ -248,7 +306,10 @@ pub(crate) fn build(raw: &RawScenario, extend_m: f64, file: &str, report: &mut I
         for lane in lanes.iter_mut().filter(|l| dead.contains(&l.id)) {
             let extend = |bound: &[Point], dir: Point| -> Vec<Point> {
                 let end = bound[bound.len() - 1];
-                vec![end, [end[0] + dir[0] * extend_m, end[1] + dir[1] * extend_m]]
+                vec![
+                    end,
+                    [end[0] + dir[0] * extend_m, end[1] + dir[1] * extend_m],
+                ]
             };
             let c = &lane.centerline;
             let (a, b) = (c[c.len() - 2], c[c.len() - 1]);
@@ -270,8 +331,16 @@ pub(crate) fn build(raw: &RawScenario, extend_m: f64, file: &str, report: &mut I
                 right_boundary: right,
                 successors: vec![],
                 predecessors: vec![lane.id.clone()],
-                left_neighbour: lane.left_neighbour.as_ref().filter(|n| dead.contains(*n)).map(|n| ext_id(n)),
-                right_neighbour: lane.right_neighbour.as_ref().filter(|n| dead.contains(*n)).map(|n| ext_id(n)),
+                left_neighbour: lane
+                    .left_neighbour
+                    .as_ref()
+                    .filter(|n| dead.contains(*n))
+                    .map(|n| ext_id(n)),
+                right_neighbour: lane
+                    .right_neighbour
+                    .as_ref()
+                    .filter(|n| dead.contains(*n))
+                    .map(|n| ext_id(n)),
                 speed_limit_mps: lane.speed_limit_mps,
                 turn: TurnDirection::Unknown,
                 synthetic: true,
@@ -280,46 +349,97 @@ pub(crate) fn build(raw: &RawScenario, extend_m: f64, file: &str, report: &mut I
         lanes.extend(extensions);
     }
 
-    let lane_rings: Vec<Vec<Point>> = lanes.iter().map(|l| lane_ring(&l.left_boundary, &l.right_boundary)).collect();
+    let lane_rings: Vec<Vec<Point>> = lanes
+        .iter()
+        .map(|l| lane_ring(&l.left_boundary, &l.right_boundary))
+        .collect();
     let lane_boxes = lane_rings.iter().map(|r| bbox(r)).collect();
-    let lane_index: HashMap<String, usize> = lanes.iter().enumerate().map(|(i, l)| (l.id.clone(), i)).collect();
+    let lane_index: HashMap<String, usize> = lanes
+        .iter()
+        .enumerate()
+        .map(|(i, l)| (l.id.clone(), i))
+        .collect();
 
     let mut polygons = Vec::new();
     for (lane, ring) in lanes.iter().zip(&lane_rings) {
         if ring.len() < 3 {
-            report.skip(file, format!("lanelet {}", lane.id), "lanelet-degenerate", "its polygon has fewer than 3 distinct points".into());
+            report.skip(
+                file,
+                format!("lanelet {}", lane.id),
+                "lanelet-degenerate",
+                "its polygon has fewer than 3 distinct points".into(),
+            );
             continue;
         }
-        let layer = if lane.is_connector { MapLayer::LaneConnector } else { MapLayer::Lane };
-        polygons.push(MapPolygon { id: lane.id.clone(), layer, exterior: ring.clone(), holes: vec![] });
+        let layer = if lane.is_connector {
+            MapLayer::LaneConnector
+        } else {
+            MapLayer::Lane
+        };
+        polygons.push(MapPolygon {
+            id: lane.id.clone(),
+            layer,
+            exterior: ring.clone(),
+            holes: vec![],
+        });
     }
     let mut by_roadblock: BTreeMap<&str, Vec<&Vec<Point>>> = BTreeMap::new();
     for (lane, ring) in lanes.iter().zip(&lane_rings) {
         if !lane.is_connector {
-            by_roadblock.entry(lane.roadblock_id.as_str()).or_default().push(ring);
+            by_roadblock
+                .entry(lane.roadblock_id.as_str())
+                .or_default()
+                .push(ring);
         }
     }
-    let push_union = |polygons: &mut Vec<MapPolygon>, id: &str, layer: MapLayer, rings: &[&Vec<Point>]| {
-        let parts = union(rings);
-        let n = parts.len();
-        for (k, (exterior, holes)) in parts.into_iter().enumerate() {
-            let id = if n == 1 { id.to_string() } else { format!("{id}#{k}") };
-            polygons.push(MapPolygon { id, layer, exterior, holes });
-        }
-    };
+    let push_union =
+        |polygons: &mut Vec<MapPolygon>, id: &str, layer: MapLayer, rings: &[&Vec<Point>]| {
+            let parts = union(rings);
+            let n = parts.len();
+            for (k, (exterior, holes)) in parts.into_iter().enumerate() {
+                let id = if n == 1 {
+                    id.to_string()
+                } else {
+                    format!("{id}#{k}")
+                };
+                polygons.push(MapPolygon {
+                    id,
+                    layer,
+                    exterior,
+                    holes,
+                });
+            }
+        };
     for (id, rings) in &by_roadblock {
         push_union(&mut polygons, id, MapLayer::Roadblock, rings);
     }
     for (id, members) in &intersection_members {
-        let rings: Vec<&Vec<Point>> = members.iter().filter_map(|m| lane_index.get(*m)).map(|&i| &lane_rings[i]).collect();
+        let rings: Vec<&Vec<Point>> = members
+            .iter()
+            .filter_map(|m| lane_index.get(*m))
+            .map(|&i| &lane_rings[i])
+            .collect();
         if !rings.is_empty() {
-            push_union(&mut polygons, &format!("intersection:{id}"), MapLayer::Intersection, &rings);
+            push_union(
+                &mut polygons,
+                &format!("intersection:{id}"),
+                MapLayer::Intersection,
+                &rings,
+            );
         }
     }
     if !typed_intersection.is_empty() {
-        let rings: Vec<&Vec<Point>> =
-            typed_intersection.iter().filter_map(|m| lane_index.get(*m)).map(|&i| &lane_rings[i]).collect();
-        push_union(&mut polygons, "intersection:typed", MapLayer::Intersection, &rings);
+        let rings: Vec<&Vec<Point>> = typed_intersection
+            .iter()
+            .filter_map(|m| lane_index.get(*m))
+            .map(|&i| &lane_rings[i])
+            .collect();
+        push_union(
+            &mut polygons,
+            "intersection:typed",
+            MapLayer::Intersection,
+            &rings,
+        );
     }
 
     // Stop lines: their points, or the lanelet's end when the file gives none.
@@ -329,22 +449,38 @@ pub(crate) fn build(raw: &RawScenario, extend_m: f64, file: &str, report: &mut I
             let (start, end) = if points.len() >= 2 {
                 (points[0], points[points.len() - 1])
             } else {
-                (lanelet.left[lanelet.left.len() - 1], lanelet.right[lanelet.right.len() - 1])
+                (
+                    lanelet.left[lanelet.left.len() - 1],
+                    lanelet.right[lanelet.right.len() - 1],
+                )
             };
-            stop_lines.push(StopLine { lane_id: lanelet.id.clone(), start, end });
+            stop_lines.push(StopLine {
+                lane_id: lanelet.id.clone(),
+                start,
+                end,
+            });
         }
     }
 
     // Which connectors each light governs: a light referenced by a connector governs it; referenced by an
     // incoming lane it governs the lane's connector successors (restricted by the light's direction).
-    let light_direction: HashMap<&str, Option<&str>> =
-        raw.lights.iter().map(|l| (l.id.as_str(), l.direction.as_deref())).collect();
+    let light_direction: HashMap<&str, Option<&str>> = raw
+        .lights
+        .iter()
+        .map(|l| (l.id.as_str(), l.direction.as_deref()))
+        .collect();
     let mut connector_lights: BTreeMap<String, Vec<String>> = BTreeMap::new();
     for lanelet in &lanelets {
         for light in &lanelet.light_refs {
-            let Some(direction) = light_direction.get(light.as_str()) else { continue };
+            let Some(direction) = light_direction.get(light.as_str()) else {
+                continue;
+            };
             let governed: Vec<&Lane> = if is_connector(&lanelet.id) {
-                lane_index.get(&lanelet.id).map(|&i| &lanes[i]).into_iter().collect()
+                lane_index
+                    .get(&lanelet.id)
+                    .map(|&i| &lanes[i])
+                    .into_iter()
+                    .collect()
             } else {
                 lanelet
                     .successors
@@ -366,7 +502,12 @@ pub(crate) fn build(raw: &RawScenario, extend_m: f64, file: &str, report: &mut I
     }
 
     BuiltMap {
-        map: Map { name: raw.benchmark_id.clone(), polygons, lanes, stop_lines },
+        map: Map {
+            name: raw.benchmark_id.clone(),
+            polygons,
+            lanes,
+            stop_lines,
+        },
         lane_index,
         lane_rings,
         lane_boxes,
@@ -375,7 +516,9 @@ pub(crate) fn build(raw: &RawScenario, extend_m: f64, file: &str, report: &mut I
 }
 
 fn direction_allows(direction: Option<&str>, turn: TurnDirection) -> bool {
-    let Some(direction) = direction else { return true };
+    let Some(direction) = direction else {
+        return true;
+    };
     if turn == TurnDirection::Unknown {
         return true;
     }

@@ -90,7 +90,10 @@ impl CommonRoadConfig {
     /// # Errors
     /// [`Error::Io`], [`Error::Config`] naming the field.
     pub fn from_toml_file(path: &Path) -> Result<Self> {
-        let text = std::fs::read_to_string(path).map_err(|source| Error::Io { path: path.to_path_buf(), source })?;
+        let text = std::fs::read_to_string(path).map_err(|source| Error::Io {
+            path: path.to_path_buf(),
+            source,
+        })?;
         Self::from_toml_str(&text, path)
     }
 
@@ -114,7 +117,11 @@ impl CommonRoadConfig {
     /// [`Error::Config`] naming the field.
     pub fn validate(&self, path: &Path) -> Result<()> {
         let fail = |field: &str, reason: &str| {
-            Err(Error::Config { path: path.to_path_buf(), field: format!("commonroad.{field}"), reason: reason.into() })
+            Err(Error::Config {
+                path: path.to_path_buf(),
+                field: format!("commonroad.{field}"),
+                reason: reason.into(),
+            })
         };
         let ticks = self.t0_spacing_s * 10.0;
         if !(ticks.is_finite() && ticks >= 1.0 && (ticks - ticks.round()).abs() < 1e-9) {
@@ -132,7 +139,10 @@ impl CommonRoadConfig {
         }
         for group in &self.ignore_lights_on_right_turns {
             if !["sind", "ngsim", "sumo", "commonroad"].contains(&group.as_str()) {
-                return fail("ignore_lights_on_right_turns", "groups are sind, ngsim, sumo, commonroad");
+                return fail(
+                    "ignore_lights_on_right_turns",
+                    "groups are sind, ngsim, sumo, commonroad",
+                );
             }
         }
         Ok(())
@@ -169,7 +179,10 @@ pub fn import_file(path: &Path, config: &CommonRoadConfig) -> Result<FileImport>
 /// # Errors
 /// As [`import_file`].
 pub fn import_str(text: &str, path: &Path, config: &CommonRoadConfig) -> Result<FileImport> {
-    let mut report = ImportReport { files: 1, ..ImportReport::default() };
+    let mut report = ImportReport {
+        files: 1,
+        ..ImportReport::default()
+    };
     let raw = xml::parse(text, path, &mut report)?;
     samples::build(&raw, path, config, report)
 }

@@ -10,9 +10,9 @@ use std::collections::BTreeSet;
 use std::path::Path;
 use std::sync::Arc;
 use ztrs_scene::{
-    Agent, AgentClass, AgentState, DatasetEntry, DrivingCommand, Ego, EgoState, LightState, NUM_FRAMES,
-    Point, Pose, Route, Scene, SceneSource, TimedEgoState, TrafficLight, TurnDirection, VehicleParameters,
-    normalize_angle,
+    Agent, AgentClass, AgentState, DatasetEntry, DrivingCommand, Ego, EgoState, LightState,
+    NUM_FRAMES, Point, Pose, Route, Scene, SceneSource, TimedEgoState, TrafficLight, TurnDirection,
+    VehicleParameters, normalize_angle,
 };
 
 const TICK_S: f64 = 0.1;
@@ -36,14 +36,12 @@ fn group_of(source: &str) -> &'static str {
 
 fn class_of(kind: &str) -> Option<AgentClass> {
     Some(match kind {
-        "car" | "truck" | "bus" | "motorcycle" | "priorityVehicle" | "taxi" | "parkedVehicle" | "train" => {
-            AgentClass::Vehicle
-        }
+        "car" | "truck" | "bus" | "motorcycle" | "priorityVehicle" | "taxi" | "parkedVehicle"
+        | "train" => AgentClass::Vehicle,
         "bicycle" => AgentClass::Bicycle,
         "pedestrian" => AgentClass::Pedestrian,
-        "constructionZone" | "roadBoundary" | "building" | "pillar" | "median_strip" | "unknown" => {
-            AgentClass::GenericObject
-        }
+        "constructionZone" | "roadBoundary" | "building" | "pillar" | "median_strip"
+        | "unknown" => AgentClass::GenericObject,
         _ => return None,
     })
 }
@@ -55,7 +53,9 @@ fn effective_dt(raw: &RawScenario) -> f64 {
     for obstacle in &raw.obstacles {
         for w in obstacle.states.windows(2) {
             let (a, b) = (&w[0], &w[1]);
-            let (Some(va), Some(vb)) = (a.velocity, b.velocity) else { continue };
+            let (Some(va), Some(vb)) = (a.velocity, b.velocity) else {
+                continue;
+            };
             let v = 0.5 * (va.abs() + vb.abs());
             if b.step - a.step != 1 || v < 1.0 {
                 continue;
@@ -123,7 +123,8 @@ fn best_lane(built: &BuiltMap, p: Point, heading: f64) -> Option<usize> {
         if ring.len() < 3 || !point_in_ring(ring, p) {
             continue;
         }
-        let error = normalize_angle(heading - lane_heading_near(&built.map.lanes[i].centerline, p)).abs();
+        let error =
+            normalize_angle(heading - lane_heading_near(&built.map.lanes[i].centerline, p)).abs();
         if error < std::f64::consts::FRAC_PI_2 && best.is_none_or(|(e, _)| error < e) {
             best = Some((error, i));
         }
@@ -172,31 +173,54 @@ impl Ctx<'_> {
     }
 
     /// The sample of the ego `track` at tick `t0`, or the reason it cannot be made.
-    fn scene(&self, track: &Track<'_>, t0: i64, id: String) -> std::result::Result<Scene, (&'static str, String)> {
+    fn scene(
+        &self,
+        track: &Track<'_>,
+        t0: i64,
+        id: String,
+    ) -> std::result::Result<Scene, (&'static str, String)> {
         let timed = |tick: i64| -> Option<TimedEgoState> {
-            Some(TimedEgoState { t: (tick - t0) as f64 * TICK_S, state: self.ego_state(track, tick)? })
+            Some(TimedEgoState {
+                t: (tick - t0) as f64 * TICK_S,
+                state: self.ego_state(track, tick)?,
+            })
         };
-        let history: Option<Vec<TimedEgoState>> = (0..4).map(|i| timed(t0 - HISTORY_TICKS + 5 * i)).collect();
-        let future: Option<Vec<TimedEgoState>> = (1..=HORIZON_TICKS).map(|k| timed(t0 + k)).collect();
+        let history: Option<Vec<TimedEgoState>> =
+            (0..4).map(|i| timed(t0 - HISTORY_TICKS + 5 * i)).collect();
+        let future: Option<Vec<TimedEgoState>> =
+            (1..=HORIZON_TICKS).map(|k| timed(t0 + k)).collect();
         let (Some(history), Some(future)) = (history, future) else {
-            return Err(("ego-track-too-short", format!("no recorded state over the window of t0 = {:.1} s", t0 as f64 * TICK_S)));
+            return Err((
+                "ego-track-too-short",
+                format!(
+                    "no recorded state over the window of t0 = {:.1} s",
+                    t0 as f64 * TICK_S
+                ),
+            ));
         };
         let current = history[3].state;
 
         // Lanes the ego centre follows from t0 on.
         let centre_at = |tick: i64| track.at(tick).map(|s| ([s.x, s.y], s.heading));
-        let Some((p0, h0)) = centre_at(t0) else { return Err(("ego-track-too-short", String::new())) };
+        let Some((p0, h0)) = centre_at(t0) else {
+            return Err(("ego-track-too-short", String::new()));
+        };
         let Some(start_lane) = best_lane(self.built, p0, h0) else {
-            return Err(("ego-off-lanes", format!("ego centre ({:.2}, {:.2}) is on no car lane at t0", p0[0], p0[1])));
+            return Err((
+                "ego-off-lanes",
+                format!(
+                    "ego centre ({:.2}, {:.2}) is on no car lane at t0",
+                    p0[0], p0[1]
+                ),
+            ));
         };
         let mut sequence = vec![start_lane];
         for tick in t0 + 1..=t0 + HORIZON_TICKS {
-            if let Some((p, h)) = centre_at(tick) {
-                if let Some(lane) = best_lane(self.built, p, h) {
-                    if sequence.last() != Some(&lane) {
-                        sequence.push(lane);
-                    }
-                }
+            if let Some((p, h)) = centre_at(tick)
+                && let Some(lane) = best_lane(self.built, p, h)
+                && sequence.last() != Some(&lane)
+            {
+                sequence.push(lane);
             }
         }
         let route = self.route(start_lane, &sequence);
@@ -211,9 +235,13 @@ impl Ctx<'_> {
             if other.last_tick() < t0 || other.first_tick() > t0 + HORIZON_TICKS {
                 continue;
             }
-            let Some(class) = class_of(&other.obstacle.kind) else { continue };
+            let Some(class) = class_of(&other.obstacle.kind) else {
+                continue;
+            };
             let near = (0..=HORIZON_TICKS).any(|k| {
-                other.at(t0 + k).is_some_and(|s| (s.x - p0[0]).hypot(s.y - p0[1]) <= self.config.agent_radius_m)
+                other
+                    .at(t0 + k)
+                    .is_some_and(|s| (s.x - p0[0]).hypot(s.y - p0[1]) <= self.config.agent_radius_m)
             });
             if !near {
                 continue;
@@ -239,19 +267,32 @@ impl Ctx<'_> {
         }
 
         let ticks_per_step = (self.dt / TICK_S).round() as i64;
-        let ignore_right = self.config.ignore_lights_on_right_turns.iter().any(|g| g == self.group);
+        let ignore_right = self
+            .config
+            .ignore_lights_on_right_turns
+            .iter()
+            .any(|g| g == self.group);
         let mut traffic_lights = Vec::new();
         for (connector, lights) in &self.built.connector_lights {
-            let Some(&lane_idx) = self.built.lane_index.get(connector) else { continue };
+            let Some(&lane_idx) = self.built.lane_index.get(connector) else {
+                continue;
+            };
             if ignore_right && self.built.map.lanes[lane_idx].turn == TurnDirection::Right {
                 continue;
             }
-            let Some(light) = lights.first().and_then(|id| self.raw.lights.iter().find(|l| &l.id == id)) else {
+            let Some(light) = lights
+                .first()
+                .and_then(|id| self.raw.lights.iter().find(|l| &l.id == id))
+            else {
                 continue;
             };
-            let states: Vec<LightState> =
-                (0..NUM_FRAMES as i64).map(|k| light.state_at((t0 + k).div_euclid(ticks_per_step))).collect();
-            traffic_lights.push(TrafficLight { lane_connector_id: connector.clone(), states });
+            let states: Vec<LightState> = (0..NUM_FRAMES as i64)
+                .map(|k| light.state_at((t0 + k).div_euclid(ticks_per_step)))
+                .collect();
+            traffic_lights.push(TrafficLight {
+                lane_connector_id: connector.clone(),
+                states,
+            });
         }
 
         Ok(Scene {
@@ -283,7 +324,10 @@ impl Ctx<'_> {
         let lanes = &self.built.map.lanes;
         let index = &self.built.lane_index;
         let used: BTreeSet<usize> = sequence.iter().copied().collect();
-        let mut roadblocks: BTreeSet<&str> = sequence.iter().map(|&i| lanes[i].roadblock_id.as_str()).collect();
+        let mut roadblocks: BTreeSet<&str> = sequence
+            .iter()
+            .map(|&i| lanes[i].roadblock_id.as_str())
+            .collect();
         let last_used = sequence.last().copied().unwrap_or(start_lane);
 
         let mut chain = vec![start_lane];
@@ -304,18 +348,32 @@ impl Ctx<'_> {
             let end_heading = lane_end_heading(&lanes[current].centerline);
             let straightest = |candidates: &mut dyn Iterator<Item = usize>| {
                 candidates.min_by(|&a, &b| {
-                    let ea = normalize_angle(lane_start_heading(&lanes[a].centerline) - end_heading).abs();
-                    let eb = normalize_angle(lane_start_heading(&lanes[b].centerline) - end_heading).abs();
-                    ea.total_cmp(&eb).then_with(|| lanes[a].id.cmp(&lanes[b].id))
+                    let ea =
+                        normalize_angle(lane_start_heading(&lanes[a].centerline) - end_heading)
+                            .abs();
+                    let eb =
+                        normalize_angle(lane_start_heading(&lanes[b].centerline) - end_heading)
+                            .abs();
+                    ea.total_cmp(&eb)
+                        .then_with(|| lanes[a].id.cmp(&lanes[b].id))
                 })
             };
             let next = straightest(&mut successors.iter().copied().filter(|s| used.contains(s)))
                 .or_else(|| {
                     straightest(
-                        &mut successors.iter().copied().filter(|s| roadblocks.contains(lanes[*s].roadblock_id.as_str())),
+                        &mut successors
+                            .iter()
+                            .copied()
+                            .filter(|s| roadblocks.contains(lanes[*s].roadblock_id.as_str())),
                     )
                 })
-                .or_else(|| if passed_end { straightest(&mut successors.iter().copied()) } else { None });
+                .or_else(|| {
+                    if passed_end {
+                        straightest(&mut successors.iter().copied())
+                    } else {
+                        None
+                    }
+                });
             let Some(next) = next else { break };
             if passed_end {
                 beyond_end += ztrs_scene::polyline_length(&lanes[next].centerline);
@@ -335,7 +393,10 @@ impl Ctx<'_> {
         let mut centerline: Vec<Point> = Vec::new();
         for &lane in &chain {
             for p in &lanes[lane].centerline {
-                if centerline.last().is_none_or(|q| (q[0] - p[0]).hypot(q[1] - p[1]) > 1e-6) {
+                if centerline
+                    .last()
+                    .is_none_or(|q| (q[0] - p[0]).hypot(q[1] - p[1]) > 1e-6)
+                {
                     centerline.push(*p);
                 }
             }
@@ -345,7 +406,10 @@ impl Ctx<'_> {
             .filter(|l| roadblocks.contains(l.roadblock_id.as_str()))
             .map(|l| l.id.clone())
             .collect();
-        Route { lane_ids, centerline }
+        Route {
+            lane_ids,
+            centerline,
+        }
     }
 }
 
@@ -411,13 +475,25 @@ pub(super) fn build(
                 &file,
                 format!("obstacle {} (line {})", obstacle.id, obstacle.line),
                 "obstacle-unknown-type",
-                format!("type `{}` is not a known CommonRoad obstacle type", obstacle.kind),
+                format!(
+                    "type `{}` is not a known CommonRoad obstacle type",
+                    obstacle.kind
+                ),
             );
             continue;
         }
         tracks.push(Track::new(obstacle, ticks_per_step, dt));
     }
-    let ctx = Ctx { raw, built: &built, map, config, tracks, file: file.clone(), group, dt };
+    let ctx = Ctx {
+        raw,
+        built: &built,
+        map,
+        config,
+        tracks,
+        file: file.clone(),
+        group,
+        dt,
+    };
 
     let spacing = (config.t0_spacing_s / TICK_S).round() as i64;
     let before = HISTORY_TICKS + PREVIOUS_TICKS;
@@ -429,28 +505,48 @@ pub(super) fn build(
         let element = format!("obstacle {}", track.obstacle.id);
         let first_t0 = track.first_tick() + before;
         if first_t0 + HORIZON_TICKS > track.last_tick() {
-            report.skip(&file, element, "ego-too-short", format!(
-                "present {:.1} s, an ego needs {:.1} s",
-                (track.last_tick() - track.first_tick()) as f64 * TICK_S,
-                (before + HORIZON_TICKS) as f64 * TICK_S
-            ));
+            report.skip(
+                &file,
+                element,
+                "ego-too-short",
+                format!(
+                    "present {:.1} s, an ego needs {:.1} s",
+                    (track.last_tick() - track.first_tick()) as f64 * TICK_S,
+                    (before + HORIZON_TICKS) as f64 * TICK_S
+                ),
+            );
             continue;
         }
         if track.max_displacement() <= config.parked_max_displacement_m {
             let s = track.at(first_t0);
             let on_lane = s.is_some_and(|s| best_lane(&built, [s.x, s.y], s.heading).is_some());
             if !on_lane {
-                report.skip(&file, element, "parked-off-lane", "never moves and is on no car lane".into());
+                report.skip(
+                    &file,
+                    element,
+                    "parked-off-lane",
+                    "never moves and is on no car lane".into(),
+                );
                 continue;
             }
         }
         let mut produced = 0;
         let mut t0 = first_t0;
         while t0 + HORIZON_TICKS <= track.last_tick() {
-            let id = format!("{}/ego-{}/t{:.1}", raw.benchmark_id, track.obstacle.id, t0 as f64 * TICK_S);
+            let id = format!(
+                "{}/ego-{}/t{:.1}",
+                raw.benchmark_id,
+                track.obstacle.id,
+                t0 as f64 * TICK_S
+            );
             let sample = format!("{element} t0 {:.1} s", t0 as f64 * TICK_S);
             if !track.covers_without_gap(t0 - before, t0 + HORIZON_TICKS) {
-                report.skip(&file, sample, "ego-track-gap", "the recorded track has a gap in the window".into());
+                report.skip(
+                    &file,
+                    sample,
+                    "ego-track-gap",
+                    "the recorded track has a gap in the window".into(),
+                );
                 t0 += spacing;
                 continue;
             }
@@ -458,15 +554,27 @@ pub(super) fn build(
             let previous = ctx.scene(track, t0 - PREVIOUS_TICKS, format!("{id}/prev"));
             match (scene, previous) {
                 (Ok(scene), Ok(previous)) => {
-                    scene.validate().map_err(|source| Error::Scene { path: path.to_path_buf(), source })?;
-                    previous.validate().map_err(|source| Error::Scene { path: path.to_path_buf(), source })?;
-                    entries.push(DatasetEntry { scene, previous: Some(previous) });
+                    scene.validate().map_err(|source| Error::Scene {
+                        path: path.to_path_buf(),
+                        source,
+                    })?;
+                    previous.validate().map_err(|source| Error::Scene {
+                        path: path.to_path_buf(),
+                        source,
+                    })?;
+                    entries.push(DatasetEntry {
+                        scene,
+                        previous: Some(previous),
+                    });
                     produced += 1;
                 }
                 (Err((reason, detail)), _) => report.skip(&file, sample, reason, detail),
-                (_, Err((reason, detail))) => {
-                    report.skip(&file, sample, reason, format!("previous frame (t0 − 0.5 s): {detail}"))
-                }
+                (_, Err((reason, detail))) => report.skip(
+                    &file,
+                    sample,
+                    reason,
+                    format!("previous frame (t0 − 0.5 s): {detail}"),
+                ),
             }
             t0 += spacing;
         }
@@ -475,5 +583,11 @@ pub(super) fn build(
         }
     }
     report.scenes = entries.len();
-    Ok(FileImport { entries, report, group: group.to_string(), dt_s: dt, format_version: raw.version.clone() })
+    Ok(FileImport {
+        entries,
+        report,
+        group: group.to_string(),
+        dt_s: dt,
+        format_version: raw.version.clone(),
+    })
 }

@@ -6,11 +6,18 @@ use std::path::PathBuf;
 use ztrs_scene::{LightState, Scene};
 
 fn fixture(rel: &str) -> PathBuf {
-    PathBuf::from(concat!(env!("CARGO_MANIFEST_DIR"), "/../../data-fixtures/commonroad")).join(rel)
+    PathBuf::from(concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/../../data-fixtures/commonroad"
+    ))
+    .join(rel)
 }
 
 fn config() -> CommonRoadConfig {
-    let path = PathBuf::from(concat!(env!("CARGO_MANIFEST_DIR"), "/../../configs/import.toml"));
+    let path = PathBuf::from(concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/../../configs/import.toml"
+    ));
     CommonRoadConfig::from_toml_file(&path).expect("the checked-in import config is valid")
 }
 
@@ -36,7 +43,11 @@ fn sind_is_read_at_its_real_half_second_step() {
     for entry in &import.entries {
         let scene = &entry.scene;
         let ego = scene.source.ego_object_id.as_deref().unwrap();
-        assert!(scene.agents.iter().all(|a| a.id != ego), "{}: the ego is removed from the agents", scene.id);
+        assert!(
+            scene.agents.iter().all(|a| a.id != ego),
+            "{}: the ego is removed from the agents",
+            scene.id
+        );
         assert!(!scene.agents.is_empty());
         assert!(scene.source.lights_scorable);
         assert_eq!(scene.ego.history.len(), 4);
@@ -54,7 +65,11 @@ fn a_known_agent_is_where_the_file_says_at_10_hz() {
     // File step 10 (5.0 s) is frame 30 of a scene at t0 = 2.0 s: x 19.7687, y 31.4806, heading 2.0932,
     // speed 2.597.
     let s = moto.frames[30].unwrap();
-    assert!((s.x - 19.7687).abs() < 1e-9 && (s.y - 31.4806).abs() < 1e-9 && (s.heading - 2.0932).abs() < 1e-9);
+    assert!(
+        (s.x - 19.7687).abs() < 1e-9
+            && (s.y - 31.4806).abs() < 1e-9
+            && (s.heading - 2.0932).abs() < 1e-9
+    );
     assert!((s.vx.hypot(s.vy) - 2.597).abs() < 1e-9);
     // Frame 33 lies 60 % of the way to step 11 (19.2978, 32.9014).
     let s = moto.frames[33].unwrap();
@@ -91,7 +106,10 @@ fn every_sample_has_its_previous_frame_half_a_second_earlier() {
     for entry in &import.entries {
         let previous = entry.previous.as_ref().unwrap();
         assert!((entry.scene.source.t0_s - previous.source.t0_s - 0.5).abs() < 1e-9);
-        assert_eq!(previous.source.ego_object_id, entry.scene.source.ego_object_id);
+        assert_eq!(
+            previous.source.ego_object_id,
+            entry.scene.source.ego_object_id
+        );
         // The previous frame's t0 state is this frame's history at −0.5 s.
         assert_eq!(previous.ego.current, entry.scene.ego.history[2].state);
         assert!(std::sync::Arc::ptr_eq(&previous.map, &entry.scene.map));
@@ -110,9 +128,19 @@ fn recorded_light_turns_yellow_at_step_19() {
         if !(56..=95).contains(&t0_tick) {
             continue;
         }
-        for light in scene.traffic_lights.iter().filter(|l| governed.contains(&l.lane_connector_id.as_str())) {
+        for light in scene
+            .traffic_lights
+            .iter()
+            .filter(|l| governed.contains(&l.lane_connector_id.as_str()))
+        {
             let switch = (95 - t0_tick) as usize; // the frame at 9.5 s
-            assert!(light.states[..switch].iter().all(|s| *s == LightState::Green), "{}", scene.id);
+            assert!(
+                light.states[..switch]
+                    .iter()
+                    .all(|s| *s == LightState::Green),
+                "{}",
+                scene.id
+            );
             assert_eq!(light.states[switch], LightState::Yellow, "{}", scene.id);
             let red = switch + 30; // 6 yellow steps of 0.5 s
             if red < light.states.len() {
@@ -151,12 +179,26 @@ fn ngsim_2018b_and_2020a_both_import() {
         assert_eq!(import.group, "ngsim");
         assert_eq!(import.dt_s, 0.1);
         assert!(import.report.scenes > 0);
-        assert!(import.entries.iter().all(|e| !e.scene.source.lights_scorable));
+        assert!(
+            import
+                .entries
+                .iter()
+                .all(|e| !e.scene.source.lights_scorable)
+        );
     }
-    assert!(new.entries.iter().any(|e| !e.scene.traffic_lights.is_empty()), "2020a NGSIM has synthetic lights");
+    assert!(
+        new.entries
+            .iter()
+            .any(|e| !e.scene.traffic_lights.is_empty()),
+        "2020a NGSIM has synthetic lights"
+    );
     let freeway = import_file(&fixture("ngsim/USA_US101-16_1_T-1.xml.gz"), &config()).unwrap();
     assert!(freeway.report.scenes > 0);
-    let speeds: Vec<f64> = freeway.entries.iter().map(|e| e.scene.ego.current.vx).collect();
+    let speeds: Vec<f64> = freeway
+        .entries
+        .iter()
+        .map(|e| e.scene.ego.current.vx)
+        .collect();
     assert!(speeds.iter().all(|v| v.is_finite() && *v >= 0.0));
 }
 
@@ -221,7 +263,9 @@ fn car(id: &str, x0: f64, v: f64, n: usize) -> String {
             x0 + v * 0.1 * k as f64
         )
     };
-    let trajectory: String = (1..=n).map(|k| format!("<state>{}</state>", state(k))).collect();
+    let trajectory: String = (1..=n)
+        .map(|k| format!("<state>{}</state>", state(k)))
+        .collect();
     format!(
         r#"<dynamicObstacle id="{id}"><type>car</type><shape><rectangle><length>4.0</length><width>1.8</width></rectangle></shape>
         <initialState>{}</initialState><trajectory>{trajectory}</trajectory></dynamicObstacle>"#,
@@ -235,7 +279,11 @@ fn import_text(text: &str) -> Result<FileImport> {
 
 #[test]
 fn a_straight_road_gives_samples_every_two_seconds() {
-    let import = import_text(&document(&(car("7", 5.0, 10.0, 80) + &car("8", 40.0, 8.0, 30)), "")).unwrap();
+    let import = import_text(&document(
+        &(car("7", 5.0, 10.0, 80) + &car("8", 40.0, 8.0, 30)),
+        "",
+    ))
+    .unwrap();
     // Car 7 is present 8.0 s: t0 = 2.0 s and 4.0 s. Car 8 is too short to be an ego.
     let ids: Vec<&str> = import.entries.iter().map(|e| e.scene.id.as_str()).collect();
     assert_eq!(ids, ["TEST-1/ego-7/t2.0", "TEST-1/ego-7/t4.0"]);
@@ -248,17 +296,35 @@ fn a_straight_road_gives_samples_every_two_seconds() {
     assert!((scene.ego.current.pose.x - (27.0 - 4.049)).abs() < 1e-9);
     let mut lanes = scene.route.lane_ids.clone();
     lanes.sort();
-    assert_eq!(lanes, ["1", "2", "2~ext"], "the route follows the road and its extension");
+    assert_eq!(
+        lanes,
+        ["1", "2", "2~ext"],
+        "the route follows the road and its extension"
+    );
     let other = scene.agents.iter().find(|a| a.id == "8").unwrap();
     assert!((other.frames[0].unwrap().x - (40.0 + 8.0 * 2.0)).abs() < 1e-9);
     assert!(other.frames[11].is_none(), "car 8 ends at 3.0 s = frame 10");
     // Map: two lanes and the extension of the second; lanes in a row are separate roadblocks (the
     // extension joins its predecessor's).
     let layers: Vec<_> = scene.map.polygons.iter().map(|p| p.layer).collect();
-    assert_eq!(layers.iter().filter(|l| **l == ztrs_scene::MapLayer::Lane).count(), 3);
-    assert_eq!(layers.iter().filter(|l| **l == ztrs_scene::MapLayer::Roadblock).count(), 2);
+    assert_eq!(
+        layers
+            .iter()
+            .filter(|l| **l == ztrs_scene::MapLayer::Lane)
+            .count(),
+        3
+    );
+    assert_eq!(
+        layers
+            .iter()
+            .filter(|l| **l == ztrs_scene::MapLayer::Roadblock)
+            .count(),
+        2
+    );
     let extension = scene.map.lane("2~ext").unwrap();
-    assert!(extension.synthetic && extension.roadblock_id == scene.map.lane("2").unwrap().roadblock_id);
+    assert!(
+        extension.synthetic && extension.roadblock_id == scene.map.lane("2").unwrap().roadblock_id
+    );
 }
 
 #[test]
@@ -277,20 +343,54 @@ fn unusable_items_are_counted_skips_with_the_element() {
     let nan_lanelet = r#"<lanelet id="10"><leftBound><point><x>abc</x><y>5</y></point><point><x>1</x><y>5</y></point></leftBound>
         <rightBound><point><x>0</x><y>9</y></point><point><x>5</x><y>9</y></point></rightBound></lanelet>"#;
     let no_states = r#"<dynamicObstacle id="20"><type>car</type><shape><rectangle><length>4</length><width>2</width></rectangle></shape></dynamicObstacle>"#;
-    let nan_state = car("21", 0.0, 5.0, 10).replacen("<x>0</x>", "<x>NaN</x>", 1).replacen("<exact>5</exact>", "<exact>NaN</exact>", 1);
+    let nan_state = car("21", 0.0, 5.0, 10)
+        .replacen("<x>0</x>", "<x>NaN</x>", 1)
+        .replacen("<exact>5</exact>", "<exact>NaN</exact>", 1);
     let unknown = "<weather>rain</weather>";
     let odd_type = car("22", 0.0, 5.0, 10).replace("<type>car</type>", "<type>hovercraft</type>");
     let extra = format!("{bad_lanelet}{nan_lanelet}{no_states}{nan_state}{unknown}{odd_type}");
     let import = import_text(&document(&car("7", 5.0, 10.0, 80), &extra)).unwrap();
-    let reasons: Vec<(&str, &str)> =
-        import.report.skips.iter().map(|s| (s.element.as_str(), s.reason.as_str())).collect();
-    assert!(reasons.contains(&("lanelet 9", "lanelet-too-few-points")), "{reasons:?}");
-    assert!(reasons.contains(&("lanelet 10", "lanelet-bad-point")), "{reasons:?}");
-    assert!(reasons.contains(&("dynamicObstacle 20", "obstacle-without-states")), "{reasons:?}");
-    assert!(reasons.contains(&("dynamicObstacle 21", "obstacle-bad-state")), "{reasons:?}");
-    assert!(reasons.iter().any(|(e, r)| e.starts_with("<weather>") && *r == "unknown-element"), "{reasons:?}");
-    assert!(reasons.iter().any(|(e, r)| e.starts_with("obstacle 22") && *r == "obstacle-unknown-type"), "{reasons:?}");
-    let detail = &import.report.skips.iter().find(|s| s.element == "lanelet 10").unwrap().detail;
+    let reasons: Vec<(&str, &str)> = import
+        .report
+        .skips
+        .iter()
+        .map(|s| (s.element.as_str(), s.reason.as_str()))
+        .collect();
+    assert!(
+        reasons.contains(&("lanelet 9", "lanelet-too-few-points")),
+        "{reasons:?}"
+    );
+    assert!(
+        reasons.contains(&("lanelet 10", "lanelet-bad-point")),
+        "{reasons:?}"
+    );
+    assert!(
+        reasons.contains(&("dynamicObstacle 20", "obstacle-without-states")),
+        "{reasons:?}"
+    );
+    assert!(
+        reasons.contains(&("dynamicObstacle 21", "obstacle-bad-state")),
+        "{reasons:?}"
+    );
+    assert!(
+        reasons
+            .iter()
+            .any(|(e, r)| e.starts_with("<weather>") && *r == "unknown-element"),
+        "{reasons:?}"
+    );
+    assert!(
+        reasons
+            .iter()
+            .any(|(e, r)| e.starts_with("obstacle 22") && *r == "obstacle-unknown-type"),
+        "{reasons:?}"
+    );
+    let detail = &import
+        .report
+        .skips
+        .iter()
+        .find(|s| s.element == "lanelet 10")
+        .unwrap()
+        .detail;
     assert!(detail.contains("`abc` is not a number"), "{detail}");
     // The good car still gives its samples.
     assert_eq!(import.report.scenes, 2);
@@ -304,7 +404,9 @@ fn unusable_files_are_errors_naming_the_field() {
         other => panic!("{:?}", other.err()),
     }
     let text = document("", "").replace(r#"timeStepSize="0.1""#, r#"timeStepSize="-1""#);
-    assert!(matches!(import_text(&text), Err(Error::Invalid { field, .. }) if field == "timeStepSize"));
+    assert!(
+        matches!(import_text(&text), Err(Error::Invalid { field, .. }) if field == "timeStepSize")
+    );
     assert!(matches!(import_text("<html/>"), Err(Error::Invalid { field, .. }) if field == "root"));
     assert!(matches!(
         import_file(Path::new("/no/such/file.xml"), &config()),
@@ -314,12 +416,20 @@ fn unusable_files_are_errors_naming_the_field() {
 
 #[test]
 fn the_config_is_validated() {
-    let base = std::fs::read_to_string(concat!(env!("CARGO_MANIFEST_DIR"), "/../../configs/import.toml")).unwrap();
+    let base = std::fs::read_to_string(concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/../../configs/import.toml"
+    ))
+    .unwrap();
     let path = Path::new("import.toml");
     let bad = base.replace("t0_spacing_s = 2.0", "t0_spacing_s = 0.05");
-    assert!(matches!(CommonRoadConfig::from_toml_str(&bad, path), Err(Error::Config { field, .. }) if field == "commonroad.t0_spacing_s"));
+    assert!(
+        matches!(CommonRoadConfig::from_toml_str(&bad, path), Err(Error::Config { field, .. }) if field == "commonroad.t0_spacing_s")
+    );
     let unknown = base.replace("[commonroad]", "[commonroad]\nsurprise = 1");
-    let err = CommonRoadConfig::from_toml_str(&unknown, path).unwrap_err().to_string();
+    let err = CommonRoadConfig::from_toml_str(&unknown, path)
+        .unwrap_err()
+        .to_string();
     assert!(err.contains("surprise"), "{err}");
     let groups = base.replace(r#"["sind"]"#, r#"["mars"]"#);
     assert!(CommonRoadConfig::from_toml_str(&groups, path).is_err());

@@ -41,7 +41,12 @@ impl<'a> Track<'a> {
                 })
             })
             .collect();
-        Track { obstacle, ticks, speeds, ticks_per_step }
+        Track {
+            obstacle,
+            ticks,
+            speeds,
+            ticks_per_step,
+        }
     }
 
     pub(crate) fn first_tick(&self) -> i64 {
@@ -57,7 +62,9 @@ impl<'a> Track<'a> {
         if from < self.first_tick() || to > self.last_tick() {
             return false;
         }
-        self.ticks.windows(2).all(|w| w[1] <= from || w[0] >= to || w[1] - w[0] <= self.ticks_per_step)
+        self.ticks
+            .windows(2)
+            .all(|w| w[1] <= from || w[0] >= to || w[1] - w[0] <= self.ticks_per_step)
     }
 
     /// The segment `(i, i + 1, t)` that brackets `tick`, or `None` outside the track.
@@ -92,10 +99,11 @@ impl<'a> Track<'a> {
         if let Some((i, j, t)) = self.bracket(tick) {
             let (a, b) = (&self.obstacle.states[i], &self.obstacle.states[j]);
             // The 0.0 of an initial state without recorded acceleration (SinD) is not a measurement.
-            if let (Some(aa), Some(ab)) = (a.acceleration, b.acceleration) {
-                if i != j && !(aa == 0.0 && i == 0) {
-                    return aa + (ab - aa) * t;
-                }
+            if let (Some(aa), Some(ab)) = (a.acceleration, b.acceleration)
+                && i != j
+                && !(aa == 0.0 && i == 0)
+            {
+                return aa + (ab - aa) * t;
             }
         }
         let h = self.ticks_per_step;
@@ -119,7 +127,9 @@ impl<'a> Track<'a> {
             return 0.0;
         }
         match (self.at(lo), self.at(hi)) {
-            (Some(a), Some(b)) => normalize_angle(b.heading - a.heading) / ((hi - lo) as f64 * dt_tick),
+            (Some(a), Some(b)) => {
+                normalize_angle(b.heading - a.heading) / ((hi - lo) as f64 * dt_tick)
+            }
             _ => 0.0,
         }
     }
@@ -127,6 +137,8 @@ impl<'a> Track<'a> {
     /// Largest distance of any sample from the first one.
     pub(crate) fn max_displacement(&self) -> f64 {
         let s = &self.obstacle.states;
-        s.iter().map(|p| (p.x - s[0].x).hypot(p.y - s[0].y)).fold(0.0, f64::max)
+        s.iter()
+            .map(|p| (p.x - s[0].x).hypot(p.y - s[0].y))
+            .fold(0.0, f64::max)
     }
 }

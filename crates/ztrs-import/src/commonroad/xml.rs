@@ -120,7 +120,13 @@ impl Ctx<'_> {
         self.doc.text_pos_at(node.range().start).row
     }
 
-    fn invalid(&self, node: Node<'_, '_>, element: &str, field: &str, reason: impl Into<String>) -> Error {
+    fn invalid(
+        &self,
+        node: Node<'_, '_>,
+        element: &str,
+        field: &str,
+        reason: impl Into<String>,
+    ) -> Error {
         Error::Invalid {
             path: self.path.to_path_buf(),
             line: self.line(node),
@@ -132,11 +138,13 @@ impl Ctx<'_> {
 }
 
 fn child<'a, 'i>(node: Node<'a, 'i>, name: &str) -> Option<Node<'a, 'i>> {
-    node.children().find(|c| c.is_element() && c.tag_name().name() == name)
+    node.children()
+        .find(|c| c.is_element() && c.tag_name().name() == name)
 }
 
 fn children<'a, 'i>(node: Node<'a, 'i>, name: &'static str) -> impl Iterator<Item = Node<'a, 'i>> {
-    node.children().filter(move |c| c.is_element() && c.tag_name().name() == name)
+    node.children()
+        .filter(move |c| c.is_element() && c.tag_name().name() == name)
 }
 
 fn text<'a>(node: Node<'a, '_>) -> &'a str {
@@ -144,18 +152,31 @@ fn text<'a>(node: Node<'a, '_>) -> &'a str {
 }
 
 /// The number in `<name><exact>v</exact></name>` or `<name>v</name>`.
-fn exact_value(ctx: &Ctx<'_>, parent: Node<'_, '_>, name: &str, element: &str) -> Result<Option<f64>> {
-    let Some(node) = child(parent, name) else { return Ok(None) };
+fn exact_value(
+    ctx: &Ctx<'_>,
+    parent: Node<'_, '_>,
+    name: &str,
+    element: &str,
+) -> Result<Option<f64>> {
+    let Some(node) = child(parent, name) else {
+        return Ok(None);
+    };
     let value_node = child(node, "exact").unwrap_or(node);
     let raw = text(value_node);
     if raw.is_empty() {
         if child(node, "intervalStart").is_some() {
-            return Err(ctx.invalid(node, element, name, "an interval where an exact value is expected"));
+            return Err(ctx.invalid(
+                node,
+                element,
+                name,
+                "an interval where an exact value is expected",
+            ));
         }
         return Err(ctx.invalid(node, element, name, "empty value"));
     }
-    let value: f64 =
-        raw.parse().map_err(|_| ctx.invalid(node, element, name, format!("`{raw}` is not a number")))?;
+    let value: f64 = raw
+        .parse()
+        .map_err(|_| ctx.invalid(node, element, name, format!("`{raw}` is not a number")))?;
     if !value.is_finite() {
         return Err(ctx.invalid(node, element, name, format!("non-finite value `{raw}`")));
     }
@@ -176,12 +197,17 @@ fn points(ctx: &Ctx<'_>, parent: Node<'_, '_>, element: &str, field: &str) -> Re
 }
 
 fn refs(node: Node<'_, '_>, name: &'static str) -> Vec<String> {
-    children(node, name).filter_map(|c| c.attribute("ref").map(str::to_string)).collect()
+    children(node, name)
+        .filter_map(|c| c.attribute("ref").map(str::to_string))
+        .collect()
 }
 
 fn adjacent(node: Node<'_, '_>, name: &str) -> Option<(String, bool)> {
     let adj = child(node, name)?;
-    Some((adj.attribute("ref")?.to_string(), adj.attribute("drivingDir") != Some("opposite")))
+    Some((
+        adj.attribute("ref")?.to_string(),
+        adj.attribute("drivingDir") != Some("opposite"),
+    ))
 }
 
 const KNOWN_TOP_LEVEL: &[&str] = &[
@@ -204,22 +230,51 @@ const KNOWN_TOP_LEVEL: &[&str] = &[
 pub(crate) fn parse(text_in: &str, path: &Path, report: &mut ImportReport) -> Result<RawScenario> {
     let doc = Document::parse(text_in).map_err(|e| {
         let pos = e.pos();
-        Error::Xml { path: path.to_path_buf(), line: pos.row, column: pos.col, message: e.to_string() }
+        Error::Xml {
+            path: path.to_path_buf(),
+            line: pos.row,
+            column: pos.col,
+            message: e.to_string(),
+        }
     })?;
-    let ctx = Ctx { path, file: path.display().to_string(), doc: &doc };
+    let ctx = Ctx {
+        path,
+        file: path.display().to_string(),
+        doc: &doc,
+    };
     let root = doc.root_element();
     if root.tag_name().name() != "commonRoad" {
-        return Err(ctx.invalid(root, "document", "root", format!("expected <commonRoad>, found <{}>", root.tag_name().name())));
+        return Err(ctx.invalid(
+            root,
+            "document",
+            "root",
+            format!("expected <commonRoad>, found <{}>", root.tag_name().name()),
+        ));
     }
-    let version = root.attribute("commonRoadVersion").unwrap_or("").to_string();
+    let version = root
+        .attribute("commonRoadVersion")
+        .unwrap_or("")
+        .to_string();
     if !matches!(version.as_str(), "2018b" | "2020a") {
-        return Err(ctx.invalid(root, "commonRoad", "commonRoadVersion", format!("`{version}` is not 2018b or 2020a")));
+        return Err(ctx.invalid(
+            root,
+            "commonRoad",
+            "commonRoadVersion",
+            format!("`{version}` is not 2018b or 2020a"),
+        ));
     }
     let header_dt: f64 = root
         .attribute("timeStepSize")
         .and_then(|s| s.trim().parse().ok())
         .filter(|dt: &f64| dt.is_finite() && *dt > 0.0)
-        .ok_or_else(|| ctx.invalid(root, "commonRoad", "timeStepSize", "missing or not a positive number"))?;
+        .ok_or_else(|| {
+            ctx.invalid(
+                root,
+                "commonRoad",
+                "timeStepSize",
+                "missing or not a positive number",
+            )
+        })?;
     let mut scenario = RawScenario {
         benchmark_id: root.attribute("benchmarkID").unwrap_or("").to_string(),
         version,
@@ -234,7 +289,13 @@ pub(crate) fn parse(text_in: &str, path: &Path, report: &mut ImportReport) -> Re
     if scenario.benchmark_id.is_empty() {
         scenario.benchmark_id = path
             .file_name()
-            .map(|n| n.to_string_lossy().split('.').next().unwrap_or("").to_string())
+            .map(|n| {
+                n.to_string_lossy()
+                    .split('.')
+                    .next()
+                    .unwrap_or("")
+                    .to_string()
+            })
             .unwrap_or_default();
     }
     for node in root.children().filter(Node::is_element) {
@@ -260,7 +321,9 @@ pub(crate) fn parse(text_in: &str, path: &Path, report: &mut ImportReport) -> Re
                     if sign == "R2-1" || sign == "274" {
                         let value = child(element, "additionalValue").map(text).unwrap_or("");
                         match value.parse::<f64>() {
-                            Ok(v) if v.is_finite() && v > 0.0 => scenario.speed_signs.push((id.clone(), v)),
+                            Ok(v) if v.is_finite() && v > 0.0 => {
+                                scenario.speed_signs.push((id.clone(), v))
+                            }
                             _ => report.skip(
                                 &ctx.file,
                                 format!("trafficSign {id}"),
@@ -283,7 +346,11 @@ pub(crate) fn parse(text_in: &str, path: &Path, report: &mut ImportReport) -> Re
     Ok(scenario)
 }
 
-fn parse_lanelet(ctx: &Ctx<'_>, node: Node<'_, '_>, report: &mut ImportReport) -> Result<Option<RawLanelet>> {
+fn parse_lanelet(
+    ctx: &Ctx<'_>,
+    node: Node<'_, '_>,
+    report: &mut ImportReport,
+) -> Result<Option<RawLanelet>> {
     let id = node
         .attribute("id")
         .map(str::to_string)
@@ -307,7 +374,11 @@ fn parse_lanelet(ctx: &Ctx<'_>, node: Node<'_, '_>, report: &mut ImportReport) -
             &ctx.file,
             element,
             "lanelet-too-few-points",
-            format!("bounds have {} and {} points, at least 2 each are needed", left.len(), right.len()),
+            format!(
+                "bounds have {} and {} points, at least 2 each are needed",
+                left.len(),
+                right.len()
+            ),
         );
         return Ok(None);
     }
@@ -334,7 +405,10 @@ fn parse_lanelet(ctx: &Ctx<'_>, node: Node<'_, '_>, report: &mut ImportReport) -
     }
     light_refs.sort();
     light_refs.dedup();
-    let users: Vec<&str> = children(node, "userOneWay").chain(children(node, "userBidirectional")).map(text).collect();
+    let users: Vec<&str> = children(node, "userOneWay")
+        .chain(children(node, "userBidirectional"))
+        .map(text)
+        .collect();
     let allows_cars = users.is_empty() || users.iter().any(|u| *u == "car" || *u == "vehicle");
     Ok(Some(RawLanelet {
         line: ctx.line(node),
@@ -344,7 +418,9 @@ fn parse_lanelet(ctx: &Ctx<'_>, node: Node<'_, '_>, report: &mut ImportReport) -
         successors: refs(node, "successor"),
         adjacent_left: adjacent(node, "adjacentLeft"),
         adjacent_right: adjacent(node, "adjacentRight"),
-        types: children(node, "laneletType").map(|t| text(t).to_string()).collect(),
+        types: children(node, "laneletType")
+            .map(|t| text(t).to_string())
+            .collect(),
         speed_limit,
         sign_refs: refs(node, "trafficSignRef"),
         light_refs,
@@ -355,15 +431,28 @@ fn parse_lanelet(ctx: &Ctx<'_>, node: Node<'_, '_>, report: &mut ImportReport) -
 }
 
 fn parse_state(ctx: &Ctx<'_>, node: Node<'_, '_>, element: &str) -> Result<RawState> {
-    let position = child(node, "position").ok_or_else(|| ctx.invalid(node, element, "position", "missing"))?;
-    let point = child(position, "point")
-        .ok_or_else(|| ctx.invalid(position, element, "position", "expected a <point> (shapes are not supported)"))?;
+    let position =
+        child(node, "position").ok_or_else(|| ctx.invalid(node, element, "position", "missing"))?;
+    let point = child(position, "point").ok_or_else(|| {
+        ctx.invalid(
+            position,
+            element,
+            "position",
+            "expected a <point> (shapes are not supported)",
+        )
+    })?;
     let require = |parent: Node<'_, '_>, name: &str| -> Result<f64> {
-        exact_value(ctx, parent, name, element)?.ok_or_else(|| ctx.invalid(parent, element, name, "missing"))
+        exact_value(ctx, parent, name, element)?
+            .ok_or_else(|| ctx.invalid(parent, element, name, "missing"))
     };
     let step = require(node, "time")?;
     if step.fract() != 0.0 {
-        return Err(ctx.invalid(node, element, "time", format!("time step {step} is not an integer")));
+        return Err(ctx.invalid(
+            node,
+            element,
+            "time",
+            format!("time step {step} is not an integer"),
+        ));
     }
     Ok(RawState {
         step: step as i64,
@@ -375,13 +464,19 @@ fn parse_state(ctx: &Ctx<'_>, node: Node<'_, '_>, element: &str) -> Result<RawSt
     })
 }
 
-fn parse_obstacle(ctx: &Ctx<'_>, node: Node<'_, '_>, report: &mut ImportReport) -> Result<Option<RawObstacle>> {
+fn parse_obstacle(
+    ctx: &Ctx<'_>,
+    node: Node<'_, '_>,
+    report: &mut ImportReport,
+) -> Result<Option<RawObstacle>> {
     let id = node
         .attribute("id")
         .map(str::to_string)
         .ok_or_else(|| ctx.invalid(node, node.tag_name().name(), "id", "missing id attribute"))?;
     let element = format!("{} {id}", node.tag_name().name());
-    let kind = child(node, "type").map(|t| text(t).to_string()).unwrap_or_default();
+    let kind = child(node, "type")
+        .map(|t| text(t).to_string())
+        .unwrap_or_default();
     let shape = child(node, "shape");
     let size = shape.and_then(|s| {
         if let Some(rect) = child(s, "rectangle") {
@@ -395,14 +490,22 @@ fn parse_obstacle(ctx: &Ctx<'_>, node: Node<'_, '_>, report: &mut ImportReport) 
             None
         }
     });
-    let Some((length, width)) = size.filter(|&(l, w): &(f64, f64)| l.is_finite() && w.is_finite() && l > 0.0 && w > 0.0) else {
-        report.skip(&ctx.file, element, "obstacle-bad-shape", "no rectangle or circle with a positive size".into());
+    let Some((length, width)) =
+        size.filter(|&(l, w): &(f64, f64)| l.is_finite() && w.is_finite() && l > 0.0 && w > 0.0)
+    else {
+        report.skip(
+            &ctx.file,
+            element,
+            "obstacle-bad-shape",
+            "no rectangle or circle with a positive size".into(),
+        );
         return Ok(None);
     };
     let mut states = Vec::new();
     let initial = child(node, "initialState");
-    let trajectory_states: Vec<Node<'_, '_>> =
-        child(node, "trajectory").map(|t| children(t, "state").collect()).unwrap_or_default();
+    let trajectory_states: Vec<Node<'_, '_>> = child(node, "trajectory")
+        .map(|t| children(t, "state").collect())
+        .unwrap_or_default();
     for state_node in initial.into_iter().chain(trajectory_states) {
         match parse_state(ctx, state_node, &element) {
             Ok(s) => states.push(s),
@@ -413,13 +516,25 @@ fn parse_obstacle(ctx: &Ctx<'_>, node: Node<'_, '_>, report: &mut ImportReport) 
         }
     }
     if states.is_empty() {
-        report.skip(&ctx.file, element, "obstacle-without-states", "no initial state and no trajectory".into());
+        report.skip(
+            &ctx.file,
+            element,
+            "obstacle-without-states",
+            "no initial state and no trajectory".into(),
+        );
         return Ok(None);
     }
     // Some files repeat the initial state's time step as the first trajectory state: keep the first.
     states.sort_by_key(|s| s.step);
     states.dedup_by_key(|s| s.step);
-    Ok(Some(RawObstacle { id, line: ctx.line(node), kind, length, width, states }))
+    Ok(Some(RawObstacle {
+        id,
+        line: ctx.line(node),
+        kind,
+        length,
+        width,
+        states,
+    }))
 }
 
 fn parse_light(ctx: &Ctx<'_>, node: Node<'_, '_>) -> Result<RawLight> {
@@ -430,11 +545,21 @@ fn parse_light(ctx: &Ctx<'_>, node: Node<'_, '_>) -> Result<RawLight> {
     if let Some(cycle_node) = child(node, "cycle") {
         for entry in children(cycle_node, "cycleElement") {
             let duration = child(entry, "duration").map(text).unwrap_or("");
-            let duration: f64 = duration
-                .parse()
-                .map_err(|_| ctx.invalid(entry, &element, "duration", format!("`{duration}` is not a number")))?;
+            let duration: f64 = duration.parse().map_err(|_| {
+                ctx.invalid(
+                    entry,
+                    &element,
+                    "duration",
+                    format!("`{duration}` is not a number"),
+                )
+            })?;
             if !(duration.is_finite() && duration >= 0.0 && duration.fract() == 0.0) {
-                return Err(ctx.invalid(entry, &element, "duration", "expected a whole number of time steps"));
+                return Err(ctx.invalid(
+                    entry,
+                    &element,
+                    "duration",
+                    "expected a whole number of time steps",
+                ));
             }
             let color = child(entry, "color").map(text).unwrap_or("");
             let state = match color {
@@ -443,7 +568,14 @@ fn parse_light(ctx: &Ctx<'_>, node: Node<'_, '_>) -> Result<RawLight> {
                 "yellow" => LightState::Yellow,
                 "green" => LightState::Green,
                 "inactive" => LightState::Unknown,
-                other => return Err(ctx.invalid(entry, &element, "color", format!("unknown colour `{other}`"))),
+                other => {
+                    return Err(ctx.invalid(
+                        entry,
+                        &element,
+                        "color",
+                        format!("unknown colour `{other}`"),
+                    ));
+                }
             };
             cycle.push((duration as i64, state));
         }
@@ -453,12 +585,24 @@ fn parse_light(ctx: &Ctx<'_>, node: Node<'_, '_>) -> Result<RawLight> {
                 .parse::<f64>()
                 .ok()
                 .filter(|v| v.is_finite() && v.fract() == 0.0)
-                .ok_or_else(|| ctx.invalid(off, &element, "timeOffset", format!("`{raw}` is not a whole number")))?
-                as i64;
+                .ok_or_else(|| {
+                    ctx.invalid(
+                        off,
+                        &element,
+                        "timeOffset",
+                        format!("`{raw}` is not a whole number"),
+                    )
+                })? as i64;
         }
     }
     let active = child(node, "active").map(text) != Some("false");
-    Ok(RawLight { id, cycle, offset, active, direction: child(node, "direction").map(|d| text(d).to_string()) })
+    Ok(RawLight {
+        id,
+        cycle,
+        offset,
+        active,
+        direction: child(node, "direction").map(|d| text(d).to_string()),
+    })
 }
 
 fn parse_intersection(node: Node<'_, '_>) -> RawIntersection {

@@ -1,0 +1,111 @@
+//! Import every fixture, store, reload, draw.
+
+use std::path::PathBuf;
+use std::time::Instant;
+use ztrs_import::commonroad::{self, CommonRoadConfig};
+use ztrs_scene::{Dataset, DatasetEntry};
+use ztrs_tests::{fixtures, repo_root};
+
+fn config() -> CommonRoadConfig {
+    CommonRoadConfig::from_toml_file(&repo_root().join("configs/import.toml")).unwrap()
+}
+
+fn commonroad_fixtures() -> Vec<PathBuf> {
+    let mut files = Vec::new();
+    for group in ["sind", "ngsim", "sumo"] {
+        let dir = fixtures().join("commonroad").join(group);
+        let mut entries: Vec<PathBuf> = std::fs::read_dir(&dir)
+            .unwrap()
+            .map(|e| e.unwrap().path())
+            .collect();
+        entries.sort();
+        files.extend(entries);
+    }
+    files
+}
+
+fn import_all() -> Dataset {
+    let mut dataset = Dataset::new();
+    for file in commonroad_fixtures() {
+        let import = commonroad::import_file(&file, &config()).unwrap();
+        for entry in import.entries {
+            dataset.push(entry).unwrap();
+        }
+    }
+    let (scenes, report) =
+        ztrs_import::conformance::import_case_dir(&fixtures().join("conformance/epdms")).unwrap();
+    assert_eq!(report.scenes, 2);
+    for scene in scenes {
+        dataset
+            .push(DatasetEntry {
+                scene,
+                previous: None,
+            })
+            .unwrap();
+    }
+    dataset
+}
+
+#[test]
+fn fixtures_import_store_reload_and_draw() {
+    let dataset = import_all();
+    assert!(dataset.len() > 50, "{} scenes", dataset.len());
+    let groups: std::collections::BTreeSet<&str> =
+        dataset.scenes().map(|s| s.source.group.as_str()).collect();
+    assert_eq!(
+        groups.into_iter().collect::<Vec<_>>(),
+        ["conformance", "ngsim", "sind", "sumo"]
+    );
+    assert_eq!(
+        dataset.n_maps(),
+        7,
+        "one map per source file, shared by its scenes"
+    );
+
+    let dir = std::env::temp_dir().join(format!("ztrs-e2e-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let path = dir.join("fixtures.ztrs");
+    dataset.save(&path).unwrap();
+    let loaded = Dataset::load(&path).unwrap();
+    assert_eq!(loaded, dataset);
+    assert_eq!(loaded.n_maps(), 7);
+
+    // Deterministic: a second import gives the same bytes.
+    assert_eq!(
+        import_all().content_hash().unwrap(),
+        dataset.content_hash().unwrap()
+    );
+
+    let scene = loaded.scenes().find(|s| s.source.group == "sind").unwrap();
+    let pixmap =
+        ztrs_viz::render_bev(scene, &ztrs_viz::BevOptions::ego_view(400, 400, 0.2), None).unwrap();
+    let png = dir.join("scene.png");
+    ztrs_viz::save_png(&pixmap, &png).unwrap();
+    assert!(std::fs::read(&png).unwrap().starts_with(b"\x89PNG"));
+    std::fs::remove_dir_all(&dir).unwrap();
+}
+
+#[test]
+fn loading_takes_well_under_a_second_per_thousand_scenes() {
+    let base = import_all();
+    let mut big = Dataset::new();
+    let mut copy = 0;
+    while big.len() < 1000 {
+        for entry in base.entries() {
+            let mut entry = entry.clone();
+            entry.scene.id = format!("{}#{copy}", entry.scene.id);
+            big.push(entry).unwrap();
+        }
+        copy += 1;
+    }
+    let dir = std::env::temp_dir().join(format!("ztrs-e2e-load-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let path = dir.join("big.ztrs");
+    big.save(&path).unwrap();
+    let start = Instant::now();
+    let loaded = Dataset::load(&path).unwrap();
+    let per_thousand = start.elapsed().as_secs_f64() * 1000.0 / loaded.len() as f64;
+    std::fs::remove_dir_all(&dir).unwrap();
+    assert_eq!(loaded.len(), big.len());
+    assert!(per_thousand < 1.0, "{per_thousand:.3} s per 1000 scenes");
+}
