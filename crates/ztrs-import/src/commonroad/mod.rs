@@ -14,9 +14,10 @@
 //!   boxes. Body velocity: vx = the recorded signed speed, vy = 0; ax = recorded acceleration, or the
 //!   central difference of the speed where the file has none (SinD); ay = vx × yaw rate (central
 //!   difference of the heading).
-//! - **Parked cars.** A car that never moves more than `parked_max_displacement_m` and is not on a car
-//!   lane at its first t0 is not an ego (SinD's curb-parked cars). Any sample whose ego centre is not on
-//!   a car lane at t0 is skipped.
+//! - **Parked cars.** A car that never moves more than `parked_max_displacement_m` and whose recorded
+//!   box, or the ego box put on it, is not wholly inside the car lanes at its first t0 is parked at the
+//!   kerb, not an ego (SinD has about 80 such cars; cars queueing in a lane stay egos). Any sample whose ego centre is not on a car
+//!   lane at t0 is skipped.
 //! - **Route.** The lanes the ego centre follows from t0 on (at each tick the containing lane with the
 //!   smallest heading error), expanded to their roadblocks (inside intersections: only the connector group
 //!   the ego follows), then the lane graph is followed from the t0 lane along successors (preferring
@@ -63,8 +64,8 @@ pub struct CommonRoadConfig {
     pub t0_spacing_s: f64,
     /// Where the ego box sits on the recorded car.
     pub ego_alignment: EgoAlignment,
-    /// A car whose samples never leave a circle of this radius (m) around its first one, and that is off
-    /// the car lanes, is parked.
+    /// A car whose samples never leave a circle of this radius (m) around its first one, and whose box is
+    /// not wholly inside the car lanes, is parked.
     pub parked_max_displacement_m: f64,
     /// Length (m) by which lanes ending at the map edge are extended straight on (0 = off).
     pub extend_dead_ends_m: f64,

@@ -112,6 +112,22 @@ fn lane_heading_near(centerline: &[Point], p: Point) -> f64 {
     best.1
 }
 
+/// `true` when some car lane contains `p`.
+fn in_any_lane(built: &BuiltMap, p: Point) -> bool {
+    built
+        .lane_boxes
+        .iter()
+        .zip(&built.lane_rings)
+        .any(|(b, ring)| {
+            p[0] >= b[0]
+                && p[0] <= b[2]
+                && p[1] >= b[1]
+                && p[1] <= b[3]
+                && ring.len() >= 3
+                && point_in_ring(ring, p)
+        })
+}
+
 /// The car lane that contains `p` with the smallest heading error (below 90°), if any.
 fn best_lane(built: &BuiltMap, p: Point, heading: f64) -> Option<usize> {
     let mut best: Option<(f64, usize)> = None;
@@ -518,14 +534,29 @@ pub(super) fn build(
             continue;
         }
         if track.max_displacement() <= config.parked_max_displacement_m {
-            let s = track.at(first_t0);
-            let on_lane = s.is_some_and(|s| best_lane(&built, [s.x, s.y], s.heading).is_some());
-            if !on_lane {
+            // Both the recorded box and the ego box that would be put on it must lie in the car lanes.
+            let recorded = track.at(first_t0).map(|s| {
+                ztrs_scene::box_corners(
+                    s.x,
+                    s.y,
+                    s.heading,
+                    track.obstacle.length,
+                    track.obstacle.width,
+                )
+            });
+            let ego = ctx
+                .ego_state(track, first_t0)
+                .map(|e| VehicleParameters::pacifica().corners(&e.pose));
+            let on_lanes = match (recorded, ego) {
+                (Some(r), Some(e)) => r.iter().chain(e.iter()).all(|c| in_any_lane(&built, *c)),
+                _ => false,
+            };
+            if !on_lanes {
                 report.skip(
                     &file,
                     element,
                     "parked-off-lane",
-                    "never moves and is on no car lane".into(),
+                    "never moves and its box (or the ego box on it) is not inside the car lanes: parked at the kerb".into(),
                 );
                 continue;
             }

@@ -39,7 +39,21 @@ fn sind_is_read_at_its_real_half_second_step() {
     assert_eq!(import.group, "sind");
     assert_eq!(import.format_version, "2020a");
     assert_eq!(import.report.scenes, import.entries.len());
-    assert!(import.report.scenes >= 20, "{:?}", import.report);
+    assert!(import.report.scenes >= 15, "{:?}", import.report);
+    // Car 10008 stands at the kerb of an exit lane for the whole recording: parked, not an ego.
+    assert!(
+        import
+            .report
+            .skips
+            .iter()
+            .any(|s| s.element == "obstacle 10008" && s.reason == "parked-off-lane")
+    );
+    assert!(
+        import
+            .entries
+            .iter()
+            .all(|e| e.scene.source.ego_object_id.as_deref() != Some("10008"))
+    );
     for entry in &import.entries {
         let scene = &entry.scene;
         let ego = scene.source.ego_object_id.as_deref().unwrap();
@@ -59,24 +73,24 @@ fn sind_is_read_at_its_real_half_second_step() {
 #[test]
 fn a_known_agent_is_where_the_file_says_at_10_hz() {
     let import = import_file(&fixture(SIND), &config()).unwrap();
-    let scene = scene(&import, "CHN_SIND-8021_1_T-75/ego-10008/t2.0");
+    let scene = scene(&import, "CHN_SIND-8021_1_T-75/ego-10009/t4.5");
     let moto = scene.agents.iter().find(|a| a.id == "10001").unwrap();
     assert_eq!(moto.class, ztrs_scene::AgentClass::Vehicle);
-    // File step 10 (5.0 s) is frame 30 of a scene at t0 = 2.0 s: x 19.7687, y 31.4806, heading 2.0932,
+    // File step 10 (5.0 s) is frame 5 of a scene at t0 = 4.5 s: x 19.7687, y 31.4806, heading 2.0932,
     // speed 2.597.
-    let s = moto.frames[30].unwrap();
+    let s = moto.frames[5].unwrap();
     assert!(
         (s.x - 19.7687).abs() < 1e-9
             && (s.y - 31.4806).abs() < 1e-9
             && (s.heading - 2.0932).abs() < 1e-9
     );
     assert!((s.vx.hypot(s.vy) - 2.597).abs() < 1e-9);
-    // Frame 33 lies 60 % of the way to step 11 (19.2978, 32.9014).
-    let s = moto.frames[33].unwrap();
+    // Frame 8 (5.3 s) lies 60 % of the way to step 11 (19.2978, 32.9014).
+    let s = moto.frames[8].unwrap();
     assert!((s.x - (19.7687 + 0.6 * (19.2978 - 19.7687))).abs() < 1e-9);
     assert!((s.y - (31.4806 + 0.6 * (32.9014 - 31.4806))).abs() < 1e-9);
-    // The motorcycle's last step is 14 (7.0 s = frame 50): absent after frame 40? No: frame 40 = 6.0 s.
-    assert!(moto.frames[40].is_some());
+    // Its last step is 14 (7.0 s = frame 25): absent afterwards.
+    assert!(moto.frames[25].is_some() && moto.frames[26].is_none());
     // A pedestrian circle becomes a square box of the diameter.
     let ped = scene.agents.iter().find(|a| a.id == "10613").unwrap();
     assert_eq!(ped.class, ztrs_scene::AgentClass::Pedestrian);
@@ -86,12 +100,12 @@ fn a_known_agent_is_where_the_file_says_at_10_hz() {
 #[test]
 fn the_ego_box_shares_the_recorded_front_bumper() {
     let import = import_file(&fixture(SIND), &config()).unwrap();
-    let scene = scene(&import, "CHN_SIND-8021_1_T-75/ego-10008/t2.0");
+    let scene = scene(&import, "CHN_SIND-8021_1_T-75/ego-10009/t4.5");
     let text = crate::read_text(&fixture(SIND)).unwrap();
     let mut report = ImportReport::default();
     let raw = xml::parse(&text, &fixture(SIND), &mut report).unwrap();
-    let car = raw.obstacles.iter().find(|o| o.id == "10008").unwrap();
-    let state = car.states.iter().find(|s| s.step == 4).unwrap(); // 2.0 s
+    let car = raw.obstacles.iter().find(|o| o.id == "10009").unwrap();
+    let state = car.states.iter().find(|s| s.step == 9).unwrap(); // 4.5 s
     let pose = scene.ego.current.pose;
     let back = 4.049 - car.length / 2.0;
     assert!((pose.x - (state.x - back * state.heading.cos())).abs() < 1e-9);
