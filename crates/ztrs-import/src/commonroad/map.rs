@@ -5,7 +5,7 @@
 
 use super::xml::RawScenario;
 use crate::report::ImportReport;
-use geo::{BooleanOps, LineString, MultiPolygon, Polygon};
+use geo::{Area, BooleanOps, Buffer, Euclidean, Length, LineString, MultiPolygon, Polygon};
 use std::collections::{BTreeMap, BTreeSet, HashMap};
 use ztrs_scene::{Lane, Map, MapLayer, MapPolygon, Point, StopLine, TurnDirection};
 
@@ -157,10 +157,12 @@ impl UnionFind {
     }
 }
 
-/// Builds the map of one file. `extend_m` > 0 extends dead-end lanes straight by that length.
+/// Builds the map of one file. `extend_m` > 0 extends dead-end lanes straight by that length;
+/// `fill_gaps_m` > 0 fills slits of the drivable area narrower than that.
 pub(crate) fn build(
     raw: &RawScenario,
     extend_m: f64,
+    fill_gaps_m: f64,
     file: &str,
     report: &mut ImportReport,
 ) -> BuiltMap {
@@ -442,6 +444,18 @@ pub(crate) fn build(
         );
     }
 
+    if fill_gaps_m > 0.0 {
+        let fillers = gap_fillers(&polygons, fill_gaps_m);
+        for (k, exterior) in fillers.into_iter().enumerate() {
+            polygons.push(MapPolygon {
+                id: format!("gap-fill#{k}"),
+                layer: MapLayer::Roadblock,
+                exterior,
+                holes: vec![],
+            });
+        }
+    }
+
     // Stop lines: their points, or the lanelet's end when the file gives none.
     let mut stop_lines = Vec::new();
     for lanelet in &lanelets {
@@ -532,4 +546,45 @@ fn direction_allows(direction: Option<&str>, turn: TurnDirection) -> bool {
             TurnDirection::Unknown => true,
         },
     }
+}
+
+/// Pieces that close gaps narrower than `width` in the drivable area: the morphological closing of the
+/// drivable union (grow by width / 2, shrink by width / 2) minus the union. Closing keeps convex corners
+/// and outer boundaries where they are; it fills slits between road pieces (NGSIM's lanelets leave 2 cm
+/// to 2 m) and rounds concave corners by width / 2. Slivers from the arc approximation are dropped.
+fn gap_fillers(polygons: &[MapPolygon], width: f64) -> Vec<Vec<Point>> {
+    let drivable: Vec<Polygon<f64>> = polygons
+        .iter()
+        .filter(|p| p.layer.is_drivable() && p.exterior.len() >= 3)
+        .map(|p| {
+            let holes = p
+                .holes
+                .iter()
+                .map(|h| LineString::from(h.iter().map(|q| (q[0], q[1])).collect::<Vec<_>>()));
+            Polygon::new(to_geo(&p.exterior).exterior().clone(), holes.collect())
+        })
+        .collect();
+    if drivable.is_empty() {
+        return vec![];
+    }
+    let union = geo::unary_union(&drivable);
+    let closed = union.buffer(width / 2.0).buffer(-width / 2.0);
+    let fill = closed.difference(&union);
+    fill.0
+        .iter()
+        .filter(|p| {
+            let area = p.unsigned_area();
+            let perimeter = Euclidean.length(p.exterior());
+            // Keep pieces with some area and a mean thickness above a centimetre.
+            area > 0.05 && perimeter > 0.0 && 2.0 * area / perimeter > 0.01
+        })
+        .map(|p| {
+            let mut ring: Vec<Point> = p.exterior().coords().map(|c| [c.x, c.y]).collect();
+            if ring.len() > 1 && ring.first() == ring.last() {
+                let _ = ring.pop();
+            }
+            ring
+        })
+        .filter(|r| r.len() >= 3)
+        .collect()
 }

@@ -32,7 +32,9 @@
 //!   signal does not govern right turns) leave right-turn connectors ungoverned. NGSIM's cycles are
 //!   synthetic: its scenes are flagged `lights_scorable = false`.
 //! - **Map.** See the `map` module: lanes, connectors, roadblock and intersection unions, stop lines, and
-//!   dead ends extended straight by `extend_dead_ends_m` (the maps are cropped just past the recorded area).
+//!   dead ends extended straight by `extend_dead_ends_m` (the maps are cropped just past the recorded area),
+//!   and slits in the drivable area narrower than `fill_gaps_narrower_than_m` filled with extra roadblock
+//!   pieces (`gap-fill#k`).
 
 mod map;
 mod samples;
@@ -69,6 +71,9 @@ pub struct CommonRoadConfig {
     pub parked_max_displacement_m: f64,
     /// Length (m) by which lanes ending at the map edge are extended straight on (0 = off).
     pub extend_dead_ends_m: f64,
+    /// Gaps in the drivable area narrower than this (m) are filled (0 = off): NGSIM's lanelets leave
+    /// slits of 2 cm to 2 m between road pieces, which would make a car straddling them off-road.
+    pub fill_gaps_narrower_than_m: f64,
     /// Agents that never come closer than this (m) to the ego's position at t0 during the horizon are
     /// left out (NAVSIM sees what its sensors see; its map radius is 100 m).
     pub agent_radius_m: f64,
@@ -133,6 +138,7 @@ impl CommonRoadConfig {
             ("extend_dead_ends_m", self.extend_dead_ends_m),
             ("route_extension_m", self.route_extension_m),
             ("agent_radius_m", self.agent_radius_m),
+            ("fill_gaps_narrower_than_m", self.fill_gaps_narrower_than_m),
         ] {
             if !(value.is_finite() && value >= 0.0) {
                 return fail(field, "expected a finite number >= 0");

@@ -482,7 +482,13 @@ pub(super) fn build(
         });
     }
     let ticks_per_step = ticks_per_step.round() as i64;
-    let built = map::build(raw, config.extend_dead_ends_m, &file, &mut report);
+    let built = map::build(
+        raw,
+        config.extend_dead_ends_m,
+        config.fill_gaps_narrower_than_m,
+        &file,
+        &mut report,
+    );
     let map = Arc::new(built.map.clone());
     let mut tracks = Vec::new();
     for obstacle in &raw.obstacles {

@@ -448,3 +448,74 @@ fn the_config_is_validated() {
     let groups = base.replace(r#"["sind"]"#, r#"["mars"]"#);
     assert!(CommonRoadConfig::from_toml_str(&groups, path).is_err());
 }
+
+/// Two lanelets in a row with a slit of `gap` metres between them.
+fn slit_document(gap: f64) -> String {
+    let bound = |x0: f64, y: f64| {
+        (0..=4)
+            .map(|i| format!("<point><x>{}</x><y>{y}</y></point>", x0 + 25.0 * i as f64))
+            .collect::<String>()
+    };
+    format!(
+        r#"<commonRoad timeStepSize="0.1" commonRoadVersion="2020a" benchmarkID="SLIT" source="test">
+  <lanelet id="1"><leftBound>{}</leftBound><rightBound>{}</rightBound><successor ref="2"/></lanelet>
+  <lanelet id="2"><leftBound>{}</leftBound><rightBound>{}</rightBound><predecessor ref="1"/></lanelet>
+  {}
+</commonRoad>"#,
+        bound(0.0, 1.75),
+        bound(0.0, -1.75),
+        bound(100.0 + gap, 1.75),
+        bound(100.0 + gap, -1.75),
+        car("7", 5.0, 10.0, 80)
+    )
+}
+
+fn drivable_at(scene: &Scene, p: [f64; 2]) -> bool {
+    scene
+        .map
+        .polygons
+        .iter()
+        .filter(|poly| poly.layer.is_drivable())
+        .any(|poly| {
+            let ring = &poly.exterior;
+            let mut inside = false;
+            let mut j = ring.len() - 1;
+            for i in 0..ring.len() {
+                let (a, b) = (ring[i], ring[j]);
+                if (a[1] > p[1]) != (b[1] > p[1])
+                    && p[0] < a[0] + (p[1] - a[1]) / (b[1] - a[1]) * (b[0] - a[0])
+                {
+                    inside = !inside;
+                }
+                j = i;
+            }
+            inside
+        })
+}
+
+#[test]
+fn slits_narrower_than_the_setting_are_filled() {
+    let narrow = import_text(&slit_document(0.5)).unwrap();
+    let scene = &narrow.entries[0].scene;
+    assert!(
+        scene
+            .map
+            .polygons
+            .iter()
+            .any(|p| p.id.starts_with("gap-fill#"))
+    );
+    assert!(drivable_at(scene, [100.25, 0.0]) && drivable_at(scene, [100.25, 1.5]));
+    assert!(
+        !drivable_at(scene, [100.25, 1.9]),
+        "the road's outer edge does not move"
+    );
+    let wide = import_text(&slit_document(3.0)).unwrap();
+    assert!(
+        !drivable_at(&wide.entries[0].scene, [101.5, 0.0]),
+        "a 3 m gap is not a slit"
+    );
+    let mut off = config();
+    off.fill_gaps_narrower_than_m = 0.0;
+    let unfilled = import_str(&slit_document(0.5), Path::new("t.xml"), &off).unwrap();
+    assert!(!drivable_at(&unfilled.entries[0].scene, [100.25, 0.0]));
+}
