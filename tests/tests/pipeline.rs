@@ -7,7 +7,7 @@ use ztrs_scene::{Dataset, DatasetEntry};
 use ztrs_tests::{fixtures, repo_root};
 
 fn config() -> CommonRoadConfig {
-    CommonRoadConfig::from_toml_file(&repo_root().join("configs/import.toml")).unwrap()
+    CommonRoadConfig::from_toml_file(&repo_root().join("xtask/configs/import.toml")).unwrap()
 }
 
 fn commonroad_fixtures() -> Vec<PathBuf> {
@@ -25,9 +25,15 @@ fn commonroad_fixtures() -> Vec<PathBuf> {
 }
 
 fn import_all() -> Dataset {
+    import_all_with_report().0
+}
+
+fn import_all_with_report() -> (Dataset, ztrs_import::ImportReport) {
     let mut dataset = Dataset::new();
+    let mut total = ztrs_import::ImportReport::default();
     for file in commonroad_fixtures() {
         let import = commonroad::import_file(&file, &config()).unwrap();
+        total.merge(import.report.clone());
         for entry in import.entries {
             dataset.push(entry).unwrap();
         }
@@ -43,7 +49,38 @@ fn import_all() -> Dataset {
             })
             .unwrap();
     }
-    dataset
+    (dataset, total)
+}
+
+/// The counts of the fixture import, pinned: a change in the import rules shows up here first (update
+/// the numbers deliberately, with the reason in the commit).
+#[test]
+fn fixture_counts_are_pinned() {
+    let (dataset, report) = import_all_with_report();
+    assert_eq!((report.files, report.scenes, report.egos), (5, 65, 45));
+    let skipped: Vec<(&str, usize)> = report
+        .skipped
+        .iter()
+        .map(|(k, v)| (k.as_str(), *v))
+        .collect();
+    assert_eq!(
+        skipped,
+        [
+            ("ego-off-lanes", 3),
+            ("ego-too-short", 29),
+            ("parked-off-lane", 1)
+        ]
+    );
+    let by_group = |g: &str| dataset.scenes().filter(|s| s.source.group == g).count();
+    assert_eq!(
+        (
+            by_group("sind"),
+            by_group("ngsim"),
+            by_group("sumo"),
+            by_group("conformance")
+        ),
+        (17, 36, 12, 2)
+    );
 }
 
 #[test]

@@ -23,7 +23,7 @@ pub(crate) struct Args {
     #[arg(long)]
     out: PathBuf,
     /// Import settings (TOML with a `[commonroad]` table).
-    #[arg(long, default_value = "configs/import.toml")]
+    #[arg(long, default_value = "xtask/configs/import.toml")]
     config: PathBuf,
     /// Where to write the machine-readable report (default: `<out>.import.json`).
     #[arg(long)]

@@ -24,7 +24,7 @@ pub(crate) struct Args {
     #[arg(long, default_value = "data-fixtures/conformance")]
     conformance: Vec<PathBuf>,
     /// Import settings.
-    #[arg(long, default_value = "configs/import.toml")]
+    #[arg(long, default_value = "xtask/configs/import.toml")]
     config: PathBuf,
 }
 

@@ -57,7 +57,7 @@ pub enum EgoAlignment {
     Center,
 }
 
-/// Settings of the CommonRoad importer (see `configs/import.toml`). Values are validated by
+/// Settings of the CommonRoad importer (see `xtask/configs/import.toml`). Values are validated by
 /// [`CommonRoadConfig::validate`]; there is no `Default`: experiments state their settings.
 #[derive(Clone, Debug, PartialEq, Deserialize)]
 #[serde(deny_unknown_fields)]

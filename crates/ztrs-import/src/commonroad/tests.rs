@@ -16,7 +16,7 @@ fn fixture(rel: &str) -> PathBuf {
 fn config() -> CommonRoadConfig {
     let path = PathBuf::from(concat!(
         env!("CARGO_MANIFEST_DIR"),
-        "/../../configs/import.toml"
+        "/../../xtask/configs/import.toml"
     ));
     CommonRoadConfig::from_toml_file(&path).expect("the checked-in import config is valid")
 }
@@ -432,7 +432,7 @@ fn unusable_files_are_errors_naming_the_field() {
 fn the_config_is_validated() {
     let base = std::fs::read_to_string(concat!(
         env!("CARGO_MANIFEST_DIR"),
-        "/../../configs/import.toml"
+        "/../../xtask/configs/import.toml"
     ))
     .unwrap();
     let path = Path::new("import.toml");
