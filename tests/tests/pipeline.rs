@@ -40,7 +40,7 @@ fn import_all_with_report() -> (Dataset, ztrs_import::ImportReport) {
     }
     let (scenes, report) =
         ztrs_import::conformance::import_case_dir(&fixtures().join("conformance/epdms")).unwrap();
-    assert_eq!(report.scenes, 2);
+    assert_eq!(report.scenes, 148);
     for scene in scenes {
         dataset
             .push(DatasetEntry {
@@ -79,7 +79,7 @@ fn fixture_counts_are_pinned() {
             by_group("sumo"),
             by_group("conformance")
         ),
-        (17, 36, 12, 2)
+        (17, 36, 12, 148)
     );
 }
 
@@ -95,7 +95,7 @@ fn fixtures_import_store_reload_and_draw() {
     );
     assert_eq!(
         dataset.n_maps(),
-        7,
+        5 + 148,
         "one map per source file, shared by its scenes"
     );
 
@@ -105,7 +105,7 @@ fn fixtures_import_store_reload_and_draw() {
     dataset.save(&path).unwrap();
     let loaded = Dataset::load(&path).unwrap();
     assert_eq!(loaded, dataset);
-    assert_eq!(loaded.n_maps(), 7);
+    assert_eq!(loaded.n_maps(), 5 + 148);
 
     // Deterministic: a second import gives the same bytes.
     assert_eq!(
