@@ -10,6 +10,8 @@ const ALLOWED: &[(&str, &[&str])] = &[
     ("ztrs-scene", &[]),
     ("ztrs-import", &["ztrs-scene"]),
     ("ztrs-viz", &["ztrs-scene"]),
+    ("ztrs-vocab", &["ztrs-scene"]),
+    ("ztrs-epdms", &["ztrs-scene"]),
 ];
 
 /// External crates a library crate must never depend on.
