@@ -12,6 +12,10 @@ const ALLOWED: &[(&str, &[&str])] = &[
     ("ztrs-viz", &["ztrs-scene"]),
     ("ztrs-vocab", &["ztrs-scene"]),
     ("ztrs-epdms", &["ztrs-scene"]),
+    (
+        "ztrs-bench",
+        &["ztrs-scene", "ztrs-import", "ztrs-vocab", "ztrs-epdms"],
+    ),
 ];
 
 /// External crates a library crate must never depend on.

@@ -1,6 +1,8 @@
 //! The ztrs driver: `cargo xtask <command>`. Each command lives in its own module, loads its
 //! configuration, calls the library crates and reports progress; no algorithm lives here.
 
+mod bench;
+mod conformance;
 mod import;
 mod pipeline;
 mod show_scene;
@@ -25,6 +27,10 @@ enum Command {
     Import(import::Args),
     /// Draw a bird's-eye-view picture of one scene.
     ShowScene(show_scene::Args),
+    /// Measure throughput (`cargo xtask bench epdms --threads 1`).
+    Bench(bench::Args),
+    /// Score the EPDMS conformance suite and compare with the reference's outputs.
+    Conformance(conformance::Args),
     /// Run the whole pipeline on the embedded default data (data-fixtures/) and write a summary.
     Pipeline(pipeline::Args),
 }
@@ -35,6 +41,8 @@ fn main() -> std::process::ExitCode {
         Command::Import(args) => import::run(args),
         Command::ShowScene(args) => show_scene::run(args),
         Command::Pipeline(args) => pipeline::run(args),
+        Command::Conformance(args) => conformance::run(args),
+        Command::Bench(args) => bench::run(args),
     };
     match result {
         Ok(()) => std::process::ExitCode::SUCCESS,

@@ -1,1 +1,362 @@
-//! Placeholder, being written.
+//! EP in its two modes, the aggregates, and the batched scorer.
+//!
+//! - **EP.** `masked_b = progress_raw_b × multiplier_b`; the reference plan (PDM-Closed, proposal 0) gives
+//!   `masked_0`. With `norm_b = max(masked_0, masked_b)`:
+//!   [`ProgressMode::Evaluation`] (NAVSIM's `pdm_score()`, which scores one agent trajectory in a batch
+//!   with PDM-Closed, so the batch maximum is this pair's): EP = clip(raw_b / norm_b, 0, 1) if norm_b > 5 m,
+//!   else 1. [`ProgressMode::RewardGeneration`] (ZTRS/GTRS `PROGRESS_MODE=gen_gt`): EP = masked_b / norm_b
+//!   if norm_b > 5 m, else 1. Either way a trajectory's score depends only on itself and the reference, so
+//!   a batch can be split across threads without changing any value.
+//! - **Aggregates.** `pdm_score = NC·DAC·DDC·TLC × (5·EP + 5·TTC + 2·LK + 2·HC) / 14` (the reward, EC
+//!   excluded) and [`epdms_with_ec`] = the same with `+ 2·EC` over 16.
+//! - **Human filter** ([`HumanFilter`]): off, or the ZTRS vocabulary-reward variant of NAVSIM's filter:
+//!   every column in which the recorded human scores 0 becomes 1 for every trajectory, and `pdm_score`
+//!   becomes 1 everywhere if the human's own `pdm_score` is 0 (it is not recomputed otherwise).
+
+use crate::comfort::{self, HistoryComfort};
+use crate::metrics::{GeometricScores, PreparedScene};
+use crate::simulation::{compose_plan, simulate};
+use crate::{Error, NUM_STATES, Result, SimulatedStates, State};
+use rayon::prelude::*;
+use ztrs_scene::{Pose, Scene};
+
+/// Progress threshold of EP (strict >), metres.
+pub const PROGRESS_THRESHOLD_M: f64 = 5.0;
+
+/// How EP is normalised.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum ProgressMode {
+    /// NAVSIM evaluation: raw progress over max(reference, own masked progress).
+    Evaluation,
+    /// ZTRS reward generation (`gen_gt`): masked progress over max(reference, own masked progress).
+    RewardGeneration,
+}
+
+/// The human penalty filter.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum HumanFilter {
+    /// No filter (the conformance suite's setting).
+    Off,
+    /// ZTRS `pdm_score_full_v2`: columns where the recorded human scores 0 become 1.
+    ZtrsVocabulary,
+}
+
+/// Scoring settings. There is no default: callers say which mode they mean.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct ScoreConfig {
+    /// EP normalisation.
+    pub progress_mode: ProgressMode,
+    /// Human penalty filter.
+    pub human_filter: HumanFilter,
+    /// Also return the 41 simulated states of every trajectory.
+    pub keep_states: bool,
+}
+
+/// Every score of one trajectory.
+#[derive(Clone, Debug, PartialEq)]
+pub struct TrajectoryScore {
+    /// No at-fault collision: 0, 0.5 or 1.
+    pub nc: f64,
+    /// Drivable area compliance: 0 or 1.
+    pub dac: f64,
+    /// Driving direction compliance: 0, 0.5 or 1.
+    pub ddc: f64,
+    /// Traffic light compliance: 0 or 1.
+    pub tlc: f64,
+    /// Ego progress in the configured mode, 0..1.
+    pub ep: f64,
+    /// Time to collision within bound: 0 or 1.
+    pub ttc: f64,
+    /// Lane keeping: 0 or 1.
+    pub lk: f64,
+    /// History comfort: 0 or 1.
+    pub hc: f64,
+    /// Progress along the route centre line, metres (≥ 0).
+    pub progress_raw: f64,
+    /// NC·DAC·DDC·TLC.
+    pub multiplier: f64,
+    /// The aggregate without EC (the reward), 0..1.
+    pub pdm_score: f64,
+    /// First step of an at-fault collision.
+    pub collision_time_idx: Option<usize>,
+    /// First step of a TTC violation.
+    pub ttc_time_idx: Option<usize>,
+    /// HC's six checks and margins.
+    pub history_comfort: HistoryComfort,
+}
+
+/// The scores of a batch.
+#[derive(Clone, Debug, PartialEq)]
+pub struct BatchScores {
+    /// The reference plan (PDM-Closed) scored as proposal 0 (its EP is computed against itself).
+    pub reference: TrajectoryScore,
+    /// One entry per proposal, in order.
+    pub proposals: Vec<TrajectoryScore>,
+    /// With [`ScoreConfig::keep_states`]: the reference's simulated states.
+    pub reference_states: Option<SimulatedStates>,
+    /// With [`ScoreConfig::keep_states`]: each proposal's simulated states.
+    pub proposal_states: Option<Vec<SimulatedStates>>,
+}
+
+/// The full EPDMS of one sample with its EC value: multipliers × (5 EP + 5 TTC + 2 LK + 2 HC + 2 EC) / 16.
+pub fn epdms_with_ec(score: &TrajectoryScore, ec: f64) -> f64 {
+    score.multiplier
+        * (5.0 * score.ep + 5.0 * score.ttc + 2.0 * score.lk + 2.0 * score.hc + 2.0 * ec)
+        / 16.0
+}
+
+/// EP of a trajectory with raw progress `raw` and multiplier `multiplier`, against the reference's
+/// masked progress `reference_masked`.
+pub fn ego_progress(mode: ProgressMode, raw: f64, multiplier: f64, reference_masked: f64) -> f64 {
+    let masked = raw * multiplier;
+    let norm = reference_masked.max(masked);
+    if norm <= PROGRESS_THRESHOLD_M {
+        return 1.0;
+    }
+    match mode {
+        ProgressMode::Evaluation => (raw / norm).clamp(0.0, 1.0),
+        ProgressMode::RewardGeneration => masked / norm,
+    }
+}
+
+struct Partial {
+    geometric: GeometricScores,
+    history_comfort: HistoryComfort,
+    states: Option<Box<SimulatedStates>>,
+}
+
+impl Partial {
+    fn multiplier(&self) -> f64 {
+        let g = &self.geometric;
+        g.nc * g.dac * g.ddc * g.tlc
+    }
+
+    fn finish(
+        self,
+        mode: ProgressMode,
+        reference_masked: f64,
+    ) -> (TrajectoryScore, Option<Box<SimulatedStates>>) {
+        let multiplier = self.multiplier();
+        let g = self.geometric;
+        let ep = ego_progress(mode, g.progress_raw, multiplier, reference_masked);
+        let hc = if self.history_comfort.comfortable {
+            1.0
+        } else {
+            0.0
+        };
+        let pdm_score = multiplier * (5.0 * ep + 5.0 * g.ttc + 2.0 * g.lk + 2.0 * hc) / 14.0;
+        let score = TrajectoryScore {
+            nc: g.nc,
+            dac: g.dac,
+            ddc: g.ddc,
+            tlc: g.tlc,
+            ep,
+            ttc: g.ttc,
+            lk: g.lk,
+            hc,
+            progress_raw: g.progress_raw,
+            multiplier,
+            pdm_score,
+            collision_time_idx: g.collision_time_idx,
+            ttc_time_idx: g.ttc_time_idx,
+            history_comfort: self.history_comfort,
+        };
+        (score, self.states)
+    }
+}
+
+/// Scores trajectories against one scene, sharing all scene-level work.
+pub struct Scorer<'a> {
+    scene: &'a Scene,
+    prepared: PreparedScene,
+    initial: State,
+    history: Vec<State>,
+}
+
+impl<'a> Scorer<'a> {
+    /// Prepares the scene (polygon indexes, agent boxes per frame, red-light polygons, history states).
+    ///
+    /// # Errors
+    /// [`Error::InvalidScene`] when the scene cannot be scored.
+    pub fn new(scene: &'a Scene) -> Result<Self> {
+        Ok(Scorer {
+            scene,
+            prepared: PreparedScene::new(scene)?,
+            initial: State::from_ego(&scene.ego.current),
+            history: comfort::history_states(&scene.ego.history),
+        })
+    }
+
+    /// The prepared scene.
+    pub fn prepared(&self) -> &PreparedScene {
+        &self.prepared
+    }
+
+    /// The state every simulation starts from.
+    pub fn initial_state(&self) -> &State {
+        &self.initial
+    }
+
+    /// Simulates and scores one tracker reference (41 global poses); keeps the states if asked.
+    fn partial(&self, reference: &[Pose; NUM_STATES], keep_states: bool) -> Partial {
+        let states = simulate(&self.initial, reference);
+        let geometric = self.prepared.score(&states, &self.scene.ego.vehicle);
+        let history_comfort = comfort::history_comfort(&self.history, &states);
+        Partial {
+            geometric,
+            history_comfort,
+            states: keep_states.then(|| Box::new(states)),
+        }
+    }
+
+    /// Scores `plans` (each 1..=40 poses at 0.1 s in the ego rear-axle frame at t0; shorter plans are
+    /// held at their last pose) together with the scene's reference plan.
+    ///
+    /// # Errors
+    /// [`Error::InvalidScene`] if the scene has no reference plan of 41 poses; [`Error::NonFinitePlan`]
+    /// or [`Error::EmptyPlan`] naming the trajectory and pose.
+    pub fn score_batch(&self, plans: &[&[Pose]], config: &ScoreConfig) -> Result<BatchScores> {
+        let reference = self.reference_poses()?;
+        for (trajectory, plan) in plans.iter().enumerate() {
+            if plan.is_empty() {
+                return Err(Error::EmptyPlan { trajectory });
+            }
+            if let Some(pose) = plan.iter().position(|p| !p.is_finite()) {
+                return Err(Error::NonFinitePlan { trajectory, pose });
+            }
+        }
+        let ego = self.initial.pose();
+        let reference_partial = self.partial(&reference, config.keep_states);
+        let reference_masked =
+            reference_partial.geometric.progress_raw * reference_partial.multiplier();
+        let partials: Vec<Partial> = plans
+            .par_iter()
+            .map(|plan| self.partial(&compose_plan(&ego, plan, 0.1), config.keep_states))
+            .collect();
+        let mode = config.progress_mode;
+        let (reference_score, reference_states) = reference_partial.finish(mode, reference_masked);
+        let mut proposals = Vec::with_capacity(partials.len());
+        let mut states = Vec::with_capacity(if config.keep_states {
+            partials.len()
+        } else {
+            0
+        });
+        for partial in partials {
+            let (score, s) = partial.finish(mode, reference_masked);
+            proposals.push(score);
+            if let Some(s) = s {
+                states.push(*s);
+            }
+        }
+        let mut batch = BatchScores {
+            reference: reference_score,
+            proposals,
+            reference_states: reference_states.map(|s| *s),
+            proposal_states: config.keep_states.then_some(states),
+        };
+        if config.human_filter == HumanFilter::ZtrsVocabulary
+            && let Some(human) = self.human_score()
+        {
+            apply_human_filter(&human, &mut batch.proposals);
+        }
+        Ok(batch)
+    }
+
+    fn reference_poses(&self) -> Result<[Pose; NUM_STATES]> {
+        let plan = self
+            .scene
+            .reference_plan
+            .as_ref()
+            .ok_or_else(|| Error::InvalidScene {
+                scene_id: self.scene.id.clone(),
+                field: "reference_plan".into(),
+                reason: "missing: compute it first (cargo xtask plan-reference)".into(),
+            })?;
+        if plan.len() < NUM_STATES || plan.iter().any(|p| !p.is_finite()) {
+            return Err(Error::InvalidScene {
+                scene_id: self.scene.id.clone(),
+                field: "reference_plan".into(),
+                reason: format!("expected 41 finite global poses, found {}", plan.len()),
+            });
+        }
+        Ok(std::array::from_fn(|k| plan[k]))
+    }
+
+    /// The recorded human future scored alone (no history, so HC = 1; EP = 1 as its own normaliser).
+    fn human_score(&self) -> Option<TrajectoryScore> {
+        let future = self.scene.ego.recorded_future.as_ref()?;
+        let ego = self.initial.pose();
+        let local: Vec<Pose> = future
+            .iter()
+            .map(|t| {
+                let p = ego.to_local([t.state.pose.x, t.state.pose.y]);
+                Pose::new(
+                    p[0],
+                    p[1],
+                    ztrs_scene::normalize_angle(t.state.pose.heading - ego.heading),
+                )
+            })
+            .collect();
+        if local.is_empty() || local.iter().any(|p| !p.is_finite()) {
+            return None;
+        }
+        let states = simulate(&self.initial, &compose_plan(&ego, &local, 0.1));
+        let geometric = self.prepared.score(&states, &self.scene.ego.vehicle);
+        let partial = Partial {
+            geometric,
+            history_comfort: comfort::history_comfort(&[], &states),
+            states: None,
+        };
+        let masked = partial.geometric.progress_raw * partial.multiplier();
+        Some(partial.finish(ProgressMode::RewardGeneration, masked).0)
+    }
+}
+
+fn apply_human_filter(human: &TrajectoryScore, proposals: &mut [TrajectoryScore]) {
+    for p in proposals.iter_mut() {
+        for (h, a) in [
+            (human.nc, &mut p.nc),
+            (human.dac, &mut p.dac),
+            (human.ddc, &mut p.ddc),
+            (human.tlc, &mut p.tlc),
+            (human.ep, &mut p.ep),
+            (human.ttc, &mut p.ttc),
+            (human.lk, &mut p.lk),
+            (human.hc, &mut p.hc),
+        ] {
+            if h == 0.0 {
+                *a = 1.0;
+            }
+        }
+        if human.pdm_score == 0.0 {
+            p.pdm_score = 1.0;
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn ep_modes_follow_the_spec_example() {
+        // raw 20, multiplier 0.5, reference masked 15: evaluation 1.0, reward generation 10/15.
+        assert_eq!(ego_progress(ProgressMode::Evaluation, 20.0, 0.5, 15.0), 1.0);
+        assert!(
+            (ego_progress(ProgressMode::RewardGeneration, 20.0, 0.5, 15.0) - 10.0 / 15.0).abs()
+                < 1e-15
+        );
+        // Both below the threshold: 1 for everyone, a standing plan included.
+        assert_eq!(
+            ego_progress(ProgressMode::RewardGeneration, 0.0, 1.0, 5.0),
+            1.0
+        );
+        assert_eq!(ego_progress(ProgressMode::Evaluation, 3.0, 1.0, 4.0), 1.0);
+        // Zero multiplier: reward mode gives 0, evaluation mode still measures raw progress.
+        assert_eq!(
+            ego_progress(ProgressMode::RewardGeneration, 20.0, 0.0, 10.0),
+            0.0
+        );
+        assert_eq!(ego_progress(ProgressMode::Evaluation, 20.0, 0.0, 10.0), 1.0);
+    }
+}

@@ -778,17 +778,6 @@ mod tests {
     }
 
     #[test]
-    #[ignore = "slow at opt-level 1: all 8192 entries (run with --release -- --ignored)"]
-    fn banded_fits_agree_with_dense_normal_equations_full_vocabulary() {
-        let (well, ratio) = banded_vs_dense(1);
-        println!(
-            "banded vs dense fits (8192 entries): well-conditioned max {well:e}, flagged max error / sim_sensitivity {ratio:.2e}"
-        );
-        assert!(well < 1e-9, "{well:e}");
-        assert!(ratio < 1.0, "{ratio:e}");
-    }
-
-    #[test]
     fn conformance_scene_cases_simulated_states() {
         let files = case_files("epdms");
         assert_eq!(files.len(), 148);
@@ -1234,49 +1223,5 @@ mod tests {
             ztrs_scene::VehicleParameters::pacifica().wheel_base
         );
         assert_eq!(DT_BICYCLE, 0.09999999999999999);
-    }
-
-    /// Timing, run by hand: `cargo test --release -p ztrs-epdms simulation::tests::timing -- --ignored --nocapture`.
-    #[test]
-    #[ignore = "timing, run by hand in release"]
-    fn timing_full_vocabulary() {
-        let case =
-            read_case(&fixtures().join("conformance/epdms/v_fullvocab_intersection_1900.json.gz"));
-        let ego = ego_state(&case["ego"]);
-        let initial = State::from_ego(&ego);
-        let vocab = vocabulary();
-        let plans: Vec<[Pose; 40]> = (0..vocab.len()).map(|i| vocab.poses(i).unwrap()).collect();
-        let references: Vec<[Pose; NUM_STATES]> = plans
-            .iter()
-            .map(|p| compose_plan(&ego.pose, p, 0.1))
-            .collect();
-        let mut checksum = 0.0;
-        for _ in 0..3 {
-            let start = std::time::Instant::now();
-            for r in &references {
-                checksum += std::hint::black_box(simulate(&initial, std::hint::black_box(r)))[40].x;
-            }
-            let sim = start.elapsed().as_secs_f64() / references.len() as f64;
-            let start = std::time::Instant::now();
-            for p in &plans {
-                checksum +=
-                    std::hint::black_box(compose_plan(&ego.pose, std::hint::black_box(p), 0.1))[40]
-                        .x;
-            }
-            let compose = start.elapsed().as_secs_f64() / plans.len() as f64;
-            let start = std::time::Instant::now();
-            for r in &references {
-                checksum +=
-                    std::hint::black_box(Profiles::fit(std::hint::black_box(r))).velocity[0];
-            }
-            let fit = start.elapsed().as_secs_f64() / references.len() as f64;
-            println!(
-                "per trajectory: simulate {:.2} µs (of which profile fits {:.2} µs), compose_plan {:.2} µs",
-                sim * 1e6,
-                fit * 1e6,
-                compose * 1e6
-            );
-        }
-        assert!(checksum.is_finite());
     }
 }

@@ -71,11 +71,20 @@ impl Vocabulary {
             return Err(Error::Empty);
         }
         for (index, trajectory) in trajectories.iter().enumerate() {
-            if let Some(pose) = trajectory.iter().position(|p| p.iter().any(|v| !v.is_finite())) {
-                return Err(Error::NonFinite { path: "<memory>".into(), index, pose });
+            if let Some(pose) = trajectory
+                .iter()
+                .position(|p| p.iter().any(|v| !v.is_finite()))
+            {
+                return Err(Error::NonFinite {
+                    path: "<memory>".into(),
+                    index,
+                    pose,
+                });
             }
         }
-        let hash = blake3::hash(&values_bytes(&trajectories)).to_hex().to_string();
+        let hash = blake3::hash(&values_bytes(&trajectories))
+            .to_hex()
+            .to_string();
         Ok(Vocabulary { trajectories, hash })
     }
 
@@ -112,7 +121,10 @@ impl Vocabulary {
     /// # Errors
     /// [`Error::Io`], [`Error::Format`] naming the header field, [`Error::NonFinite`].
     pub fn load_npy(path: &Path) -> Result<Self> {
-        let bytes = std::fs::read(path).map_err(|source| Error::Io { path: path.to_path_buf(), source })?;
+        let bytes = std::fs::read(path).map_err(|source| Error::Io {
+            path: path.to_path_buf(),
+            source,
+        })?;
         Self::from_npy_bytes(&bytes, path)
     }
 
@@ -121,15 +133,20 @@ impl Vocabulary {
     /// # Errors
     /// As [`Vocabulary::load_npy`].
     pub fn from_npy_bytes(bytes: &[u8], path: &Path) -> Result<Self> {
-        let format = |field: &str, reason: String| Error::Format { path: path.to_path_buf(), field: field.into(), reason };
+        let format = |field: &str, reason: String| Error::Format {
+            path: path.to_path_buf(),
+            field: field.into(),
+            reason,
+        };
         if bytes.len() < 10 || &bytes[..6] != b"\x93NUMPY" {
             return Err(format("magic", "not a .npy file".into()));
         }
         let (header_len, start) = match bytes[6] {
             1 => (usize::from(u16::from_le_bytes([bytes[8], bytes[9]])), 10),
-            2 | 3 if bytes.len() >= 12 => {
-                (u32::from_le_bytes([bytes[8], bytes[9], bytes[10], bytes[11]]) as usize, 12)
-            }
+            2 | 3 if bytes.len() >= 12 => (
+                u32::from_le_bytes([bytes[8], bytes[9], bytes[10], bytes[11]]) as usize,
+                12,
+            ),
             v => return Err(format("version", format!("unsupported .npy version {v}"))),
         };
         let header = bytes
@@ -142,22 +159,45 @@ impl Vocabulary {
         };
         let descr = field("descr").ok_or_else(|| format("descr", "missing".into()))?;
         if !descr.starts_with("'<f4'") {
-            return Err(format("descr", format!("expected '<f4', found {}", descr.split(',').next().unwrap_or(""))));
+            return Err(format(
+                "descr",
+                format!(
+                    "expected '<f4', found {}",
+                    descr.split(',').next().unwrap_or("")
+                ),
+            ));
         }
         if !field("fortran_order").is_some_and(|v| v.starts_with("False")) {
             return Err(format("fortran_order", "expected False".into()));
         }
         let shape = field("shape").ok_or_else(|| format("shape", "missing".into()))?;
-        let inner = shape.strip_prefix('(').and_then(|s| s.split(')').next()).unwrap_or("");
-        let dims: Vec<usize> =
-            inner.split(',').map(str::trim).filter(|s| !s.is_empty()).filter_map(|s| s.parse().ok()).collect();
+        let inner = shape
+            .strip_prefix('(')
+            .and_then(|s| s.split(')').next())
+            .unwrap_or("");
+        let dims: Vec<usize> = inner
+            .split(',')
+            .map(str::trim)
+            .filter(|s| !s.is_empty())
+            .filter_map(|s| s.parse().ok())
+            .collect();
         if dims.len() != 3 || dims[1] != POSES || dims[2] != 3 {
-            return Err(format("shape", format!("expected (N, 40, 3), found ({inner})")));
+            return Err(format(
+                "shape",
+                format!("expected (N, 40, 3), found ({inner})"),
+            ));
         }
         let data = &bytes[start + header_len..];
         let n = dims[0];
         if data.len() != n * POSES * 3 * 4 {
-            return Err(format("data", format!("{} bytes for {n} trajectories, expected {}", data.len(), n * POSES * 12)));
+            return Err(format(
+                "data",
+                format!(
+                    "{} bytes for {n} trajectories, expected {}",
+                    data.len(),
+                    n * POSES * 12
+                ),
+            ));
         }
         let mut trajectories = Vec::with_capacity(n);
         for (index, chunk) in data.chunks_exact(POSES * 12).enumerate() {
@@ -165,9 +205,18 @@ impl Vocabulary {
             for (k, pose) in t.iter_mut().enumerate() {
                 for (c, v) in pose.iter_mut().enumerate() {
                     let at = (k * 3 + c) * 4;
-                    *v = f32::from_le_bytes([chunk[at], chunk[at + 1], chunk[at + 2], chunk[at + 3]]);
+                    *v = f32::from_le_bytes([
+                        chunk[at],
+                        chunk[at + 1],
+                        chunk[at + 2],
+                        chunk[at + 3],
+                    ]);
                     if !v.is_finite() {
-                        return Err(Error::NonFinite { path: path.to_path_buf(), index, pose: k });
+                        return Err(Error::NonFinite {
+                            path: path.to_path_buf(),
+                            index,
+                            pose: k,
+                        });
                     }
                 }
             }
@@ -204,13 +253,21 @@ impl Vocabulary {
     pub fn save_npy(&self, path: &Path) -> Result<()> {
         ztrs_scene::write_atomically(path, &self.to_npy_bytes()).map_err(|e| match e {
             ztrs_scene::Error::Io { path, source } => Error::Io { path, source },
-            other => Error::Io { path: path.to_path_buf(), source: std::io::Error::other(other.to_string()) },
+            other => Error::Io {
+                path: path.to_path_buf(),
+                source: std::io::Error::other(other.to_string()),
+            },
         })
     }
 }
 
 fn values_bytes(trajectories: &[Trajectory]) -> Vec<u8> {
-    trajectories.iter().flatten().flatten().flat_map(|v| v.to_le_bytes()).collect()
+    trajectories
+        .iter()
+        .flatten()
+        .flatten()
+        .flat_map(|v| v.to_le_bytes())
+        .collect()
 }
 
 #[cfg(test)]
@@ -218,7 +275,10 @@ mod tests {
     use super::*;
 
     fn reference() -> PathBuf {
-        PathBuf::from(concat!(env!("CARGO_MANIFEST_DIR"), "/../../data-fixtures/vocab/navsim_8192.npy"))
+        PathBuf::from(concat!(
+            env!("CARGO_MANIFEST_DIR"),
+            "/../../data-fixtures/vocab/navsim_8192.npy"
+        ))
     }
 
     #[test]
@@ -238,18 +298,40 @@ mod tests {
         let bytes = std::fs::read(reference()).unwrap();
         let path = Path::new("v.npy");
         let err = Vocabulary::from_npy_bytes(&bytes[..bytes.len() - 4], path).unwrap_err();
-        assert!(matches!(err, Error::Format { ref field, .. } if field == "data"), "{err}");
+        assert!(
+            matches!(err, Error::Format { ref field, .. } if field == "data"),
+            "{err}"
+        );
         let mut patched = bytes.clone();
-        let at = bytes.windows(13).position(|w| w == b"(8192, 40, 3)").unwrap();
+        let at = bytes
+            .windows(13)
+            .position(|w| w == b"(8192, 40, 3)")
+            .unwrap();
         patched[at..at + 13].copy_from_slice(b"(8192, 41, 3)");
         let err = Vocabulary::from_npy_bytes(&patched, path).unwrap_err();
-        assert!(matches!(err, Error::Format { ref field, .. } if field == "shape"), "{err}");
+        assert!(
+            matches!(err, Error::Format { ref field, .. } if field == "shape"),
+            "{err}"
+        );
         let mut nan = bytes.clone();
         let at = 128 + 12 * 5 + 4; // trajectory 0, pose 5, y
         nan[at..at + 4].copy_from_slice(&f32::NAN.to_le_bytes());
         let err = Vocabulary::from_npy_bytes(&nan, path).unwrap_err();
-        assert!(matches!(err, Error::NonFinite { index: 0, pose: 5, .. }), "{err}");
-        assert!(matches!(Vocabulary::from_npy_bytes(b"hello", path), Err(Error::Format { .. })));
+        assert!(
+            matches!(
+                err,
+                Error::NonFinite {
+                    index: 0,
+                    pose: 5,
+                    ..
+                }
+            ),
+            "{err}"
+        );
+        assert!(matches!(
+            Vocabulary::from_npy_bytes(b"hello", path),
+            Err(Error::Format { .. })
+        ));
         assert!(matches!(Vocabulary::new(vec![]), Err(Error::Empty)));
     }
 }
