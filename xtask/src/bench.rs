@@ -65,6 +65,7 @@ pub(crate) fn run(args: Args) -> Result<()> {
         progress_mode: ProgressMode::RewardGeneration,
         human_filter: HumanFilter::Off,
         keep_states: false,
+        keep_comfort_series: false,
     };
     let pool = rayon::ThreadPoolBuilder::new()
         .num_threads(args.threads)

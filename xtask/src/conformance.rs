@@ -279,6 +279,7 @@ fn check_scene_case(
         progress_mode: ProgressMode::RewardGeneration,
         human_filter: HumanFilter::Off,
         keep_states: true,
+        keep_comfort_series: false,
     };
     let refs: Vec<&[Pose]> = plans.iter().map(|(_, p)| p.as_slice()).collect();
     let batch = scorer.score_batch(&refs, &config)?;

@@ -33,6 +33,7 @@ fn bench(c: &mut Criterion) {
         progress_mode: ProgressMode::RewardGeneration,
         human_filter: HumanFilter::Off,
         keep_states: false,
+        keep_comfort_series: false,
     };
     if let (Ok(pool), Ok(scorer)) = (pool, Scorer::new(&scene)) {
         for n in [1024usize, 8192] {

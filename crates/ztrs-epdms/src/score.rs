@@ -13,7 +13,7 @@
 //!   every column in which the recorded human scores 0 becomes 1 for every trajectory, and `pdm_score`
 //!   becomes 1 everywhere if the human's own `pdm_score` is 0 (it is not recomputed otherwise).
 
-use crate::comfort::{self, HistoryComfort};
+use crate::comfort::{self, ComfortSeries, HistoryComfort};
 use crate::metrics::{GeometricScores, PreparedScene};
 use crate::simulation::{compose_plan, simulate};
 use crate::{Error, NUM_STATES, Result, SimulatedStates, State};
@@ -50,6 +50,9 @@ pub struct ScoreConfig {
     pub human_filter: HumanFilter,
     /// Also return the 41 simulated states of every trajectory.
     pub keep_states: bool,
+    /// Also return every trajectory's comfort series (what EC needs, so that consecutive frames can be
+    /// compared later without simulating again).
+    pub keep_comfort_series: bool,
 }
 
 /// Every score of one trajectory.
@@ -96,6 +99,8 @@ pub struct BatchScores {
     pub reference_states: Option<SimulatedStates>,
     /// With [`ScoreConfig::keep_states`]: each proposal's simulated states.
     pub proposal_states: Option<Vec<SimulatedStates>>,
+    /// With [`ScoreConfig::keep_comfort_series`]: each proposal's comfort series.
+    pub proposal_comfort_series: Option<Vec<ComfortSeries>>,
 }
 
 /// The full EPDMS of one sample with its EC value: multipliers × (5 EP + 5 TTC + 2 LK + 2 HC + 2 EC) / 16.
@@ -123,6 +128,7 @@ struct Partial {
     geometric: GeometricScores,
     history_comfort: HistoryComfort,
     states: Option<Box<SimulatedStates>>,
+    series: Option<Box<ComfortSeries>>,
 }
 
 impl Partial {
@@ -198,14 +204,17 @@ impl<'a> Scorer<'a> {
     }
 
     /// Simulates and scores one tracker reference (41 global poses); keeps the states if asked.
-    fn partial(&self, reference: &[Pose; NUM_STATES], keep_states: bool) -> Partial {
+    fn partial(&self, reference: &[Pose; NUM_STATES], config: &ScoreConfig) -> Partial {
         let states = simulate(&self.initial, reference);
         let geometric = self.prepared.score(&states, &self.scene.ego.vehicle);
         let history_comfort = comfort::history_comfort(&self.history, &states);
         Partial {
             geometric,
             history_comfort,
-            states: keep_states.then(|| Box::new(states)),
+            series: config
+                .keep_comfort_series
+                .then(|| Box::new(comfort::comfort_series(&states))),
+            states: config.keep_states.then(|| Box::new(states)),
         }
     }
 
@@ -226,12 +235,12 @@ impl<'a> Scorer<'a> {
             }
         }
         let ego = self.initial.pose();
-        let reference_partial = self.partial(&reference, config.keep_states);
+        let reference_partial = self.partial(&reference, config);
         let reference_masked =
             reference_partial.geometric.progress_raw * reference_partial.multiplier();
         let partials: Vec<Partial> = plans
             .par_iter()
-            .map(|plan| self.partial(&compose_plan(&ego, plan, 0.1), config.keep_states))
+            .map(|plan| self.partial(&compose_plan(&ego, plan, 0.1), config))
             .collect();
         let mode = config.progress_mode;
         let (reference_score, reference_states) = reference_partial.finish(mode, reference_masked);
@@ -241,7 +250,15 @@ impl<'a> Scorer<'a> {
         } else {
             0
         });
-        for partial in partials {
+        let mut series = Vec::with_capacity(if config.keep_comfort_series {
+            partials.len()
+        } else {
+            0
+        });
+        for mut partial in partials {
+            if let Some(s) = partial.series.take() {
+                series.push(*s);
+            }
             let (score, s) = partial.finish(mode, reference_masked);
             proposals.push(score);
             if let Some(s) = s {
@@ -253,6 +270,7 @@ impl<'a> Scorer<'a> {
             proposals,
             reference_states: reference_states.map(|s| *s),
             proposal_states: config.keep_states.then_some(states),
+            proposal_comfort_series: config.keep_comfort_series.then_some(series),
         };
         if config.human_filter == HumanFilter::ZtrsVocabulary
             && let Some(human) = self.human_score()
@@ -306,6 +324,7 @@ impl<'a> Scorer<'a> {
             geometric,
             history_comfort: comfort::history_comfort(&[], &states),
             states: None,
+            series: None,
         };
         let masked = partial.geometric.progress_raw * partial.multiplier();
         Some(partial.finish(ProgressMode::RewardGeneration, masked).0)
@@ -358,5 +377,171 @@ mod tests {
             0.0
         );
         assert_eq!(ego_progress(ProgressMode::Evaluation, 20.0, 0.0, 10.0), 1.0);
+    }
+
+    fn fixture_case() -> (Scene, Vec<Vec<Pose>>) {
+        let root =
+            std::path::PathBuf::from(concat!(env!("CARGO_MANIFEST_DIR"), "/../../data-fixtures"));
+        let case = root.join("conformance/epdms/v_fullvocab_intersection_1900.json.gz");
+        let scene = ztrs_import::conformance::read_case_scene(&case).unwrap();
+        let vocab = ztrs_vocab::Vocabulary::load_npy(&root.join("vocab/navsim_8192.npy")).unwrap();
+        let plans = (0..vocab.len())
+            .step_by(16)
+            .map(|i| vocab.poses(i).unwrap().to_vec())
+            .collect();
+        (scene, plans)
+    }
+
+    const CONFIG: ScoreConfig = ScoreConfig {
+        progress_mode: ProgressMode::RewardGeneration,
+        human_filter: HumanFilter::Off,
+        keep_states: true,
+        keep_comfort_series: true,
+    };
+
+    #[test]
+    fn scores_are_identical_for_any_thread_count() {
+        let (scene, plans) = fixture_case();
+        let refs: Vec<&[Pose]> = plans.iter().map(Vec::as_slice).collect();
+        let run = |threads: usize| {
+            let pool = rayon::ThreadPoolBuilder::new()
+                .num_threads(threads)
+                .build()
+                .unwrap();
+            pool.install(|| {
+                Scorer::new(&scene)
+                    .unwrap()
+                    .score_batch(&refs, &CONFIG)
+                    .unwrap()
+            })
+        };
+        let one = run(1);
+        assert_eq!(one.proposals.len(), plans.len());
+        for threads in [2, 3] {
+            let other = run(threads);
+            assert_eq!(one, other, "{threads} threads");
+            // Bitwise, not just ==: compare the bits of every float.
+            for (a, b) in one.proposals.iter().zip(&other.proposals) {
+                assert_eq!(a.pdm_score.to_bits(), b.pdm_score.to_bits());
+                assert_eq!(a.progress_raw.to_bits(), b.progress_raw.to_bits());
+            }
+        }
+    }
+
+    #[test]
+    fn a_batch_is_the_union_of_its_parts() {
+        // Splitting a batch does not change any value (EP depends only on the trajectory and the reference).
+        let (scene, plans) = fixture_case();
+        let refs: Vec<&[Pose]> = plans.iter().map(Vec::as_slice).collect();
+        let scorer = Scorer::new(&scene).unwrap();
+        let whole = scorer.score_batch(&refs, &CONFIG).unwrap();
+        let (left, right) = refs.split_at(refs.len() / 3);
+        let mut parts = scorer.score_batch(left, &CONFIG).unwrap().proposals;
+        parts.extend(scorer.score_batch(right, &CONFIG).unwrap().proposals);
+        assert_eq!(parts, whole.proposals);
+    }
+
+    #[test]
+    fn bad_plans_and_scenes_are_refused() {
+        let (mut scene, plans) = fixture_case();
+        let scorer = Scorer::new(&scene).unwrap();
+        let mut bad = plans[3].clone();
+        bad[7].heading = f64::NAN;
+        let refs: Vec<&[Pose]> = vec![&plans[0], &plans[1], &plans[2], &bad];
+        let err = scorer.score_batch(&refs, &CONFIG).unwrap_err();
+        assert!(
+            matches!(
+                err,
+                Error::NonFinitePlan {
+                    trajectory: 3,
+                    pose: 7
+                }
+            ),
+            "{err}"
+        );
+        assert_eq!(err.to_string(), "trajectory 3, pose 7: non-finite value");
+        let empty: Vec<&[Pose]> = vec![&plans[0], &[]];
+        assert!(matches!(
+            scorer.score_batch(&empty, &CONFIG),
+            Err(Error::EmptyPlan { trajectory: 1 })
+        ));
+        // Plans shorter than 4 s are held at their last pose.
+        let short: Vec<&[Pose]> = vec![&plans[0][..20]];
+        assert_eq!(
+            scorer.score_batch(&short, &CONFIG).unwrap().proposals.len(),
+            1
+        );
+        scene.reference_plan = None;
+        let scorer = Scorer::new(&scene).unwrap();
+        let err = scorer.score_batch(&refs[..1], &CONFIG).unwrap_err();
+        assert!(
+            matches!(err, Error::InvalidScene { ref field, .. } if field == "reference_plan"),
+            "{err}"
+        );
+    }
+
+    #[test]
+    fn the_human_filter_sets_the_columns_the_human_failed() {
+        let (scene, plans) = fixture_case();
+        let scorer = Scorer::new(&scene).unwrap();
+        let refs: Vec<&[Pose]> = plans.iter().take(8).map(Vec::as_slice).collect();
+        let plain = scorer.score_batch(&refs, &CONFIG).unwrap().proposals;
+        let mut human = plain[0].clone();
+        (
+            human.nc, human.ddc, human.tlc, human.ep, human.ttc, human.lk, human.hc,
+        ) = (1.0, 1.0, 1.0, 1.0, 1.0, 1.0, 1.0);
+        human.dac = 0.0;
+        human.pdm_score = 0.0;
+        let mut filtered = plain.clone();
+        apply_human_filter(&human, &mut filtered);
+        for (f, p) in filtered.iter().zip(&plain) {
+            assert_eq!(f.dac, 1.0);
+            assert_eq!(f.pdm_score, 1.0);
+            assert_eq!(
+                (f.nc, f.ttc, f.ep),
+                (p.nc, p.ttc, p.ep),
+                "columns the human passed are kept"
+            );
+        }
+        // A conformance scene has no recorded future: the filter setting changes nothing.
+        let with_filter = ScoreConfig {
+            human_filter: HumanFilter::ZtrsVocabulary,
+            ..CONFIG
+        };
+        assert_eq!(
+            scorer.score_batch(&refs, &with_filter).unwrap().proposals,
+            plain
+        );
+    }
+
+    #[test]
+    fn comfort_series_of_a_batch_give_the_ztrs_ec() {
+        let (scene, plans) = fixture_case();
+        let scorer = Scorer::new(&scene).unwrap();
+        let refs: Vec<&[Pose]> = plans.iter().take(4).map(Vec::as_slice).collect();
+        let batch = scorer.score_batch(&refs, &CONFIG).unwrap();
+        let (states, series) = (
+            batch.proposal_states.unwrap(),
+            batch.proposal_comfort_series.unwrap(),
+        );
+        let direct = comfort::extended_comfort_ztrs(&states[0], &states[1]);
+        assert_eq!(
+            comfort::extended_comfort_from_series(&series[0], &series[1]),
+            direct
+        );
+    }
+
+    #[test]
+    fn epdms_with_ec_uses_the_sixteen_weights() {
+        let (scene, plans) = fixture_case();
+        let scorer = Scorer::new(&scene).unwrap();
+        let s = &scorer
+            .score_batch(&[plans[0].as_slice()], &CONFIG)
+            .unwrap()
+            .proposals[0];
+        let expected =
+            s.multiplier * (5.0 * s.ep + 5.0 * s.ttc + 2.0 * s.lk + 2.0 * s.hc + 2.0) / 16.0;
+        assert_eq!(epdms_with_ec(s, 1.0), expected);
+        assert!(epdms_with_ec(s, 0.0) <= epdms_with_ec(s, 1.0));
     }
 }
