@@ -208,8 +208,27 @@ pub fn savgol_filter(
 }
 
 /// numpy's `np.round(x, 8)`: `rint(x · 1e8) / 1e8`, ties to even.
+#[inline]
 pub fn round8(x: f64) -> f64 {
-    (x * 1e8).round_ties_even() / 1e8
+    round_ties_even(x * 1e8) / 1e8
+}
+
+/// `x.round_ties_even()` (C `rint` in the default rounding mode), bit for bit, without the library call
+/// that the baseline x86-64 target (no SSE4.1 `roundsd`) makes for it.
+///
+/// For |x| < 2^52, `(|x| + 2^52) − 2^52` is |x| rounded to an integer, ties to even: the sum lies in
+/// [2^52, 2^53), where the doubles are the integers, so it is rounded to the nearest integer with ties to
+/// the even one, and 2^52 is even; the subtraction is exact. `copysign` restores the sign, zeros included
+/// (`rint(−0.3) = −0`). Larger magnitudes are integers already, and NaN takes the library path.
+#[inline]
+pub(crate) fn round_ties_even(x: f64) -> f64 {
+    const TWO_52: f64 = 4_503_599_627_370_496.0;
+    let a = x.abs();
+    if a < TWO_52 {
+        ((a + TWO_52) - TWO_52).copysign(x)
+    } else {
+        x.round_ties_even()
+    }
 }
 
 /// nuPlan's `_phase_unwrap`: `out[k] = h[k] − 2π·adj[k]` with `adj[0] = 0` and
@@ -223,7 +242,7 @@ pub fn unwrap_headings(headings: &[f64], out: &mut [f64]) {
     let mut previous: Option<f64> = None;
     for (o, &h) in out.iter_mut().zip(headings) {
         if let Some(p) = previous {
-            adjustment += ((h - p) / TWO_PI).round_ties_even();
+            adjustment += round_ties_even((h - p) / TWO_PI);
         }
         previous = Some(h);
         *o = h - TWO_PI * adjustment;
@@ -462,6 +481,59 @@ mod tests {
             SavgolFilter::new(7, 2, 1, 0.5).unwrap().symmetry,
             Symmetry::Antisymmetric
         );
+    }
+
+    #[test]
+    fn fast_round_ties_even_is_the_library_one() {
+        let mut specials = vec![
+            0.0,
+            -0.0,
+            0.5,
+            -0.5,
+            1.5,
+            2.5,
+            -2.5,
+            0.49999999999999994,
+            -0.49999999999999994,
+            4_503_599_627_370_495.5,
+            -4_503_599_627_370_495.5,
+            4_503_599_627_370_496.0,
+            9_007_199_254_740_993.0,
+            1e300,
+            -1e300,
+            f64::MIN_POSITIVE,
+            -f64::MIN_POSITIVE,
+            5e-324,
+            f64::INFINITY,
+            f64::NEG_INFINITY,
+            f64::NAN,
+        ];
+        // Every k + ½ ± a few ulps around small integers, and a pseudo-random sweep of magnitudes.
+        for k in -40..40 {
+            let t = k as f64 + 0.5;
+            for d in -3i64..=3 {
+                specials.push(f64::from_bits((t.to_bits() as i64 + d) as u64));
+            }
+        }
+        let mut state: u64 = 0x9e37_79b9_7f4a_7c15;
+        for _ in 0..200_000 {
+            state ^= state << 13;
+            state ^= state >> 7;
+            state ^= state << 17;
+            let exponent = (state >> 52) % 70; // 2^-10 … 2^59
+            let mantissa = state & ((1 << 52) - 1);
+            let bits = ((1013 + exponent) << 52) | mantissa | (state & (1 << 63));
+            specials.push(f64::from_bits(bits));
+        }
+        for x in specials {
+            let (a, b) = (round_ties_even(x), x.round_ties_even());
+            assert!(
+                a.to_bits() == b.to_bits() || (a.is_nan() && b.is_nan()),
+                "{x:e}: {a:e} vs {b:e}"
+            );
+            let (a, b) = (round8(x * 1e-8), (x * 1e-8 * 1e8).round_ties_even() / 1e8);
+            assert!(a.to_bits() == b.to_bits() || (a.is_nan() && b.is_nan()));
+        }
     }
 
     #[test]
