@@ -12,9 +12,18 @@ const ALLOWED: &[(&str, &[&str])] = &[
     ("ztrs-viz", &["ztrs-scene"]),
     ("ztrs-vocab", &["ztrs-scene"]),
     ("ztrs-epdms", &["ztrs-scene"]),
+    ("ztrs-planner", &["ztrs-scene", "ztrs-epdms"]),
+    ("ztrs-rewards", &["ztrs-scene", "ztrs-vocab", "ztrs-epdms"]),
     (
         "ztrs-bench",
-        &["ztrs-scene", "ztrs-import", "ztrs-vocab", "ztrs-epdms"],
+        &[
+            "ztrs-scene",
+            "ztrs-import",
+            "ztrs-vocab",
+            "ztrs-epdms",
+            "ztrs-planner",
+            "ztrs-rewards",
+        ],
     ),
 ];
 
@@ -38,6 +47,28 @@ const FORBIDDEN: &[(&str, &[&str])] = &[
     (
         "ztrs-viz",
         &["candle-core", "candle-nn", "parry2d", "roxmltree", "anyhow"],
+    ),
+    (
+        "ztrs-planner",
+        &[
+            "candle-core",
+            "candle-nn",
+            "parry2d",
+            "tiny-skia",
+            "roxmltree",
+            "anyhow",
+        ],
+    ),
+    (
+        "ztrs-rewards",
+        &[
+            "candle-core",
+            "candle-nn",
+            "parry2d",
+            "tiny-skia",
+            "roxmltree",
+            "anyhow",
+        ],
     ),
 ];
 

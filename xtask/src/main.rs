@@ -5,8 +5,11 @@ mod bench;
 mod conformance;
 mod import;
 mod pipeline;
+mod planner;
+mod rewards;
 mod show_scene;
 mod util;
+mod vocab;
 
 use clap::{Parser, Subcommand};
 
@@ -25,12 +28,24 @@ struct Cli {
 enum Command {
     /// Import CommonRoad XML files and/or conformance cases into a dataset file.
     Import(import::Args),
+    /// Build a trajectory vocabulary by k-means over a dataset's vehicle windows.
+    BuildVocab(vocab::BuildArgs),
+    /// Measure vocabularies (min-ADE, final displacement) on a dataset's held-out windows.
+    VocabQuality(vocab::QualityArgs),
+    /// Fill every scene's PDM-Closed reference plan (the EP normaliser).
+    PlanReference(planner::PlanArgs),
+    /// Score a planner (pdm-closed, human, constant-velocity) over a dataset: mean EPDMS and sub-scores.
+    EvalPlanner(planner::EvalArgs),
     /// Draw a bird's-eye-view picture of one scene.
     ShowScene(show_scene::Args),
     /// Measure throughput (`cargo xtask bench epdms --threads 1`).
     Bench(bench::Args),
     /// Score the EPDMS conformance suite and compare with the reference's outputs.
     Conformance(conformance::Args),
+    /// Score every vocabulary entry of every scene into a memory-mapped reward table (resumable).
+    PrecomputeRewards(rewards::PrecomputeArgs),
+    /// Join the shard tables of `precompute-rewards --shard i/n` into one table.
+    MergeRewards(rewards::MergeArgs),
     /// Run the whole pipeline on the embedded default data (data-fixtures/) and write a summary.
     Pipeline(pipeline::Args),
 }
@@ -39,10 +54,16 @@ fn main() -> std::process::ExitCode {
     let cli = Cli::parse();
     let result = match cli.command {
         Command::Import(args) => import::run(args),
+        Command::BuildVocab(args) => vocab::build(args),
+        Command::VocabQuality(args) => vocab::quality(args),
+        Command::PlanReference(args) => planner::plan_reference(args),
+        Command::EvalPlanner(args) => planner::eval_planner(args),
         Command::ShowScene(args) => show_scene::run(args),
         Command::Pipeline(args) => pipeline::run(args),
         Command::Conformance(args) => conformance::run(args),
         Command::Bench(args) => bench::run(args),
+        Command::PrecomputeRewards(args) => rewards::precompute(args),
+        Command::MergeRewards(args) => rewards::merge(args),
     };
     match result {
         Ok(()) => std::process::ExitCode::SUCCESS,

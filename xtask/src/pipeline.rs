@@ -1,8 +1,12 @@
 //! `cargo xtask pipeline`: the main job on the embedded default data (data-fixtures/), as far as the
-//! pipeline exists: import -> pictures -> summary. Later stages (reference plans, vocabulary, rewards,
-//! training, evaluation) join here as their issues land.
+//! pipeline exists: import -> reference plans (PDM-Closed) -> planner evaluation (PDM-Closed, the
+//! recorded human, constant velocity) -> pictures -> summary. Later stages (vocabulary, rewards,
+//! training, evaluation of learned planners) join here as their issues land.
 
 use crate::import::{Summary, import, print_summary};
+use crate::planner::{
+    PlanSummary, Report, evaluate, load_config, plan_dataset, print_plan_summary,
+};
 use crate::show_scene::save_scene_png;
 use crate::util::write_json;
 use anyhow::{Context, Result};
@@ -26,6 +30,9 @@ pub(crate) struct Args {
     /// Import settings.
     #[arg(long, default_value = "xtask/configs/import.toml")]
     config: PathBuf,
+    /// PDM-Closed settings.
+    #[arg(long, default_value = "xtask/configs/pdm-closed.toml")]
+    planner_config: PathBuf,
 }
 
 #[derive(Serialize)]
@@ -39,6 +46,9 @@ struct StageReport {
 struct PipelineSummary {
     dataset: String,
     import: Summary,
+    reference_plans: PlanSummary,
+    /// Planner evaluations (the `eval-planner` report of each).
+    planners: Vec<Report>,
     scene_stats: SceneStats,
     pictures: Vec<String>,
     stages: Vec<StageReport>,
@@ -72,13 +82,37 @@ pub(crate) fn run(args: Args) -> Result<()> {
     std::fs::create_dir_all(&args.out)
         .with_context(|| format!("{}: cannot create folder", args.out.display()))?;
     let config = CommonRoadConfig::from_toml_file(&args.config)?;
-    println!("[1/3] import");
-    let (dataset, import_summary) = import(&args.commonroad, &args.conformance, &config, false)?;
+    let planner_config = load_config(&args.planner_config)?;
+    println!("[1/5] import");
+    let (mut dataset, import_summary) =
+        import(&args.commonroad, &args.conformance, &config, false)?;
     print_summary(&import_summary);
+
+    println!("[2/5] reference plans (PDM-Closed)");
+    // The conformance cases carry the reference's own PDM-Closed plans; they are kept.
+    let (plan_summary, first_failure) = plan_dataset(&mut dataset, &planner_config, false);
+    print_plan_summary(&plan_summary, first_failure.as_deref());
     let dataset_path = args.out.join("dataset.ztrs");
     dataset.save(&dataset_path)?;
 
-    println!("[2/3] pictures");
+    println!("[3/5] planners");
+    let mut planners = Vec::new();
+    for planner in ["pdm-closed", "human", "constant-velocity"] {
+        let (report, _) = evaluate(
+            planner,
+            &dataset,
+            &dataset_path.display().to_string(),
+            &planner_config,
+            None,
+        )?;
+        println!(
+            "  {planner:<18} EPDMS {:.4} over {} scenes",
+            report.epdms, report.scenes
+        );
+        planners.push(report);
+    }
+
+    println!("[4/5] pictures");
     let mut pictures = Vec::new();
     let mut seen_groups = Vec::new();
     for scene in dataset.scenes() {
@@ -97,7 +131,7 @@ pub(crate) fn run(args: Args) -> Result<()> {
         pictures.push(path.display().to_string());
     }
 
-    println!("[3/3] summary");
+    println!("[5/5] summary");
     let stages = vec![
         StageReport {
             stage: "import",
@@ -106,8 +140,22 @@ pub(crate) fn run(args: Args) -> Result<()> {
         },
         StageReport {
             stage: "reference plans (PDM-Closed)",
-            status: "not built yet",
-            detail: "issue 4".into(),
+            status: "done",
+            detail: format!(
+                "{} frames planned, {} kept, {} failed",
+                plan_summary.planned,
+                plan_summary.kept,
+                plan_summary.failed.values().sum::<usize>()
+            ),
+        },
+        StageReport {
+            stage: "planner evaluation",
+            status: "done",
+            detail: planners
+                .iter()
+                .map(|r| format!("{} {:.4}", r.planner, r.epdms))
+                .collect::<Vec<_>>()
+                .join(", "),
         },
         StageReport {
             stage: "vocabulary",
@@ -124,6 +172,8 @@ pub(crate) fn run(args: Args) -> Result<()> {
         dataset: dataset_path.display().to_string(),
         scene_stats: stats(dataset.scenes()),
         import: import_summary,
+        reference_plans: plan_summary,
+        planners,
         pictures,
         stages,
     };
@@ -160,6 +210,20 @@ fn markdown(summary: &PipelineSummary) -> String {
         "\nPer scene: {:.1} agents, {:.1} lights, {:.1} route lanes, ego speed {:.2} m/s; commands {:?}.\n",
         s.agents_mean, s.lights_mean, s.route_lanes_mean, s.ego_speed_mean_mps, s.commands
     );
+    md.push_str("| planner | scenes | EPDMS | NC | DAC | DDC | TLC | EP | TTC | LK | HC | EC |\n");
+    md.push_str("|---|---|---|---|---|---|---|---|---|---|---|---|\n");
+    for r in &summary.planners {
+        let _ = write!(md, "| {} | {} | {:.4} |", r.planner, r.scenes, r.epdms);
+        for m in ["nc", "dac", "ddc", "tlc", "ep", "ttc", "lk", "hc", "ec"] {
+            let _ = write!(
+                md,
+                " {:.3} |",
+                r.metrics.get(m).copied().unwrap_or(f64::NAN)
+            );
+        }
+        md.push('\n');
+    }
+    md.push('\n');
     md.push_str("| stage | status | detail |\n|---|---|---|\n");
     for stage in &summary.stages {
         let _ = writeln!(

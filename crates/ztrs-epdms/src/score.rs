@@ -280,6 +280,48 @@ impl<'a> Scorer<'a> {
         Ok(batch)
     }
 
+    /// Simulates and scores tracker references given directly as 41 global poses each, the way a planner
+    /// scores its own proposals (NAVSIM's `PDMScorer` inside PDM-Closed): EP is normalised by the best
+    /// masked progress of this batch ([`ProgressMode::Evaluation`] against the batch maximum, so every
+    /// value depends on the whole batch), and with `with_history = false` HC is 1 (a planner has no past
+    /// trajectory; shared/specs/epdms.md 4.8). The scene's reference plan is not used. Deterministic for
+    /// any thread count.
+    ///
+    /// # Errors
+    /// [`Error::NonFinitePlan`] naming the reference and pose.
+    pub fn score_references(
+        &self,
+        references: &[[Pose; NUM_STATES]],
+        with_history: bool,
+    ) -> Result<Vec<TrajectoryScore>> {
+        for (trajectory, reference) in references.iter().enumerate() {
+            if let Some(pose) = reference.iter().position(|p| !p.is_finite()) {
+                return Err(Error::NonFinitePlan { trajectory, pose });
+            }
+        }
+        let history: &[State] = if with_history { &self.history } else { &[] };
+        let partials: Vec<Partial> = references
+            .par_iter()
+            .map(|reference| {
+                let states = simulate(&self.initial, reference);
+                Partial {
+                    geometric: self.prepared.score(&states, &self.scene.ego.vehicle),
+                    history_comfort: comfort::history_comfort(history, &states),
+                    states: None,
+                    series: None,
+                }
+            })
+            .collect();
+        let best_masked = partials
+            .iter()
+            .map(|p| p.geometric.progress_raw * p.multiplier())
+            .fold(0.0_f64, f64::max);
+        Ok(partials
+            .into_iter()
+            .map(|p| p.finish(ProgressMode::Evaluation, best_masked).0)
+            .collect())
+    }
+
     fn reference_poses(&self) -> Result<[Pose; NUM_STATES]> {
         let plan = self
             .scene

@@ -1,11 +1,27 @@
 //! Trajectory vocabularies: N trajectories of 40 poses (x, y, heading) at t = 0.1 … 4.0 s in the frame of
-//! the ego rear axle at t = 0, stored as float32.
+//! the ego rear axle at t = 0, stored as float32 — the action space of the planner — and how to build
+//! them.
 //!
-//! [`Vocabulary`] loads and saves NumPy `.npy` files (`<f4`, C order, shape (N, 40, 3)), so the reference
-//! `navsim_8192.npy` loads and round-trips byte for byte, and carries a content hash of its values.
+//! - [`Vocabulary`] loads and saves NumPy `.npy` files (`<f4`, C order, shape (N, 40, 3)), so the
+//!   reference `navsim_8192.npy` loads and round-trips byte for byte, and carries a content hash of its
+//!   values.
+//! - [`corpus`] extracts the clustering corpus from a scene dataset: every recorded vehicle's 4 s future
+//!   in its own rear-axle frame (agents and egos, deduplicated over overlapping scenes), and the
+//!   deterministic held-out split by source file.
+//! - [`kmeans`] is exact, deterministic, parallel k-means (k-means++ seeding, Lloyd with Yinyang
+//!   bounds, empty clusters re-seeded) over the flattened 120-D vectors.
+//! - [`quality`] measures a vocabulary on a corpus (min-ADE, final displacement, near-stationary share).
 //!
-//! What this crate does not do (yet): build vocabularies by k-means (issue 5). It knows nothing of the
-//! metric or the model.
+//! What this crate does not do: read source formats (it reads `ztrs-scene` datasets), score
+//! trajectories or train anything. It knows nothing of the metric or the model.
+
+pub mod corpus;
+pub mod kmeans;
+pub mod quality;
+pub mod rng;
+
+pub use corpus::{Corpus, CorpusStats, WindowKey};
+pub use kmeans::{KMeansConfig, KMeansResult, Points};
 
 use std::path::{Path, PathBuf};
 
@@ -49,6 +65,22 @@ pub enum Error {
     /// A vocabulary needs at least one trajectory.
     #[error("a vocabulary needs at least one trajectory")]
     Empty,
+    /// A parameter or an in-memory array is not acceptable.
+    #[error("{field}: {reason}")]
+    InvalidInput {
+        /// The parameter or array.
+        field: String,
+        /// What was expected.
+        reason: String,
+    },
+    /// A point to cluster has a NaN or infinite value.
+    #[error("data: point {row}, value {column}: non-finite value")]
+    NonFiniteInput {
+        /// Point index.
+        row: usize,
+        /// Index of the value within the point.
+        column: usize,
+    },
 }
 
 /// The result type of this crate.
@@ -246,6 +278,35 @@ impl Vocabulary {
         out
     }
 
+    /// A vocabulary from row-major `N × 120` values (k-means centres).
+    ///
+    /// # Errors
+    /// [`Error::InvalidInput`] if the length is not a positive multiple of 120, [`Error::NonFinite`].
+    pub fn from_flat(values: &[f32]) -> Result<Self> {
+        if values.is_empty() || !values.len().is_multiple_of(POSES * 3) {
+            return Err(Error::InvalidInput {
+                field: "values".into(),
+                reason: format!("{} values is not a positive multiple of 120", values.len()),
+            });
+        }
+        Vocabulary::new(
+            values
+                .chunks_exact(POSES * 3)
+                .map(|row| std::array::from_fn(|k| [row[3 * k], row[3 * k + 1], row[3 * k + 2]]))
+                .collect(),
+        )
+    }
+
+    /// The trajectories as one row-major `N × 120` array.
+    pub fn flattened(&self) -> Vec<f32> {
+        self.trajectories
+            .iter()
+            .flatten()
+            .flatten()
+            .copied()
+            .collect()
+    }
+
     /// Writes the `.npy` file atomically.
     ///
     /// # Errors
@@ -333,5 +394,31 @@ mod tests {
             Err(Error::Format { .. })
         ));
         assert!(matches!(Vocabulary::new(vec![]), Err(Error::Empty)));
+    }
+
+    #[test]
+    fn flat_centres_round_trip_through_npy() {
+        let values: Vec<f32> = (0..3 * 120).map(|i| i as f32 * 0.25 - 7.0).collect();
+        let vocab = Vocabulary::from_flat(&values).unwrap();
+        assert_eq!(vocab.len(), 3);
+        assert_eq!(vocab.flattened(), values);
+        let bytes = vocab.to_npy_bytes();
+        let back = Vocabulary::from_npy_bytes(&bytes, Path::new("v.npy")).unwrap();
+        assert_eq!(back, vocab);
+        assert_eq!(back.to_npy_bytes(), bytes);
+        assert!(matches!(
+            Vocabulary::from_flat(&values[..100]),
+            Err(Error::InvalidInput { .. })
+        ));
+        let mut nan = values.clone();
+        nan[121] = f32::NAN;
+        assert!(matches!(
+            Vocabulary::from_flat(&nan),
+            Err(Error::NonFinite {
+                index: 1,
+                pose: 0,
+                ..
+            })
+        ));
     }
 }

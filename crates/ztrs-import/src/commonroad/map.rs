@@ -1,5 +1,6 @@
 //! Lanelets into the scene map: lane and lane-connector polygons (left bound + reversed right bound),
-//! roadblocks (the union of same-direction neighbours), intersections (the union of the connectors of an
+//! roadblocks (the union of same-direction neighbours; lane connectors grouped by the roadblocks they join, as
+//! NAVSIM's roadblock connectors), intersections (the union of the connectors of an
 //! `<intersection>`, or of lanelets typed `intersection`), stop lines, speed limits, and lanes extended
 //! straight past dead ends at the map edge.
 
@@ -296,6 +297,8 @@ pub(crate) fn build(
         });
     }
 
+    regroup_connectors(&mut lanes);
+
     // Extend dead ends (no successor, not a connector) straight on.
     if extend_m > 0.0 {
         let dead: BTreeSet<String> = lanes
@@ -587,4 +590,61 @@ fn gap_fillers(polygons: &[MapPolygon], width: f64) -> Vec<Vec<Point>> {
         })
         .filter(|r| r.len() >= 3)
         .collect()
+}
+
+/// NAVSIM's roadblock connectors: the lane connectors that lead from the same incoming roadblock(s) to
+/// the same outgoing roadblock(s) form one group (`connectors:<in>><out>`). Grouping connectors by
+/// lanelet adjacency instead can chain every connector of a junction into one group, which puts
+/// crossing connectors (and their red lights) on the route. A connector whose neighbours are connectors
+/// looks one step further; one with no lane before or after keeps a group of its own.
+fn regroup_connectors(lanes: &mut [Lane]) {
+    let index: HashMap<String, usize> = lanes
+        .iter()
+        .enumerate()
+        .map(|(i, l)| (l.id.clone(), i))
+        .collect();
+    let roadblocks_via = |ids: &[String], forward: bool| -> BTreeSet<String> {
+        let mut out = BTreeSet::new();
+        for id in ids {
+            let Some(&j) = index.get(id) else { continue };
+            let lane = &lanes[j];
+            if !lane.is_connector {
+                out.insert(lane.roadblock_id.clone());
+                continue;
+            }
+            let next = if forward {
+                &lane.successors
+            } else {
+                &lane.predecessors
+            };
+            for id2 in next {
+                if let Some(&k) = index.get(id2)
+                    && !lanes[k].is_connector
+                {
+                    out.insert(lanes[k].roadblock_id.clone());
+                }
+            }
+        }
+        out
+    };
+    let ids: Vec<Option<String>> = lanes
+        .iter()
+        .map(|lane| {
+            if !lane.is_connector {
+                return None;
+            }
+            let before = roadblocks_via(&lane.predecessors, false);
+            let after = roadblocks_via(&lane.successors, true);
+            if before.is_empty() && after.is_empty() {
+                return Some(format!("connectors:{}", lane.id));
+            }
+            let join = |set: &BTreeSet<String>| set.iter().cloned().collect::<Vec<_>>().join("+");
+            Some(format!("connectors:{}>{}", join(&before), join(&after)))
+        })
+        .collect();
+    for (lane, id) in lanes.iter_mut().zip(ids) {
+        if let Some(id) = id {
+            lane.roadblock_id = id;
+        }
+    }
 }

@@ -148,6 +148,53 @@ fn best_lane(built: &BuiltMap, p: Point, heading: f64) -> Option<usize> {
     best.map(|(_, i)| i)
 }
 
+/// The lane the ego is in at `p` after `current`: `current` while it still contains `p`; otherwise a
+/// successor (or a successor's successor) of `current` that contains `p` with a heading error below 90°,
+/// the smallest such error first; only when none does, any lane by [`best_lane`] (a lane change, or a
+/// gap in the lane graph). Following the graph keeps turning connectors that merge into the ego's exit
+/// (and their lights) off a straight route.
+fn next_lane(built: &BuiltMap, p: Point, heading: f64, current: usize) -> Option<usize> {
+    let contains = |i: usize| {
+        let b = &built.lane_boxes[i];
+        let ring = &built.lane_rings[i];
+        p[0] >= b[0]
+            && p[0] <= b[2]
+            && p[1] >= b[1]
+            && p[1] <= b[3]
+            && ring.len() >= 3
+            && point_in_ring(ring, p)
+    };
+    if contains(current) {
+        return Some(current);
+    }
+    let lanes = &built.map.lanes;
+    let successors = |i: usize| {
+        lanes[i]
+            .successors
+            .iter()
+            .filter_map(|id| built.lane_index.get(id).copied())
+            .collect::<Vec<usize>>()
+    };
+    let mut reachable = successors(current);
+    for s in reachable.clone() {
+        reachable.extend(successors(s));
+    }
+    let mut best: Option<(f64, usize)> = None;
+    for i in reachable {
+        if !contains(i) {
+            continue;
+        }
+        let error = normalize_angle(heading - lane_heading_near(&lanes[i].centerline, p)).abs();
+        if error < std::f64::consts::FRAC_PI_2
+            && best.is_none_or(|(e, j)| error < e || (error == e && i < j))
+        {
+            best = Some((error, i));
+        }
+    }
+    best.map(|(_, i)| i)
+        .or_else(|| best_lane(built, p, heading))
+}
+
 fn lane_start_heading(line: &[Point]) -> f64 {
     (line[1][1] - line[0][1]).atan2(line[1][0] - line[0][0])
 }
@@ -232,9 +279,10 @@ impl Ctx<'_> {
         };
         let mut sequence = vec![start_lane];
         for tick in t0 + 1..=t0 + HORIZON_TICKS {
+            let current = sequence[sequence.len() - 1];
             if let Some((p, h)) = centre_at(tick)
-                && let Some(lane) = best_lane(self.built, p, h)
-                && sequence.last() != Some(&lane)
+                && let Some(lane) = next_lane(self.built, p, h, current)
+                && lane != current
             {
                 sequence.push(lane);
             }

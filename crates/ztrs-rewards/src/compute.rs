@@ -1,0 +1,162 @@
+//! Scoring one scene for the table: the vocabulary through the batch scorer in ZTRS's reward setting
+//! (reward-mode EP, ZTRS human filter, comfort series kept), the PDM-Closed reference row, and the ego's
+//! recorded future as a separate row; plus the metric configuration string and hash the header carries.
+//!
+//! What this module does not do: plan (scenes must carry their PDM-Closed `reference_plan`; `cargo xtask
+//! plan-reference` computes it), encode or write (that is [`crate::format`] and [`crate::precompute`]).
+
+use crate::error::{Error, Result};
+use crate::format::{COMFORT_SAMPLES, EntryScores, Metric, RowRecord, SceneRecord, SceneScores};
+use ztrs_epdms::NUM_STATES;
+use ztrs_epdms::score::{HumanFilter, ProgressMode, ScoreConfig, Scorer, TrajectoryScore};
+use ztrs_scene::{Pose, Scene};
+
+/// Bump when a change of `ztrs-epdms` changes any value the table stores.
+pub const METRIC_VERSION: &str = "ztrs-epdms 1 (NAVSIM v2 EPDMS, conformance suite: 0 mismatches)";
+
+/// The scorer settings of the table: ZTRS's `pdm_score_full_v2` (shared/specs/epdms.md 5.3, 5.4).
+pub const SCORE_CONFIG: ScoreConfig = ScoreConfig {
+    progress_mode: ProgressMode::RewardGeneration,
+    human_filter: HumanFilter::ZtrsVocabulary,
+    keep_states: false,
+    keep_comfort_series: true,
+};
+
+/// The settings of the recorded-future row: the same, without the human filter.
+const HUMAN_ROW_CONFIG: ScoreConfig = ScoreConfig {
+    human_filter: HumanFilter::Off,
+    keep_comfort_series: false,
+    ..SCORE_CONFIG
+};
+
+/// The description of what the table's numbers mean (hashed into the header).
+pub fn metric_config() -> String {
+    format!(
+        "{METRIC_VERSION}; vocabulary rows: {SCORE_CONFIG:?}; comfort series: ZTRS variant (features on \
+         the 41 simulated states), steps 0..{COMFORT_SAMPLES}; reference row: PDM-Closed as proposal 0; \
+         recorded-future row: {HUMAN_ROW_CONFIG:?}"
+    )
+}
+
+/// blake3 of [`metric_config`], hex.
+pub fn metric_config_hash() -> String {
+    blake3::hash(metric_config().as_bytes())
+        .to_hex()
+        .to_string()
+}
+
+/// Refuses a scene without a usable reference plan, naming it.
+///
+/// # Errors
+/// [`Error::Scene`] with field `reference_plan`.
+pub fn check_reference_plan(scene: &Scene) -> Result<()> {
+    match &scene.reference_plan {
+        None => Err(Error::Scene {
+            scene_id: scene.id.clone(),
+            field: "reference_plan".into(),
+            reason: "missing: run `cargo xtask plan-reference` on the dataset first".into(),
+        }),
+        Some(plan) if plan.len() < NUM_STATES => Err(Error::Scene {
+            scene_id: scene.id.clone(),
+            field: "reference_plan".into(),
+            reason: format!(
+                "{} poses, expected at least {NUM_STATES} (run `cargo xtask plan-reference` again)",
+                plan.len()
+            ),
+        }),
+        Some(_) => Ok(()),
+    }
+}
+
+fn entry(score: &TrajectoryScore) -> EntryScores {
+    let mut values = [0.0; 9];
+    for (metric, v) in [
+        (Metric::Nc, score.nc),
+        (Metric::Dac, score.dac),
+        (Metric::Ddc, score.ddc),
+        (Metric::Tlc, score.tlc),
+        (Metric::Ep, score.ep),
+        (Metric::Ttc, score.ttc),
+        (Metric::Lk, score.lk),
+        (Metric::Hc, score.hc),
+        (Metric::Reward, score.pdm_score),
+    ] {
+        values[metric as usize] = v;
+    }
+    EntryScores { values }
+}
+
+fn row(score: &TrajectoryScore) -> RowRecord {
+    RowRecord {
+        scores: entry(score),
+        progress_raw: score.progress_raw,
+        multiplier: score.multiplier,
+    }
+}
+
+/// The recorded future in the ego frame at t0 (as the human filter of `ztrs-epdms` converts it), at
+/// most 40 poses; `None` without a usable future.
+pub fn recorded_future_local(scene: &Scene) -> Option<Vec<Pose>> {
+    let future = scene.ego.recorded_future.as_ref()?;
+    let ego = scene.ego.current.pose;
+    let local: Vec<Pose> = future
+        .iter()
+        .take(NUM_STATES - 1)
+        .map(|t| {
+            let p = ego.to_local([t.state.pose.x, t.state.pose.y]);
+            Pose::new(
+                p[0],
+                p[1],
+                ztrs_scene::normalize_angle(t.state.pose.heading - ego.heading),
+            )
+        })
+        .collect();
+    (!local.is_empty() && local.iter().all(Pose::is_finite)).then_some(local)
+}
+
+/// Scores every vocabulary plan (`plans`, local poses) against `scene`, with the reference and
+/// recorded-future rows. Uses the current rayon pool inside the batch scorer.
+///
+/// # Errors
+/// [`Error::Scene`] if the scene has no reference plan or the metric refuses it.
+pub fn score_scene(scene: &Scene, plans: &[&[Pose]]) -> Result<SceneScores> {
+    check_reference_plan(scene)?;
+    let metric = |e: ztrs_epdms::Error| Error::Scene {
+        scene_id: scene.id.clone(),
+        field: "metric".into(),
+        reason: e.to_string(),
+    };
+    let scorer = Scorer::new(scene).map_err(metric)?;
+    let batch = scorer.score_batch(plans, &SCORE_CONFIG).map_err(metric)?;
+    let human = match recorded_future_local(scene) {
+        Some(local) => scorer
+            .score_batch(&[local.as_slice()], &HUMAN_ROW_CONFIG)
+            .map_err(metric)?
+            .proposals
+            .first()
+            .map(row),
+        None => None,
+    };
+    let series = batch.proposal_comfort_series.unwrap_or_default();
+    let comfort = series
+        .iter()
+        .map(|s| {
+            let cut =
+                |a: &[f64; NUM_STATES]| -> [f64; COMFORT_SAMPLES] { std::array::from_fn(|t| a[t]) };
+            [
+                cut(&s.acceleration),
+                cut(&s.jerk),
+                cut(&s.yaw_rate),
+                cut(&s.yaw_accel),
+            ]
+        })
+        .collect();
+    Ok(SceneScores {
+        record: SceneRecord {
+            reference: row(&batch.reference),
+            human,
+        },
+        entries: batch.proposals.iter().map(entry).collect(),
+        comfort,
+    })
+}

@@ -1,0 +1,26 @@
+//! The reward table: the EPDMS sub-scores, the reward and the EC comfort series of every (scene,
+//! vocabulary entry), precomputed once into one memory-mapped file that training reads without copying.
+//!
+//! - [`format`]: the file format (versioned prefix, JSON header with the hashes of the vocabulary, the
+//!   dataset and the metric configuration, block checksums, one aligned block per scene) and the
+//!   encodings (discrete metrics as u8 codes, EP and reward as f32, comfort series as lossless i32 fixed
+//!   point or f16); docs/reward-table.md has the error bounds.
+//! - [`compute`]: one scene through `ztrs-epdms`'s batch scorer in ZTRS's reward setting.
+//! - [`precompute`]: a dataset (or a shard) into a table, in parallel over scenes, crash-safe and
+//!   resumable with byte-identical output; [`precompute::merge`] joins shards.
+//! - [`table`]: the memmap2 reader with typed zero-copy views and batch decoding.
+//!
+//! What this crate does not do: plan the PDM-Closed reference (`ztrs-planner`), train, or draw progress
+//! bars (`xtask` does, from the [`precompute::Progress`] callbacks).
+
+mod error;
+
+pub mod compute;
+pub mod format;
+pub mod precompute;
+pub mod table;
+
+pub use error::{Error, Result};
+pub use format::{ComfortEncoding, METRICS, Metric};
+pub use precompute::{Inputs, Options, Progress, Report, Shard, merge, precompute, write_table};
+pub use table::{Column, ComfortColumn, Expected, RewardTable, SceneRewards, Verify};
