@@ -1,4 +1,5 @@
-//! End-to-end tests over data-fixtures/: the pipeline as it exists (import -> dataset file -> picture),
+//! End-to-end tests over data-fixtures/: the pipeline as it exists (import -> dataset file -> picture,
+//! PDM-Closed reference plans and their scores),
 //! and the workspace's written rules (layering, crate docs, README/CI agreement).
 
 #![expect(
@@ -7,4 +8,5 @@
 )]
 
 mod pipeline;
+mod planner;
 mod tidy;

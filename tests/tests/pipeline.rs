@@ -24,7 +24,7 @@ fn commonroad_fixtures() -> Vec<PathBuf> {
     files
 }
 
-fn import_all() -> Dataset {
+pub(crate) fn import_all() -> Dataset {
     import_all_with_report().0
 }
 

@@ -1,7 +1,10 @@
 //! `cargo xtask pipeline`: the main job on the embedded default data (data-fixtures/), as far as the
 //! pipeline exists: import -> reference plans (PDM-Closed) -> planner evaluation (PDM-Closed, the
-//! recorded human, constant velocity) -> pictures -> summary. Later stages (vocabulary, rewards,
-//! training, evaluation of learned planners) join here as their issues land.
+//! recorded human, constant velocity) -> vocabulary (k-means over the fixtures' vehicle windows, and its
+//! quality next to the reference vocabulary) -> reward table -> pictures -> summary. Later stages
+//! (training, evaluation of learned planners) join here as their issues land. The vocabulary and reward
+//! stages run the `build-vocab`, `vocab-quality` and `precompute-rewards` commands with the arguments
+//! shown in their stage rows.
 
 use crate::import::{Summary, import, print_summary};
 use crate::planner::{
@@ -33,6 +36,25 @@ pub(crate) struct Args {
     /// PDM-Closed settings.
     #[arg(long, default_value = "xtask/configs/pdm-closed.toml")]
     planner_config: PathBuf,
+    /// Vocabulary size of the k-means stage (the fixtures are small: the default is a toy size).
+    #[arg(long, default_value_t = 256)]
+    vocab_k: usize,
+    /// The reference vocabulary the k-means one is compared with.
+    #[arg(long, default_value = "data-fixtures/vocab/navsim_8192.npy")]
+    reference_vocab: PathBuf,
+}
+
+/// Parses the arguments of another command (as its command line would).
+#[derive(clap::Parser)]
+struct Command<T: clap::Args> {
+    #[command(flatten)]
+    args: T,
+}
+
+fn command_args<T: clap::Args>(argv: &[String]) -> Result<T> {
+    use clap::Parser as _;
+    let argv = std::iter::once("pipeline".to_string()).chain(argv.iter().cloned());
+    Ok(Command::<T>::try_parse_from(argv)?.args)
 }
 
 #[derive(Serialize)]
@@ -83,19 +105,19 @@ pub(crate) fn run(args: Args) -> Result<()> {
         .with_context(|| format!("{}: cannot create folder", args.out.display()))?;
     let config = CommonRoadConfig::from_toml_file(&args.config)?;
     let planner_config = load_config(&args.planner_config)?;
-    println!("[1/5] import");
+    println!("[1/7] import");
     let (mut dataset, import_summary) =
         import(&args.commonroad, &args.conformance, &config, false)?;
     print_summary(&import_summary);
 
-    println!("[2/5] reference plans (PDM-Closed)");
+    println!("[2/7] reference plans (PDM-Closed)");
     // The conformance cases carry the reference's own PDM-Closed plans; they are kept.
     let (plan_summary, first_failure) = plan_dataset(&mut dataset, &planner_config, false);
     print_plan_summary(&plan_summary, first_failure.as_deref());
     let dataset_path = args.out.join("dataset.ztrs");
     dataset.save(&dataset_path)?;
 
-    println!("[3/5] planners");
+    println!("[3/7] planners");
     let mut planners = Vec::new();
     for planner in ["pdm-closed", "human", "constant-velocity"] {
         let (report, _) = evaluate(
@@ -112,7 +134,52 @@ pub(crate) fn run(args: Args) -> Result<()> {
         planners.push(report);
     }
 
-    println!("[4/5] pictures");
+    let path = |name: &str| args.out.join(name).display().to_string();
+    println!("[4/7] vocabulary");
+    let vocab_path = path("vocab.npy");
+    let build_argv: Vec<String> = [
+        "--dataset",
+        &path("dataset.ztrs"),
+        "--k",
+        &args.vocab_k.to_string(),
+        "--seed",
+        "0",
+        "--out",
+        &vocab_path,
+    ]
+    .iter()
+    .map(|s| s.to_string())
+    .collect();
+    crate::vocab::build(command_args(&build_argv)?)?;
+    let quality_argv: Vec<String> = [
+        "--dataset",
+        &path("dataset.ztrs"),
+        "--vocab",
+        &vocab_path,
+        &args.reference_vocab.display().to_string(),
+        "--json",
+        &path("vocab-quality.json"),
+    ]
+    .iter()
+    .map(|s| s.to_string())
+    .collect();
+    crate::vocab::quality(command_args(&quality_argv)?)?;
+
+    println!("[5/7] rewards");
+    let rewards_argv: Vec<String> = [
+        "--dataset",
+        &path("dataset.ztrs"),
+        "--vocab",
+        &vocab_path,
+        "--out",
+        &path("rewards.rwd"),
+    ]
+    .iter()
+    .map(|s| s.to_string())
+    .collect();
+    crate::rewards::precompute(command_args(&rewards_argv)?)?;
+
+    println!("[6/7] pictures");
     let mut pictures = Vec::new();
     let mut seen_groups = Vec::new();
     for scene in dataset.scenes() {
@@ -131,7 +198,7 @@ pub(crate) fn run(args: Args) -> Result<()> {
         pictures.push(path.display().to_string());
     }
 
-    println!("[5/5] summary");
+    println!("[7/7] summary");
     let stages = vec![
         StageReport {
             stage: "import",
@@ -159,13 +226,20 @@ pub(crate) fn run(args: Args) -> Result<()> {
         },
         StageReport {
             stage: "vocabulary",
-            status: "not built yet",
-            detail: "issue 5".into(),
+            status: "done",
+            detail: format!(
+                "build-vocab {} (summary vocab.json); vocab-quality {} (vocab-quality.json)",
+                build_argv.join(" "),
+                quality_argv.join(" ")
+            ),
         },
         StageReport {
             stage: "rewards",
-            status: "not built yet",
-            detail: "issues 3 and 6".into(),
+            status: "done",
+            detail: format!(
+                "precompute-rewards {} (summary rewards.summary.md)",
+                rewards_argv.join(" ")
+            ),
         },
     ];
     let summary = PipelineSummary {

@@ -210,11 +210,7 @@ fn planner_plan(planner: &str, scene: &Scene) -> Result<Option<Vec<Pose>>> {
             .as_ref()
             .filter(|plan| plan.len() >= 41)
             .map(|plan| plan[1..41].iter().map(local).collect()),
-        "human" => scene
-            .ego
-            .recorded_future
-            .as_ref()
-            .map(|f| f.iter().map(|t| local(&t.state.pose)).collect()),
+        "human" => scene.ego.recorded_future_local(),
         "constant-velocity" => {
             let v = scene.ego.current.vx;
             Some(

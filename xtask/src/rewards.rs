@@ -52,7 +52,7 @@ pub(crate) struct MergeArgs {
 #[derive(Deserialize)]
 #[serde(deny_unknown_fields)]
 struct Config {
-    /// `fixed_i32` (lossless) or `f16`.
+    /// `fixed_i32` (error <= 5e-8 per sample) or `f16`.
     comfort_encoding: String,
     /// Scenes between two fsync + journal steps.
     chunk_scenes: usize,

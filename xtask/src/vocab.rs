@@ -46,6 +46,9 @@ pub(crate) struct BuildArgs {
     /// Also write the k-means++ centres (before Lloyd) as `.npy` (k, 40, 3).
     #[arg(long)]
     init_out: Option<PathBuf>,
+    /// Worker threads (default: every core). The vocabulary is the same for any count.
+    #[arg(long)]
+    threads: Option<usize>,
 }
 
 #[derive(clap::Args)]
@@ -161,6 +164,16 @@ fn check_fraction(fraction: f64) -> Result<()> {
 }
 
 pub(crate) fn build(args: BuildArgs) -> Result<()> {
+    match args.threads {
+        Some(n) => rayon::ThreadPoolBuilder::new()
+            .num_threads(n.max(1))
+            .build()?
+            .install(|| build_with_current_threads(args)),
+        None => build_with_current_threads(args),
+    }
+}
+
+fn build_with_current_threads(args: BuildArgs) -> Result<()> {
     let started = Instant::now();
     check_fraction(args.holdout_fraction)?;
     let data = load(&args.dataset)?;

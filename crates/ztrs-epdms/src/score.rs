@@ -344,22 +344,8 @@ impl<'a> Scorer<'a> {
 
     /// The recorded human future scored alone (no history, so HC = 1; EP = 1 as its own normaliser).
     fn human_score(&self) -> Option<TrajectoryScore> {
-        let future = self.scene.ego.recorded_future.as_ref()?;
+        let local = self.scene.ego.recorded_future_local()?;
         let ego = self.initial.pose();
-        let local: Vec<Pose> = future
-            .iter()
-            .map(|t| {
-                let p = ego.to_local([t.state.pose.x, t.state.pose.y]);
-                Pose::new(
-                    p[0],
-                    p[1],
-                    ztrs_scene::normalize_angle(t.state.pose.heading - ego.heading),
-                )
-            })
-            .collect();
-        if local.is_empty() || local.iter().any(|p| !p.is_finite()) {
-            return None;
-        }
         let states = simulate(&self.initial, &compose_plan(&ego, &local, 0.1));
         let geometric = self.prepared.score(&states, &self.scene.ego.vehicle);
         let partial = Partial {

@@ -97,21 +97,9 @@ fn row(score: &TrajectoryScore) -> RowRecord {
 /// The recorded future in the ego frame at t0 (as the human filter of `ztrs-epdms` converts it), at
 /// most 40 poses; `None` without a usable future.
 pub fn recorded_future_local(scene: &Scene) -> Option<Vec<Pose>> {
-    let future = scene.ego.recorded_future.as_ref()?;
-    let ego = scene.ego.current.pose;
-    let local: Vec<Pose> = future
-        .iter()
-        .take(NUM_STATES - 1)
-        .map(|t| {
-            let p = ego.to_local([t.state.pose.x, t.state.pose.y]);
-            Pose::new(
-                p[0],
-                p[1],
-                ztrs_scene::normalize_angle(t.state.pose.heading - ego.heading),
-            )
-        })
-        .collect();
-    (!local.is_empty() && local.iter().all(Pose::is_finite)).then_some(local)
+    let mut local = scene.ego.recorded_future_local()?;
+    local.truncate(NUM_STATES - 1);
+    Some(local)
 }
 
 /// Scores every vocabulary plan (`plans`, local poses) against `scene`, with the reference and

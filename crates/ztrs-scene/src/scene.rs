@@ -303,6 +303,27 @@ pub struct Ego {
     pub command: DrivingCommand,
 }
 
+impl Ego {
+    /// The recorded future as poses in the rear-axle frame at t0 (x forward, y left, heading relative),
+    /// what a planner's output looks like; `None` without a recorded future or with a non-finite pose.
+    pub fn recorded_future_local(&self) -> Option<Vec<Pose>> {
+        let future = self.recorded_future.as_ref()?;
+        let ego = self.current.pose;
+        let local: Vec<Pose> = future
+            .iter()
+            .map(|t| {
+                let p = ego.to_local([t.state.pose.x, t.state.pose.y]);
+                Pose::new(
+                    p[0],
+                    p[1],
+                    crate::geometry::normalize_angle(t.state.pose.heading - ego.heading),
+                )
+            })
+            .collect();
+        (!local.is_empty() && local.iter().all(Pose::is_finite)).then_some(local)
+    }
+}
+
 /// The class of another road user or object.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, Serialize, Deserialize)]
 pub enum AgentClass {

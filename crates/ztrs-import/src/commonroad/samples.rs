@@ -114,31 +114,13 @@ fn lane_heading_near(centerline: &[Point], p: Point) -> f64 {
 
 /// `true` when some car lane contains `p`.
 fn in_any_lane(built: &BuiltMap, p: Point) -> bool {
-    built
-        .lane_boxes
-        .iter()
-        .zip(&built.lane_rings)
-        .any(|(b, ring)| {
-            p[0] >= b[0]
-                && p[0] <= b[2]
-                && p[1] >= b[1]
-                && p[1] <= b[3]
-                && ring.len() >= 3
-                && point_in_ring(ring, p)
-        })
+    (0..built.lane_rings.len()).any(|i| lane_contains(built, i, p))
 }
 
 /// The car lane that contains `p` with the smallest heading error (below 90°), if any.
 fn best_lane(built: &BuiltMap, p: Point, heading: f64) -> Option<usize> {
     let mut best: Option<(f64, usize)> = None;
-    for (i, b) in built.lane_boxes.iter().enumerate() {
-        if p[0] < b[0] || p[0] > b[2] || p[1] < b[1] || p[1] > b[3] {
-            continue;
-        }
-        let ring = &built.lane_rings[i];
-        if ring.len() < 3 || !point_in_ring(ring, p) {
-            continue;
-        }
+    for i in (0..built.lane_rings.len()).filter(|&i| lane_contains(built, i, p)) {
         let error =
             normalize_angle(heading - lane_heading_near(&built.map.lanes[i].centerline, p)).abs();
         if error < std::f64::consts::FRAC_PI_2 && best.is_none_or(|(e, _)| error < e) {
@@ -148,23 +130,69 @@ fn best_lane(built: &BuiltMap, p: Point, heading: f64) -> Option<usize> {
     best.map(|(_, i)| i)
 }
 
-/// The lane the ego is in at `p` after `current`: `current` while it still contains `p`; otherwise a
-/// successor (or a successor's successor) of `current` that contains `p` with a heading error below 90°,
-/// the smallest such error first; only when none does, any lane by [`best_lane`] (a lane change, or a
-/// gap in the lane graph). Following the graph keeps turning connectors that merge into the ego's exit
-/// (and their lights) off a straight route.
-fn next_lane(built: &BuiltMap, p: Point, heading: f64, current: usize) -> Option<usize> {
-    let contains = |i: usize| {
-        let b = &built.lane_boxes[i];
-        let ring = &built.lane_rings[i];
-        p[0] >= b[0]
-            && p[0] <= b[2]
-            && p[1] >= b[1]
-            && p[1] <= b[3]
-            && ring.len() >= 3
-            && point_in_ring(ring, p)
-    };
-    if contains(current) {
+fn lane_contains(built: &BuiltMap, i: usize, p: Point) -> bool {
+    let b = &built.lane_boxes[i];
+    let ring = &built.lane_rings[i];
+    p[0] >= b[0]
+        && p[0] <= b[2]
+        && p[1] >= b[1]
+        && p[1] <= b[3]
+        && ring.len() >= 3
+        && point_in_ring(ring, p)
+}
+
+fn heading_fits(built: &BuiltMap, i: usize, p: Point, heading: f64) -> bool {
+    normalize_angle(heading - lane_heading_near(&built.map.lanes[i].centerline, p)).abs()
+        < std::f64::consts::FRAC_PI_2
+}
+
+/// Every car lane that contains `p` with a heading error below 90°.
+fn candidates_at(built: &BuiltMap, p: Point, heading: f64) -> Vec<usize> {
+    (0..built.lane_rings.len())
+        .filter(|&i| lane_contains(built, i, p) && heading_fits(built, i, p, heading))
+        .collect()
+}
+
+/// Among `candidates`, the lane that keeps the ego (positions `future[k..]`, heading error below 90°)
+/// for the most consecutive steps; ties go to the smaller heading error at `future[k]`, then the lower
+/// index. Where lanes overlap (the connectors of a junction share their first metres), this is the
+/// branch the ego actually takes, not the one that happens to point its way at the fork.
+fn widest_follow(
+    built: &BuiltMap,
+    future: &[(Point, f64)],
+    k: usize,
+    candidates: &[usize],
+) -> Option<usize> {
+    let (p, heading) = *future.get(k)?;
+    let mut best: Option<(usize, f64, usize)> = None;
+    for &i in candidates {
+        let kept = future[k..]
+            .iter()
+            .take_while(|(q, h)| lane_contains(built, i, *q) && heading_fits(built, i, *q, *h))
+            .count();
+        let error =
+            normalize_angle(heading - lane_heading_near(&built.map.lanes[i].centerline, p)).abs();
+        let better = match best {
+            None => true,
+            Some((bk, be, bi)) => {
+                kept > bk || (kept == bk && (error < be || (error == be && i < bi)))
+            }
+        };
+        if better {
+            best = Some((kept, error, i));
+        }
+    }
+    best.map(|(_, _, i)| i)
+}
+
+/// The lane the ego is in at `future[k]` after `current`: `current` while it still contains the
+/// position; otherwise, among the successors of `current` (and their successors) that contain it with a
+/// heading error below 90°, the one the ego stays in longest ([`widest_follow`]); only when none does,
+/// any lane that way (a lane change, or a gap in the lane graph). Following the graph keeps turning
+/// connectors that merge into the ego's exit (and their lights) off a straight route.
+fn next_lane(built: &BuiltMap, future: &[(Point, f64)], k: usize, current: usize) -> Option<usize> {
+    let (p, heading) = future[k];
+    if lane_contains(built, current, p) {
         return Some(current);
     }
     let lanes = &built.map.lanes;
@@ -179,20 +207,13 @@ fn next_lane(built: &BuiltMap, p: Point, heading: f64, current: usize) -> Option
     for s in reachable.clone() {
         reachable.extend(successors(s));
     }
-    let mut best: Option<(f64, usize)> = None;
-    for i in reachable {
-        if !contains(i) {
-            continue;
-        }
-        let error = normalize_angle(heading - lane_heading_near(&lanes[i].centerline, p)).abs();
-        if error < std::f64::consts::FRAC_PI_2
-            && best.is_none_or(|(e, j)| error < e || (error == e && i < j))
-        {
-            best = Some((error, i));
-        }
+    reachable.sort_unstable();
+    reachable.dedup();
+    reachable.retain(|&i| lane_contains(built, i, p) && heading_fits(built, i, p, heading));
+    if reachable.is_empty() {
+        reachable = candidates_at(built, p, heading);
     }
-    best.map(|(_, i)| i)
-        .or_else(|| best_lane(built, p, heading))
+    widest_follow(built, future, k, &reachable)
 }
 
 fn lane_start_heading(line: &[Point]) -> f64 {
@@ -277,11 +298,15 @@ impl Ctx<'_> {
                 ),
             ));
         };
+        let path: Vec<(Point, f64)> = (t0..=t0 + HORIZON_TICKS)
+            .filter_map(centre_at)
+            .collect();
+        let start_lane = widest_follow(self.built, &path, 0, &candidates_at(self.built, p0, h0))
+            .unwrap_or(start_lane);
         let mut sequence = vec![start_lane];
-        for tick in t0 + 1..=t0 + HORIZON_TICKS {
+        for k in 1..path.len() {
             let current = sequence[sequence.len() - 1];
-            if let Some((p, h)) = centre_at(tick)
-                && let Some(lane) = next_lane(self.built, p, h, current)
+            if let Some(lane) = next_lane(self.built, &path, k, current)
                 && lane != current
             {
                 sequence.push(lane);
