@@ -298,9 +298,7 @@ impl Ctx<'_> {
                 ),
             ));
         };
-        let path: Vec<(Point, f64)> = (t0..=t0 + HORIZON_TICKS)
-            .filter_map(centre_at)
-            .collect();
+        let path: Vec<(Point, f64)> = (t0..=t0 + HORIZON_TICKS).filter_map(centre_at).collect();
         let start_lane = widest_follow(self.built, &path, 0, &candidates_at(self.built, p0, h0))
             .unwrap_or(start_lane);
         let mut sequence = vec![start_lane];
