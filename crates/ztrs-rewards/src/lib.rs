@@ -3,8 +3,8 @@
 //!
 //! - [`format`]: the file format (versioned prefix, JSON header with the hashes of the vocabulary, the
 //!   dataset and the metric configuration, block checksums, one aligned block per scene) and the
-//!   encodings (discrete metrics as u8 codes, EP and reward as f32, comfort series as lossless i32 fixed
-//!   point or f16); docs/reward-table.md has the error bounds.
+//!   encodings (discrete metrics as u8 codes, exact; EP and reward as f32; comfort series as i32 fixed
+//!   point in 1e-7 units or f16); docs/reward-table.md has the error bounds.
 //! - [`compute`]: one scene through `ztrs-epdms`'s batch scorer in ZTRS's reward setting.
 //! - [`precompute`]: a dataset (or a shard) into a table, in parallel over scenes, crash-safe and
 //!   resumable with byte-identical output; [`precompute::merge`] joins shards.
