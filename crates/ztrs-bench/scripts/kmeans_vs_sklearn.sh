@@ -8,7 +8,8 @@ cd "$(dirname "$0")/../../.."
 dataset=${1:-out/all.ztrs}
 k=${2:-8192}
 iters=${3:-20}
-work=target/kmeans-bench
+# KMEANS_BENCH_WORK: where the venv and the exported arrays live (default target/kmeans-bench).
+work=${KMEANS_BENCH_WORK:-target/kmeans-bench}
 venv=$work/venv
 mkdir -p "$work"
 if [ ! -x "$venv/bin/python" ]; then

@@ -9,6 +9,13 @@
 //!   2015): the centres are split into groups (k-means of the initial centres), each point keeps an
 //!   upper bound on the distance to its centre and a lower bound per group, moved by the centres' drifts;
 //!   only groups whose bound fails are searched. The first iteration searches everything.
+//! - **Distance kernel**: candidate distances are computed as `‖x‖² + ‖c‖² − 2 x·c` with f32 dot
+//!   products over centres transposed into panels of 16 (register-blocked: 4 points × 16 centres in the
+//!   first, full pass; 1 point × 16 centres with 4 partial sums in the group searches). From a rigorous
+//!   bound on its rounding error, each value gives a lower and an upper bound on the true distance;
+//!   every centre whose lower bound does not exceed the smallest upper bound is re-checked with the
+//!   exact difference-form squared distance, so labels are the exact `(dist2, id)` minimum whatever the
+//!   kernel's rounding, and the Yinyang lower bounds stay valid.
 //! - **Empty clusters** take the points farthest from their centres (largest upper bound, lowest index
 //!   first), as scikit-learn does.
 //! - **Stopping**: when no label changes (strict convergence), when the sum of squared centre shifts is at
@@ -216,51 +223,181 @@ fn reduce8(acc: &[f32; 8]) -> f32 {
     ((acc[0] + acc[4]) + (acc[1] + acc[5])) + ((acc[2] + acc[6]) + (acc[3] + acc[7]))
 }
 
-/// [`dist2`] of `x` to four rows at once (four independent dependency chains; the same bits as four
-/// calls of [`dist2`]).
-#[inline(always)]
-fn dist2_x4(x: &[f32], c: [&[f32]; 4]) -> [f32; 4] {
-    let mut acc = [[0f32; 8]; 4];
-    let (x8, xr) = x.as_chunks::<8>();
-    let [(c0, r0), (c1, r1), (c2, r2), (c3, r3)] = c.map(|c| c.as_chunks::<8>());
-    for ((((xv, a), b), cc), d) in x8.iter().zip(c0).zip(c1).zip(c2).zip(c3) {
-        step8(&mut acc[0], xv, a);
-        step8(&mut acc[1], xv, b);
-        step8(&mut acc[2], xv, cc);
-        step8(&mut acc[3], xv, d);
-    }
-    for (j, r) in [r0, r1, r2, r3].into_iter().enumerate() {
-        for (l, (xv, cv)) in xr.iter().zip(r).enumerate() {
-            let e = xv - cv;
-            acc[j][l] += e * e;
+/// Centres per panel of the dot-product kernel (the lanes of its accumulators).
+const LANES: usize = 16;
+/// Points per tile of the full-pass kernel.
+const TILE: usize = 4;
+
+/// Squared norms of the points and the error model of the dot-product kernel.
+///
+/// Distances are filtered with `‖x‖² + ‖c‖² − 2 x·c` (f32, fixed order) and then re-checked exactly
+/// with [`dist2`]. For a point `x` and a centre `c`, the filtered value is within
+/// `slack × (‖x‖² + ‖c‖²)` of the true squared distance (rounding of the `dim`-term dot product, of the
+/// norms and of the sums: (dim + 4) units of roundoff, taken as dim + 16), and [`dist2`] is within a
+/// relative `rel` of it ((dim + 4) units, taken as dim + 16).
+struct PointNorms {
+    /// Squared norm of each point.
+    norms: Vec<f32>,
+    /// Absolute error factor of the kernel.
+    slack: f32,
+    /// Relative error of [`dist2`].
+    rel: f32,
+}
+
+impl PointNorms {
+    fn new(points: Points<'_>) -> Self {
+        let dim = points.dim();
+        let norms = points.data.chunks_exact(dim).map(norm2).collect();
+        let units = (dim + 16) as f32 * f32::EPSILON / 2.0;
+        PointNorms {
+            norms,
+            slack: units,
+            rel: units,
         }
     }
-    acc.map(|a| reduce8(&a))
+
+    /// Factor turning the smallest upper bound into the candidate threshold on lower bounds:
+    /// `dist2(c) ≤ dist2(best)` is possible only if `lo(c)·(1 − rel) ≤ hi_min·(1 + rel)`.
+    fn widen(&self) -> f32 {
+        (1.0 + self.rel) / (1.0 - self.rel) * (1.0 + 4.0 * f32::EPSILON)
+    }
 }
 
-/// Squared distances of `x` to the rows `slots` of `rows` (row-major, `dim` wide), into `out`.
-#[inline(always)]
-fn dists_to_rows(
-    x: &[f32],
-    rows: &[f32],
+/// Squared norm, summed in f64.
+fn norm2(row: &[f32]) -> f32 {
+    row.iter()
+        .map(|&v| f64::from(v) * f64::from(v))
+        .sum::<f64>() as f32
+}
+
+/// Centres in group order, transposed into panels of [`LANES`] centres (`dim × LANES` each); every
+/// group starts a new panel, the unused lanes are padding.
+struct Panels {
+    /// `panels × dim × LANES` coordinates (padding 0).
+    data: Vec<f32>,
+    /// `panels × LANES` values `‖c‖²·(1 − slack)`, for lower bounds (padding +∞, never a candidate).
+    norms_lo: Vec<f32>,
+    /// `panels × LANES` values `2·slack·‖c‖²`, added to a lower bound to get the upper bound.
+    widths: Vec<f32>,
+    /// `panels × LANES` centre ids (padding `u32::MAX`).
+    ids: Vec<u32>,
+    /// First panel of each group (length groups + 1).
+    first: Vec<usize>,
     dim: usize,
-    slots: std::ops::Range<usize>,
-    out: &mut Vec<f32>,
-) {
-    out.clear();
-    let row = |s: usize| &rows[s * dim..(s + 1) * dim];
-    let mut s = slots.start;
-    while s + 4 <= slots.end {
-        out.extend_from_slice(&dist2_x4(x, [row(s), row(s + 1), row(s + 2), row(s + 3)]));
-        s += 4;
+}
+
+impl Panels {
+    fn new(centres: &[f32], grouping: &Grouping, norms: &PointNorms, dim: usize) -> Self {
+        let groups = grouping.start.len() - 1;
+        let mut first = Vec::with_capacity(groups + 1);
+        let mut ids = Vec::new();
+        first.push(0);
+        for g in 0..groups {
+            let members = &grouping.order[grouping.start[g]..grouping.start[g + 1]];
+            ids.extend_from_slice(members);
+            ids.resize(ids.len().next_multiple_of(LANES), u32::MAX);
+            first.push(ids.len() / LANES);
+        }
+        let mut data = vec![0f32; ids.len() * dim];
+        let mut norms_lo = vec![f32::INFINITY; ids.len()];
+        let mut widths = vec![f32::INFINITY; ids.len()];
+        for (slot, &id) in ids.iter().enumerate() {
+            if id == u32::MAX {
+                continue;
+            }
+            let row = centre(centres, id, dim);
+            let (panel, lane) = (slot / LANES, slot % LANES);
+            for (d, &v) in row.iter().enumerate() {
+                data[(panel * dim + d) * LANES + lane] = v;
+            }
+            let n = norm2(row);
+            norms_lo[slot] = n * (1.0 - norms.slack);
+            widths[slot] = 2.0 * norms.slack * n;
+        }
+        Panels {
+            data,
+            norms_lo,
+            widths,
+            ids,
+            first,
+            dim,
+        }
     }
-    for s in s..slots.end {
-        out.push(dist2(x, row(s)));
+
+    fn panel(&self, p: usize) -> &[f32] {
+        &self.data[p * self.dim * LANES..(p + 1) * self.dim * LANES]
+    }
+
+    fn lanes<T>(v: &[T], p: usize) -> &[T; LANES] {
+        v[p * LANES..(p + 1) * LANES]
+            .as_chunks::<LANES>()
+            .0
+            .first()
+            .expect("a panel has LANES lanes")
     }
 }
 
-/// Runs `f` with the widest SIMD instruction set the CPU has enabled for code generation (results do
-/// not depend on it: no fused operations are used and the summation order is fixed in the source).
+/// Dot products of [`TILE`] points with the [`LANES`] centres of a panel (register-blocked:
+/// `TILE × LANES` independent accumulators, fixed summation order over the dimensions).
+#[inline(always)]
+fn tile_dots(rows: [&[f32]; TILE], panel: &[f32]) -> [[f32; LANES]; TILE] {
+    let (cols, _) = panel.as_chunks::<LANES>();
+    let rows = rows.map(|r| &r[..cols.len()]);
+    let mut acc = [[0f32; LANES]; TILE];
+    for (d, c) in cols.iter().enumerate() {
+        for (a, r) in acc.iter_mut().zip(&rows) {
+            axpy(a, r[d], c);
+        }
+    }
+    acc
+}
+
+/// `acc += x·c`, lane-wise, fused (one rounding per step; the error bound of [`PointNorms`] holds
+/// with or without fusion).
+#[inline(always)]
+fn axpy(acc: &mut [f32; LANES], x: f32, c: &[f32; LANES]) {
+    for l in 0..LANES {
+        acc[l] = x.mul_add(c[l], acc[l]);
+    }
+}
+
+/// Dot products of one point with the [`LANES`] centres of a panel (four interleaved partial sums
+/// over the dimensions, for independent dependency chains).
+#[inline(always)]
+fn point_dots(x: &[f32], panel: &[f32]) -> [f32; LANES] {
+    let (cols, _) = panel.as_chunks::<LANES>();
+    let x = &x[..cols.len()];
+    let (mut a0, mut a1, mut a2, mut a3) =
+        ([0f32; LANES], [0f32; LANES], [0f32; LANES], [0f32; LANES]);
+    let (c4, cr) = cols.as_chunks::<4>();
+    let (x4, xr) = x.as_chunks::<4>();
+    for (cc, xx) in c4.iter().zip(x4) {
+        axpy(&mut a0, xx[0], &cc[0]);
+        axpy(&mut a1, xx[1], &cc[1]);
+        axpy(&mut a2, xx[2], &cc[2]);
+        axpy(&mut a3, xx[3], &cc[3]);
+    }
+    for (c, &xv) in cr.iter().zip(xr) {
+        axpy(&mut a0, xv, c);
+    }
+    let mut out = [0f32; LANES];
+    for l in 0..LANES {
+        out[l] = (a0[l] + a2[l]) + (a1[l] + a3[l]);
+    }
+    out
+}
+
+/// Smallest of the lanes.
+#[inline(always)]
+fn lane_min(v: &[f32; LANES]) -> f32 {
+    v.iter()
+        .fold(f32::INFINITY, |a, &b| if b < a { b } else { a })
+}
+
+/// Runs `f` with the widest SIMD instruction set the CPU has enabled for code generation. [`dist2`]
+/// uses no fused operations and a summation order fixed in the source, so its bits do not depend on
+/// it; the dot-product kernel uses `mul_add` (an FMA instruction where the CPU has one, a slower
+/// software fused multiply-add otherwise), which only selects the centres that [`dist2`] re-checks.
 #[inline(always)]
 fn simd<R>(f: impl FnOnce() -> R) -> R {
     pulp::Arch::new().dispatch(f)
@@ -455,6 +592,7 @@ pub fn lloyd(
     }
     let tol_scaled = config.tol * mean_variance(points);
     let grouping = group_centres(&init, k, dim);
+    let norms = PointNorms::new(points);
     let mut centres = init;
     let groups = grouping.start.len() - 1;
     let mut bounds = Bounds {
@@ -468,10 +606,21 @@ pub fn lloyd(
     let mut drift = vec![0f32; k];
     let mut strict = false;
     for iteration in 1..=config.max_iter {
+        let panels = Panels::new(&centres, &grouping, &norms, dim);
         let (changed, evaluations) = if iteration == 1 {
-            (n, full_assign(points, &centres, &grouping, &mut bounds))
+            let evaluations =
+                full_assign(points, &norms, &centres, &grouping, &panels, &mut bounds);
+            (n, evaluations)
         } else {
-            bounded_assign(points, &centres, &grouping, &drift, &mut bounds)
+            bounded_assign(
+                points,
+                &norms,
+                &centres,
+                &grouping,
+                &panels,
+                &drift,
+                &mut bounds,
+            )
         };
         let inertia = inertia_of(points, &centres, &bounds.labels);
         let mut stats = IterationStats {
@@ -513,7 +662,16 @@ pub fn lloyd(
         }
     }
     if !strict {
-        let _ = bounded_assign(points, &centres, &grouping, &drift, &mut bounds);
+        let panels = Panels::new(&centres, &grouping, &norms, dim);
+        let _ = bounded_assign(
+            points,
+            &norms,
+            &centres,
+            &grouping,
+            &panels,
+            &drift,
+            &mut bounds,
+        );
     }
     let inertia = inertia_of(points, &centres, &bounds.labels);
     Ok(KMeansResult {
@@ -619,97 +777,215 @@ fn group_centres(centres: &[f32], k: usize, dim: usize) -> Grouping {
     }
 }
 
-/// The centres copied in group order.
-fn grouped_centres(centres: &[f32], grouping: &Grouping, dim: usize) -> Vec<f32> {
-    grouping
-        .order
-        .iter()
-        .flat_map(|&c| {
-            centres[c as usize * dim..(c as usize + 1) * dim]
-                .iter()
-                .copied()
-        })
-        .collect()
-}
-
 /// `(distance, centre id)` ordering: smaller distance, then lower id.
 #[inline(always)]
 fn better(d: f32, c: u32, best_d: f32, best_c: u32) -> bool {
     d < best_d || (d == best_d && c < best_c)
 }
 
-/// First assignment: every distance. Returns the number of distance evaluations.
+/// The row of centre `id`.
+#[inline(always)]
+fn centre(centres: &[f32], id: u32, dim: usize) -> &[f32] {
+    &centres[id as usize * dim..(id as usize + 1) * dim]
+}
+
+/// First assignment: every centre, with the blocked dot-product kernel, then an exact [`dist2`]
+/// re-check of the centres that the kernel's error bounds cannot rule out, so that the label is the
+/// exact `(dist2, id)` minimum. Returns the number of distance evaluations.
 fn full_assign(
     points: Points<'_>,
+    norms: &PointNorms,
     centres: &[f32],
     grouping: &Grouping,
+    panels: &Panels,
     bounds: &mut Bounds,
 ) -> u64 {
     let dim = points.dim();
     let groups = bounds.groups;
-    let grouped = grouped_centres(centres, grouping, dim);
-    let grouped = &grouped;
-    bounds
+    let rechecks: u64 = bounds
         .labels
         .par_chunks_mut(CHUNK)
         .zip(bounds.upper.par_chunks_mut(CHUNK))
         .zip(bounds.lower.par_chunks_mut(CHUNK * groups))
         .enumerate()
-        .for_each(|(c, ((labels, upper), lower))| {
+        .map(|(c, ((labels, upper), lower))| {
             simd(
                 #[inline(always)]
                 || {
-                    let mut group_min = vec![(f32::INFINITY, u32::MAX, f32::INFINITY); groups];
-                    let mut scratch = Vec::with_capacity(GROUP_SIZE * 2);
-                    for (i, (label, up)) in labels.iter_mut().zip(upper.iter_mut()).enumerate() {
-                        let x = points.row(c * CHUNK + i);
-                        let mut best = (f32::INFINITY, u32::MAX);
-                        let mut best_group = 0;
-                        for (g, gm) in group_min.iter_mut().enumerate() {
-                            // (min, its id, second min) within the group.
-                            *gm = (f32::INFINITY, u32::MAX, f32::INFINITY);
-                            let range = grouping.start[g]..grouping.start[g + 1];
-                            dists_to_rows(x, grouped, dim, range.clone(), &mut scratch);
-                            for (slot, &d) in range.zip(&scratch) {
-                                let id = grouping.order[slot];
-                                if better(d, id, gm.0, gm.1) {
-                                    gm.2 = gm.0;
-                                    gm.0 = d;
-                                    gm.1 = id;
-                                } else if d < gm.2 {
-                                    gm.2 = d;
+                    let m = labels.len();
+                    let base = c * CHUNK;
+                    // Per point and group: (min, its id, second min) of the lower bounds less the
+                    // point's part (`‖c‖²(1 − slack) − 2 x·c`); per point: min of the upper bounds.
+                    let mut gm = vec![(f32::INFINITY, u32::MAX, f32::INFINITY); m * groups];
+                    let mut hi = vec![f32::INFINITY; m];
+                    for g in 0..groups {
+                        for p in panels.first[g]..panels.first[g + 1] {
+                            let panel = panels.panel(p);
+                            let lo_norms = Panels::lanes(&panels.norms_lo, p);
+                            let widths = Panels::lanes(&panels.widths, p);
+                            let ids = Panels::lanes(&panels.ids, p);
+                            for t in (0..m).step_by(TILE) {
+                                let rows: [&[f32]; TILE] =
+                                    std::array::from_fn(|j| points.row(base + (t + j).min(m - 1)));
+                                let acc = tile_dots(rows, panel);
+                                for (j, a) in acc.iter().enumerate().take(m - t) {
+                                    let mut lo = [0f32; LANES];
+                                    let mut up = [0f32; LANES];
+                                    for l in 0..LANES {
+                                        lo[l] = lo_norms[l] - 2.0 * a[l];
+                                        up[l] = lo[l] + widths[l];
+                                    }
+                                    let h = &mut hi[t + j];
+                                    *h = h.min(lane_min(&up));
+                                    let st = &mut gm[(t + j) * groups + g];
+                                    if lane_min(&lo) < st.2 {
+                                        for (&d, &id) in lo.iter().zip(ids) {
+                                            if better(d, id, st.0, st.1) {
+                                                st.2 = st.0;
+                                                st.0 = d;
+                                                st.1 = id;
+                                            } else if d < st.2 {
+                                                st.2 = d;
+                                            }
+                                        }
+                                    }
                                 }
                             }
-                            if better(gm.0, gm.1, best.0, best.1) {
-                                best = (gm.0, gm.1);
-                                best_group = g;
+                        }
+                    }
+                    let mut rechecks = 0u64;
+                    let widen = norms.widen();
+                    for (i, (label, up)) in labels.iter_mut().zip(upper.iter_mut()).enumerate() {
+                        let x = points.row(base + i);
+                        let nx = norms.norms[base + i];
+                        let (nx_lo, nx_hi) = (nx * (1.0 - norms.slack), nx * (1.0 + norms.slack));
+                        // Candidates: lower bound ≤ threshold (as `lo − nx_lo`).
+                        let threshold = (nx_hi + hi[i]) * widen - nx_lo;
+                        let gm = &gm[i * groups..(i + 1) * groups];
+                        let mut best = (f32::INFINITY, u32::MAX);
+                        for (g, s) in gm.iter().enumerate() {
+                            if s.0 > threshold {
+                                continue;
+                            }
+                            let members: &[u32] = if s.2 <= threshold {
+                                &grouping.order[grouping.start[g]..grouping.start[g + 1]]
+                            } else {
+                                std::slice::from_ref(&s.1)
+                            };
+                            for &id in members {
+                                let d = dist2(x, centre(centres, id, dim));
+                                rechecks += 1;
+                                if better(d, id, best.0, best.1) {
+                                    best = (d, id);
+                                }
                             }
                         }
                         *label = best.1;
                         *up = best.0.sqrt();
                         let lower = &mut lower[i * groups..(i + 1) * groups];
-                        for (g, (l, gm)) in lower.iter_mut().zip(&group_min).enumerate() {
-                            *l = if g == best_group { gm.2 } else { gm.0 }.sqrt();
+                        for (l, s) in lower.iter_mut().zip(gm) {
+                            let v = if s.1 == best.1 { s.2 } else { s.0 };
+                            *l = ((nx_lo + v) * (1.0 - norms.rel)).max(0.0).sqrt();
                         }
                     }
+                    rechecks
                 },
             )
-        });
-    (points.len() * centres.len() / dim) as u64
+        })
+        .sum();
+    (points.len() * centres.len() / dim) as u64 + rechecks
+}
+
+/// Exact search of group `g` for a point, its current best `skip` excluded: bounds from the kernel,
+/// then [`dist2`] for the centres that can be the group's minimum and at most `cap` away. Returns
+/// (distance, id, lower bound on the others), in distance (not squared) units; the id is `u32::MAX`
+/// and the distance a lower bound (at least `cap`) when no centre of the group can be that close.
+#[allow(clippy::too_many_arguments)]
+#[inline(always)]
+fn search_group(
+    x: &[f32],
+    nx: f32,
+    norms: &PointNorms,
+    centres: &[f32],
+    panels: &Panels,
+    g: usize,
+    skip: u32,
+    cap: f32,
+    scratch: &mut Vec<f32>,
+    evaluations: &mut u64,
+) -> (f32, u32, f32) {
+    let dim = panels.dim;
+    let (first, last) = (panels.first[g], panels.first[g + 1]);
+    let nx_lo = nx * (1.0 - norms.slack);
+    let ids = &panels.ids[first * LANES..last * LANES];
+    scratch.clear();
+    let mut hi = f32::INFINITY;
+    for p in first..last {
+        let dots = point_dots(x, panels.panel(p));
+        let lo_norms = Panels::lanes(&panels.norms_lo, p);
+        let widths = Panels::lanes(&panels.widths, p);
+        let lane_ids = Panels::lanes(&panels.ids, p);
+        let mut lo = [0f32; LANES];
+        let mut up = [0f32; LANES];
+        for l in 0..LANES {
+            lo[l] = lo_norms[l] - 2.0 * dots[l];
+            up[l] = if lane_ids[l] == skip {
+                f32::INFINITY
+            } else {
+                lo[l] + widths[l]
+            };
+        }
+        hi = hi.min(lane_min(&up));
+        scratch.extend_from_slice(&lo);
+    }
+    *evaluations += ids.iter().filter(|&&id| id != u32::MAX).count() as u64;
+    let nx_hi = nx * (1.0 + norms.slack);
+    // Squared cap, rounded up.
+    let cap2 = cap * cap * (1.0 + 4.0 * f32::EPSILON);
+    let threshold = ((nx_hi + hi) * (1.0 + norms.rel)).min(cap2) / (1.0 - norms.rel)
+        * (1.0 + 4.0 * f32::EPSILON)
+        - nx_lo;
+    let mut m = (f32::INFINITY, u32::MAX, f32::INFINITY);
+    let mut others = f32::INFINITY;
+    for (&v, &id) in scratch.iter().zip(ids) {
+        if id == skip || id == u32::MAX {
+            continue;
+        }
+        if v <= threshold {
+            let d = dist2(x, centre(centres, id, dim)).sqrt();
+            *evaluations += 1;
+            if better(d, id, m.0, m.1) {
+                m.2 = m.0;
+                m.0 = d;
+                m.1 = id;
+            } else if d < m.2 {
+                m.2 = d;
+            }
+        } else {
+            others = others.min(v);
+        }
+    }
+    let others = ((nx_lo + others) * (1.0 - norms.rel)).max(0.0).sqrt();
+    if m.1 == u32::MAX {
+        (others.max(cap), u32::MAX, f32::INFINITY)
+    } else {
+        (m.0, m.1, m.2.min(others))
+    }
 }
 
 /// A bounded assignment after the centres moved by `drift`. Returns (labels changed, distance
 /// evaluations).
 fn bounded_assign(
     points: Points<'_>,
+    norms: &PointNorms,
     centres: &[f32],
     grouping: &Grouping,
+    panels: &Panels,
     drift: &[f32],
     bounds: &mut Bounds,
 ) -> (usize, u64) {
     let dim = points.dim();
     let groups = bounds.groups;
-    let grouped = grouped_centres(centres, grouping, dim);
     let group_drift: Vec<f32> = (0..groups)
         .map(|g| {
             grouping.order[grouping.start[g]..grouping.start[g + 1]]
@@ -718,7 +994,7 @@ fn bounded_assign(
                 .fold(0f32, f32::max)
         })
         .collect();
-    let (grouped, group_drift) = (&grouped, &group_drift);
+    let group_drift = &group_drift;
     let per_chunk: Vec<(usize, u64)> = bounds
         .labels
         .par_chunks_mut(CHUNK)
@@ -743,38 +1019,33 @@ fn bounded_assign(
                         if *up <= global * BOUND_SLACK {
                             continue;
                         }
-                        let x = points.row(c * CHUNK + i);
-                        let own = *label as usize;
-                        *up = dist2(x, &centres[own * dim..(own + 1) * dim]).sqrt();
+                        let at = c * CHUNK + i;
+                        let x = points.row(at);
+                        let own = *label;
+                        *up = dist2(x, centre(centres, own, dim)).sqrt();
                         evaluations += 1;
                         if *up <= global * BOUND_SLACK {
                             continue;
                         }
-                        let old = *label;
-                        let mut best = (*up, old);
+                        let nx = norms.norms[at];
+                        let mut best = (*up, own);
                         for g in 0..groups {
                             if lower[g] * BOUND_SLACK >= best.0 {
                                 continue;
                             }
                             // (min, id, second min) over the group, the current best excluded.
-                            let mut m = (f32::INFINITY, u32::MAX, f32::INFINITY);
-                            let range = grouping.start[g]..grouping.start[g + 1];
-                            dists_to_rows(x, grouped, dim, range.clone(), &mut scratch);
-                            evaluations += range.len() as u64;
-                            for (slot, &d2) in range.zip(&scratch) {
-                                let id = grouping.order[slot];
-                                if id == best.1 {
-                                    continue;
-                                }
-                                let d = d2.sqrt();
-                                if better(d, id, m.0, m.1) {
-                                    m.2 = m.0;
-                                    m.0 = d;
-                                    m.1 = id;
-                                } else if d < m.2 {
-                                    m.2 = d;
-                                }
-                            }
+                            let m = search_group(
+                                x,
+                                nx,
+                                norms,
+                                centres,
+                                panels,
+                                g,
+                                best.1,
+                                best.0,
+                                &mut scratch,
+                                &mut evaluations,
+                            );
                             if better(m.0, m.1, best.0, best.1) {
                                 let previous_group = grouping.group_of[best.1 as usize] as usize;
                                 if previous_group == g {
@@ -789,7 +1060,7 @@ fn bounded_assign(
                             }
                         }
                         *up = best.0;
-                        if best.1 != old {
+                        if best.1 != own {
                             *label = best.1;
                             changed += 1;
                         }
@@ -988,6 +1259,82 @@ mod tests {
         for w in result.history.windows(2) {
             assert!(w[1].inertia <= w[0].inertia * (1.0 + 1e-9));
         }
+    }
+
+    /// Exact `(dist2, id)` argmin by brute force.
+    fn brute_force(points: Points<'_>, centres: &[f32]) -> Vec<u32> {
+        let dim = points.dim();
+        (0..points.len())
+            .map(|i| {
+                let mut best = (f32::INFINITY, u32::MAX);
+                for (c, row) in centres.chunks_exact(dim).enumerate() {
+                    let d = dist2(points.row(i), row);
+                    if better(d, c as u32, best.0, best.1) {
+                        best = (d, c as u32);
+                    }
+                }
+                best.1
+            })
+            .collect()
+    }
+
+    #[test]
+    fn dot_product_kernel_is_exact_far_from_the_origin() {
+        // Points far from the origin with a heavy tail of large norms and near-duplicates: the
+        // kernel's cancellation error is large, the exact re-check must still find the true minimum.
+        let (n, dim, k) = (1500, 120, 260);
+        let mut rng = SplitMix64::new(11);
+        let mut data = random(n, dim, 7);
+        for (i, row) in data.chunks_exact_mut(dim).enumerate() {
+            let scale = if i % 50 == 0 { 300.0 } else { 1.0 };
+            for v in row.iter_mut() {
+                *v = 1000.0 + scale * *v;
+            }
+            if i % 7 == 1 {
+                // A near-duplicate of the previous point.
+                let tweak = 1e-3 * rng.next_f64() as f32;
+                row[0] += tweak;
+            }
+        }
+        for i in (1..n).step_by(7) {
+            let (prev, row) = data.split_at_mut(i * dim);
+            row[1..dim].copy_from_slice(&prev[(i - 1) * dim + 1..i * dim]);
+        }
+        let points = Points::new(&data, dim).unwrap();
+        let init = kmeans_plus_plus(points, k, 3, &mut |_| {}).unwrap();
+        let grouping = group_centres(&init, k, dim);
+        let groups = grouping.start.len() - 1;
+        assert!(groups > 1);
+        let norms = PointNorms::new(points);
+        let panels = Panels::new(&init, &grouping, &norms, dim);
+        let mut bounds = Bounds {
+            labels: vec![0; n],
+            upper: vec![0.0; n],
+            lower: vec![0.0; n * groups],
+            groups,
+        };
+        full_assign(points, &norms, &init, &grouping, &panels, &mut bounds);
+        assert_eq!(bounds.labels, brute_force(points, &init));
+        // The bounds are valid: upper is the distance to the label, lower below every other centre.
+        for i in 0..n {
+            let x = points.row(i);
+            let own = bounds.labels[i];
+            assert_eq!(bounds.upper[i], dist2(x, centre(&init, own, dim)).sqrt());
+            for c in 0..k as u32 {
+                if c != own {
+                    let g = grouping.group_of[c as usize] as usize;
+                    let d = dist2(x, centre(&init, c, dim)).sqrt();
+                    assert!(bounds.lower[i * groups + g] <= d, "point {i}, centre {c}");
+                }
+            }
+        }
+        // And the whole run keeps exact labels.
+        let cfg = KMeansConfig {
+            max_iter: 8,
+            ..config(k)
+        };
+        let result = lloyd(points, init, &cfg, &mut |_| {}).unwrap();
+        assert_eq!(result.labels, brute_force(points, &result.centres));
     }
 
     #[test]
