@@ -93,10 +93,10 @@ fn point_in_ring(ring: &[Point], p: Point) -> bool {
     inside
 }
 
-/// Direction of the centre-line segment closest to `p`.
-fn lane_heading_near(centerline: &[Point], p: Point) -> f64 {
+/// Distance from `p` to a polyline and the direction of its closest segment.
+fn nearest_on_line(line: &[Point], p: Point) -> (f64, f64) {
     let mut best = (f64::INFINITY, 0.0);
-    for w in centerline.windows(2) {
+    for w in line.windows(2) {
         let (a, b) = (w[0], w[1]);
         let (dx, dy) = (b[0] - a[0], b[1] - a[1]);
         let len2 = dx * dx + dy * dy;
@@ -109,7 +109,12 @@ fn lane_heading_near(centerline: &[Point], p: Point) -> f64 {
             best = (d, dy.atan2(dx));
         }
     }
-    best.1
+    best
+}
+
+/// Direction of the centre-line segment closest to `p`.
+fn lane_heading_near(centerline: &[Point], p: Point) -> f64 {
+    nearest_on_line(centerline, p).1
 }
 
 /// `true` when some car lane contains `p`.
@@ -211,10 +216,22 @@ fn next_lane(built: &BuiltMap, future: &[(Point, f64)], k: usize, current: usize
     reachable.dedup();
     reachable.retain(|&i| lane_contains(built, i, p) && heading_fits(built, i, p, heading));
     if reachable.is_empty() {
+        // Off the graph: a wide turn that sweeps a little outside its connector stays in it, so that
+        // the crossing connectors it sweeps over (and their lights) stay off the route; farther away it
+        // is a lane change or a gap, and any lane the ego is in counts.
+        let near = nearest_on_line(&lanes[current].centerline, p).0;
+        if lanes[current].is_connector && near <= STAY_IN_CONNECTOR_M {
+            return Some(current);
+        }
         reachable = candidates_at(built, p, heading);
     }
     widest_follow(built, future, k, &reachable)
 }
+
+/// How far (ego centre to the connector's centre line) a turning ego may sweep outside its connector
+/// and still count as in it, metres: half a lane plus a metre.
+const STAY_IN_CONNECTOR_M: f64 = 2.75;
+
 
 fn lane_start_heading(line: &[Point]) -> f64 {
     (line[1][1] - line[0][1]).atan2(line[1][0] - line[0][0])

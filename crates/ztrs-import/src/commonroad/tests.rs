@@ -184,6 +184,35 @@ fn sind_right_turns_are_not_governed_by_the_signal() {
 }
 
 #[test]
+fn routes_hold_only_the_connectors_between_the_roadblocks_driven() {
+    // Ego 10018 drives straight north through the junction at t0 = 20 s. Its route must not pick up
+    // the crossing or merging connectors it passes over (their lights are red then).
+    let import = import_file(&fixture(SIND), &config()).unwrap();
+    let s = scene(&import, "CHN_SIND-8021_1_T-75/ego-10018/t20.0");
+    let connectors: Vec<&str> = s
+        .route
+        .lane_ids
+        .iter()
+        .filter(|id| s.map.lane(id).is_some_and(|l| l.is_connector))
+        .map(String::as_str)
+        .collect();
+    assert!(!connectors.is_empty());
+    let groups: std::collections::BTreeSet<&str> = connectors
+        .iter()
+        .map(|id| s.map.lane(id).map_or("", |l| l.roadblock_id.as_str()))
+        .collect();
+    assert_eq!(groups.len(), 1, "one roadblock connector: {groups:?}");
+    for light in &s.traffic_lights {
+        if s.route.lane_ids.contains(&light.lane_connector_id) {
+            assert_ne!(light.states[0], LightState::Red, "{}", light.lane_connector_id);
+        }
+    }
+    // Connector groups are named by the roadblocks they join.
+    let group = groups.iter().next().copied().unwrap_or_default();
+    assert!(group.starts_with("connectors:roadblock:") && group.contains(">roadblock:"), "{group}");
+}
+
+#[test]
 fn ngsim_2018b_and_2020a_both_import() {
     let old = import_file(&fixture("ngsim/USA_Peach-4_4_T-1.xml.gz"), &config()).unwrap();
     let new = import_file(&fixture("ngsim/USA_Peach-4_8_T-1.xml.gz"), &config()).unwrap();
