@@ -232,7 +232,6 @@ fn next_lane(built: &BuiltMap, future: &[(Point, f64)], k: usize, current: usize
 /// and still count as in it, metres: half a lane plus a metre.
 const STAY_IN_CONNECTOR_M: f64 = 2.75;
 
-
 fn lane_start_heading(line: &[Point]) -> f64 {
     (line[1][1] - line[0][1]).atan2(line[1][0] - line[0][0])
 }

@@ -204,12 +204,20 @@ fn routes_hold_only_the_connectors_between_the_roadblocks_driven() {
     assert_eq!(groups.len(), 1, "one roadblock connector: {groups:?}");
     for light in &s.traffic_lights {
         if s.route.lane_ids.contains(&light.lane_connector_id) {
-            assert_ne!(light.states[0], LightState::Red, "{}", light.lane_connector_id);
+            assert_ne!(
+                light.states[0],
+                LightState::Red,
+                "{}",
+                light.lane_connector_id
+            );
         }
     }
     // Connector groups are named by the roadblocks they join.
     let group = groups.iter().next().copied().unwrap_or_default();
-    assert!(group.starts_with("connectors:roadblock:") && group.contains(">roadblock:"), "{group}");
+    assert!(
+        group.starts_with("connectors:roadblock:") && group.contains(">roadblock:"),
+        "{group}"
+    );
 }
 
 #[test]
