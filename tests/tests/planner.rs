@@ -62,14 +62,7 @@ fn every_fixture_frame_plans_and_pdm_closed_beats_constant_velocity() {
         let reference = ztrs_planner::plan(scene, &config).unwrap().poses;
         let local: Vec<Pose> = reference[1..41]
             .iter()
-            .map(|p| {
-                let q = scene.ego.current.pose.to_local([p.x, p.y]);
-                Pose::new(
-                    q[0],
-                    q[1],
-                    ztrs_scene::normalize_angle(p.heading - scene.ego.current.pose.heading),
-                )
-            })
+            .map(|p| scene.ego.current.pose.to_local_pose(p))
             .collect();
         let v = scene.ego.current.vx;
         let cv: Vec<Pose> = (1..=40)

@@ -15,7 +15,7 @@ use ztrs_epdms::score::{
 };
 use ztrs_epdms::{SimulatedStates, State};
 use ztrs_planner::PdmClosedConfig;
-use ztrs_scene::{Dataset, Pose, Scene, normalize_angle};
+use ztrs_scene::{Dataset, Pose, Scene};
 
 #[derive(clap::Args)]
 pub(crate) struct PlanArgs {
@@ -200,16 +200,12 @@ pub(crate) struct EvalArgs {
 /// the planner has nothing for it (no recorded future for `human`).
 fn planner_plan(planner: &str, scene: &Scene) -> Result<Option<Vec<Pose>>> {
     let ego = scene.ego.current.pose;
-    let local = |p: &Pose| {
-        let q = ego.to_local([p.x, p.y]);
-        Pose::new(q[0], q[1], normalize_angle(p.heading - ego.heading))
-    };
     Ok(match planner {
         "pdm-closed" => scene
             .reference_plan
             .as_ref()
             .filter(|plan| plan.len() >= 41)
-            .map(|plan| plan[1..41].iter().map(local).collect()),
+            .map(|plan| plan[1..41].iter().map(|p| ego.to_local_pose(p)).collect()),
         "human" => scene.ego.recorded_future_local(),
         "constant-velocity" => {
             let v = scene.ego.current.vx;

@@ -30,8 +30,9 @@ pub(crate) fn segments_intersect(a: Point, b: Point, c: Point, d: Point) -> bool
         || (d4 == 0.0 && on_segment(d, a, b))
 }
 
-/// Distance from `p` to segment `ab`.
-pub(crate) fn point_segment_distance(p: Point, a: Point, b: Point) -> f64 {
+/// The closest point of segment `ab` to `p`, as the fraction along `ab` (0 for a degenerate segment),
+/// and its distance to `p`.
+pub(crate) fn closest_on_segment(p: Point, a: Point, b: Point) -> (f64, f64) {
     let (dx, dy) = (b[0] - a[0], b[1] - a[1]);
     let len2 = dx * dx + dy * dy;
     let f = if len2 > 0.0 {
@@ -39,7 +40,12 @@ pub(crate) fn point_segment_distance(p: Point, a: Point, b: Point) -> f64 {
     } else {
         0.0
     };
-    (p[0] - a[0] - f * dx).hypot(p[1] - a[1] - f * dy)
+    (f, (p[0] - a[0] - f * dx).hypot(p[1] - a[1] - f * dy))
+}
+
+/// Distance from `p` to segment `ab`.
+pub(crate) fn point_segment_distance(p: Point, a: Point, b: Point) -> f64 {
+    closest_on_segment(p, a, b).1
 }
 
 fn segment_distance(a: Point, b: Point, c: Point, d: Point) -> f64 {

@@ -107,18 +107,20 @@ pub fn plan(scene: &Scene, config: &PdmClosedConfig) -> Result<Plan> {
 
     let observation = Observation::new(scene, config.map_radius_m, config.observation_sample_steps);
     let ego_point: Point = [ego.pose.x, ego.pose.y];
+    let starts: Vec<f64> = paths
+        .iter()
+        .map(|p| p.project_heading_aware(ego_point, ego.pose.heading))
+        .collect();
     let contexts: Vec<PathContext<'_>> = paths
         .iter()
-        .map(|p| {
-            let s = p.project_heading_aware(ego_point, ego.pose.heading);
-            PathContext::new(p, s, reach, vehicle.width)
-        })
+        .zip(&starts)
+        .map(|(p, &s)| PathContext::new(p, s, reach, vehicle.width))
         .collect();
     let mut rollouts: Vec<Vec<Rollout>> = paths
         .iter()
         .zip(&contexts)
-        .map(|(p, context)| {
-            let s = p.project_heading_aware(ego_point, ego.pose.heading);
+        .zip(&starts)
+        .map(|((p, context), &s)| {
             let mut group: Vec<Rollout> = config
                 .speed_limit_fractions
                 .iter()

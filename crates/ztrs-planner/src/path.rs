@@ -6,6 +6,7 @@
 //! wrapped to (−π, π]; progress outside [0, length] is clamped, as `PDMPath.interpolate` does. This module
 //! does not look at agents or lights.
 
+use crate::geometry::closest_on_segment;
 use ztrs_scene::{Point, Pose, Scene, normalize_angle};
 
 /// Resampling step of the route centre line, metres.
@@ -188,16 +189,7 @@ impl Path {
             if !keep(i) {
                 continue;
             }
-            let (a, b) = (self.points[i], self.points[i + 1]);
-            let (dx, dy) = (b[0] - a[0], b[1] - a[1]);
-            let len2 = dx * dx + dy * dy;
-            let f = if len2 > 0.0 {
-                (((p[0] - a[0]) * dx + (p[1] - a[1]) * dy) / len2).clamp(0.0, 1.0)
-            } else {
-                0.0
-            };
-            let q = [a[0] + f * dx, a[1] + f * dy];
-            let d = (p[0] - q[0]).hypot(p[1] - q[1]);
+            let (f, d) = closest_on_segment(p, self.points[i], self.points[i + 1]);
             if best.is_none_or(|(_, bd)| d < bd) {
                 let s = self.progress[i] + f * (self.progress[i + 1] - self.progress[i]);
                 best = Some((s, d));

@@ -44,6 +44,13 @@ impl Pose {
         let dy = p[1] - self.y;
         [c * dx + s * dy, -s * dx + c * dy]
     }
+
+    /// Expresses the global pose `p` in this pose's frame: position by [`Pose::to_local`], heading
+    /// relative and wrapped to (−π, π].
+    pub fn to_local_pose(&self, p: &Pose) -> Pose {
+        let q = self.to_local([p.x, p.y]);
+        Pose::new(q[0], q[1], normalize_angle(p.heading - self.heading))
+    }
 }
 
 /// `atan2(sin a, cos a)`: the angle wrapped to (−π, π].

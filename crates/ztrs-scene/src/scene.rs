@@ -311,14 +311,7 @@ impl Ego {
         let ego = self.current.pose;
         let local: Vec<Pose> = future
             .iter()
-            .map(|t| {
-                let p = ego.to_local([t.state.pose.x, t.state.pose.y]);
-                Pose::new(
-                    p[0],
-                    p[1],
-                    crate::geometry::normalize_angle(t.state.pose.heading - ego.heading),
-                )
-            })
+            .map(|t| ego.to_local_pose(&t.state.pose))
             .collect();
         (!local.is_empty() && local.iter().all(Pose::is_finite)).then_some(local)
     }
