@@ -22,6 +22,8 @@ pub mod comfort;
 pub mod metrics;
 pub mod score;
 pub mod simulation;
+mod subscore;
 
 pub use error::{Error, Result};
 pub use state::{DT, NUM_STATES, SimulatedStates, State};
+pub use subscore::SubScore;
