@@ -120,11 +120,9 @@ pub(crate) fn import(
                 counts.scenes += file.report.scenes;
                 counts.egos += file.report.egos;
                 report.merge(file.report);
-                for entry in file.entries {
-                    dataset
-                        .push(entry)
-                        .with_context(|| format!("{}", path.display()))?;
-                }
+                dataset
+                    .push_recording(file.recording, file.keys)
+                    .with_context(|| format!("{}", path.display()))?;
             }
             Err(error) if skip_bad_files => {
                 report.files += 1;

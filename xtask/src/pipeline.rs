@@ -112,7 +112,7 @@ pub(crate) fn run(args: Args) -> Result<()> {
 
     println!("[2/7] reference plans (PDM-Closed)");
     // The conformance cases carry the reference's own PDM-Closed plans; they are kept.
-    let (plan_summary, first_failure) = plan_dataset(&mut dataset, &planner_config, false);
+    let (plan_summary, first_failure) = plan_dataset(&mut dataset, &planner_config, false)?;
     print_plan_summary(&plan_summary, first_failure.as_deref());
     let dataset_path = args.out.join("dataset.ztrs");
     dataset.save(&dataset_path)?;

@@ -15,7 +15,7 @@ use ztrs_epdms::score::{
 };
 use ztrs_epdms::{SimulatedStates, State};
 use ztrs_planner::PdmClosedConfig;
-use ztrs_scene::{Dataset, Pose, Scene};
+use ztrs_scene::{Dataset, Frame, Pose, Scene};
 
 #[derive(clap::Args)]
 pub(crate) struct PlanArgs {
@@ -91,7 +91,7 @@ pub(crate) fn plan_dataset(
     dataset: &mut Dataset,
     config: &PdmClosedConfig,
     force: bool,
-) -> (PlanSummary, Option<String>) {
+) -> Result<(PlanSummary, Option<String>)> {
     let started = std::time::Instant::now();
     let bar = progress(dataset.len() as u64, "PDM-Closed");
     let outcomes: Vec<(Outcome, Option<Outcome>)> = dataset
@@ -118,28 +118,33 @@ pub(crate) fn plan_dataset(
         winners: vec![0; config.num_proposals()],
     };
     let mut first_failure: Option<String> = None;
-    for (entry, (scene, previous)) in dataset.entries_mut().iter_mut().zip(outcomes) {
-        let mut apply = |frame: &mut Scene, outcome: Outcome| match outcome {
-            Outcome::Kept => summary.kept += 1,
-            Outcome::Planned(plan) => {
-                summary.planned += 1;
-                summary.winners[plan.proposal_index] += 1;
-                frame.reference_plan = Some(plan.poses);
-            }
-            Outcome::Failed(error) => {
-                *summary.failed.entry(reason_of(&error)).or_default() += 1;
-                first_failure.get_or_insert(error);
-                frame.reference_plan = None;
-            }
-        };
-        apply(&mut entry.scene, scene);
-        if let (Some(frame), Some(outcome)) = (entry.previous.as_mut(), previous) {
-            apply(frame, outcome);
+    for (index, (scene, previous)) in outcomes.into_iter().enumerate() {
+        let frames = [(Frame::Sample, Some(scene)), (Frame::Previous, previous)];
+        for (frame, outcome) in frames {
+            let plan = match outcome {
+                None | Some(Outcome::Kept) => {
+                    if outcome.is_some() {
+                        summary.kept += 1;
+                    }
+                    continue;
+                }
+                Some(Outcome::Planned(plan)) => {
+                    summary.planned += 1;
+                    summary.winners[plan.proposal_index] += 1;
+                    Some(plan.poses)
+                }
+                Some(Outcome::Failed(error)) => {
+                    *summary.failed.entry(reason_of(&error)).or_default() += 1;
+                    first_failure.get_or_insert(error);
+                    None
+                }
+            };
+            dataset.set_reference_plan(index, frame, plan)?;
         }
     }
     summary.seconds = started.elapsed().as_secs_f64();
     summary.frames_per_s = summary.planned as f64 / summary.seconds.max(1e-9);
-    (summary, first_failure)
+    Ok((summary, first_failure))
 }
 
 /// One line per outcome of [`plan_dataset`].
@@ -164,7 +169,7 @@ pub(crate) fn print_plan_summary(summary: &PlanSummary, first_failure: Option<&s
 pub(crate) fn plan_reference(args: PlanArgs) -> Result<()> {
     let config = load_config(&args.config)?;
     let mut dataset = Dataset::load(&args.dataset)?;
-    let (summary, first_failure) = plan_dataset(&mut dataset, &config, args.force);
+    let (summary, first_failure) = plan_dataset(&mut dataset, &config, args.force)?;
     dataset.save(&args.out)?;
     print_plan_summary(&summary, first_failure.as_deref());
     let summary_path = args.out.with_extension("plan-reference.json");

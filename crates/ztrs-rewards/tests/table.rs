@@ -14,7 +14,7 @@ use ztrs_rewards::{
     ComfortEncoding, Error, Expected, Inputs, Options, RewardTable, Shard, Verify, merge,
     precompute,
 };
-use ztrs_scene::{Dataset, DatasetEntry, Pose};
+use ztrs_scene::{Dataset, DatasetEntry, Frame, Pose};
 use ztrs_vocab::Vocabulary;
 
 fn fixtures() -> PathBuf {
@@ -335,7 +335,9 @@ fn corrupt_truncated_and_mismatched_tables_are_refused() {
 
     // A dataset without reference plans is refused up front, naming the scene.
     let mut unplanned = dataset.clone();
-    unplanned.entries_mut()[1].scene.reference_plan = None;
+    unplanned
+        .set_reference_plan(1, Frame::Sample, None)
+        .unwrap();
     let hash = unplanned.content_hash().unwrap();
     let err = precompute(
         &Inputs {

@@ -1,23 +1,30 @@
-//! The dataset: ordered scenes with stable ids, each with the same ego's sample 0.5 s earlier, and its
+//! The dataset: ordered samples with stable ids, each with the same ego's sample 0.5 s earlier, and its
 //! one-file binary form.
+//!
+//! Samples of recorded traffic are stored as what they are cut from: each [`Recording`] once, and per
+//! sample its [`SceneKey`] (ego, t0, route) and reference plans; scenes are cut on load. Samples that are
+//! scenes by nature (a conformance case is one snapshot, not a recording) are stored whole.
 //!
 //! File layout (all integers little-endian):
 //! `magic (8 bytes) | format version u32 | reserved u32 | payload length u64 | blake3(payload) 32 bytes |
-//! payload`. The payload is bincode 2 (standard configuration) of the maps, each stored once, and the
-//! entries, whose scenes name their map by index.
+//! payload`. The payload is bincode 2 (standard configuration) of the maps, each stored once, the
+//! recordings, which name their map by index, and the entries: a key into a recording with the reference
+//! plans of its two frames, or a whole scene (and previous frame) naming its map by index.
 
 use crate::error::{Error, Result};
+use crate::geometry::Pose;
+use crate::recording::{Recording, SceneKey};
 use crate::scene::{Map, Scene};
 use serde::{Deserialize, Serialize};
-use std::collections::HashMap;
+use std::collections::{HashMap, HashSet};
 use std::io::Write;
 use std::path::Path;
 use std::sync::Arc;
 
 /// The first 8 bytes of every dataset file.
 pub const DATASET_MAGIC: [u8; 8] = *b"ZTRSDSET";
-/// The format version this build writes and reads.
-pub const DATASET_FORMAT_VERSION: u32 = 1;
+/// The format version this build writes and reads (2: recordings and scene keys).
+pub const DATASET_FORMAT_VERSION: u32 = 2;
 const HEADER_LEN: usize = 8 + 4 + 4 + 8 + 32;
 
 /// One sample and the same ego's sample 0.5 s earlier.
@@ -29,10 +36,35 @@ pub struct DatasetEntry {
     pub previous: Option<Scene>,
 }
 
-/// An ordered collection of scenes with unique ids.
+/// Where an entry's scenes come from.
+#[derive(Clone, Debug, PartialEq)]
+pub enum EntryOrigin {
+    /// Cut from `recordings()[recording]` by `key`.
+    Recording {
+        /// Index into [`Dataset::recordings`].
+        recording: usize,
+        /// The key the scenes were cut with.
+        key: SceneKey,
+    },
+    /// Stored as a whole scene.
+    Standalone,
+}
+
+/// Which frame of an entry.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Frame {
+    /// The sample at t0.
+    Sample,
+    /// The previous frame (t0 − 0.5 s).
+    Previous,
+}
+
+/// An ordered collection of samples with unique ids, and the recordings they are cut from.
 #[derive(Clone, Debug, Default, PartialEq)]
 pub struct Dataset {
+    recordings: Vec<Arc<Recording>>,
     entries: Vec<DatasetEntry>,
+    origins: Vec<EntryOrigin>,
     index: HashMap<String, usize>,
 }
 
@@ -42,16 +74,64 @@ struct StoredScene {
     scene: Scene,
 }
 
-#[derive(Serialize, Deserialize)]
-struct StoredEntry {
-    scene: StoredScene,
-    previous: Option<StoredScene>,
+#[derive(Serialize)]
+struct StoredSceneRef<'a> {
+    map_index: u32,
+    scene: &'a Scene,
 }
 
 #[derive(Serialize, Deserialize)]
+struct StoredRecording {
+    map_index: u32,
+    recording: Recording,
+}
+
+#[derive(Serialize)]
+struct StoredRecordingRef<'a> {
+    map_index: u32,
+    recording: &'a Recording,
+}
+
+#[derive(Serialize, Deserialize)]
+enum StoredEntry {
+    Cut {
+        recording: u32,
+        key: SceneKey,
+        plan: Option<Vec<Pose>>,
+        previous_plan: Option<Vec<Pose>>,
+    },
+    Standalone {
+        scene: StoredScene,
+        previous: Option<StoredScene>,
+    },
+}
+
+#[derive(Serialize)]
+enum StoredEntryRef<'a> {
+    Cut {
+        recording: u32,
+        key: &'a SceneKey,
+        plan: &'a Option<Vec<Pose>>,
+        previous_plan: Option<&'a Vec<Pose>>,
+    },
+    Standalone {
+        scene: StoredSceneRef<'a>,
+        previous: Option<StoredSceneRef<'a>>,
+    },
+}
+
+#[derive(Deserialize)]
 struct Payload {
     maps: Vec<Map>,
+    recordings: Vec<StoredRecording>,
     entries: Vec<StoredEntry>,
+}
+
+#[derive(Serialize)]
+struct PayloadRef<'a> {
+    maps: Vec<&'a Map>,
+    recordings: Vec<StoredRecordingRef<'a>>,
+    entries: Vec<StoredEntryRef<'a>>,
 }
 
 impl Dataset {
@@ -60,7 +140,7 @@ impl Dataset {
         Dataset::default()
     }
 
-    /// Appends an entry.
+    /// Appends an entry stored as whole scenes.
     ///
     /// # Errors
     /// [`Error::DuplicateId`] if the id is taken; [`Error::InvalidScene`] if a scene breaks the model's
@@ -73,11 +153,55 @@ impl Dataset {
         if self.index.contains_key(&entry.scene.id) {
             return Err(Error::DuplicateId(entry.scene.id.clone()));
         }
+        self.insert(entry, EntryOrigin::Standalone);
+        Ok(())
+    }
+
+    fn insert(&mut self, entry: DatasetEntry, origin: EntryOrigin) {
         let _ = self
             .index
             .insert(entry.scene.id.clone(), self.entries.len());
         self.entries.push(entry);
+        self.origins.push(origin);
+    }
+
+    /// Adds a recording and the samples cut from it by `keys`, in order. Nothing is added if any key
+    /// fails.
+    ///
+    /// # Errors
+    /// [`Error::InvalidRecording`], [`Error::InvalidScene`] (a key that cannot be cut, or a scene that
+    /// breaks the model's invariants), [`Error::DuplicateId`].
+    pub fn push_recording(&mut self, recording: Arc<Recording>, keys: Vec<SceneKey>) -> Result<()> {
+        recording.validate()?;
+        let cut = self.cut_keys(&recording, keys)?;
+        let r = self.recordings.len();
+        self.recordings.push(recording);
+        for (entry, key) in cut {
+            self.insert(entry, EntryOrigin::Recording { recording: r, key });
+        }
         Ok(())
+    }
+
+    /// The entries of `keys` cut from `recording`, checked against the model and for unique ids.
+    fn cut_keys(
+        &self,
+        recording: &Recording,
+        keys: Vec<SceneKey>,
+    ) -> Result<Vec<(DatasetEntry, SceneKey)>> {
+        let mut cut = Vec::with_capacity(keys.len());
+        let mut ids = HashSet::with_capacity(keys.len());
+        for key in keys {
+            let (scene, previous) = recording.cut_pair(&key)?;
+            scene.validate()?;
+            if let Some(previous) = &previous {
+                previous.validate()?;
+            }
+            if self.index.contains_key(&scene.id) || !ids.insert(scene.id.clone()) {
+                return Err(Error::DuplicateId(scene.id));
+            }
+            cut.push((DatasetEntry { scene, previous }, key));
+        }
+        Ok(cut)
     }
 
     /// Number of samples.
@@ -100,6 +224,16 @@ impl Dataset {
         self.entries.iter().map(|entry| &entry.scene)
     }
 
+    /// The recordings the cut entries come from, in the order they were added.
+    pub fn recordings(&self) -> &[Arc<Recording>] {
+        &self.recordings
+    }
+
+    /// Where entry `index` comes from.
+    pub fn origin(&self, index: usize) -> Option<&EntryOrigin> {
+        self.origins.get(index)
+    }
+
     /// The index of the scene with this id.
     pub fn position(&self, id: &str) -> Option<usize> {
         self.index.get(id).copied()
@@ -115,9 +249,43 @@ impl Dataset {
         self.entries.get(index)?.previous.as_ref()
     }
 
-    /// Mutable access to the entries (ids must not be changed; use [`Dataset::push`] to add).
-    pub fn entries_mut(&mut self) -> &mut [DatasetEntry] {
-        &mut self.entries
+    /// Sets (or, with `None`, removes) the reference plan of one frame of entry `index`: the only part of
+    /// a sample that is stored beside the recording rather than cut from it.
+    ///
+    /// # Errors
+    /// [`Error::InvalidScene`] (field `reference_plan`) for an index or frame that does not exist or a
+    /// non-finite pose.
+    pub fn set_reference_plan(
+        &mut self,
+        index: usize,
+        frame: Frame,
+        plan: Option<Vec<Pose>>,
+    ) -> Result<()> {
+        let fail = |scene_id: String, reason: &str| Error::InvalidScene {
+            scene_id,
+            field: "reference_plan".into(),
+            reason: reason.into(),
+        };
+        let entry = self
+            .entries
+            .get_mut(index)
+            .ok_or_else(|| fail(format!("#{index}"), "no such entry"))?;
+        let id = entry.scene.id.clone();
+        let scene = match frame {
+            Frame::Sample => &mut entry.scene,
+            Frame::Previous => entry
+                .previous
+                .as_mut()
+                .ok_or_else(|| fail(id.clone(), "the entry has no previous frame"))?,
+        };
+        if plan
+            .as_ref()
+            .is_some_and(|p| p.iter().any(|pose| !pose.is_finite()))
+        {
+            return Err(fail(id, "non-finite pose"));
+        }
+        scene.reference_plan = plan;
+        Ok(())
     }
 
     /// Number of distinct maps (by identity) the scenes refer to.
@@ -133,28 +301,50 @@ impl Dataset {
     }
 
     fn encode_payload(&self) -> std::result::Result<Vec<u8>, String> {
-        let mut maps: Vec<Arc<Map>> = Vec::new();
-        let mut map_index = |map: &Arc<Map>| -> u32 {
-            if let Some(i) = maps.iter().position(|m| Arc::ptr_eq(m, map)) {
-                return i as u32;
+        fn index_of<'a>(maps: &mut Vec<&'a Arc<Map>>, map: &'a Arc<Map>) -> u32 {
+            match maps.iter().position(|m| Arc::ptr_eq(m, map)) {
+                Some(i) => i as u32,
+                None => {
+                    maps.push(map);
+                    (maps.len() - 1) as u32
+                }
             }
-            maps.push(Arc::clone(map));
-            (maps.len() - 1) as u32
-        };
-        let mut entries = Vec::with_capacity(self.entries.len());
-        for entry in &self.entries {
-            let scene = StoredScene {
-                map_index: map_index(&entry.scene.map),
-                scene: entry.scene.clone(),
-            };
-            let previous = entry.previous.as_ref().map(|p| StoredScene {
-                map_index: map_index(&p.map),
-                scene: p.clone(),
-            });
-            entries.push(StoredEntry { scene, previous });
         }
-        let payload = Payload {
-            maps: maps.iter().map(|m| Map::clone(m)).collect(),
+        let mut maps: Vec<&Arc<Map>> = Vec::new();
+        let mut recordings = Vec::with_capacity(self.recordings.len());
+        for recording in &self.recordings {
+            recordings.push(StoredRecordingRef {
+                map_index: index_of(&mut maps, &recording.map),
+                recording,
+            });
+        }
+        let mut entries = Vec::with_capacity(self.entries.len());
+        for (entry, origin) in self.entries.iter().zip(&self.origins) {
+            entries.push(match origin {
+                EntryOrigin::Recording { recording, key } => StoredEntryRef::Cut {
+                    recording: *recording as u32,
+                    key,
+                    plan: &entry.scene.reference_plan,
+                    previous_plan: entry
+                        .previous
+                        .as_ref()
+                        .and_then(|p| p.reference_plan.as_ref()),
+                },
+                EntryOrigin::Standalone => StoredEntryRef::Standalone {
+                    scene: StoredSceneRef {
+                        map_index: index_of(&mut maps, &entry.scene.map),
+                        scene: &entry.scene,
+                    },
+                    previous: entry.previous.as_ref().map(|p| StoredSceneRef {
+                        map_index: index_of(&mut maps, &p.map),
+                        scene: p,
+                    }),
+                },
+            });
+        }
+        let payload = PayloadRef {
+            maps: maps.iter().map(|m| m.as_ref()).collect(),
+            recordings,
             entries,
         };
         bincode::serde::encode_to_vec(&payload, bincode::config::standard())
@@ -192,11 +382,12 @@ impl Dataset {
         write_atomically(path, &bytes)
     }
 
-    /// Reads a dataset written by [`Dataset::save`].
+    /// Reads a dataset written by [`Dataset::save`], cutting every sample from its recording.
     ///
     /// # Errors
-    /// [`Error::BadMagic`], [`Error::Version`], [`Error::Corrupt`] (truncated file or checksum mismatch),
-    /// [`Error::Codec`], [`Error::Io`], all naming the path.
+    /// [`Error::BadMagic`], [`Error::Version`], [`Error::Corrupt`] (truncated file, checksum mismatch or an
+    /// index out of range), [`Error::Codec`], [`Error::Io`], all naming the path; the errors of
+    /// [`Dataset::push_recording`] and [`Dataset::push`] for content that breaks the model.
     pub fn load(path: &Path) -> Result<Dataset> {
         let bytes = std::fs::read(path).map_err(|source| Error::Io {
             path: path.to_path_buf(),
@@ -257,28 +448,63 @@ impl Dataset {
                     detail: e.to_string(),
                 },
             )?;
-        let maps: Vec<Arc<Map>> = stored.maps.into_iter().map(Arc::new).collect();
-        let relink = |stored: StoredScene| -> Result<Scene> {
-            let map = maps
-                .get(stored.map_index as usize)
-                .ok_or_else(|| Error::Corrupt {
-                    path: path_buf.clone(),
-                    detail: format!(
-                        "scene {} names map {} of {}",
-                        stored.scene.id,
-                        stored.map_index,
-                        maps.len()
-                    ),
-                })?;
-            let mut scene = stored.scene;
-            scene.map = Arc::clone(map);
-            Ok(scene)
+        let corrupt = |detail: String| Error::Corrupt {
+            path: path_buf.clone(),
+            detail,
         };
+        let maps: Vec<Arc<Map>> = stored.maps.into_iter().map(Arc::new).collect();
+        let map_at = |i: u32, what: &str| {
+            maps.get(i as usize)
+                .map(Arc::clone)
+                .ok_or_else(|| corrupt(format!("{what} names map {i} of {}", maps.len())))
+        };
+        let mut recordings = Vec::with_capacity(stored.recordings.len());
+        for r in stored.recordings {
+            let mut recording = r.recording;
+            recording.map = map_at(r.map_index, &format!("recording {}", recording.name))?;
+            recordings.push(Arc::new(recording));
+        }
         let mut dataset = Dataset::new();
+        for recording in &recordings {
+            recording.validate()?;
+        }
+        dataset.recordings = recordings;
         for entry in stored.entries {
-            let scene = relink(entry.scene)?;
-            let previous = entry.previous.map(relink).transpose()?;
-            dataset.push(DatasetEntry { scene, previous })?;
+            match entry {
+                StoredEntry::Cut {
+                    recording,
+                    key,
+                    plan,
+                    previous_plan,
+                } => {
+                    let r = recording as usize;
+                    let recording = dataset.recordings.get(r).cloned().ok_or_else(|| {
+                        corrupt(format!(
+                            "entry {} names recording {r} of {}",
+                            key.scene.id,
+                            dataset.recordings.len()
+                        ))
+                    })?;
+                    let at = dataset.len();
+                    for (entry, key) in dataset.cut_keys(&recording, vec![key])? {
+                        dataset.insert(entry, EntryOrigin::Recording { recording: r, key });
+                    }
+                    dataset.set_reference_plan(at, Frame::Sample, plan)?;
+                    if previous_plan.is_some() {
+                        dataset.set_reference_plan(at, Frame::Previous, previous_plan)?;
+                    }
+                }
+                StoredEntry::Standalone { scene, previous } => {
+                    let relink = |stored: StoredScene| -> Result<Scene> {
+                        let mut scene = stored.scene;
+                        scene.map = map_at(stored.map_index, &format!("scene {}", scene.id))?;
+                        Ok(scene)
+                    };
+                    let scene = relink(scene)?;
+                    let previous = previous.map(relink).transpose()?;
+                    dataset.push(DatasetEntry { scene, previous })?;
+                }
+            }
         }
         Ok(dataset)
     }

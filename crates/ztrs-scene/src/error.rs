@@ -55,6 +55,16 @@ pub enum Error {
         /// What is wrong with it.
         reason: String,
     },
+    /// A recording breaks an invariant that cutting scenes relies on.
+    #[error("recording {recording}: field `{field}`: {reason}")]
+    InvalidRecording {
+        /// The name of the recording.
+        recording: String,
+        /// The field that is wrong.
+        field: String,
+        /// What is wrong with it.
+        reason: String,
+    },
     /// Two scenes share an id.
     #[error("duplicate scene id {0}")]
     DuplicateId(String),

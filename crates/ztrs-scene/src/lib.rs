@@ -19,11 +19,19 @@
 mod dataset;
 mod error;
 mod geometry;
+mod recording;
 mod scene;
 
-pub use dataset::{DATASET_FORMAT_VERSION, DATASET_MAGIC, Dataset, DatasetEntry, write_atomically};
+pub use dataset::{
+    DATASET_FORMAT_VERSION, DATASET_MAGIC, Dataset, DatasetEntry, EntryOrigin, Frame,
+    write_atomically,
+};
 pub use error::{Error, Result};
 pub use geometry::{Point, Pose, box_corners, normalize_angle, polyline_length, principal_value};
+pub use recording::{
+    CutSettings, EgoAlignment, FrameKey, HISTORY_TICKS, HORIZON_TICKS, LightTimeline, ObjectState,
+    PREVIOUS_TICKS, RecordedObject, Recording, RecordingSource, RouteKey, SceneKey, TICK_S,
+};
 pub use scene::{
     Agent, AgentClass, AgentState, DrivingCommand, Ego, EgoState, FRAME_DT_S, Lane, LightState,
     Map, MapLayer, MapPolygon, NUM_FRAMES, Route, Scene, SceneSource, StopLine, TimedEgoState,

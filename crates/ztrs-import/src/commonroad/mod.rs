@@ -45,17 +45,10 @@ use crate::error::{Error, Result};
 use crate::report::ImportReport;
 use serde::Deserialize;
 use std::path::Path;
-use ztrs_scene::DatasetEntry;
+use std::sync::Arc;
+use ztrs_scene::{DatasetEntry, Recording, SceneKey};
 
-/// How the ego box is placed on a recorded car.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Deserialize)]
-#[serde(rename_all = "kebab-case")]
-pub enum EgoAlignment {
-    /// Front bumpers coincide.
-    FrontBumper,
-    /// Box centres coincide.
-    Center,
-}
+pub use ztrs_scene::EgoAlignment;
 
 /// Settings of the CommonRoad importer (see `xtask/configs/import.toml`). Values are validated by
 /// [`CommonRoadConfig::validate`]; there is no `Default`: experiments state their settings.
@@ -156,9 +149,14 @@ impl CommonRoadConfig {
     }
 }
 
-/// The samples of one file and what the import saw.
+/// The recording of one file, its samples and what the import saw.
 pub struct FileImport {
-    /// One entry per sample, with its previous frame.
+    /// The file as a whole: map, 10 Hz tracks, light timelines.
+    pub recording: Arc<Recording>,
+    /// One key per sample (ego, t0, route), with its previous frame; add them to a dataset with
+    /// `Dataset::push_recording`.
+    pub keys: Vec<SceneKey>,
+    /// The samples cut from the recording by `keys` (validated), for inspection.
     pub entries: Vec<DatasetEntry>,
     /// Counts and skips.
     pub report: ImportReport,

@@ -1,25 +1,21 @@
-//! Egos, t0 values, agents, lights and routes: from parsed records to dataset entries.
+//! From parsed records to a recording (10 Hz tracks, light timelines) and its sample keys: which cars
+//! are egos at which t0, and the route each sample follows. Scenes are cut from the recording
+//! (`ztrs_scene::Recording::cut`).
 
 use super::map::{self, BuiltMap};
 use super::track::Track;
 use super::xml::RawScenario;
-use super::{CommonRoadConfig, EgoAlignment, FileImport};
+use super::{CommonRoadConfig, FileImport};
 use crate::error::{Error, Result};
 use crate::report::ImportReport;
 use std::collections::BTreeSet;
 use std::path::Path;
 use std::sync::Arc;
 use ztrs_scene::{
-    Agent, AgentClass, AgentState, DatasetEntry, DrivingCommand, Ego, EgoState, LightState,
-    NUM_FRAMES, Point, Pose, Route, Scene, SceneSource, TimedEgoState, TrafficLight, TurnDirection,
-    VehicleParameters, normalize_angle,
+    AgentClass, CutSettings, DatasetEntry, DrivingCommand, FrameKey, HISTORY_TICKS, HORIZON_TICKS,
+    LightTimeline, ObjectState, PREVIOUS_TICKS, Point, Pose, RecordedObject, Recording,
+    RecordingSource, RouteKey, SceneKey, TICK_S, TurnDirection, VehicleParameters, normalize_angle,
 };
-
-const TICK_S: f64 = 0.1;
-/// History before t0 in ticks (1.5 s), and the previous frame's offset (0.5 s).
-const HISTORY_TICKS: i64 = 15;
-const PREVIOUS_TICKS: i64 = 5;
-const HORIZON_TICKS: i64 = 40;
 
 fn group_of(source: &str) -> &'static str {
     let s = source.to_ascii_uppercase();
@@ -242,54 +238,25 @@ fn lane_end_heading(line: &[Point]) -> f64 {
 }
 
 struct Ctx<'a> {
-    raw: &'a RawScenario,
     built: &'a BuiltMap,
-    map: Arc<ztrs_scene::Map>,
     config: &'a CommonRoadConfig,
     tracks: Vec<Track<'a>>,
-    file: String,
-    group: &'static str,
-    dt: f64,
+    recording: Recording,
 }
 
 impl Ctx<'_> {
-    fn ego_state(&self, track: &Track<'_>, tick: i64) -> Option<EgoState> {
-        let s = track.at(tick)?;
-        let vehicle = VehicleParameters::pacifica();
-        // Rear axle of the Pacifica box placed on the recorded car.
-        let back = match self.config.ego_alignment {
-            EgoAlignment::FrontBumper => vehicle.front_length - track.obstacle.length / 2.0,
-            EgoAlignment::Center => vehicle.rear_axle_to_center(),
-        };
-        let pose = Pose::new(s.x, s.y, s.heading);
-        let axle = pose.offset(-back, 0.0);
-        Some(EgoState {
-            pose: Pose::new(axle[0], axle[1], s.heading),
-            vx: s.speed,
-            vy: 0.0,
-            ax: track.acceleration(tick, TICK_S),
-            ay: s.speed * track.yaw_rate(tick, TICK_S),
-        })
-    }
-
-    /// The sample of the ego `track` at tick `t0`, or the reason it cannot be made.
-    fn scene(
+    /// The key of the sample of ego object `ego` at tick `t0`, or the reason it cannot be made.
+    fn key(
         &self,
-        track: &Track<'_>,
+        ego: usize,
         t0: i64,
         id: String,
-    ) -> std::result::Result<Scene, (&'static str, String)> {
-        let timed = |tick: i64| -> Option<TimedEgoState> {
-            Some(TimedEgoState {
-                t: (tick - t0) as f64 * TICK_S,
-                state: self.ego_state(track, tick)?,
-            })
-        };
-        let history: Option<Vec<TimedEgoState>> =
-            (0..4).map(|i| timed(t0 - HISTORY_TICKS + 5 * i)).collect();
-        let future: Option<Vec<TimedEgoState>> =
-            (1..=HORIZON_TICKS).map(|k| timed(t0 + k)).collect();
-        let (Some(history), Some(future)) = (history, future) else {
+    ) -> std::result::Result<FrameKey, (&'static str, String)> {
+        let object = &self.recording.objects[ego];
+        let state = |tick: i64| self.recording.ego_state(object, tick);
+        let covered = (0..4).all(|i| state(t0 - HISTORY_TICKS + 5 * i).is_some())
+            && (1..=HORIZON_TICKS).all(|k| state(t0 + k).is_some());
+        let (Some(current), Some(centre), true) = (state(t0), object.at(t0), covered) else {
             return Err((
                 "ego-track-too-short",
                 format!(
@@ -298,13 +265,10 @@ impl Ctx<'_> {
                 ),
             ));
         };
-        let current = history[3].state;
 
         // Lanes the ego centre follows from t0 on.
-        let centre_at = |tick: i64| track.at(tick).map(|s| ([s.x, s.y], s.heading));
-        let Some((p0, h0)) = centre_at(t0) else {
-            return Err(("ego-track-too-short", String::new()));
-        };
+        let centre_at = |tick: i64| object.at(tick).map(|s| ([s.x, s.y], s.heading));
+        let (p0, h0) = ([centre.x, centre.y], centre.heading);
         let Some(start_lane) = best_lane(self.built, p0, h0) else {
             return Err((
                 "ego-off-lanes",
@@ -327,103 +291,21 @@ impl Ctx<'_> {
             }
         }
         let route = self.route(start_lane, &sequence);
-        let command = command_of(&route.centerline, &current.pose);
-
-        // Agents: every other obstacle present at some frame of the horizon.
-        let mut agents = Vec::new();
-        for other in &self.tracks {
-            if std::ptr::eq(other.obstacle, track.obstacle) {
-                continue;
-            }
-            if other.last_tick() < t0 || other.first_tick() > t0 + HORIZON_TICKS {
-                continue;
-            }
-            let Some(class) = class_of(&other.obstacle.kind) else {
-                continue;
-            };
-            let near = (0..=HORIZON_TICKS).any(|k| {
-                other
-                    .at(t0 + k)
-                    .is_some_and(|s| (s.x - p0[0]).hypot(s.y - p0[1]) <= self.config.agent_radius_m)
-            });
-            if !near {
-                continue;
-            }
-            let frames = (0..NUM_FRAMES as i64)
-                .map(|k| {
-                    other.at(t0 + k).map(|s| AgentState {
-                        x: s.x,
-                        y: s.y,
-                        heading: s.heading,
-                        vx: s.speed * s.heading.cos(),
-                        vy: s.speed * s.heading.sin(),
-                    })
-                })
-                .collect();
-            agents.push(Agent {
-                id: other.obstacle.id.clone(),
-                class,
-                length: other.obstacle.length,
-                width: other.obstacle.width,
-                frames,
-            });
-        }
-
-        let ticks_per_step = (self.dt / TICK_S).round() as i64;
-        let ignore_right = self
-            .config
-            .ignore_lights_on_right_turns
-            .iter()
-            .any(|g| g == self.group);
-        let mut traffic_lights = Vec::new();
-        for (connector, lights) in &self.built.connector_lights {
-            let Some(&lane_idx) = self.built.lane_index.get(connector) else {
-                continue;
-            };
-            if ignore_right && self.built.map.lanes[lane_idx].turn == TurnDirection::Right {
-                continue;
-            }
-            let Some(light) = lights
-                .first()
-                .and_then(|id| self.raw.lights.iter().find(|l| &l.id == id))
-            else {
-                continue;
-            };
-            let states: Vec<LightState> = (0..NUM_FRAMES as i64)
-                .map(|k| light.state_at((t0 + k).div_euclid(ticks_per_step)))
-                .collect();
-            traffic_lights.push(TrafficLight {
-                lane_connector_id: connector.clone(),
-                states,
-            });
-        }
-
-        Ok(Scene {
+        let centerline = self
+            .recording
+            .route(&route, &id)
+            .map_err(|e| ("route-invalid", e.to_string()))?
+            .centerline;
+        Ok(FrameKey {
+            command: command_of(&centerline, &current.pose),
             id,
-            source: SceneSource {
-                file: self.file.clone(),
-                group: self.group.to_string(),
-                ego_object_id: Some(track.obstacle.id.clone()),
-                t0_s: t0 as f64 * TICK_S,
-                lights_scorable: self.group != "ngsim",
-            },
-            map: Arc::clone(&self.map),
+            t0_tick: t0,
             route,
-            ego: Ego {
-                vehicle: VehicleParameters::pacifica(),
-                current,
-                history,
-                recorded_future: Some(future),
-                command,
-            },
-            agents,
-            traffic_lights,
-            reference_plan: None,
         })
     }
 
-    /// Route lanes and centre line from the lane sequence the ego follows.
-    fn route(&self, start_lane: usize, sequence: &[usize]) -> Route {
+    /// The route (lane chain and on-route lanes) from the lane sequence the ego follows.
+    fn route(&self, start_lane: usize, sequence: &[usize]) -> RouteKey {
         let lanes = &self.built.map.lanes;
         let index = &self.built.lane_index;
         let used: BTreeSet<usize> = sequence.iter().copied().collect();
@@ -493,25 +375,15 @@ impl Ctx<'_> {
                 passed_end = true;
             }
         }
-        let mut centerline: Vec<Point> = Vec::new();
-        for &lane in &chain {
-            for p in &lanes[lane].centerline {
-                if centerline
-                    .last()
-                    .is_none_or(|q| (q[0] - p[0]).hypot(q[1] - p[1]) > 1e-6)
-                {
-                    centerline.push(*p);
-                }
-            }
-        }
-        let lane_ids = lanes
+        let lanes_on_route = lanes
             .iter()
-            .filter(|l| roadblocks.contains(l.roadblock_id.as_str()))
-            .map(|l| l.id.clone())
+            .enumerate()
+            .filter(|(_, l)| roadblocks.contains(l.roadblock_id.as_str()))
+            .map(|(i, _)| i as u32)
             .collect();
-        Route {
-            lane_ids,
-            centerline,
+        RouteKey {
+            chain: chain.iter().map(|&i| i as u32).collect(),
+            lanes: lanes_on_route,
         }
     }
 }
@@ -593,21 +465,27 @@ pub(super) fn build(
         }
         tracks.push(Track::new(obstacle, ticks_per_step, dt));
     }
-    let ctx = Ctx {
+    let recording = recording_of(
         raw,
-        built: &built,
+        &built,
         map,
+        &tracks,
+        config,
+        &file,
+        group,
+        ticks_per_step,
+    );
+    let ctx = Ctx {
+        built: &built,
         config,
         tracks,
-        file: file.clone(),
-        group,
-        dt,
+        recording,
     };
 
     let spacing = (config.t0_spacing_s / TICK_S).round() as i64;
     let before = HISTORY_TICKS + PREVIOUS_TICKS;
-    let mut entries = Vec::new();
-    for track in &ctx.tracks {
+    let mut keys = Vec::new();
+    for (ego, track) in ctx.tracks.iter().enumerate() {
         if track.obstacle.kind != "car" {
             continue;
         }
@@ -628,19 +506,15 @@ pub(super) fn build(
         }
         if track.max_displacement() <= config.parked_max_displacement_m {
             // Both the recorded box and the ego box that would be put on it must lie in the car lanes.
-            let recorded = track.at(first_t0).map(|s| {
-                ztrs_scene::box_corners(
-                    s.x,
-                    s.y,
-                    s.heading,
-                    track.obstacle.length,
-                    track.obstacle.width,
-                )
-            });
-            let ego = ctx
-                .ego_state(track, first_t0)
-                .map(|e| VehicleParameters::pacifica().corners(&e.pose));
-            let on_lanes = match (recorded, ego) {
+            let object = &ctx.recording.objects[ego];
+            let recorded = object
+                .at(first_t0)
+                .map(|s| ztrs_scene::box_corners(s.x, s.y, s.heading, object.length, object.width));
+            let ego_box = ctx
+                .recording
+                .ego_state(object, first_t0)
+                .map(|e| ctx.recording.cut.vehicle.corners(&e.pose));
+            let on_lanes = match (recorded, ego_box) {
                 (Some(r), Some(e)) => r.iter().chain(e.iter()).all(|c| in_any_lane(&built, *c)),
                 _ => false,
             };
@@ -674,19 +548,12 @@ pub(super) fn build(
                 t0 += spacing;
                 continue;
             }
-            let scene = ctx.scene(track, t0, id.clone());
-            let previous = ctx.scene(track, t0 - PREVIOUS_TICKS, format!("{id}/prev"));
+            let scene = ctx.key(ego, t0, id.clone());
+            let previous = ctx.key(ego, t0 - PREVIOUS_TICKS, format!("{id}/prev"));
             match (scene, previous) {
                 (Ok(scene), Ok(previous)) => {
-                    scene.validate().map_err(|source| Error::Scene {
-                        path: path.to_path_buf(),
-                        source,
-                    })?;
-                    previous.validate().map_err(|source| Error::Scene {
-                        path: path.to_path_buf(),
-                        source,
-                    })?;
-                    entries.push(DatasetEntry {
+                    keys.push(SceneKey {
+                        ego: ego as u32,
                         scene,
                         previous: Some(previous),
                     });
@@ -706,12 +573,122 @@ pub(super) fn build(
             report.egos += 1;
         }
     }
-    report.scenes = entries.len();
+    let recording = Arc::new(ctx.recording);
+    let scene_error = |source| Error::Scene {
+        path: path.to_path_buf(),
+        source,
+    };
+    recording.validate().map_err(scene_error)?;
+    let mut entries = Vec::with_capacity(keys.len());
+    for key in &keys {
+        let (scene, previous) = recording.cut_pair(key).map_err(scene_error)?;
+        scene.validate().map_err(scene_error)?;
+        if let Some(previous) = &previous {
+            previous.validate().map_err(scene_error)?;
+        }
+        entries.push(DatasetEntry { scene, previous });
+    }
+    report.scenes = keys.len();
     Ok(FileImport {
+        recording,
+        keys,
         entries,
         report,
         group: group.to_string(),
         dt_s: dt,
         format_version: raw.version.clone(),
     })
+}
+
+/// The recording of a file: every track on the tick grid (with the acceleration and yaw rate of
+/// [`Track`]), and the light timeline of every governed connector.
+#[expect(
+    clippy::too_many_arguments,
+    reason = "the parts of one file's import, named"
+)]
+fn recording_of(
+    raw: &RawScenario,
+    built: &BuiltMap,
+    map: Arc<ztrs_scene::Map>,
+    tracks: &[Track<'_>],
+    config: &CommonRoadConfig,
+    file: &str,
+    group: &'static str,
+    ticks_per_step: i64,
+) -> Recording {
+    let objects: Vec<RecordedObject> = tracks
+        .iter()
+        .map(|track| {
+            let states = (track.first_tick()..=track.last_tick())
+                .filter_map(|tick| {
+                    let s = track.at(tick)?;
+                    Some(ObjectState {
+                        x: s.x,
+                        y: s.y,
+                        heading: s.heading,
+                        speed: s.speed,
+                        acceleration: track.acceleration(tick, TICK_S),
+                        yaw_rate: track.yaw_rate(tick, TICK_S),
+                    })
+                })
+                .collect();
+            RecordedObject {
+                id: track.obstacle.id.clone(),
+                kind: track.obstacle.kind.clone(),
+                class: class_of(&track.obstacle.kind).unwrap_or(AgentClass::GenericObject),
+                length: track.obstacle.length,
+                width: track.obstacle.width,
+                first_tick: track.first_tick(),
+                states,
+                gaps: track.gaps(),
+            }
+        })
+        .collect();
+    let first = objects.iter().map(|o| o.first_tick).min().unwrap_or(0);
+    let last = objects
+        .iter()
+        .map(RecordedObject::last_tick)
+        .max()
+        .unwrap_or(-1);
+
+    let ignore_right = config
+        .ignore_lights_on_right_turns
+        .iter()
+        .any(|g| g == group);
+    let mut lights = Vec::new();
+    for (connector, light_ids) in &built.connector_lights {
+        let Some(&lane_idx) = built.lane_index.get(connector) else {
+            continue;
+        };
+        if ignore_right && built.map.lanes[lane_idx].turn == TurnDirection::Right {
+            continue;
+        }
+        let Some(light) = light_ids
+            .first()
+            .and_then(|id| raw.lights.iter().find(|l| &l.id == id))
+        else {
+            continue;
+        };
+        lights.push(LightTimeline::from_ticks(
+            connector.clone(),
+            first,
+            (first..=last).map(|tick| light.state_at(tick.div_euclid(ticks_per_step))),
+        ));
+    }
+    Recording {
+        name: raw.benchmark_id.clone(),
+        source: RecordingSource {
+            file: file.to_string(),
+            group: group.to_string(),
+            lights_scorable: group != "ngsim",
+        },
+        map,
+        cut: CutSettings {
+            vehicle: VehicleParameters::pacifica(),
+            ego_alignment: config.ego_alignment,
+            agent_radius_m: config.agent_radius_m,
+        },
+        objects,
+        lights,
+    }
 }

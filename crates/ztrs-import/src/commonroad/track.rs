@@ -134,6 +134,15 @@ impl<'a> Track<'a> {
         }
     }
 
+    /// The tick spans between two samples farther apart than one source step.
+    pub(crate) fn gaps(&self) -> Vec<(i64, i64)> {
+        self.ticks
+            .windows(2)
+            .filter(|w| w[1] - w[0] > self.ticks_per_step)
+            .map(|w| (w[0], w[1]))
+            .collect()
+    }
+
     /// Largest distance of any sample from the first one.
     pub(crate) fn max_displacement(&self) -> f64 {
         let s = &self.obstacle.states;
