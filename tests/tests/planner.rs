@@ -14,17 +14,15 @@ fn checked_in_config() -> PdmClosedConfig {
 
 /// The pdm_score (evaluation mode, no human filter) of a local plan, with `reference` as proposal 0.
 fn pdm_score(scene: &Scene, reference: &[Pose], plan: &[Pose]) -> f64 {
-    let mut scene = scene.clone();
-    scene.reference_plan = Some(reference.to_vec());
     let config = ScoreConfig {
         progress_mode: ProgressMode::Evaluation,
         human_filter: HumanFilter::Off,
         keep_states: false,
         keep_comfort_series: false,
     };
-    let batch = Scorer::new(&scene)
+    let batch = Scorer::new(scene)
         .unwrap()
-        .score_batch(&[plan], &config)
+        .score_batch(reference, &[plan], &config)
         .unwrap();
     batch.proposals[0].pdm_score
 }

@@ -14,6 +14,7 @@ const ALLOWED: &[(&str, &[&str])] = &[
     ("ztrs-epdms", &["ztrs-scene"]),
     ("ztrs-planner", &["ztrs-scene", "ztrs-epdms"]),
     ("ztrs-rewards", &["ztrs-scene", "ztrs-vocab", "ztrs-epdms"]),
+    ("ztrs-eval", &["ztrs-scene", "ztrs-epdms", "ztrs-planner"]),
     (
         "ztrs-bench",
         &[

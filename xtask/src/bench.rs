@@ -76,7 +76,7 @@ pub(crate) fn run(args: Args) -> Result<()> {
         let start = Instant::now();
         let batch = pool.install(|| -> Result<_> {
             let scorer = Scorer::new(&scene)?;
-            Ok(scorer.score_batch(&refs, &config)?)
+            Ok(scorer.score_batch_with_scene_reference(&refs, &config)?)
         })?;
         best = best.min(start.elapsed().as_secs_f64());
         checksum = batch.proposals.iter().map(|s| s.pdm_score).sum::<f64>();

@@ -282,7 +282,8 @@ fn check_scene_case(
         keep_comfort_series: false,
     };
     let refs: Vec<&[Pose]> = plans.iter().map(|(_, p)| p.as_slice()).collect();
-    let batch = scorer.score_batch(&refs, &config)?;
+    // The case's reference plan (NAVSIM's PDM-Closed) is the EP normaliser.
+    let batch = scorer.score_batch_with_scene_reference(&refs, &config)?;
     let expected = at(case, "expected")?;
     let c = case_id.as_str();
 

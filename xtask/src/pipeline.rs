@@ -7,15 +7,14 @@
 //! shown in their stage rows.
 
 use crate::import::{Summary, import, print_summary};
-use crate::planner::{
-    PlanSummary, Report, evaluate, load_config, plan_dataset, print_plan_summary,
-};
+use crate::planner::{PlanSummary, load_config, plan_dataset, print_plan_summary};
 use crate::show_scene::save_scene_png;
 use crate::util::write_json;
 use anyhow::{Context, Result};
 use serde::Serialize;
 use std::fmt::Write as _;
 use std::path::PathBuf;
+use ztrs_eval::{EvalOptions, PLANNER_NAMES, Report};
 use ztrs_import::commonroad::CommonRoadConfig;
 use ztrs_scene::Scene;
 
@@ -69,7 +68,7 @@ struct PipelineSummary {
     dataset: String,
     import: Summary,
     reference_plans: PlanSummary,
-    /// Planner evaluations (the `eval-planner` report of each).
+    /// Planner evaluations (the `eval-planner` report of each, `ztrs_eval::Report`).
     planners: Vec<Report>,
     scene_stats: SceneStats,
     pictures: Vec<String>,
@@ -119,16 +118,21 @@ pub(crate) fn run(args: Args) -> Result<()> {
 
     println!("[3/7] planners");
     let mut planners = Vec::new();
-    for planner in ["pdm-closed", "human", "constant-velocity"] {
-        let (report, _) = evaluate(
-            planner,
+    let options = EvalOptions {
+        reference_config: &planner_config,
+        group: None,
+    };
+    for name in PLANNER_NAMES {
+        let planner = ztrs_eval::planner_by_name(name, &planner_config)?;
+        let report = ztrs_eval::evaluate(
+            planner.as_ref(),
             &dataset,
             &dataset_path.display().to_string(),
-            &planner_config,
-            None,
-        )?;
+            &options,
+        )?
+        .report;
         println!(
-            "  {planner:<18} EPDMS {:.4} over {} scenes",
+            "  {name:<18} EPDMS {:.4} over {} scenes",
             report.epdms, report.scenes
         );
         planners.push(report);
@@ -288,11 +292,11 @@ fn markdown(summary: &PipelineSummary) -> String {
     md.push_str("|---|---|---|---|---|---|---|---|---|---|---|---|\n");
     for r in &summary.planners {
         let _ = write!(md, "| {} | {} | {:.4} |", r.planner, r.scenes, r.epdms);
-        for m in ["nc", "dac", "ddc", "tlc", "ep", "ttc", "lk", "hc", "ec"] {
+        for m in ztrs_epdms::SubScore::ALL {
             let _ = write!(
                 md,
                 " {:.3} |",
-                r.metrics.get(m).copied().unwrap_or(f64::NAN)
+                r.metrics.get(m.key()).copied().unwrap_or(f64::NAN)
             );
         }
         md.push('\n');

@@ -1,21 +1,18 @@
 //! `cargo xtask plan-reference` (PDM-Closed plans for every scene that has none) and
 //! `cargo xtask eval-planner` (a planner's mean EPDMS and sub-scores over a dataset, in the report format
-//! the learned planners will use too).
+//! the learned planners will use too). The evaluation protocol and its report are `ztrs-eval`; this
+//! module parses the arguments, loads the dataset, calls it, writes the JSON and CSV and prints.
 
 use crate::util::{progress, write_json};
-use anyhow::{Context, Result, bail};
+use anyhow::{Context, Result};
 use rayon::prelude::*;
 use serde::Serialize;
 use std::collections::BTreeMap;
 use std::fmt::Write as _;
 use std::path::PathBuf;
-use ztrs_epdms::comfort::extended_comfort;
-use ztrs_epdms::score::{
-    HumanFilter, ProgressMode, ScoreConfig, Scorer, TrajectoryScore, epdms_with_ec,
-};
-use ztrs_epdms::{SimulatedStates, State};
+use ztrs_eval::{Column, EvalOptions, Evaluation, Summary, rows_csv};
 use ztrs_planner::PdmClosedConfig;
-use ztrs_scene::{Dataset, Pose, Scene};
+use ztrs_scene::{Dataset, Scene};
 
 #[derive(clap::Args)]
 pub(crate) struct PlanArgs {
@@ -180,7 +177,7 @@ pub(crate) fn plan_reference(args: PlanArgs) -> Result<()> {
 #[derive(clap::Args)]
 pub(crate) struct EvalArgs {
     /// The planner: `pdm-closed`, `human` (the recorded future) or `constant-velocity`.
-    #[arg(value_parser = ["pdm-closed", "human", "constant-velocity"])]
+    #[arg(value_parser = ztrs_eval::PLANNER_NAMES)]
     planner: String,
     /// The dataset (with reference plans: run `cargo xtask plan-reference` first).
     #[arg(long)]
@@ -196,235 +193,39 @@ pub(crate) struct EvalArgs {
     config: PathBuf,
 }
 
-/// The planner's trajectory for a scene: poses at 0.1 … 4.0 s in the ego rear-axle frame; `None` when
-/// the planner has nothing for it (no recorded future for `human`).
-fn planner_plan(planner: &str, scene: &Scene) -> Result<Option<Vec<Pose>>> {
-    let ego = scene.ego.current.pose;
-    Ok(match planner {
-        "pdm-closed" => scene
-            .reference_plan
-            .as_ref()
-            .filter(|plan| plan.len() >= 41)
-            .map(|plan| plan[1..41].iter().map(|p| ego.to_local_pose(p)).collect()),
-        "human" => scene.ego.recorded_future_local(),
-        "constant-velocity" => {
-            let v = scene.ego.current.vx;
-            Some(
-                (1..=40)
-                    .map(|k| Pose::new(v * 0.1 * k as f64, 0.0, 0.0))
-                    .collect(),
-            )
-        }
-        other => bail!("unknown planner {other}"),
-    })
-}
-
-/// `scene` with a reference plan: its own, or PDM-Closed's computed now.
-fn with_reference<'a>(
-    scene: &'a Scene,
-    config: &PdmClosedConfig,
-) -> Result<std::borrow::Cow<'a, Scene>> {
-    if scene.reference_plan.is_some() {
-        return Ok(std::borrow::Cow::Borrowed(scene));
-    }
-    let plan = ztrs_planner::plan(scene, config)?;
-    let mut owned = scene.clone();
-    owned.reference_plan = Some(plan.poses);
-    Ok(std::borrow::Cow::Owned(owned))
-}
-
-fn score_one(scene: &Scene, plan: &[Pose]) -> Result<(TrajectoryScore, SimulatedStates)> {
-    let scorer = Scorer::new(scene)?;
-    let config = ScoreConfig {
-        progress_mode: ProgressMode::Evaluation,
-        human_filter: HumanFilter::Off,
-        keep_states: true,
-        keep_comfort_series: false,
-    };
-    let mut batch = scorer.score_batch(&[plan], &config)?;
-    let states = batch
-        .proposal_states
-        .take()
-        .and_then(|mut s| s.pop())
-        .unwrap_or([State::default(); 41]);
-    let score = batch.proposals.pop().context("no score")?;
-    Ok((score, states))
-}
-
-/// Means over a set of scenes.
-#[derive(Serialize)]
-pub(crate) struct Summary {
-    /// Mean EPDMS (0..1): with EC (/16) where the scene has a previous frame, without (/14) otherwise.
-    epdms: f64,
-    scenes: usize,
-    /// Mean of each sub-score by its lower-case name (EC over the scenes that have a previous frame).
-    metrics: BTreeMap<String, f64>,
-}
-
-/// The evaluation report, the format every planner (rule-based or learned) reports in.
-#[derive(Serialize)]
-pub(crate) struct Report {
-    pub(crate) planner: String,
-    pub(crate) dataset: String,
-    pub(crate) epdms: f64,
-    pub(crate) scenes: usize,
-    pub(crate) metrics: BTreeMap<String, f64>,
-    /// Scenes not scored, by reason.
-    pub(crate) skipped: BTreeMap<String, usize>,
-    /// The same means per data group (`sind`, `ngsim`, `sumo`, ...).
-    pub(crate) groups: BTreeMap<String, Summary>,
-}
-
-pub(crate) struct Row {
-    id: String,
-    group: String,
-    values: [f64; 10],
-    epdms: f64,
-}
-
-const COLUMNS: [&str; 10] = [
-    "nc",
-    "dac",
-    "ddc",
-    "tlc",
-    "ep",
-    "ttc",
-    "lk",
-    "hc",
-    "ec",
-    "pdm_score",
-];
-
-fn summarize<'a>(rows: impl Iterator<Item = &'a Row> + Clone) -> Summary {
-    let n = rows.clone().count();
-    let mut metrics = BTreeMap::new();
-    for (c, name) in COLUMNS.iter().enumerate() {
-        let values: Vec<f64> = rows
-            .clone()
-            .map(|r| r.values[c])
-            .filter(|v| !v.is_nan())
-            .collect();
-        if !values.is_empty() {
-            metrics.insert(
-                name.to_string(),
-                values.iter().sum::<f64>() / values.len() as f64,
-            );
-        }
-    }
-    let epdms = if n > 0 {
-        rows.map(|r| r.epdms).sum::<f64>() / n as f64
-    } else {
-        f64::NAN
-    };
-    Summary {
-        epdms,
-        scenes: n,
-        metrics,
-    }
-}
-
-fn eval_entry(
-    planner: &str,
-    entry: &ztrs_scene::DatasetEntry,
-    config: &PdmClosedConfig,
-) -> Result<std::result::Result<Row, String>> {
-    let scene = match with_reference(&entry.scene, config) {
-        Ok(s) => s,
-        Err(e) => return Ok(Err(format!("no reference plan: {e:#}"))),
-    };
-    let Some(plan) = planner_plan(planner, &scene)? else {
-        return Ok(Err(format!("{planner} has no trajectory")));
-    };
-    let (score, states) = score_one(&scene, &plan)?;
-    let mut ec = None;
-    if let Some(previous) = &entry.previous
-        && let Ok(previous) = with_reference(previous, config)
-        && let Some(previous_plan) = planner_plan(planner, &previous)?
-    {
-        let (_, previous_states) = score_one(&previous, &previous_plan)?;
-        let comfortable = extended_comfort(&previous_states, &states).comfortable;
-        ec = Some(if comfortable { 1.0 } else { 0.0 });
-    }
-    let epdms = match ec {
-        Some(ec) => epdms_with_ec(&score, ec),
-        None => score.pdm_score,
-    };
-    Ok(Ok(Row {
-        id: scene.id.clone(),
-        group: scene.source.group.clone(),
-        values: [
-            score.nc,
-            score.dac,
-            score.ddc,
-            score.tlc,
-            score.ep,
-            score.ttc,
-            score.lk,
-            score.hc,
-            ec.unwrap_or(f64::NAN),
-            score.pdm_score,
-        ],
-        epdms,
-    }))
-}
-
-/// Scores `planner` on every scene of `dataset` (of one group if given).
+/// Evaluates the planner named `planner` on `dataset` with a progress bar (`ztrs_eval::evaluate`).
 pub(crate) fn evaluate(
     planner: &str,
     dataset: &Dataset,
     dataset_name: &str,
     config: &PdmClosedConfig,
     group: Option<&str>,
-) -> Result<(Report, Vec<Row>)> {
-    let entries: Vec<_> = dataset
-        .entries()
-        .iter()
-        .filter(|e| group.is_none_or(|g| e.scene.source.group == g))
-        .collect();
-    let bar = progress(entries.len() as u64, planner);
-    let rows: Vec<Result<std::result::Result<Row, String>>> = entries
-        .par_iter()
-        .map(|entry| {
-            let row = eval_entry(planner, entry, config)
-                .with_context(|| format!("scene {}", entry.scene.id));
-            bar.inc(1);
-            row
-        })
-        .collect();
-    bar.finish_and_clear();
-    let mut kept = Vec::new();
-    let mut skipped: BTreeMap<String, usize> = BTreeMap::new();
-    for row in rows {
-        match row? {
-            Ok(r) => kept.push(r),
-            Err(reason) => *skipped.entry(reason).or_default() += 1,
-        }
-    }
-    let all = summarize(kept.iter());
-    let mut groups = BTreeMap::new();
-    let names: std::collections::BTreeSet<&str> = kept.iter().map(|r| r.group.as_str()).collect();
-    for name in names {
-        groups.insert(
-            name.to_string(),
-            summarize(kept.iter().filter(|r| r.group == name)),
-        );
-    }
-    let report = Report {
-        planner: planner.to_string(),
-        dataset: dataset_name.to_string(),
-        epdms: all.epdms,
-        scenes: all.scenes,
-        metrics: all.metrics,
-        skipped,
-        groups,
+) -> Result<Evaluation> {
+    let planner = ztrs_eval::planner_by_name(planner, config)?;
+    let options = EvalOptions {
+        reference_config: config,
+        group,
     };
-    Ok((report, kept))
+    let len = dataset
+        .scenes()
+        .filter(|s| group.is_none_or(|g| s.source.group == g))
+        .count();
+    let bar = progress(len as u64, planner.name());
+    let evaluation = ztrs_eval::evaluate_with_progress(
+        planner.as_ref(),
+        dataset,
+        dataset_name,
+        &options,
+        &|| bar.inc(1),
+    );
+    bar.finish_and_clear();
+    Ok(evaluation?)
 }
 
 pub(crate) fn eval_planner(args: EvalArgs) -> Result<()> {
     let config = load_config(&args.config)?;
     let dataset = Dataset::load(&args.dataset)?;
-    let (report, kept) = evaluate(
+    let Evaluation { report, rows, .. } = evaluate(
         &args.planner,
         &dataset,
         &args.dataset.display().to_string(),
@@ -432,41 +233,31 @@ pub(crate) fn eval_planner(args: EvalArgs) -> Result<()> {
         args.group.as_deref(),
     )?;
     write_json(&args.json, &report)?;
-    let mut csv = String::from("id,group,");
-    csv.push_str(&COLUMNS.join(","));
-    csv.push_str(",epdms\n");
-    for r in &kept {
-        let _ = write!(csv, "{},{}", r.id, r.group);
-        for v in r.values {
-            let _ = write!(csv, ",{v}");
-        }
-        let _ = writeln!(csv, ",{}", r.epdms);
-    }
     let csv_path = args.json.with_extension("csv");
-    ztrs_scene::write_atomically(&csv_path, csv.as_bytes())?;
+    ztrs_scene::write_atomically(&csv_path, rows_csv(&rows).as_bytes())?;
     println!(
         "{}: {} scenes ({} skipped), EPDMS {:.4}",
-        args.planner,
+        report.planner,
         report.scenes,
-        report.skipped.values().sum::<usize>(),
+        report.skipped_total(),
         report.epdms
     );
     let mut header = format!("  {:<8} {:>6} {:>7}", "group", "scenes", "epdms");
-    for c in COLUMNS {
-        let _ = write!(header, " {c:>6}");
+    for c in Column::ALL {
+        let _ = write!(header, " {:>6}", c.key());
     }
     println!("{header}");
-    let line = |name: &str, s: &BTreeMap<String, f64>, n: usize, e: f64| {
-        let mut l = format!("  {name:<8} {n:>6} {e:>7.4}");
-        for c in COLUMNS {
-            let _ = write!(l, " {:>6.3}", s.get(c).copied().unwrap_or(f64::NAN));
+    let line = |name: &str, s: &Summary| {
+        let mut l = format!("  {name:<8} {:>6} {:>7.4}", s.scenes, s.epdms);
+        for c in Column::ALL {
+            let _ = write!(l, " {:>6.3}", s.mean(c).unwrap_or(f64::NAN));
         }
         println!("{l}");
     };
     for (name, g) in &report.groups {
-        line(name, &g.metrics, g.scenes, g.epdms);
+        line(name, g);
     }
-    line("all", &report.metrics, report.scenes, report.epdms);
+    line("all", &report.overall());
     for (reason, n) in &report.skipped {
         println!("  skipped {n} x {reason}");
     }

@@ -45,7 +45,11 @@ fn bench(c: &mut Criterion) {
                 |b, refs| {
                     b.iter(|| {
                         pool.install(|| {
-                            black_box(scorer.score_batch(refs, &config).map(|s| s.proposals.len()))
+                            black_box(
+                                scorer
+                                    .score_batch_with_scene_reference(refs, &config)
+                                    .map(|s| s.proposals.len()),
+                            )
                         })
                     })
                 },

@@ -219,13 +219,21 @@ impl<'a> Scorer<'a> {
     }
 
     /// Scores `plans` (each 1..=40 poses at 0.1 s in the ego rear-axle frame at t0; shorter plans are
-    /// held at their last pose) together with the scene's reference plan.
+    /// held at their last pose) together with `reference`, the EP normaliser: the scene's PDM-Closed
+    /// plan as global rear-axle poses at 0.1 s from t0 (what `Scene::reference_plan` stores; the first
+    /// 41 are used). The reference is an argument, not read from the scene, so that a caller can score
+    /// against a plan it computed without copying the scene.
     ///
     /// # Errors
-    /// [`Error::InvalidScene`] if the scene has no reference plan of 41 poses; [`Error::NonFinitePlan`]
-    /// or [`Error::EmptyPlan`] naming the trajectory and pose.
-    pub fn score_batch(&self, plans: &[&[Pose]], config: &ScoreConfig) -> Result<BatchScores> {
-        let reference = self.reference_poses()?;
+    /// [`Error::InvalidScene`] with field `reference_plan` if `reference` has fewer than 41 poses or a
+    /// non-finite one; [`Error::NonFinitePlan`] or [`Error::EmptyPlan`] naming the trajectory and pose.
+    pub fn score_batch(
+        &self,
+        reference: &[Pose],
+        plans: &[&[Pose]],
+        config: &ScoreConfig,
+    ) -> Result<BatchScores> {
+        let reference = self.reference_poses(reference)?;
         for (trajectory, plan) in plans.iter().enumerate() {
             if plan.is_empty() {
                 return Err(Error::EmptyPlan { trajectory });
@@ -322,16 +330,29 @@ impl<'a> Scorer<'a> {
             .collect())
     }
 
-    fn reference_poses(&self) -> Result<[Pose; NUM_STATES]> {
-        let plan = self
-            .scene
-            .reference_plan
-            .as_ref()
-            .ok_or_else(|| Error::InvalidScene {
-                scene_id: self.scene.id.clone(),
-                field: "reference_plan".into(),
-                reason: "missing: compute it first (cargo xtask plan-reference)".into(),
-            })?;
+    /// [`Scorer::score_batch`] against the scene's stored reference plan (`Scene::reference_plan`).
+    ///
+    /// # Errors
+    /// [`Error::InvalidScene`] with field `reference_plan` if the scene has none (or it is too short or
+    /// not finite); otherwise as [`Scorer::score_batch`].
+    pub fn score_batch_with_scene_reference(
+        &self,
+        plans: &[&[Pose]],
+        config: &ScoreConfig,
+    ) -> Result<BatchScores> {
+        let reference =
+            self.scene
+                .reference_plan
+                .as_deref()
+                .ok_or_else(|| Error::InvalidScene {
+                    scene_id: self.scene.id.clone(),
+                    field: "reference_plan".into(),
+                    reason: "missing: compute it first (cargo xtask plan-reference)".into(),
+                })?;
+        self.score_batch(reference, plans, config)
+    }
+
+    fn reference_poses(&self, plan: &[Pose]) -> Result<[Pose; NUM_STATES]> {
         if plan.len() < NUM_STATES || plan.iter().any(|p| !p.is_finite()) {
             return Err(Error::InvalidScene {
                 scene_id: self.scene.id.clone(),
@@ -430,6 +451,7 @@ mod tests {
     #[test]
     fn scores_are_identical_for_any_thread_count() {
         let (scene, plans) = fixture_case();
+        let reference = scene.reference_plan.clone().unwrap();
         let refs: Vec<&[Pose]> = plans.iter().map(Vec::as_slice).collect();
         let run = |threads: usize| {
             let pool = rayon::ThreadPoolBuilder::new()
@@ -439,7 +461,7 @@ mod tests {
             pool.install(|| {
                 Scorer::new(&scene)
                     .unwrap()
-                    .score_batch(&refs, &CONFIG)
+                    .score_batch(&reference, &refs, &CONFIG)
                     .unwrap()
             })
         };
@@ -460,23 +482,33 @@ mod tests {
     fn a_batch_is_the_union_of_its_parts() {
         // Splitting a batch does not change any value (EP depends only on the trajectory and the reference).
         let (scene, plans) = fixture_case();
+        let reference = scene.reference_plan.clone().unwrap();
         let refs: Vec<&[Pose]> = plans.iter().map(Vec::as_slice).collect();
         let scorer = Scorer::new(&scene).unwrap();
-        let whole = scorer.score_batch(&refs, &CONFIG).unwrap();
+        let whole = scorer.score_batch(&reference, &refs, &CONFIG).unwrap();
         let (left, right) = refs.split_at(refs.len() / 3);
-        let mut parts = scorer.score_batch(left, &CONFIG).unwrap().proposals;
-        parts.extend(scorer.score_batch(right, &CONFIG).unwrap().proposals);
+        let mut parts = scorer
+            .score_batch(&reference, left, &CONFIG)
+            .unwrap()
+            .proposals;
+        parts.extend(
+            scorer
+                .score_batch(&reference, right, &CONFIG)
+                .unwrap()
+                .proposals,
+        );
         assert_eq!(parts, whole.proposals);
     }
 
     #[test]
     fn bad_plans_and_scenes_are_refused() {
         let (mut scene, plans) = fixture_case();
+        let reference = scene.reference_plan.clone().unwrap();
         let scorer = Scorer::new(&scene).unwrap();
         let mut bad = plans[3].clone();
         bad[7].heading = f64::NAN;
         let refs: Vec<&[Pose]> = vec![&plans[0], &plans[1], &plans[2], &bad];
-        let err = scorer.score_batch(&refs, &CONFIG).unwrap_err();
+        let err = scorer.score_batch(&reference, &refs, &CONFIG).unwrap_err();
         assert!(
             matches!(
                 err,
@@ -490,30 +522,56 @@ mod tests {
         assert_eq!(err.to_string(), "trajectory 3, pose 7: non-finite value");
         let empty: Vec<&[Pose]> = vec![&plans[0], &[]];
         assert!(matches!(
-            scorer.score_batch(&empty, &CONFIG),
+            scorer.score_batch(&reference, &empty, &CONFIG),
             Err(Error::EmptyPlan { trajectory: 1 })
         ));
         // Plans shorter than 4 s are held at their last pose.
         let short: Vec<&[Pose]> = vec![&plans[0][..20]];
         assert_eq!(
-            scorer.score_batch(&short, &CONFIG).unwrap().proposals.len(),
+            scorer
+                .score_batch(&reference, &short, &CONFIG)
+                .unwrap()
+                .proposals
+                .len(),
             1
+        );
+        // The reference is validated as given: too short, or not finite.
+        let is_reference_error = |err: &Error| matches!(err, Error::InvalidScene { field, .. } if field == "reference_plan");
+        let err = scorer
+            .score_batch(&reference[..40], &refs[..1], &CONFIG)
+            .unwrap_err();
+        assert!(is_reference_error(&err), "{err}");
+        let mut not_finite = reference.clone();
+        not_finite[12].x = f64::INFINITY;
+        let err = scorer
+            .score_batch(&not_finite, &refs[..1], &CONFIG)
+            .unwrap_err();
+        assert!(is_reference_error(&err), "{err}");
+        // The scene's own plan, through the named convenience: the same scores, or the error without one.
+        assert_eq!(
+            scorer
+                .score_batch_with_scene_reference(&refs[..3], &CONFIG)
+                .unwrap(),
+            scorer.score_batch(&reference, &refs[..3], &CONFIG).unwrap()
         );
         scene.reference_plan = None;
         let scorer = Scorer::new(&scene).unwrap();
-        let err = scorer.score_batch(&refs[..1], &CONFIG).unwrap_err();
-        assert!(
-            matches!(err, Error::InvalidScene { ref field, .. } if field == "reference_plan"),
-            "{err}"
-        );
+        let err = scorer
+            .score_batch_with_scene_reference(&refs[..1], &CONFIG)
+            .unwrap_err();
+        assert!(is_reference_error(&err), "{err}");
     }
 
     #[test]
     fn the_human_filter_sets_the_columns_the_human_failed() {
         let (scene, plans) = fixture_case();
+        let reference = scene.reference_plan.clone().unwrap();
         let scorer = Scorer::new(&scene).unwrap();
         let refs: Vec<&[Pose]> = plans.iter().take(8).map(Vec::as_slice).collect();
-        let plain = scorer.score_batch(&refs, &CONFIG).unwrap().proposals;
+        let plain = scorer
+            .score_batch(&reference, &refs, &CONFIG)
+            .unwrap()
+            .proposals;
         let mut human = plain[0].clone();
         (
             human.nc, human.ddc, human.tlc, human.ep, human.ttc, human.lk, human.hc,
@@ -537,7 +595,10 @@ mod tests {
             ..CONFIG
         };
         assert_eq!(
-            scorer.score_batch(&refs, &with_filter).unwrap().proposals,
+            scorer
+                .score_batch(&reference, &refs, &with_filter)
+                .unwrap()
+                .proposals,
             plain
         );
     }
@@ -545,9 +606,10 @@ mod tests {
     #[test]
     fn comfort_series_of_a_batch_give_the_ztrs_ec() {
         let (scene, plans) = fixture_case();
+        let reference = scene.reference_plan.clone().unwrap();
         let scorer = Scorer::new(&scene).unwrap();
         let refs: Vec<&[Pose]> = plans.iter().take(4).map(Vec::as_slice).collect();
-        let batch = scorer.score_batch(&refs, &CONFIG).unwrap();
+        let batch = scorer.score_batch(&reference, &refs, &CONFIG).unwrap();
         let (states, series) = (
             batch.proposal_states.unwrap(),
             batch.proposal_comfort_series.unwrap(),
@@ -562,9 +624,10 @@ mod tests {
     #[test]
     fn epdms_with_ec_uses_the_sixteen_weights() {
         let (scene, plans) = fixture_case();
+        let reference = scene.reference_plan.clone().unwrap();
         let scorer = Scorer::new(&scene).unwrap();
         let s = &scorer
-            .score_batch(&[plans[0].as_slice()], &CONFIG)
+            .score_batch(&reference, &[plans[0].as_slice()], &CONFIG)
             .unwrap()
             .proposals[0];
         let expected =

@@ -50,7 +50,12 @@ pub fn metric_config_hash() -> String {
 /// # Errors
 /// [`Error::Scene`] with field `reference_plan`.
 pub fn check_reference_plan(scene: &Scene) -> Result<()> {
-    match &scene.reference_plan {
+    reference_plan(scene).map(|_| ())
+}
+
+/// The scene's reference plan (the EP normaliser), at least 41 poses.
+fn reference_plan(scene: &Scene) -> Result<&[Pose]> {
+    match scene.reference_plan.as_deref() {
         None => Err(Error::Scene {
             scene_id: scene.id.clone(),
             field: "reference_plan".into(),
@@ -64,7 +69,7 @@ pub fn check_reference_plan(scene: &Scene) -> Result<()> {
                 plan.len()
             ),
         }),
-        Some(_) => Ok(()),
+        Some(plan) => Ok(plan),
     }
 }
 
@@ -108,17 +113,19 @@ pub fn recorded_future_local(scene: &Scene) -> Option<Vec<Pose>> {
 /// # Errors
 /// [`Error::Scene`] if the scene has no reference plan or the metric refuses it.
 pub fn score_scene(scene: &Scene, plans: &[&[Pose]]) -> Result<SceneScores> {
-    check_reference_plan(scene)?;
+    let reference = reference_plan(scene)?;
     let metric = |e: ztrs_epdms::Error| Error::Scene {
         scene_id: scene.id.clone(),
         field: "metric".into(),
         reason: e.to_string(),
     };
     let scorer = Scorer::new(scene).map_err(metric)?;
-    let batch = scorer.score_batch(plans, &SCORE_CONFIG).map_err(metric)?;
+    let batch = scorer
+        .score_batch(reference, plans, &SCORE_CONFIG)
+        .map_err(metric)?;
     let human = match recorded_future_local(scene) {
         Some(local) => scorer
-            .score_batch(&[local.as_slice()], &HUMAN_ROW_CONFIG)
+            .score_batch(reference, &[local.as_slice()], &HUMAN_ROW_CONFIG)
             .map_err(metric)?
             .proposals
             .first()

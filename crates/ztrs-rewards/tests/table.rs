@@ -103,9 +103,10 @@ fn values_equal_direct_metric_calls() {
         for (i, scene) in dataset.scenes().enumerate() {
             let view = table.scene(i).unwrap();
             assert_eq!(view.id, scene.id);
+            let reference = scene.reference_plan.as_deref().unwrap();
             let direct = Scorer::new(scene)
                 .unwrap()
-                .score_batch(&refs, &SCORE_CONFIG)
+                .score_batch(reference, &refs, &SCORE_CONFIG)
                 .unwrap();
             assert_eq!(view.len(), vocab.len());
             for (k, p) in direct.proposals.iter().enumerate() {

@@ -1,0 +1,44 @@
+//! The typed error of the evaluation.
+
+/// What the evaluation refuses.
+#[derive(Debug, thiserror::Error)]
+pub enum Error {
+    /// A planner name that [`crate::planner_by_name`] does not know.
+    #[error("unknown planner {name:?} (known: {known})", known = crate::PLANNER_NAMES.join(", "))]
+    UnknownPlanner {
+        /// The name asked for.
+        name: String,
+    },
+    /// PDM-Closed could not plan a scene that a planner needed it for.
+    #[error("scene {scene_id}: {field}: PDM-Closed: {source}")]
+    Planning {
+        /// The scene.
+        scene_id: String,
+        /// What was being planned (`reference_plan`, `plan`).
+        field: &'static str,
+        /// The planner's error (boxed: it is large).
+        source: Box<ztrs_planner::Error>,
+    },
+    /// The metric refused the scene or a plan.
+    #[error("scene {scene_id}: {field}: {source}")]
+    Metric {
+        /// The scene.
+        scene_id: String,
+        /// What was being scored (`plan`, `previous.plan`).
+        field: &'static str,
+        /// The metric's error.
+        source: ztrs_epdms::Error,
+    },
+    /// The scorer returned less than it was asked for (no score, or no simulated states although they
+    /// were requested): EC cannot be computed without the states.
+    #[error("scene {scene_id}: {field}: missing from the scorer's output")]
+    MissingOutput {
+        /// The scene.
+        scene_id: String,
+        /// What is missing (`proposals`, `proposal_states`).
+        field: &'static str,
+    },
+}
+
+/// The result type of this crate.
+pub type Result<T> = std::result::Result<T, Error>;

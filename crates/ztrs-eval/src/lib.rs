@@ -1,0 +1,42 @@
+//! Evaluation of planners on a dataset: the protocol that every planner (rule-based today, learned
+//! later) is measured by, and its typed reports.
+//!
+//! - [`planner`]: the [`Planner`] trait (one scene in, 40 local poses or nothing out; object-safe,
+//!   `Send + Sync`) and the planners that exist: [`PdmClosed`], [`Human`] (the recorded future),
+//!   [`ConstantVelocity`]; [`planner_by_name`] maps the command-line names of [`PLANNER_NAMES`].
+//! - [`protocol`]: [`evaluate`] scores a planner on every scene of a `ztrs_scene::Dataset` (or one data
+//!   group) in parallel, in NAVSIM's evaluation setting: EP in evaluation mode against the scene's
+//!   PDM-Closed reference plan (planned on the fly when the dataset has none, handed to the scorer
+//!   without copying the scene), no human filter, EC from the planner's own plan on the previous frame.
+//!   The output order is the dataset's, whatever the thread count.
+//! - [`report`]: [`SceneRow`]s, [`Summary`] means overall and per group, skips by [`SkipReason`], the
+//!   JSON form ([`Report`], serde) and the CSV text ([`rows_csv`]).
+//!
+//! Planned planners plug into the same trait: the learned scorer (a `Planner` that runs the model on
+//! the scene's inputs and returns its best vocabulary entry), an oracle (the vocabulary entry with the
+//! highest reward in a reward table, looked up by scene id) and, for closed-loop driving, a driver that
+//! calls [`Planner::plan`] on each re-simulated scene. None of them needs a change to the protocol.
+//!
+//! What this crate does not do: read or write files (callers load the dataset and write the report;
+//! [`rows_csv`] only builds the text), draw progress bars (pass a callback to
+//! [`evaluate_with_progress`]), know the model (no candle) or compute geometry itself (no parry2d: the
+//! metric is `ztrs-epdms`, PDM-Closed is `ztrs-planner`).
+
+pub mod error;
+pub mod planner;
+pub mod protocol;
+pub mod report;
+
+pub use error::{Error, Result};
+pub use planner::{
+    ConstantVelocity, Human, PLAN_POSES, PLANNER_NAMES, PdmClosed, Planner, local_plan,
+    planner_by_name,
+};
+pub use protocol::{
+    EVAL_SCORE_CONFIG, EvalOptions, Evaluation, SceneOutcome, evaluate, evaluate_entry,
+    evaluate_with_progress, reference_plan, score_plan, single_result,
+};
+pub use report::{Column, Report, SceneRow, SkipReason, Summary, rows_csv};
+
+#[cfg(test)]
+mod tests;

@@ -1,0 +1,256 @@
+//! The evaluation report: one [`SceneRow`] per scored scene, [`Summary`] means overall and per data
+//! group, skips by [`SkipReason`], and the per-scene CSV text.
+//!
+//! The serde form of [`Report`] is the JSON `eval-planner` writes (`planner`, `dataset`, `epdms`,
+//! `scenes`, `metrics`, `skipped`, `groups`; `metrics` keyed by [`Column::key`]); a mean that does not
+//! exist (no scene) is `null`.
+
+use serde::{Deserialize, Deserializer, Serialize};
+use std::collections::{BTreeMap, BTreeSet};
+use std::fmt::Write as _;
+use ztrs_epdms::SubScore;
+
+/// A per-scene value: a sub-score, or the aggregate without EC.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, PartialOrd, Ord)]
+pub enum Column {
+    /// One of the nine sub-scores.
+    Sub(SubScore),
+    /// `pdm_score`: the aggregate without EC (/14).
+    PdmScore,
+}
+
+impl Column {
+    /// The CSV and summary columns, in order: the nine sub-scores (NAVSIM's order), then `pdm_score`.
+    pub const ALL: [Column; 10] = [
+        Column::Sub(SubScore::Nc),
+        Column::Sub(SubScore::Dac),
+        Column::Sub(SubScore::Ddc),
+        Column::Sub(SubScore::Tlc),
+        Column::Sub(SubScore::Ep),
+        Column::Sub(SubScore::Ttc),
+        Column::Sub(SubScore::Lk),
+        Column::Sub(SubScore::Hc),
+        Column::Sub(SubScore::Ec),
+        Column::PdmScore,
+    ];
+
+    /// The key in reports and the CSV header ([`SubScore::key`], or `pdm_score`).
+    pub fn key(self) -> &'static str {
+        match self {
+            Column::Sub(s) => s.key(),
+            Column::PdmScore => "pdm_score",
+        }
+    }
+}
+
+/// Why a scene was not scored.
+#[derive(Clone, Debug, PartialEq, Eq, PartialOrd, Ord)]
+pub enum SkipReason {
+    /// The scene has no reference plan and PDM-Closed cannot plan it (the planner's error, with its
+    /// sources, in `reason`).
+    NoReferencePlan {
+        /// The scene.
+        scene_id: String,
+        /// PDM-Closed's error.
+        reason: String,
+    },
+    /// The planner has no trajectory for the scene (`human` without a recorded future, ...).
+    NoTrajectory {
+        /// The planner's name.
+        planner: String,
+    },
+}
+
+impl std::fmt::Display for SkipReason {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            SkipReason::NoReferencePlan { reason, .. } => write!(f, "no reference plan: {reason}"),
+            SkipReason::NoTrajectory { planner } => write!(f, "{planner} has no trajectory"),
+        }
+    }
+}
+
+/// One scored scene.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct SceneRow {
+    /// The scene's id.
+    pub id: String,
+    /// Its data group (`sind`, `ngsim`, ...).
+    pub group: String,
+    /// NC.
+    pub nc: f64,
+    /// DAC.
+    pub dac: f64,
+    /// DDC.
+    pub ddc: f64,
+    /// TLC.
+    pub tlc: f64,
+    /// EP (evaluation mode, against the scene's PDM-Closed reference).
+    pub ep: f64,
+    /// TTC.
+    pub ttc: f64,
+    /// LK.
+    pub lk: f64,
+    /// HC.
+    pub hc: f64,
+    /// EC against the planner's plan on the previous frame; `None` without a previous frame (or when
+    /// the previous frame has no reference plan or no plan).
+    pub ec: Option<f64>,
+    /// The aggregate without EC (/14).
+    pub pdm_score: f64,
+    /// EPDMS: with EC (/16) when `ec` exists, else `pdm_score`.
+    pub epdms: f64,
+}
+
+impl SceneRow {
+    /// The value of one column; `None` only for a missing EC.
+    pub fn value(&self, column: Column) -> Option<f64> {
+        Some(match column {
+            Column::Sub(SubScore::Nc) => self.nc,
+            Column::Sub(SubScore::Dac) => self.dac,
+            Column::Sub(SubScore::Ddc) => self.ddc,
+            Column::Sub(SubScore::Tlc) => self.tlc,
+            Column::Sub(SubScore::Ep) => self.ep,
+            Column::Sub(SubScore::Ttc) => self.ttc,
+            Column::Sub(SubScore::Lk) => self.lk,
+            Column::Sub(SubScore::Hc) => self.hc,
+            Column::Sub(SubScore::Ec) => return self.ec,
+            Column::PdmScore => self.pdm_score,
+        })
+    }
+}
+
+fn nan_from_null<'de, D: Deserializer<'de>>(d: D) -> std::result::Result<f64, D::Error> {
+    Ok(Option::<f64>::deserialize(d)?.unwrap_or(f64::NAN))
+}
+
+/// Means over a set of scenes.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Summary {
+    /// Mean EPDMS (0..1): with EC (/16) where the scene has it, without (/14) otherwise; NaN (`null`)
+    /// without scenes.
+    #[serde(deserialize_with = "nan_from_null")]
+    pub epdms: f64,
+    /// Scored scenes.
+    pub scenes: usize,
+    /// Mean of each [`Column`] by its key, over the scenes that have it (EC over those with a previous
+    /// frame); a column no scene has is absent.
+    pub metrics: BTreeMap<String, f64>,
+}
+
+impl Summary {
+    /// The means of `rows` (in their order).
+    pub fn of<'a>(rows: impl Iterator<Item = &'a SceneRow> + Clone) -> Summary {
+        let n = rows.clone().count();
+        let mut metrics = BTreeMap::new();
+        for column in Column::ALL {
+            let values: Vec<f64> = rows
+                .clone()
+                .filter_map(|r| r.value(column))
+                .filter(|v| !v.is_nan())
+                .collect();
+            if !values.is_empty() {
+                let _ = metrics.insert(
+                    column.key().to_string(),
+                    values.iter().sum::<f64>() / values.len() as f64,
+                );
+            }
+        }
+        let epdms = if n > 0 {
+            rows.map(|r| r.epdms).sum::<f64>() / n as f64
+        } else {
+            f64::NAN
+        };
+        Summary {
+            epdms,
+            scenes: n,
+            metrics,
+        }
+    }
+
+    /// The mean of one column, if any scene has it.
+    pub fn mean(&self, column: Column) -> Option<f64> {
+        self.metrics.get(column.key()).copied()
+    }
+}
+
+/// The evaluation report, the format every planner (rule-based or learned) reports in.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Report {
+    /// The planner's name.
+    pub planner: String,
+    /// The dataset, as the caller names it (its path, for `eval-planner`).
+    pub dataset: String,
+    /// Mean EPDMS over every scored scene.
+    #[serde(deserialize_with = "nan_from_null")]
+    pub epdms: f64,
+    /// Scored scenes.
+    pub scenes: usize,
+    /// Means over every scored scene (see [`Summary::metrics`]).
+    pub metrics: BTreeMap<String, f64>,
+    /// Scenes not scored, by reason (the [`SkipReason`]'s text).
+    pub skipped: BTreeMap<String, usize>,
+    /// The same means per data group (`sind`, `ngsim`, `sumo`, ...).
+    pub groups: BTreeMap<String, Summary>,
+}
+
+impl Report {
+    /// The report of `rows` (scored scenes, in dataset order) and `skips`.
+    pub fn new(planner: &str, dataset: &str, rows: &[SceneRow], skips: &[SkipReason]) -> Report {
+        let all = Summary::of(rows.iter());
+        let names: BTreeSet<&str> = rows.iter().map(|r| r.group.as_str()).collect();
+        let groups = names
+            .into_iter()
+            .map(|name| {
+                (
+                    name.to_string(),
+                    Summary::of(rows.iter().filter(|r| r.group == name)),
+                )
+            })
+            .collect();
+        let mut skipped = BTreeMap::new();
+        for skip in skips {
+            *skipped.entry(skip.to_string()).or_default() += 1;
+        }
+        Report {
+            planner: planner.to_string(),
+            dataset: dataset.to_string(),
+            epdms: all.epdms,
+            scenes: all.scenes,
+            metrics: all.metrics,
+            skipped,
+            groups,
+        }
+    }
+
+    /// The overall means as a [`Summary`].
+    pub fn overall(&self) -> Summary {
+        Summary {
+            epdms: self.epdms,
+            scenes: self.scenes,
+            metrics: self.metrics.clone(),
+        }
+    }
+
+    /// Skipped scenes in all.
+    pub fn skipped_total(&self) -> usize {
+        self.skipped.values().sum()
+    }
+}
+
+/// The per-scene CSV: a header `id,group,nc,…,ec,pdm_score,epdms`, then one line per row (a missing EC
+/// is `NaN`; numbers in Rust's shortest round-trip form).
+pub fn rows_csv(rows: &[SceneRow]) -> String {
+    let mut csv = String::from("id,group,");
+    let keys: Vec<&str> = Column::ALL.iter().map(|c| c.key()).collect();
+    csv.push_str(&keys.join(","));
+    csv.push_str(",epdms\n");
+    for row in rows {
+        let _ = write!(csv, "{},{}", row.id, row.group);
+        for column in Column::ALL {
+            let _ = write!(csv, ",{}", row.value(column).unwrap_or(f64::NAN));
+        }
+        let _ = writeln!(csv, ",{}", row.epdms);
+    }
+    csv
+}
