@@ -6,7 +6,8 @@
 //!    reference poses and tracked by the LQR controller and the kinematic bicycle model into 41
 //!    simulated [`State`]s.
 //! 2. [`metrics`]: the scene is prepared once ([`metrics::PreparedScene`]: map polygons by layer, agent
-//!    boxes per frame after log-replay removal, red-light polygons, the route centre line); each
+//!    boxes per frame after log-replay removal, red-light polygons (none when the scene's
+//!    `lights_scorable` is false: synthetic cycles are not scored), the route centre line); each
 //!    simulated trajectory gets NC, DAC, DDC, TLC, TTC, LK and its raw progress.
 //! 3. [`comfort`]: HC (history comfort, Savitzky–Golay features over history + simulation) and EC (two
 //!    frames' comfort, in the aggregator's and in ZTRS's variant).

@@ -11,7 +11,9 @@
 //!    beyond its end as far as the fastest policy can drive in 5 s; plus the centre line shifted by
 //!    −1 m and +1 m. 3 paths × 5 target speeds = 15 proposals.
 //! 3. **Observation** ([`observation`]). The objects present at t0 within 100 m, forecast at constant
-//!    velocity (sampled every 0.2 s), and the red on-route lane connectors at t0 as standing obstacles.
+//!    velocity (sampled every 0.2 s), and the red on-route lane connectors at t0 as standing obstacles
+//!    (none when the scene's lights are not scorable: synthetic cycles, which the metric ignores too;
+//!    the reasoning is in [`observation`]).
 //! 4. **IDM unrolling** (`generator`, [`idm`]). From the ego's progress on each path (its rear axle
 //!    projected on the path, preferring segments that point the ego's way) and its longitudinal speed,
 //!    40 steps of 0.1 s of forward-Euler IDM; the pose at step k is the path's pose at the new progress.

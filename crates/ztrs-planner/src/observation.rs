@@ -10,7 +10,12 @@
 //!   forecast is sampled every [`crate::PdmClosedConfig::observation_sample_steps`] steps and held in
 //!   between: step `k` shows the boxes at `⌊k / r⌋ · r · 0.1` s.
 //! - **Red lights.** Every traffic light that is red at frame 0 on a lane connector of the route adds the
-//!   connector's whole polygon, at every step (the planner does not know the light's future).
+//!   connector's whole polygon, at every step (the planner does not know the light's future). A scene
+//!   whose lights are not scorable (`source.lights_scorable = false`: NGSIM's synthetic signal cycles)
+//!   gives none. The metric ignores such lights (TLC sees no red there), and a synthetic cycle is not
+//!   what the recorded drivers saw: stopping for it would make the reference plan, hence the EP
+//!   normaliser of every trajectory in the scene, brake for a signal that the recorded traffic around
+//!   it never followed. So the planner sees the same lights as the metric that scores it.
 //! - **Collided at t0.** Objects whose box touches the ego's box at t0, and red-light polygons that
 //!   contain the whole ego box, are remembered: the leading-object search ignores them.
 //!
@@ -19,7 +24,9 @@
 
 use crate::geometry;
 use std::collections::HashSet;
-use ztrs_scene::{Agent, AgentClass, AgentState, LightState, Point, Scene, box_corners};
+use ztrs_scene::{
+    Agent, AgentClass, AgentState, LightState, Point, Scene, TrafficLight, box_corners,
+};
 
 const MAX_VEHICLES: usize = 50;
 const MAX_PEDESTRIANS: usize = 25;
@@ -106,7 +113,12 @@ impl Observation {
 
         let route: HashSet<&str> = scene.route.lane_ids.iter().map(String::as_str).collect();
         let mut red_lights = Vec::new();
-        for light in &scene.traffic_lights {
+        let lights: &[TrafficLight] = if scene.source.lights_scorable {
+            &scene.traffic_lights
+        } else {
+            &[]
+        };
+        for light in lights {
             let id = light.lane_connector_id.as_str();
             let red = light.states.first().copied() == Some(LightState::Red);
             if !red || !route.contains(id) {

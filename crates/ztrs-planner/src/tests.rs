@@ -214,9 +214,15 @@ fn it_stops_before_a_red_connector() {
     assert!((front - 29.0).abs() < 0.1, "front bumper at {front}");
     assert!(speed_at(&plan.poses, 150).abs() < 0.05);
     // Green: it drives through.
-    scene.traffic_lights[0].states = vec![LightState::Green; NUM_STATES];
-    let plan = super::plan(&scene, &PdmClosedConfig::navsim()).unwrap();
-    assert!(front_bumper(&plan.poses[50]) > 35.0);
+    let mut green = scene.clone();
+    green.traffic_lights[0].states = vec![LightState::Green; NUM_STATES];
+    let through = super::plan(&green, &PdmClosedConfig::navsim()).unwrap();
+    assert!(front_bumper(&through.poses[50]) > 35.0);
+    // Red but synthetic (not scorable, as NGSIM's cycles): ignored, the same plan as on green.
+    scene.source.lights_scorable = false;
+    assert!(Observation::new(&scene, 100.0, 2).red_lights.is_empty());
+    let synthetic = super::plan(&scene, &PdmClosedConfig::navsim()).unwrap();
+    assert_eq!(synthetic.poses, through.poses);
 }
 
 #[test]

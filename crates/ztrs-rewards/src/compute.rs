@@ -12,7 +12,8 @@ use ztrs_epdms::score::{HumanFilter, ProgressMode, ScoreConfig, Scorer, Trajecto
 use ztrs_scene::{Pose, Scene};
 
 /// Bump when a change of `ztrs-epdms` changes any value the table stores.
-pub const METRIC_VERSION: &str = "ztrs-epdms 1 (NAVSIM v2 EPDMS, conformance suite: 0 mismatches)";
+pub const METRIC_VERSION: &str = "ztrs-epdms 2 (NAVSIM v2 EPDMS, conformance suite: 0 mismatches; \
+     lights of scenes with lights_scorable = false not scored)";
 
 /// The scorer settings of the table: ZTRS's `pdm_score_full_v2` (shared/specs/epdms.md 5.3, 5.4).
 pub const SCORE_CONFIG: ScoreConfig = ScoreConfig {

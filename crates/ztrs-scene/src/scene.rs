@@ -10,7 +10,7 @@ pub const NUM_FRAMES: usize = 41;
 /// Time between two frames, seconds.
 pub const FRAME_DT_S: f64 = 0.1;
 
-/// Where a scene came from, for people and for splitting data (never used for scoring).
+/// Where a scene came from, for people and for splitting data. Scoring reads only `lights_scorable`.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct SceneSource {
     /// The file it was imported from, as given to the importer.
@@ -21,7 +21,8 @@ pub struct SceneSource {
     pub ego_object_id: Option<String>,
     /// t0 in seconds since the start of the source recording.
     pub t0_s: f64,
-    /// Whether the traffic lights are recorded (and may be scored) or synthetic (NGSIM's cycles).
+    /// Whether the traffic lights are recorded (and may be scored) or synthetic (NGSIM's cycles). When
+    /// false, the metric (TLC) and PDM-Closed take no red light from the scene.
     pub lights_scorable: bool,
 }
 

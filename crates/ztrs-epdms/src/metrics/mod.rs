@@ -18,7 +18,9 @@
 //!   static objects). Boxes, their bounding boxes and their GEOS centroids are precomputed per frame.
 //! - **Red lights.** Per frame, the whole polygon of every on-route lane connector whose light is red at that
 //!   frame (red lights off the route are ignored). They are not subject to the map radius: NAVSIM takes them
-//!   from the route's lane objects.
+//!   from the route's lane objects. Only recorded light states count: a scene whose
+//!   `source.lights_scorable` is false (NGSIM's synthetic signal cycles) gives no red-light polygon at
+//!   all, so TLC is 1 there for every trajectory (NAVSIM scores only recorded light states).
 //! - **Centre line.** The route polyline with a grid for GEOS-exact projection and distance (`centerline`).
 //!
 //! [`PreparedScene::score`] then evaluates one trajectory of 41 rear-axle states. The ego box at each step
@@ -52,7 +54,7 @@ use map_index::{DRIVABLE, INTERSECTION, IndexedPolygon, LANE, MapIndex, ROUTE};
 use std::cell::RefCell;
 use std::collections::{HashMap, HashSet};
 use std::f64::consts::PI;
-use ztrs_scene::{AgentClass, MapLayer, NUM_FRAMES, Scene, VehicleParameters};
+use ztrs_scene::{AgentClass, MapLayer, NUM_FRAMES, Scene, TrafficLight, VehicleParameters};
 
 /// Half side of the square around the ego's box centre at t0 within which map objects are kept, metres.
 pub const MAP_RADIUS_M: f64 = 100.0;
@@ -198,7 +200,8 @@ impl PreparedScene {
     /// builds the per-frame agent boxes and red-light polygons and indexes the centre line.
     ///
     /// # Errors
-    /// [`Error::InvalidScene`] when an on-route traffic light names a lane connector that has no polygon.
+    /// [`Error::InvalidScene`] when an on-route traffic light names a lane connector that has no polygon
+    /// (not checked when the scene's lights are not scorable: they are not read).
     pub fn new(scene: &Scene) -> Result<PreparedScene> {
         let vehicle = &scene.ego.vehicle;
         let ego_pose = scene.ego.current.pose;
@@ -290,7 +293,14 @@ impl PreparedScene {
         let mut red_polygons = Vec::new();
         let mut red_ids: HashMap<&str, u32> = HashMap::new();
         let mut red_by_frame = vec![Vec::new(); NUM_FRAMES];
-        for light in &scene.traffic_lights {
+        // Synthetic light cycles (`lights_scorable = false`) are not what the recorded drivers saw: no
+        // red-light obstacle comes from them.
+        let scored_lights: &[TrafficLight] = if scene.source.lights_scorable {
+            &scene.traffic_lights
+        } else {
+            &[]
+        };
+        for light in scored_lights {
             let id = light.lane_connector_id.as_str();
             if !route.contains(id) {
                 continue;

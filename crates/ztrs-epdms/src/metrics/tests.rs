@@ -824,6 +824,27 @@ fn red_light_spec(ego: State, on_route: bool, state: LightState) -> SceneSpec {
 }
 
 #[test]
+fn tlc_ignores_the_lights_of_a_scene_whose_lights_are_not_scorable() {
+    // The same red on-route connector: TLC 0 with recorded lights, 1 with synthetic ones (NGSIM).
+    let ego = drive(30.0, 0.0, 0.0, 10.0);
+    let recorded = red_light_spec(ego[0], true, LightState::Red).build();
+    let mut synthetic = recorded.clone();
+    synthetic.source.lights_scorable = false;
+    let tlc = |scene: &Scene| {
+        PreparedScene::new(scene)
+            .expect("valid scene")
+            .score(&ego, &scene.ego.vehicle)
+            .tlc
+    };
+    assert_eq!(tlc(&recorded), 0.0);
+    assert_eq!(tlc(&synthetic), 1.0);
+    // Unscorable lights are not read at all: one naming a connector without a polygon is no error.
+    synthetic.traffic_lights[0].lane_connector_id = "nowhere".into();
+    synthetic.route.lane_ids.push("nowhere".into());
+    assert_eq!(tlc(&synthetic), 1.0);
+}
+
+#[test]
 fn tlc_red_on_route_fails_red_off_route_and_green_pass() {
     // The front reaches x = 60 at t = 2.6 s.
     let ego = drive(30.0, 0.0, 0.0, 10.0);
