@@ -38,10 +38,9 @@ fn import_all_with_report() -> (Dataset, ztrs_import::ImportReport) {
             dataset.push(entry).unwrap();
         }
     }
-    let (scenes, report) =
-        ztrs_import::conformance::import_case_dir(&fixtures().join("conformance/epdms")).unwrap();
-    assert_eq!(report.scenes, 148);
-    for scene in scenes {
+    let cases = ztrs_conformance::scenes_in_dir(&fixtures().join("conformance/epdms")).unwrap();
+    assert_eq!(cases.scenes.len(), 148);
+    for scene in cases.scenes {
         dataset
             .push(DatasetEntry {
                 scene,

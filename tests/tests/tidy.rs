@@ -9,6 +9,7 @@ use ztrs_tests::repo_root;
 const ALLOWED: &[(&str, &[&str])] = &[
     ("ztrs-scene", &[]),
     ("ztrs-import", &["ztrs-scene"]),
+    ("ztrs-conformance", &["ztrs-scene"]),
     ("ztrs-viz", &["ztrs-scene"]),
     ("ztrs-vocab", &["ztrs-scene"]),
     ("ztrs-epdms", &["ztrs-scene"]),
@@ -19,6 +20,7 @@ const ALLOWED: &[(&str, &[&str])] = &[
         &[
             "ztrs-scene",
             "ztrs-import",
+            "ztrs-conformance",
             "ztrs-vocab",
             "ztrs-epdms",
             "ztrs-planner",
@@ -43,6 +45,10 @@ const FORBIDDEN: &[(&str, &[&str])] = &[
     (
         "ztrs-import",
         &["candle-core", "candle-nn", "parry2d", "tiny-skia", "anyhow"],
+    ),
+    (
+        "ztrs-conformance",
+        &["candle-core", "candle-nn", "parry2d", "anyhow"],
     ),
     (
         "ztrs-viz",

@@ -2,7 +2,6 @@
 //! sub-score) on a conformance case, per core.
 
 use anyhow::{Context, Result};
-use serde_json::Value;
 use std::path::PathBuf;
 use std::time::Instant;
 use ztrs_epdms::score::{HumanFilter, ProgressMode, ScoreConfig, Scorer};
@@ -33,33 +32,16 @@ pub(crate) struct Args {
 
 pub(crate) fn run(args: Args) -> Result<()> {
     let vocab = Vocabulary::load_npy(&args.vocab)?;
-    let text = ztrs_import::read_text(&args.case)?;
-    let case: Value =
-        serde_json::from_str(&text).with_context(|| format!("{}", args.case.display()))?;
-    let scene = ztrs_import::conformance::read_case_scene(&args.case)?;
-    let mut plans: Vec<Vec<Pose>> = Vec::new();
-    for proposal in case
-        .get("proposals")
-        .and_then(Value::as_array)
-        .context("proposals")?
-    {
-        if let Some(i) = proposal.get("vocab_index").and_then(Value::as_u64) {
-            plans.push(
-                vocab
-                    .poses(i as usize)
-                    .context("vocab_index out of range")?
-                    .to_vec(),
-            );
-        } else if let Some(poses) = proposal.get("poses").and_then(Value::as_array) {
-            let parse = |p: &Value, k: usize| p.get(k).and_then(Value::as_f64).unwrap_or(f64::NAN);
-            plans.push(
-                poses
-                    .iter()
-                    .map(|p| Pose::new(parse(p, 0), parse(p, 1), parse(p, 2)))
-                    .collect(),
-            );
-        }
-    }
+    let case = ztrs_conformance::read_scene_case(&args.case)?;
+    let scene = case.to_scene(&args.case)?;
+    let plans: Vec<Vec<Pose>> = case
+        .proposals
+        .iter()
+        .map(|p| {
+            p.poses(|i| vocab.poses(i))
+                .with_context(|| format!("{} out of range", p.label()))
+        })
+        .collect::<Result<_>>()?;
     let refs: Vec<&[Pose]> = plans.iter().map(Vec::as_slice).collect();
     let config = ScoreConfig {
         progress_mode: ProgressMode::RewardGeneration,

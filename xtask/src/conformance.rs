@@ -1,17 +1,19 @@
 //! `cargo xtask conformance`: scores every case of the EPDMS conformance suite and compares with the
 //! reference's outputs under the tolerance rules of shared/conformance/README.md section 6.
 
-use crate::util::{collect_files, progress, write_json};
+use crate::util::{progress, write_json};
 use anyhow::{Context, Result, bail};
 use serde::Serialize;
-use serde_json::Value;
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
+use ztrs_conformance::{
+    Case, EcCase, ExpectedSubScores, Proposal, Quantity, SceneCase, StateRow, Tolerance,
+};
 use ztrs_epdms::comfort::{extended_comfort, extended_comfort_ztrs};
 use ztrs_epdms::score::{HumanFilter, ProgressMode, ScoreConfig, Scorer, ego_progress};
 use ztrs_epdms::simulation::{compose_plan, simulate};
-use ztrs_epdms::{SimulatedStates, State};
-use ztrs_scene::{EgoState, Pose};
+use ztrs_epdms::{SimulatedStates, State, SubScore};
+use ztrs_scene::Pose;
 use ztrs_vocab::Vocabulary;
 
 #[derive(clap::Args)]
@@ -86,7 +88,7 @@ impl Checker {
         t.compared += 1;
         let err = (ours - expected).abs();
         t.max_abs_err = t.max_abs_err.max(err);
-        if err != 0.0 && !sensitive.iter().any(|s| s == quantity) {
+        if !Tolerance::Exact.matches(expected, ours) && !sensitive.iter().any(|s| s == quantity) {
             t.mismatched += 1;
             self.mismatch(
                 case,
@@ -105,12 +107,12 @@ impl Checker {
         quantity: &str,
         ours: f64,
         expected: f64,
-        tolerance: f64,
+        tolerance: Tolerance,
     ) {
         let t = self.tally(quantity);
         t.compared += 1;
         let err = (ours - expected).abs();
-        if err.is_nan() || err > tolerance {
+        if !tolerance.matches(expected, ours) {
             t.mismatched += 1;
             t.max_abs_err = t
                 .max_abs_err
@@ -120,7 +122,7 @@ impl Checker {
                 proposal,
                 quantity,
                 format!("{ours:.12}"),
-                format!("{expected:.12} (tol {tolerance:e})"),
+                format!("{expected:.12} (tol {:e})", tolerance.bound()),
             );
         } else {
             t.max_abs_err = t.max_abs_err.max(err);
@@ -133,10 +135,9 @@ impl Checker {
         proposal: &str,
         quantity: &str,
         ours: Option<usize>,
-        expected: &Value,
+        expected: Option<usize>,
         sensitive: &[String],
     ) {
-        let expected = expected.as_u64().map(|v| v as usize);
         let t = self.tally(quantity);
         t.compared += 1;
         if ours != expected && !sensitive.iter().any(|s| s == quantity) {
@@ -157,120 +158,68 @@ impl Checker {
         proposal: &str,
         quantity: &str,
         ours: &SimulatedStates,
-        expected: &Value,
-        tolerance: f64,
+        expected: &[StateRow],
+        tolerance: Tolerance,
     ) -> Result<()> {
-        let rows = expected
-            .as_array()
-            .context("simulated states: expected an array")?;
         let t = self.tally(quantity);
         t.compared += 1;
         let mut worst = 0.0f64;
-        for (k, row) in rows.iter().enumerate() {
+        for (k, row) in expected.iter().enumerate() {
             let ours = ours
                 .get(k)
                 .context("simulated states: more than 41 rows")?
                 .to_array();
-            for (c, v) in row.as_array().context("state row")?.iter().enumerate() {
-                let e = v.as_f64().context("state value")?;
+            for (c, e) in row.iter().enumerate() {
                 worst = worst.max((ours[c] - e).abs());
             }
         }
         let t = self.tally(quantity);
         t.max_abs_err = t.max_abs_err.max(worst);
-        if worst > tolerance || worst.is_nan() {
+        if !tolerance.matches(0.0, worst) {
             t.mismatched += 1;
             self.mismatch(
                 case,
                 proposal,
                 quantity,
                 format!("max error {worst:e}"),
-                format!("tolerance {tolerance:e}"),
+                format!("tolerance {:e}", tolerance.bound()),
             );
         }
         Ok(())
     }
 }
 
-fn f(v: &Value, what: &str) -> Result<f64> {
-    v.as_f64()
-        .with_context(|| format!("{what}: expected a number, found {v}"))
+/// The 40 local poses of a proposal, with its label.
+fn plan_poses(proposal: &Proposal, vocab: &Vocabulary) -> Result<(String, Vec<Pose>)> {
+    let poses = proposal
+        .poses(|i| vocab.poses(i))
+        .with_context(|| format!("{} out of range", proposal.label()))?;
+    Ok((proposal.label(), poses))
 }
 
-fn at<'a>(v: &'a Value, key: &str) -> Result<&'a Value> {
-    v.get(key).with_context(|| format!("missing key `{key}`"))
+/// The discrete sub-scores compared per trajectory: every single-frame sub-metric but EP (which has two
+/// modes and is compared as `ep_eval` / `ep_gen_gt`).
+fn discrete_sub_scores() -> impl Iterator<Item = SubScore> {
+    SubScore::SINGLE_FRAME
+        .into_iter()
+        .filter(|s| *s != SubScore::Ep)
 }
 
-fn strings(v: &Value) -> Vec<String> {
-    v.as_array()
-        .map(|a| {
-            a.iter()
-                .filter_map(|s| s.as_str().map(str::to_string))
-                .collect()
-        })
-        .unwrap_or_default()
-}
-
-fn ego_state(v: &Value) -> Result<EgoState> {
-    Ok(EgoState {
-        pose: Pose::new(
-            f(at(v, "x")?, "x")?,
-            f(at(v, "y")?, "y")?,
-            f(at(v, "heading")?, "heading")?,
-        ),
-        vx: f(at(v, "vx")?, "vx")?,
-        vy: f(at(v, "vy")?, "vy")?,
-        ax: f(at(v, "ax")?, "ax")?,
-        ay: f(at(v, "ay")?, "ay")?,
-    })
-}
-
-fn plan_poses(proposal: &Value, vocab: &Vocabulary) -> Result<(String, Vec<Pose>)> {
-    if let Some(index) = proposal.get("vocab_index").and_then(Value::as_u64) {
-        let poses = vocab
-            .poses(index as usize)
-            .with_context(|| format!("vocab_index {index} out of range"))?;
-        return Ok((format!("vocab#{index}"), poses.to_vec()));
-    }
-    let id = proposal
-        .get("id")
-        .and_then(Value::as_str)
-        .unwrap_or("?")
-        .to_string();
-    let poses = at(proposal, "poses")?
-        .as_array()
-        .context("poses")?
-        .iter()
-        .map(|p| {
-            Ok(Pose::new(
-                f(&p[0], "pose x")?,
-                f(&p[1], "pose y")?,
-                f(&p[2], "pose heading")?,
-            ))
-        })
-        .collect::<Result<Vec<_>>>()?;
-    Ok((id, poses))
-}
-
-fn state_tolerance(sim_sensitivity: f64) -> f64 {
-    if sim_sensitivity > 1e-6 {
-        (100.0 * sim_sensitivity).max(1e-6)
-    } else {
-        1e-6
-    }
+fn expected_sub_score(expected: &ExpectedSubScores, s: SubScore) -> Result<f64> {
+    expected
+        .get(s.key())
+        .with_context(|| format!("no expected value for {s}"))
 }
 
 fn check_scene_case(
     path: &Path,
-    case: &Value,
+    case: &SceneCase,
     vocab: &Vocabulary,
     checker: &mut Checker,
 ) -> Result<()> {
-    let case_id = at(case, "case_id")?.as_str().unwrap_or("?").to_string();
-    let scene = ztrs_import::conformance::read_case_scene(path)?;
-    let plans: Vec<(String, Vec<Pose>)> = at(case, "proposals")?
-        .as_array()
-        .context("proposals")?
+    let scene = case.to_scene(path)?;
+    let plans: Vec<(String, Vec<Pose>)> = case
+        .proposals
         .iter()
         .map(|p| plan_poses(p, vocab))
         .collect::<Result<_>>()?;
@@ -283,85 +232,72 @@ fn check_scene_case(
     };
     let refs: Vec<&[Pose]> = plans.iter().map(|(_, p)| p.as_slice()).collect();
     let batch = scorer.score_batch(&refs, &config)?;
-    let expected = at(case, "expected")?;
-    let c = case_id.as_str();
+    let expected = &case.expected;
+    let c = case.case_id.as_str();
 
     // The reference plan, scored as proposal 0.
-    let er = at(expected, "reference_plan")?;
-    let sensitive = strings(at(er, "boundary_sensitive")?);
+    let er = &expected.reference_plan;
+    let sensitive = er.boundary_sensitive.as_slice();
     let r = &batch.reference;
-    for (q, ours) in [
-        ("nc", r.nc),
-        ("dac", r.dac),
-        ("ddc", r.ddc),
-        ("tlc", r.tlc),
-        ("ttc", r.ttc),
-        ("lk", r.lk),
-        ("hc", r.hc),
-    ] {
-        checker.exact(c, "reference", q, ours, f(at(er, q)?, q)?, &sensitive);
+    let expected_scores = er.sub_scores();
+    for s in discrete_sub_scores() {
+        let ours = s.of(r).context("a single-frame sub-score")?;
+        checker.exact(
+            c,
+            "reference",
+            s.key(),
+            ours,
+            expected_sub_score(&expected_scores, s)?,
+            sensitive,
+        );
     }
-    let ref_sens = f(at(er, "sim_sensitivity")?, "sim_sensitivity")?;
-    let loose = if ref_sens > 1e-6 {
-        1e-6 + 100.0 * ref_sens
-    } else {
-        0.0
-    };
+    let ref_sens = er.sim_sensitivity;
     let masked_0 = r.progress_raw * r.multiplier;
-    checker.close(
-        c,
-        "reference",
-        "progress_raw",
-        r.progress_raw,
-        f(at(er, "progress_raw")?, "")?,
-        1e-5 + loose,
-    );
-    checker.close(
-        c,
-        "reference",
-        "masked_progress",
-        masked_0,
-        f(at(er, "masked_progress")?, "")?,
-        1e-5 + loose,
-    );
-    checker.close(
-        c,
-        "reference",
-        "multiplier",
-        r.multiplier,
-        f(at(er, "multiplier")?, "")?,
-        1e-6,
-    );
-    checker.close(
-        c,
-        "reference",
-        "ep_gen_gt",
-        r.ep,
-        f(at(er, "ep_gen_gt")?, "")?,
-        1e-6 + loose,
-    );
-    checker.close(
-        c,
-        "reference",
-        "pdm_score_gen_gt",
-        r.pdm_score,
-        f(at(er, "pdm_score_gen_gt")?, "")?,
-        1e-6 + loose,
-    );
-    for (k, ok) in at(er, "hc_checks")?
-        .as_array()
-        .context("hc_checks")?
-        .iter()
-        .enumerate()
-    {
+    for (quantity, kind, ours, want) in [
+        (
+            "progress_raw",
+            Quantity::ProgressRaw,
+            r.progress_raw,
+            er.progress_raw,
+        ),
+        (
+            "masked_progress",
+            Quantity::MaskedProgress,
+            masked_0,
+            er.masked_progress,
+        ),
+        (
+            "multiplier",
+            Quantity::Multiplier,
+            r.multiplier,
+            er.multiplier,
+        ),
+        ("ep_gen_gt", Quantity::Ep, r.ep, er.ep_gen_gt),
+        (
+            "pdm_score_gen_gt",
+            Quantity::PdmScore,
+            r.pdm_score,
+            er.pdm_score_gen_gt,
+        ),
+    ] {
+        checker.close(
+            c,
+            "reference",
+            quantity,
+            ours,
+            want,
+            kind.tolerance(ref_sens),
+        );
+    }
+    for (k, ok) in er.hc_checks.iter().enumerate() {
         let ours = f64::from(u8::from(r.history_comfort.checks[k]));
         checker.exact(
             c,
             "reference",
             "hc_checks",
             ours,
-            f64::from(u8::from(ok.as_bool().unwrap_or(false))),
-            &sensitive,
+            f64::from(u8::from(*ok)),
+            sensitive,
         );
     }
     if let Some(states) = &batch.reference_states {
@@ -370,85 +306,53 @@ fn check_scene_case(
             "reference",
             "simulated_states",
             states,
-            at(er, "simulated_states")?,
-            state_tolerance(ref_sens),
+            &er.simulated_states,
+            Quantity::SimulatedState.tolerance(ref_sens),
         )?;
     }
 
     // History states for HC.
     let history = ztrs_epdms::comfort::history_states(&scene.ego.history);
-    let expected_history = at(expected, "hc_history_states")?
-        .as_array()
-        .context("hc_history_states")?;
+    let expected_history = &expected.hc_history_states;
     let mut worst = if history.len() == expected_history.len() {
         0.0f64
     } else {
         f64::INFINITY
     };
     for (s, row) in history.iter().zip(expected_history) {
-        for (a, e) in s
-            .to_array()
-            .iter()
-            .zip(row.as_array().context("history row")?)
-        {
-            worst = worst.max((a - f(e, "history value")?).abs());
+        for (a, e) in s.to_array().iter().zip(row) {
+            worst = worst.max((a - e).abs());
         }
     }
-    checker.close(c, "history", "hc_history_states", worst, 0.0, 1e-9);
+    checker.close(
+        c,
+        "history",
+        "hc_history_states",
+        worst,
+        0.0,
+        Quantity::HcHistoryState.tolerance(0.0),
+    );
 
     // Proposals.
-    let ep = at(expected, "proposals")?;
-    let column = |key: &str| -> Result<&Vec<Value>> {
-        at(ep, key)?
-            .as_array()
-            .with_context(|| format!("{key}: expected an array"))
-    };
-    let (nc, dac, ddc, tlc, ttc, lk, hc) = (
-        column("nc")?,
-        column("dac")?,
-        column("ddc")?,
-        column("tlc")?,
-        column("ttc")?,
-        column("lk")?,
-        column("hc")?,
-    );
-    let (ep_eval, ep_gen, pdm_eval, pdm_gen) = (
-        column("ep_eval")?,
-        column("ep_gen_gt")?,
-        column("pdm_score_eval")?,
-        column("pdm_score_gen_gt")?,
-    );
-    let (progress, multiplier, collision, ttc_idx) = (
-        column("progress_raw")?,
-        column("multiplier")?,
-        column("collision_time_idx")?,
-        column("ttc_time_idx")?,
-    );
-    let (hc_checks, boundary, sim_sens) = (
-        column("hc_checks")?,
-        column("boundary_sensitive")?,
-        column("sim_sensitivity")?,
-    );
-    let hc_margins = ep.get("hc_margins").and_then(Value::as_array);
     for (i, score) in batch.proposals.iter().enumerate() {
         let name = plans[i].0.as_str();
-        let sensitive = strings(&boundary[i]);
-        let sens = f(&sim_sens[i], "sim_sensitivity")?;
-        let loose = if sens > 1e-6 {
-            1e-6 + 100.0 * sens
-        } else {
-            0.0
-        };
-        for (q, ours, e) in [
-            ("nc", score.nc, &nc[i]),
-            ("dac", score.dac, &dac[i]),
-            ("ddc", score.ddc, &ddc[i]),
-            ("tlc", score.tlc, &tlc[i]),
-            ("ttc", score.ttc, &ttc[i]),
-            ("lk", score.lk, &lk[i]),
-            ("hc", score.hc, &hc[i]),
-        ] {
-            checker.exact(c, name, q, ours, f(e, q)?, &sensitive);
+        let e = case
+            .expected
+            .proposals
+            .get(i)
+            .with_context(|| format!("no expected outputs for proposal {i}"))?;
+        let sensitive = e.boundary_sensitive;
+        let sens = e.sim_sensitivity;
+        for s in discrete_sub_scores() {
+            let ours = s.of(score).context("a single-frame sub-score")?;
+            checker.exact(
+                c,
+                name,
+                s.key(),
+                ours,
+                expected_sub_score(&e.sub_scores, s)?,
+                sensitive,
+            );
         }
         let eval = ego_progress(
             ProgressMode::Evaluation,
@@ -459,114 +363,91 @@ fn check_scene_case(
         let pdm_score_eval = score.multiplier
             * (5.0 * eval + 5.0 * score.ttc + 2.0 * score.lk + 2.0 * score.hc)
             / 14.0;
-        checker.close(c, name, "ep_eval", eval, f(&ep_eval[i], "")?, 1e-6 + loose);
-        checker.close(
-            c,
-            name,
-            "ep_gen_gt",
-            score.ep,
-            f(&ep_gen[i], "")?,
-            1e-6 + loose,
-        );
-        checker.close(
-            c,
-            name,
-            "pdm_score_eval",
-            pdm_score_eval,
-            f(&pdm_eval[i], "")?,
-            1e-6 + loose,
-        );
-        checker.close(
-            c,
-            name,
-            "pdm_score_gen_gt",
-            score.pdm_score,
-            f(&pdm_gen[i], "")?,
-            1e-6 + loose,
-        );
-        checker.close(
-            c,
-            name,
-            "multiplier",
-            score.multiplier,
-            f(&multiplier[i], "")?,
-            1e-6,
-        );
-        checker.close(
-            c,
-            name,
-            "progress_raw",
-            score.progress_raw,
-            f(&progress[i], "")?,
-            1e-5 + loose,
-        );
+        for (quantity, kind, ours, want) in [
+            ("ep_eval", Quantity::Ep, eval, e.ep_eval),
+            ("ep_gen_gt", Quantity::Ep, score.ep, e.ep_gen_gt),
+            (
+                "pdm_score_eval",
+                Quantity::PdmScore,
+                pdm_score_eval,
+                e.pdm_score_eval,
+            ),
+            (
+                "pdm_score_gen_gt",
+                Quantity::PdmScore,
+                score.pdm_score,
+                e.pdm_score_gen_gt,
+            ),
+            (
+                "multiplier",
+                Quantity::Multiplier,
+                score.multiplier,
+                e.multiplier,
+            ),
+            (
+                "progress_raw",
+                Quantity::ProgressRaw,
+                score.progress_raw,
+                e.progress_raw,
+            ),
+        ] {
+            checker.close(c, name, quantity, ours, want, kind.tolerance(sens));
+        }
         checker.optional_index(
             c,
             name,
             "collision_time_idx",
             score.collision_time_idx,
-            &collision[i],
-            &sensitive,
+            e.collision_time_idx,
+            sensitive,
         );
         checker.optional_index(
             c,
             name,
             "ttc_time_idx",
             score.ttc_time_idx,
-            &ttc_idx[i],
-            &sensitive,
+            e.ttc_time_idx,
+            sensitive,
         );
-        for (k, ok) in hc_checks[i]
-            .as_array()
-            .context("hc_checks")?
-            .iter()
-            .enumerate()
-        {
+        for (k, ok) in e.hc_checks.iter().enumerate() {
             let ours = f64::from(u8::from(score.history_comfort.checks[k]));
             checker.exact(
                 c,
                 name,
                 "hc_checks",
                 ours,
-                f64::from(u8::from(ok.as_bool().unwrap_or(false))),
-                &sensitive,
+                f64::from(u8::from(*ok)),
+                sensitive,
             );
         }
-        if let Some(margins) = hc_margins {
-            for (k, m) in margins[i]
-                .as_array()
-                .context("hc_margins")?
-                .iter()
-                .enumerate()
-            {
+        if let Some(margins) = e.hc_margins {
+            for (k, m) in margins.iter().enumerate() {
                 checker.close(
                     c,
                     name,
                     "hc_margins",
                     score.history_comfort.margins[k],
-                    f(m, "hc_margin")?,
-                    1e-6,
+                    *m,
+                    Quantity::HcMargin.tolerance(sens),
                 );
             }
         }
     }
-    let listed = at(at(expected, "simulated_states")?, "proposal_indices")?
-        .as_array()
-        .context("proposal_indices")?;
-    let listed_states = at(at(expected, "simulated_states")?, "states")?
-        .as_array()
-        .context("states")?;
     if let Some(all) = &batch.proposal_states {
-        for (index, states) in listed.iter().zip(listed_states) {
-            let i = index.as_u64().context("proposal index")? as usize;
-            let tolerance = state_tolerance(f(&sim_sens[i], "sim_sensitivity")?);
+        for (i, states) in expected.simulated_states.iter() {
+            let sens = case
+                .expected
+                .proposals
+                .sim_sensitivity
+                .get(i)
+                .context("sim_sensitivity")?;
             checker.states(
                 c,
                 &plans[i].0,
                 "simulated_states",
                 &all[i],
                 states,
-                tolerance,
+                Quantity::SimulatedState.tolerance(*sens),
             )?;
         }
     }
@@ -574,62 +455,39 @@ fn check_scene_case(
     Ok(())
 }
 
-fn check_ec_case(case: &Value, vocab: &Vocabulary, checker: &mut Checker) -> Result<()> {
-    let case_id = at(case, "case_id")?.as_str().unwrap_or("?").to_string();
-    let c = case_id.as_str();
-    let previous = at(case, "previous")?;
-    let read_states = |v: &Value| -> Result<SimulatedStates> {
-        let rows = v.as_array().context("states")?;
-        let mut out = [State::default(); 41];
-        for (k, row) in rows.iter().enumerate().take(41) {
-            let mut a = [0.0; 11];
-            for (j, x) in row
-                .as_array()
-                .context("state row")?
-                .iter()
-                .enumerate()
-                .take(11)
-            {
-                a[j] = f(x, "state value")?;
-            }
-            out[k] = State::from_array(a);
-        }
-        Ok(out)
-    };
-    let previous_states = read_states(at(previous, "simulated_states")?)?;
+/// 41 expected state rows as simulated states.
+fn simulated_states(rows: &[StateRow]) -> SimulatedStates {
+    let mut out = [State::default(); 41];
+    for (k, row) in rows.iter().enumerate().take(41) {
+        out[k] = State::from_array(*row);
+    }
+    out
+}
+
+fn check_ec_case(case: &EcCase, vocab: &Vocabulary, checker: &mut Checker) -> Result<()> {
+    let c = case.case_id.as_str();
+    let previous = &case.previous;
+    let previous_states = simulated_states(&previous.simulated_states);
     // Re-check the simulator on the previous frame.
-    let previous_ego = ego_state(at(previous, "ego")?)?;
-    let (_, previous_plan) = plan_poses(at(previous, "plan")?, vocab)?;
+    let previous_ego = previous.ego.state();
+    let (_, previous_plan) = plan_poses(&previous.plan, vocab)?;
     let resimulated = simulate(
         &State::from_ego(&previous_ego),
         &compose_plan(&previous_ego.pose, &previous_plan, 0.1),
     );
+    let state_tolerance = Quantity::SimulatedState.tolerance(0.0);
     checker.states(
         c,
         "previous",
         "ec_simulated_states",
         &resimulated,
-        at(previous, "simulated_states")?,
-        1e-6,
+        &previous.simulated_states,
+        state_tolerance,
     )?;
 
-    let current = at(case, "current")?;
-    let current_ego = ego_state(at(current, "ego")?)?;
-    let expected = at(case, "expected")?;
-    let expected_states = at(expected, "current_simulated_states")?
-        .as_array()
-        .context("current_simulated_states")?;
-    let column = |v: &Value, key: &str| -> Result<Vec<f64>> {
-        at(v, key)?
-            .as_array()
-            .with_context(|| key.to_string())?
-            .iter()
-            .map(|x| f(x, key))
-            .collect()
-    };
-    let ztrs = at(expected, "ztrs_variant")?;
-    let proposals = at(current, "proposals")?.as_array().context("proposals")?;
-    for (i, proposal) in proposals.iter().enumerate() {
+    let current_ego = case.current.ego.state();
+    let expected = &case.expected;
+    for (i, proposal) in case.current.proposals.iter().enumerate() {
         let (name, plan) = plan_poses(proposal, vocab)?;
         let states = simulate(
             &State::from_ego(&current_ego),
@@ -640,11 +498,17 @@ fn check_ec_case(case: &Value, vocab: &Vocabulary, checker: &mut Checker) -> Res
             &name,
             "ec_simulated_states",
             &states,
-            &expected_states[i],
-            1e-6,
+            &expected.current_simulated_states[i],
+            state_tolerance,
         )?;
-        for (variant, result, source) in [
-            ("ec", extended_comfort(&previous_states, &states), expected),
+        let aggregator = expected.aggregator(i).context("expected EC values")?;
+        let ztrs = expected.ztrs(i).context("expected ZTRS EC values")?;
+        for (variant, result, want) in [
+            (
+                "ec",
+                extended_comfort(&previous_states, &states),
+                aggregator,
+            ),
             (
                 "ec_ztrs",
                 extended_comfort_ztrs(&previous_states, &states),
@@ -656,22 +520,25 @@ fn check_ec_case(case: &Value, vocab: &Vocabulary, checker: &mut Checker) -> Res
                 &name,
                 variant,
                 f64::from(u8::from(result.comfortable)),
-                column(source, "ec")?[i],
+                want.ec,
                 &[],
             );
-            for (q, ours) in [
+            for ((q, ours), (_, e)) in [
                 ("rms_acceleration", result.rms_acceleration),
                 ("rms_jerk", result.rms_jerk),
                 ("rms_yaw_rate", result.rms_yaw_rate),
                 ("rms_yaw_accel", result.rms_yaw_accel),
-            ] {
+            ]
+            .into_iter()
+            .zip(want.rms())
+            {
                 checker.close(
                     c,
                     &name,
                     &format!("{variant}_{q}"),
                     ours,
-                    column(source, q)?[i],
-                    1e-6,
+                    e,
+                    Quantity::EcRms.tolerance(0.0),
                 );
             }
         }
@@ -682,9 +549,7 @@ fn check_ec_case(case: &Value, vocab: &Vocabulary, checker: &mut Checker) -> Res
 
 pub(crate) fn run(args: Args) -> Result<()> {
     let vocab = Vocabulary::load_npy(&args.vocab)?;
-    let files = collect_files(&args.cases, &|name: &str| {
-        name.ends_with(".json") || name.ends_with(".json.gz")
-    })?;
+    let files = ztrs_conformance::list_cases(&args.cases)?;
     if files.is_empty() {
         bail!("no conformance cases under {:?}", args.cases);
     }
@@ -695,13 +560,9 @@ pub(crate) fn run(args: Args) -> Result<()> {
     };
     let bar = progress(files.len() as u64, "conformance");
     for path in &files {
-        let text = ztrs_import::read_text(path)?;
-        let case: Value =
-            serde_json::from_str(&text).with_context(|| format!("{}", path.display()))?;
-        match case.get("format").and_then(Value::as_str) {
-            Some("epdms-case-v1") => check_scene_case(path, &case, &vocab, &mut checker),
-            Some("epdms-ec-case-v1") => check_ec_case(&case, &vocab, &mut checker),
-            other => bail!("{}: unknown case format {other:?}", path.display()),
+        match ztrs_conformance::read_case(path)? {
+            Case::Scene(case) => check_scene_case(path, &case, &vocab, &mut checker),
+            Case::Ec(case) => check_ec_case(&case, &vocab, &mut checker),
         }
         .with_context(|| format!("{}", path.display()))?;
         checker.summary.cases += 1;

@@ -149,11 +149,9 @@ pub(crate) fn import(
         );
     }
 
-    let case_files = collect_files(conformance_inputs, &|name: &str| {
-        name.ends_with(".json") || name.ends_with(".json.gz")
-    })?;
+    let case_files = ztrs_conformance::list_cases(conformance_inputs)?;
     for path in &case_files {
-        match ztrs_import::conformance::read_case_scene(path) {
+        match ztrs_conformance::read_case_scene(path) {
             Ok(scene) => {
                 let counts = by_group.entry("conformance".into()).or_default();
                 counts.files += 1;
@@ -167,7 +165,7 @@ pub(crate) fn import(
                     previous: None,
                 })?;
             }
-            Err(ztrs_import::Error::Invalid { field, reason, .. }) if field == "format" => {
+            Err(ztrs_conformance::Error::Invalid { field, reason, .. }) if field == "format" => {
                 report.files += 1;
                 report.skip(
                     &path.display().to_string(),

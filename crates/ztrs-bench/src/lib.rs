@@ -11,19 +11,26 @@ pub fn fixtures() -> PathBuf {
     PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../../data-fixtures")
 }
 
-/// The scene and the vocabulary plans of the full-vocabulary conformance case (8192 trajectories).
+/// The scene and the proposals (the 8192 vocabulary plans) of the full-vocabulary conformance case.
 ///
 /// # Panics
 /// If the fixtures are missing or broken (a benchmark cannot run without them).
 pub fn full_vocabulary_case() -> (Scene, Vec<Vec<Pose>>) {
-    let case = fixtures().join("conformance/epdms/v_fullvocab_intersection_1900.json.gz");
+    let path = fixtures().join("conformance/epdms/v_fullvocab_intersection_1900.json.gz");
     let vocab = ztrs_vocab::Vocabulary::load_npy(&fixtures().join("vocab/navsim_8192.npy"))
         .unwrap_or_else(|e| panic!("vocabulary fixture: {e}"));
-    let scene = ztrs_import::conformance::read_case_scene(&case)
+    let case =
+        ztrs_conformance::read_scene_case(&path).unwrap_or_else(|e| panic!("case fixture: {e}"));
+    let scene = case
+        .to_scene(&path)
         .unwrap_or_else(|e| panic!("case fixture: {e}"));
-    let plans = (0..vocab.len())
-        .filter_map(|i| vocab.poses(i))
-        .map(|p| p.to_vec())
+    let plans = case
+        .proposals
+        .iter()
+        .map(|p| {
+            p.poses(|i| vocab.poses(i))
+                .unwrap_or_else(|| panic!("{} is not in the vocabulary", p.label()))
+        })
         .collect();
     (scene, plans)
 }

@@ -8,8 +8,8 @@
 //! states per simulated trajectory, 40 poses per hand-made plan, 14 HC history states, one expected value
 //! per proposal, listed proposal indices in range.
 
-use crate::error::invalid;
 use crate::Result;
+use crate::error::invalid;
 use serde::Deserialize;
 use std::path::Path;
 use ztrs_scene::{EgoState, NUM_FRAMES, Pose};
@@ -146,11 +146,12 @@ impl TryFrom<RawProposal> for Proposal {
                 id: Some(id),
                 poses: Some(poses),
             } => Ok(Proposal::HandMade {
-                    id,
+                id,
                 poses: poses.iter().map(|p| Pose::new(p[0], p[1], p[2])).collect(),
             }),
             _ => Err(
-                "a proposal is either {\"vocab_index\": i} or {\"id\": name, \"poses\": [...]}".into(),
+                "a proposal is either {\"vocab_index\": i} or {\"id\": name, \"poses\": [...]}"
+                    .into(),
             ),
         }
     }
@@ -590,7 +591,13 @@ impl ListedStates {
 }
 
 /// Checks a list length.
-pub(crate) fn check_len(path: &Path, element: &str, field: &str, found: usize, expected: usize) -> Result<()> {
+pub(crate) fn check_len(
+    path: &Path,
+    element: &str,
+    field: &str,
+    found: usize,
+    expected: usize,
+) -> Result<()> {
     if found == expected {
         Ok(())
     } else {

@@ -57,7 +57,10 @@ pub(crate) fn json_error(text: &str, path: &Path, e: &serde_json::Error) -> Erro
 /// One open container while scanning.
 enum Frame {
     /// An object, with the last key read and whether the next string is a key.
-    Object { key: Option<String>, expect_key: bool },
+    Object {
+        key: Option<String>,
+        expect_key: bool,
+    },
     /// An array, with the index of the current element.
     Array { index: usize },
 }

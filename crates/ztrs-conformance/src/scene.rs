@@ -475,6 +475,5 @@ fn build_scene(raw: &SceneCase, path: &Path) -> Result<Scene> {
     Ok(scene)
 }
 
-
 #[cfg(test)]
 mod tests;

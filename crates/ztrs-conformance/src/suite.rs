@@ -56,10 +56,7 @@ pub fn list_cases(inputs: &[PathBuf]) -> Result<Vec<PathBuf>> {
         } else {
             return Err(Error::Io {
                 path: input.clone(),
-                source: std::io::Error::new(
-                    std::io::ErrorKind::NotFound,
-                    "no such file or folder",
-                ),
+                source: std::io::Error::new(std::io::ErrorKind::NotFound, "no such file or folder"),
             });
         }
     }
@@ -133,9 +130,9 @@ pub fn read_case(path: &Path) -> Result<Case> {
             "case file",
             "format",
             match other {
-                Some(found) => format!(
-                    "found {found:?}, expected {SCENE_CASE_FORMAT:?} or {EC_CASE_FORMAT:?}"
-                ),
+                Some(found) => {
+                    format!("found {found:?}, expected {SCENE_CASE_FORMAT:?} or {EC_CASE_FORMAT:?}")
+                }
                 None => format!("missing, expected {SCENE_CASE_FORMAT:?} or {EC_CASE_FORMAT:?}"),
             },
         )),

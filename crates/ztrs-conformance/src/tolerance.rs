@@ -94,7 +94,9 @@ impl Quantity {
             Quantity::ProgressRaw | Quantity::MaskedProgress => {
                 Tolerance::Absolute(1e-5 + ill_conditioned_allowance(sim_sensitivity))
             }
-            Quantity::Multiplier | Quantity::HcMargin | Quantity::EcRms => Tolerance::Absolute(1e-6),
+            Quantity::Multiplier | Quantity::HcMargin | Quantity::EcRms => {
+                Tolerance::Absolute(1e-6)
+            }
             Quantity::SimulatedState => Tolerance::Absolute(if sim_sensitivity > ILL_CONDITIONED {
                 (100.0 * sim_sensitivity).max(1e-6)
             } else {
@@ -134,13 +136,28 @@ mod tests {
     #[test]
     fn continuous_bounds_follow_the_table() {
         assert_eq!(Quantity::Ep.tolerance(0.0), Tolerance::Absolute(1e-6));
-        assert_eq!(Quantity::PdmScore.tolerance(1e-6), Tolerance::Absolute(1e-6));
-        assert_eq!(Quantity::ProgressRaw.tolerance(0.0), Tolerance::Absolute(1e-5));
-        assert_eq!(Quantity::Multiplier.tolerance(1.0), Tolerance::Absolute(1e-6));
+        assert_eq!(
+            Quantity::PdmScore.tolerance(1e-6),
+            Tolerance::Absolute(1e-6)
+        );
+        assert_eq!(
+            Quantity::ProgressRaw.tolerance(0.0),
+            Tolerance::Absolute(1e-5)
+        );
+        assert_eq!(
+            Quantity::Multiplier.tolerance(1.0),
+            Tolerance::Absolute(1e-6)
+        );
         assert_eq!(Quantity::HcMargin.tolerance(0.0), Tolerance::Absolute(1e-6));
         assert_eq!(Quantity::EcRms.tolerance(0.0), Tolerance::Absolute(1e-6));
-        assert_eq!(Quantity::HcHistoryState.tolerance(0.0), Tolerance::Absolute(1e-9));
-        assert_eq!(Quantity::SimulatedState.tolerance(0.0), Tolerance::Absolute(1e-6));
+        assert_eq!(
+            Quantity::HcHistoryState.tolerance(0.0),
+            Tolerance::Absolute(1e-9)
+        );
+        assert_eq!(
+            Quantity::SimulatedState.tolerance(0.0),
+            Tolerance::Absolute(1e-6)
+        );
         assert!(!Quantity::Ep.is_discrete());
 
         let t = Quantity::Ep.tolerance(0.0);
@@ -162,7 +179,10 @@ mod tests {
             Quantity::MaskedProgress.tolerance(s),
             Tolerance::Absolute(1e-5 + (1e-6 + 100.0 * s))
         );
-        assert_eq!(Quantity::SimulatedState.tolerance(s), Tolerance::Absolute(100.0 * s));
+        assert_eq!(
+            Quantity::SimulatedState.tolerance(s),
+            Tolerance::Absolute(100.0 * s)
+        );
         assert_eq!(
             Quantity::SimulatedState.tolerance(2e-6),
             Tolerance::Absolute(100.0 * 2e-6)

@@ -74,7 +74,8 @@ fn values_are_bit_exact() {
         assert_eq!(v.to_bits(), ep[i].as_f64().unwrap().to_bits());
     }
     // Shortest round-trip decimals parse to the float Rust's own parser gives.
-    let text = ztrs_conformance::read_text(&suite().join("epdms/v_carpark_hole_1109.json.gz")).unwrap();
+    let text =
+        ztrs_conformance::read_text(&suite().join("epdms/v_carpark_hole_1109.json.gz")).unwrap();
     let needle = "\"progress_raw\":[";
     let at = text.find(needle).unwrap() + needle.len();
     let first: f64 = text[at..]

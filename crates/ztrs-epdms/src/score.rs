@@ -411,7 +411,7 @@ mod tests {
         let root =
             std::path::PathBuf::from(concat!(env!("CARGO_MANIFEST_DIR"), "/../../data-fixtures"));
         let case = root.join("conformance/epdms/v_fullvocab_intersection_1900.json.gz");
-        let scene = ztrs_import::conformance::read_case_scene(&case).unwrap();
+        let scene = ztrs_conformance::read_case_scene(&case).unwrap();
         let vocab = ztrs_vocab::Vocabulary::load_npy(&root.join("vocab/navsim_8192.npy")).unwrap();
         let plans = (0..vocab.len())
             .step_by(16)

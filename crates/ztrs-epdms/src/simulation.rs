@@ -496,9 +496,9 @@ fn bicycle_step(
 #[cfg(test)]
 mod tests {
     use super::*;
-    use serde_json::Value;
     use std::path::{Path, PathBuf};
     use std::sync::OnceLock;
+    use ztrs_conformance::{Case, Proposal};
     use ztrs_scene::EgoState;
     use ztrs_vocab::Vocabulary;
 
@@ -514,62 +514,12 @@ mod tests {
     }
 
     fn case_files(folder: &str) -> Vec<PathBuf> {
-        let mut files: Vec<PathBuf> =
-            std::fs::read_dir(fixtures().join("conformance").join(folder))
-                .unwrap()
-                .map(|e| e.unwrap().path())
-                .filter(|p| p.to_string_lossy().ends_with(".json.gz"))
-                .collect();
-        files.sort();
-        files
+        ztrs_conformance::list_cases(&[fixtures().join("conformance").join(folder)]).unwrap()
     }
 
-    fn read_case(path: &Path) -> Value {
-        serde_json::from_str(&ztrs_import::read_text(path).unwrap()).unwrap()
-    }
-
-    fn f(v: &Value) -> f64 {
-        v.as_f64().unwrap()
-    }
-
-    fn ego_state(v: &Value) -> EgoState {
-        EgoState {
-            pose: Pose::new(f(&v["x"]), f(&v["y"]), f(&v["heading"])),
-            vx: f(&v["vx"]),
-            vy: f(&v["vy"]),
-            ax: f(&v["ax"]),
-            ay: f(&v["ay"]),
-        }
-    }
-
-    fn poses(v: &Value) -> Vec<Pose> {
-        v.as_array()
-            .unwrap()
-            .iter()
-            .map(|p| Pose::new(f(&p[0]), f(&p[1]), f(&p[2])))
-            .collect()
-    }
-
-    /// A `proposals` entry: a vocabulary index or hand-made poses.
-    fn plan(v: &Value) -> Vec<Pose> {
-        match v.get("vocab_index") {
-            Some(i) => vocabulary()
-                .poses(usize::try_from(i.as_u64().unwrap()).unwrap())
-                .unwrap()
-                .to_vec(),
-            None => poses(&v["poses"]),
-        }
-    }
-
-    fn states(v: &Value) -> Vec<[f64; 11]> {
-        v.as_array()
-            .unwrap()
-            .iter()
-            .map(|s| {
-                let s = s.as_array().unwrap();
-                std::array::from_fn(|j| f(&s[j]))
-            })
-            .collect()
+    /// A `proposals` entry's 40 local poses.
+    fn plan(proposal: &Proposal) -> Vec<Pose> {
+        proposal.poses(|i| vocabulary().poses(i)).unwrap()
     }
 
     /// Largest absolute difference over all 41 × 11 values (headings compared modulo 2π).
@@ -743,13 +693,13 @@ mod tests {
     /// full-vocabulary case: (max difference on well-conditioned entries, max difference / sim_sensitivity
     /// on flagged ones).
     fn banded_vs_dense(step: usize) -> (f64, f64) {
-        let case =
-            read_case(&fixtures().join("conformance/epdms/v_fullvocab_intersection_1900.json.gz"));
-        let ego = ego_state(&case["ego"]);
+        let case = ztrs_conformance::read_scene_case(
+            &fixtures().join("conformance/epdms/v_fullvocab_intersection_1900.json.gz"),
+        )
+        .unwrap();
+        let ego = case.ego.state();
         let initial = State::from_ego(&ego);
-        let sensitivity = case["expected"]["proposals"]["sim_sensitivity"]
-            .as_array()
-            .unwrap();
+        let sensitivity = &case.expected.proposals.sim_sensitivity;
         let (mut worst_well, mut worst_ratio) = (0.0f64, 0.0f64);
         for i in (0..vocabulary().len()).step_by(step) {
             let reference = compose_plan(&ego.pose, &vocabulary().poses(i).unwrap(), 0.1);
@@ -757,7 +707,7 @@ mod tests {
             let dense = track(&initial, &reference, &fit_dense(&reference));
             let dense: Vec<[f64; 11]> = dense.iter().map(State::to_array).collect();
             let error = max_error(&banded, &dense);
-            let s = sensitivity[i].as_f64().unwrap();
+            let s = sensitivity[i];
             if s > 1e-6 {
                 worst_ratio = worst_ratio.max(error / s);
             } else {
@@ -783,39 +733,37 @@ mod tests {
         assert_eq!(files.len(), 148);
         let mut stats = Stats::default();
         for path in &files {
-            let case = read_case(path);
-            let id = case["case_id"].as_str().unwrap().to_string();
-            let ego = ego_state(&case["ego"]);
+            let case = ztrs_conformance::read_scene_case(path).unwrap();
+            let id = case.case_id.as_str();
+            let ego = case.ego.state();
             let initial = State::from_ego(&ego);
-            let expected = &case["expected"];
+            let expected = &case.expected;
 
-            let reference = reference_array(&poses(&case["reference_plan"]["poses"]));
+            let poses: Vec<Pose> = case
+                .reference_plan
+                .poses
+                .iter()
+                .map(|p| Pose::new(p[0], p[1], p[2]))
+                .collect();
+            let reference = reference_array(&poses);
             let simulated = simulate(&initial, &reference);
             assert_eq!(simulated[0], initial);
-            let sensitivity = expected["reference_plan"]["sim_sensitivity"].as_f64();
+            let sensitivity = Some(expected.reference_plan.sim_sensitivity);
             stats.add(
                 format!("{id} reference"),
                 &simulated,
-                &states(&expected["reference_plan"]["simulated_states"]),
+                &expected.reference_plan.simulated_states,
                 sensitivity,
             );
 
-            let listed = &expected["simulated_states"];
-            let proposals = case["proposals"].as_array().unwrap();
-            for (index, listed_states) in listed["proposal_indices"]
-                .as_array()
-                .unwrap()
-                .iter()
-                .zip(listed["states"].as_array().unwrap())
-            {
-                let index = usize::try_from(index.as_u64().unwrap()).unwrap();
-                let local = plan(&proposals[index]);
+            for (index, listed_states) in expected.simulated_states.iter() {
+                let local = plan(&case.proposals[index]);
                 let simulated = simulate(&initial, &compose_plan(&ego.pose, &local, 0.1));
-                let sensitivity = expected["proposals"]["sim_sensitivity"][index].as_f64();
+                let sensitivity = Some(expected.proposals.sim_sensitivity[index]);
                 stats.add(
                     format!("{id} proposal {index}"),
                     &simulated,
-                    &states(listed_states),
+                    listed_states,
                     sensitivity,
                 );
             }
@@ -834,40 +782,34 @@ mod tests {
         assert_eq!(files.len(), 30);
         let mut stats = Stats::default();
         for path in &files {
-            let case = read_case(path);
-            let id = case["case_id"].as_str().unwrap().to_string();
+            let Case::Ec(case) = ztrs_conformance::read_case(path).unwrap() else {
+                panic!("{}: not an EC case", path.display());
+            };
+            let id = case.case_id.as_str();
 
-            let previous = &case["previous"];
-            let ego = ego_state(&previous["ego"]);
+            let previous = &case.previous;
+            let ego = previous.ego.state();
             let simulated = simulate(
                 &State::from_ego(&ego),
-                &compose_plan(&ego.pose, &plan(&previous["plan"]), 0.1),
+                &compose_plan(&ego.pose, &plan(&previous.plan), 0.1),
             );
             stats.add(
                 format!("{id} previous"),
                 &simulated,
-                &states(&previous["simulated_states"]),
+                &previous.simulated_states,
                 None,
             );
 
-            let current = &case["current"];
-            let ego = ego_state(&current["ego"]);
-            let expected = case["expected"]["current_simulated_states"]
-                .as_array()
-                .unwrap();
-            let proposals = current["proposals"].as_array().unwrap();
-            assert_eq!(proposals.len(), expected.len());
-            for (i, (proposal, expected)) in proposals.iter().zip(expected).enumerate() {
+            let current = &case.current;
+            let ego = current.ego.state();
+            let expected = &case.expected.current_simulated_states;
+            assert_eq!(current.proposals.len(), expected.len());
+            for (i, (proposal, expected)) in current.proposals.iter().zip(expected).enumerate() {
                 let simulated = simulate(
                     &State::from_ego(&ego),
                     &compose_plan(&ego.pose, &plan(proposal), 0.1),
                 );
-                stats.add(
-                    format!("{id} current {i}"),
-                    &simulated,
-                    &states(expected),
-                    None,
-                );
+                stats.add(format!("{id} current {i}"), &simulated, expected, None);
             }
         }
         stats.report("EC cases");

@@ -34,18 +34,6 @@ pub enum Error {
         /// The parser's message.
         message: String,
     },
-    /// The file is not well-formed JSON, or does not have the expected shape.
-    #[error("{path}:{line}:{column}: {message}")]
-    Json {
-        /// The file.
-        path: PathBuf,
-        /// 1-based line.
-        line: usize,
-        /// 1-based column.
-        column: usize,
-        /// The parser's message.
-        message: String,
-    },
     /// An element or field has a value the importer cannot accept.
     #[error("{path}:{line}: {element}: {field}: {reason}")]
     Invalid {

@@ -4,17 +4,15 @@
 //!   connector, roadblock and intersection polygons with their graph; every recorded car that is present
 //!   long enough becomes an ego at deterministic t0 values ([`commonroad::CommonRoadConfig`]); agents are
 //!   resampled to 10 Hz; traffic-light cycles become per-frame states of the lane connectors.
-//! - [`conformance`]: the EPDMS conformance-suite JSON (`epdms-case-v1`), so that the metric can be run on
-//!   exactly the reference's inputs.
 //!
 //! Bad input gives an [`Error`] naming the file, the line, the element and the field, or a counted
 //! [`Skip`] with its reason; never a panic and never a silently wrong scene.
 //!
-//! What this crate does not do: score, plan or draw; write dataset files (that is `ztrs_scene::Dataset`);
+//! What this crate does not do: read the EPDMS conformance cases (that is `ztrs-conformance`, which also
+//! gives their scenes); score, plan or draw; write dataset files (that is `ztrs_scene::Dataset`);
 //! walk directories or show progress (that is the `xtask` driver).
 
 pub mod commonroad;
-pub mod conformance;
 mod error;
 mod report;
 

@@ -31,17 +31,15 @@ fn scratch(name: &str) -> PathBuf {
 
 /// `scenes` conformance scene cases (spread over the suite) and every `step`-th vocabulary entry.
 fn inputs(scenes: usize, step: usize) -> (Dataset, Vocabulary) {
-    let dir = fixtures().join("conformance/epdms");
-    let mut files: Vec<PathBuf> = std::fs::read_dir(&dir)
+    let files: Vec<PathBuf> = ztrs_conformance::list_cases(&[fixtures().join("conformance/epdms")])
         .unwrap()
-        .map(|e| e.unwrap().path())
+        .into_iter()
         .filter(|p| !p.to_string_lossy().contains("fullvocab"))
         .collect();
-    files.sort();
     let stride = (files.len() / scenes).max(1);
     let mut dataset = Dataset::new();
     for path in files.iter().step_by(stride).take(scenes) {
-        let scene = ztrs_import::conformance::read_case_scene(path).unwrap();
+        let scene = ztrs_conformance::read_case_scene(path).unwrap();
         dataset
             .push(DatasetEntry {
                 scene,

@@ -13,7 +13,6 @@ use ztrs_scene::{
     AgentClass, DrivingCommand, LightState, MapLayer, NUM_FRAMES, Pose, Scene, VehicleParameters,
 };
 
-
 const FIXTURES: &str = concat!(
     env!("CARGO_MANIFEST_DIR"),
     "/../../data-fixtures/conformance/epdms"
@@ -360,8 +359,7 @@ fn ec_and_unknown_formats_are_refused_clearly() {
     .unwrap();
     let message = expect_invalid(read_case_scene(&path), "case file", "format");
     assert!(
-        message.contains("\"epdms-ec-case-v1\"")
-            && message.contains("expected \"epdms-case-v1\""),
+        message.contains("\"epdms-ec-case-v1\"") && message.contains("expected \"epdms-case-v1\""),
         "{message}"
     );
 

@@ -2,8 +2,9 @@
 //! whole suite in `data-fixtures/conformance/` (scene cases `epdms/`, EC cases `epdms-ec/`).
 
 use super::*;
-use serde_json::Value;
+use crate::SubScore;
 use std::path::{Path, PathBuf};
+use ztrs_conformance::{Quantity, SceneCase, StateRow};
 use ztrs_scene::{EgoState, Pose};
 
 // ---------------------------------------------------------------------------------------------------
@@ -364,183 +365,131 @@ fn fixture_files(folder: &str) -> Vec<PathBuf> {
     let dir = Path::new(env!("CARGO_MANIFEST_DIR"))
         .join("../../data-fixtures/conformance")
         .join(folder);
-    let mut files: Vec<PathBuf> = std::fs::read_dir(&dir)
-        .unwrap_or_else(|e| panic!("{}: {e}", dir.display()))
-        .map(|entry| entry.unwrap().path())
-        .filter(|p| p.to_string_lossy().ends_with(".json.gz"))
-        .collect();
-    files.sort();
-    files
+    ztrs_conformance::list_cases(&[dir]).unwrap()
 }
 
-fn load(path: &Path) -> Value {
-    serde_json::from_str(&ztrs_import::read_text(path).unwrap()).unwrap()
+fn scene_case(path: &Path) -> SceneCase {
+    ztrs_conformance::read_scene_case(path).unwrap()
 }
 
-fn num(v: &Value) -> f64 {
-    v.as_f64().unwrap()
-}
-
-fn state(v: &Value) -> State {
-    let a: Vec<f64> = v.as_array().unwrap().iter().map(num).collect();
-    State::from_array(a.try_into().unwrap())
-}
-
-fn states41(v: &Value) -> SimulatedStates {
-    let states: Vec<State> = v.as_array().unwrap().iter().map(state).collect();
+fn states41(rows: &[StateRow]) -> SimulatedStates {
+    let states: Vec<State> = rows.iter().map(|r| State::from_array(*r)).collect();
     states.try_into().unwrap()
 }
 
-fn case_history(case: &Value) -> Vec<TimedEgoState> {
-    case["history"]
-        .as_array()
-        .unwrap()
+fn case_history(case: &SceneCase) -> Vec<TimedEgoState> {
+    case.history
         .iter()
         .map(|h| TimedEgoState {
-            t: num(&h["t"]),
-            state: EgoState {
-                pose: Pose::new(num(&h["x"]), num(&h["y"]), num(&h["heading"])),
-                vx: num(&h["vx"]),
-                vy: num(&h["vy"]),
-                ax: num(&h["ax"]),
-                ay: num(&h["ay"]),
-            },
+            t: h.t,
+            state: h.ego().state(),
         })
         .collect()
 }
 
-fn is_flagged(boundary_sensitive: &Value, metric: &str) -> bool {
-    boundary_sensitive
-        .as_array()
-        .is_some_and(|list| list.iter().any(|m| m.as_str() == Some(metric)))
+fn is_flagged(boundary_sensitive: &[String], metric: &str) -> bool {
+    boundary_sensitive.iter().any(|m| m == metric)
 }
 
 #[test]
 fn conformance_hc_history_states() {
     let files = fixture_files("epdms");
     assert_eq!(files.len(), 148);
+    let tolerance = Quantity::HcHistoryState.tolerance(0.0);
     let mut max_error = 0.0f64;
     let mut compared = 0;
     for path in &files {
-        let case = load(path);
+        let case = scene_case(path);
         let got = history_states(&case_history(&case));
-        let expected: Vec<State> = case["expected"]["hc_history_states"]
-            .as_array()
-            .unwrap()
-            .iter()
-            .map(state)
-            .collect();
+        let expected = &case.expected.hc_history_states;
         assert_eq!(got.len(), expected.len(), "{}", path.display());
-        for (g, e) in got.iter().zip(&expected) {
-            for (a, b) in g.to_array().iter().zip(e.to_array()) {
+        for (g, e) in got.iter().zip(expected) {
+            for (a, b) in g.to_array().iter().zip(e) {
+                assert!(tolerance.matches(*b, *a), "{}: {a} vs {b}", path.display());
                 max_error = max_error.max((a - b).abs());
                 compared += 1;
             }
         }
     }
     println!("hc_history_states: {compared} values, max error {max_error:e}");
-    assert!(max_error <= 1e-9, "max error {max_error:e}");
 }
 
 #[test]
 fn conformance_hc() {
+    let margin_tolerance = Quantity::HcMargin.tolerance(0.0);
     let mut trajectories = 0;
     let mut margins_compared = 0;
     let mut mismatches = Vec::new();
     let mut max_margin_error = 0.0f64;
     for path in &fixture_files("epdms") {
-        let case = load(path);
-        let id = case["case_id"].as_str().unwrap().to_owned();
+        let case = scene_case(path);
+        let id = case.case_id.as_str();
         let history = history_states(&case_history(&case));
-        let expected = &case["expected"];
+        let expected = &case.expected;
         // (label, states, hc, hc_checks, hc_margins, boundary_sensitive)
         let mut runs = Vec::new();
-        let simulated = &expected["simulated_states"];
-        for (index, states) in simulated["proposal_indices"]
-            .as_array()
-            .unwrap()
-            .iter()
-            .zip(simulated["states"].as_array().unwrap())
-        {
-            let i = index.as_u64().unwrap() as usize;
-            let p = &expected["proposals"];
+        for (i, states) in expected.simulated_states.iter() {
+            let (_, p) = case.proposal(i).unwrap();
             runs.push((
                 format!("{id} proposal {i}"),
                 states41(states),
-                &p["hc"][i],
-                &p["hc_checks"][i],
-                p.get("hc_margins").map(|m| &m[i]),
-                &p["boundary_sensitive"][i],
+                p.sub_scores.hc,
+                p.hc_checks,
+                p.hc_margins,
+                p.boundary_sensitive,
             ));
         }
-        let r = &expected["reference_plan"];
+        let r = &expected.reference_plan;
         runs.push((
             format!("{id} reference plan"),
-            states41(&r["simulated_states"]),
-            &r["hc"],
-            &r["hc_checks"],
-            r.get("hc_margins"),
-            &r["boundary_sensitive"],
+            states41(&r.simulated_states),
+            r.hc,
+            r.hc_checks,
+            None,
+            r.boundary_sensitive.as_slice(),
         ));
         for (label, states, hc, checks, margins, flags) in runs {
             trajectories += 1;
             let got = history_comfort(&history, &states);
-            if !is_flagged(flags, "hc") {
-                let expected_checks: Vec<bool> = checks
-                    .as_array()
-                    .unwrap()
-                    .iter()
-                    .map(|c| c.as_bool().unwrap())
-                    .collect();
-                if (num(hc) == 1.0) != got.comfortable || expected_checks != got.checks {
-                    mismatches.push(format!("{label}: {got:?} vs hc {hc} checks {checks}"));
-                }
+            if !is_flagged(flags, SubScore::Hc.key())
+                && ((hc == 1.0) != got.comfortable || checks != got.checks)
+            {
+                mismatches.push(format!("{label}: {got:?} vs hc {hc} checks {checks:?}"));
             }
             if let Some(margins) = margins {
-                for (g, e) in got.margins.iter().zip(margins.as_array().unwrap()) {
-                    max_margin_error = max_margin_error.max((g - num(e)).abs());
+                for (g, e) in got.margins.iter().zip(margins) {
+                    if !margin_tolerance.matches(e, *g) {
+                        mismatches.push(format!("{label}: margin {g} vs {e}"));
+                    }
+                    max_margin_error = max_margin_error.max((g - e).abs());
                     margins_compared += 1;
                 }
             }
         }
     }
     println!(
-        "hc: {trajectories} trajectories, {} discrete mismatches, {margins_compared} margins, \
+        "hc: {trajectories} trajectories, {} mismatches, {margins_compared} margins, \
          max margin error {max_margin_error:e}",
         mismatches.len()
     );
     assert!(mismatches.is_empty(), "{mismatches:#?}");
-    assert!(
-        max_margin_error <= 1e-6,
-        "max margin error {max_margin_error:e}"
-    );
 }
 
 #[test]
 fn conformance_ec() {
     let files = fixture_files("epdms-ec");
     assert_eq!(files.len(), 30);
-    let keys = [
-        "rms_acceleration",
-        "rms_jerk",
-        "rms_yaw_rate",
-        "rms_yaw_accel",
-    ];
+    let rms_tolerance = Quantity::EcRms.tolerance(0.0);
     let mut pairs = 0;
     let mut mismatches = Vec::new();
     let mut max_error = [0.0f64; 2];
     for path in &files {
-        let case = load(path);
-        let id = case["case_id"].as_str().unwrap();
-        let previous = states41(&case["previous"]["simulated_states"]);
+        let case = ztrs_conformance::read_ec_case(path).unwrap();
+        let id = case.case_id.as_str();
+        let previous = states41(&case.previous.simulated_states);
         let previous_series = comfort_series(&previous);
-        let expected = &case["expected"];
-        for (i, current) in expected["current_simulated_states"]
-            .as_array()
-            .unwrap()
-            .iter()
-            .enumerate()
-        {
+        let expected = &case.expected;
+        for (i, current) in expected.current_simulated_states.iter().enumerate() {
             pairs += 1;
             let current = states41(current);
             let aggregator = extended_comfort(&previous, &current);
@@ -549,37 +498,36 @@ fn conformance_ec() {
                 ztrs,
                 extended_comfort_from_series(&previous_series, &comfort_series(&current))
             );
-            let flags = &expected["boundary_sensitive"][i];
-            for (variant, (got, want)) in
-                [(aggregator, expected), (ztrs, &expected["ztrs_variant"])]
-                    .into_iter()
-                    .enumerate()
-            {
+            let wants = [expected.aggregator(i).unwrap(), expected.ztrs(i).unwrap()];
+            for (variant, (got, want)) in [aggregator, ztrs].into_iter().zip(wants).enumerate() {
                 let rms = [
                     got.rms_acceleration,
                     got.rms_jerk,
                     got.rms_yaw_rate,
                     got.rms_yaw_accel,
                 ];
-                for (value, key) in rms.iter().zip(keys) {
-                    max_error[variant] = max_error[variant].max((value - num(&want[key][i])).abs());
+                for (value, (key, e)) in rms.iter().zip(want.rms()) {
+                    if !rms_tolerance.matches(e, *value) {
+                        mismatches.push(format!("{id} proposal {i} variant {variant}: {key}"));
+                    }
+                    max_error[variant] = max_error[variant].max((value - e).abs());
                 }
-                let flagged = keys.iter().any(|k| is_flagged(flags, k)) || is_flagged(flags, "ec");
-                if !flagged && (num(&want["ec"][i]) == 1.0) != got.comfortable {
+                let flagged = want
+                    .rms()
+                    .iter()
+                    .any(|(k, _)| expected.is_boundary_sensitive(i, k))
+                    || expected.is_boundary_sensitive(i, SubScore::Ec.key());
+                if !flagged && (want.ec == 1.0) != got.comfortable {
                     mismatches.push(format!("{id} proposal {i} variant {variant}: {got:?}"));
                 }
             }
         }
     }
     println!(
-        "ec: {pairs} pairs × 2 variants, {} discrete mismatches, max RMS error aggregator {:e}, ztrs {:e}",
+        "ec: {pairs} pairs × 2 variants, {} mismatches, max RMS error aggregator {:e}, ztrs {:e}",
         mismatches.len(),
         max_error[0],
         max_error[1]
     );
     assert!(mismatches.is_empty(), "{mismatches:#?}");
-    assert!(
-        max_error.iter().all(|&e| e <= 1e-6),
-        "max RMS errors {max_error:?}"
-    );
 }

@@ -1,51 +1,132 @@
 //! The conformance suite (`data-fixtures/conformance/epdms`, README shared/conformance) on the simulated
 //! states the cases provide: the reference plan's and those of the listed proposals. This checks the
-//! metrics on their own, independently of the simulator.
+//! metrics on their own, independently of the simulator. Cases are read by `ztrs-conformance`.
 
 use super::*;
-use serde_json::Value;
+use crate::SubScore;
 use std::path::{Path, PathBuf};
+use ztrs_conformance::{ExpectedSubScores, Quantity, SceneCase, StateRow};
 
 /// The folder of the scene cases, relative to this crate.
 fn cases_dir() -> PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR")).join("../../data-fixtures/conformance/epdms")
 }
 
-/// The case files in name order.
-fn case_files() -> Vec<PathBuf> {
-    let mut files: Vec<PathBuf> = std::fs::read_dir(cases_dir())
-        .expect("the conformance fixtures are checked in")
-        .map(|e| e.expect("readable folder").path())
-        .filter(|p| {
-            let name = p.file_name().and_then(|n| n.to_str()).unwrap_or("");
-            name.ends_with(".json") || name.ends_with(".json.gz")
-        })
-        .collect();
-    files.sort();
-    files
-}
-
-/// 41 × 11 numbers as states.
-pub(super) fn states_from(v: &Value) -> SimulatedStates {
-    let rows = v.as_array().expect("41 states");
+/// 41 state rows as simulated states.
+pub(super) fn states_from(rows: &[StateRow]) -> SimulatedStates {
     assert_eq!(rows.len(), NUM_STATES);
-    std::array::from_fn(|t| {
-        let row = rows[t].as_array().expect("11 values");
-        State::from_array(std::array::from_fn(|k| row[k].as_f64().expect("a number")))
-    })
+    std::array::from_fn(|t| State::from_array(rows[t]))
 }
 
-/// One trajectory to check: its states, the expected value of every metric of [`METRICS`] (same order),
-/// the names listed as boundary-sensitive and whether the time indices are given.
+/// What is compared per trajectory.
+#[derive(Clone, Copy)]
+enum Check {
+    /// A discrete sub-score the geometric metrics give.
+    Sub(SubScore),
+    /// `progress_raw`.
+    ProgressRaw,
+    /// `collision_time_idx` (proposals only).
+    CollisionTime,
+    /// `ttc_time_idx` (proposals only).
+    TtcTime,
+}
+
+const CHECKS: [Check; 9] = [
+    Check::Sub(SubScore::Nc),
+    Check::Sub(SubScore::Dac),
+    Check::Sub(SubScore::Ddc),
+    Check::Sub(SubScore::Tlc),
+    Check::Sub(SubScore::Ttc),
+    Check::Sub(SubScore::Lk),
+    Check::ProgressRaw,
+    Check::CollisionTime,
+    Check::TtcTime,
+];
+
+impl Check {
+    fn name(self) -> &'static str {
+        match self {
+            Check::Sub(s) => s.key(),
+            Check::ProgressRaw => "progress_raw",
+            Check::CollisionTime => "collision_time_idx",
+            Check::TtcTime => "ttc_time_idx",
+        }
+    }
+
+    /// The name whose `boundary_sensitive` entry also exempts this check.
+    fn base(self) -> &'static str {
+        match self {
+            Check::CollisionTime => SubScore::Nc.key(),
+            Check::TtcTime => SubScore::Ttc.key(),
+            other => other.name(),
+        }
+    }
+}
+
+/// A compared value.
+#[derive(Clone, Copy, Debug, PartialEq)]
+enum Value {
+    Number(f64),
+    Index(Option<usize>),
+}
+
+fn got_value(g: &GeometricScores, check: Check) -> Value {
+    match check {
+        Check::Sub(s) => Value::Number(match s {
+            SubScore::Nc => g.nc,
+            SubScore::Dac => g.dac,
+            SubScore::Ddc => g.ddc,
+            SubScore::Tlc => g.tlc,
+            SubScore::Ttc => g.ttc,
+            SubScore::Lk => g.lk,
+            other => unreachable!("{other} is not a geometric metric"),
+        }),
+        Check::ProgressRaw => Value::Number(g.progress_raw),
+        Check::CollisionTime => Value::Index(g.collision_time_idx),
+        Check::TtcTime => Value::Index(g.ttc_time_idx),
+    }
+}
+
+fn matches(check: Check, got: Value, expected: Value) -> bool {
+    match (check, got, expected) {
+        (Check::ProgressRaw, Value::Number(g), Value::Number(e)) => {
+            Quantity::ProgressRaw.tolerance(0.0).matches(e, g)
+        }
+        (Check::Sub(_), Value::Number(g), Value::Number(e)) => {
+            Quantity::SubScore.tolerance(0.0).matches(e, g)
+        }
+        _ => got == expected,
+    }
+}
+
+/// One trajectory to check: its states, the expected value of every check of [`CHECKS`] (same order; the
+/// time indices `None` for the reference plan, which has none) and the names listed as boundary-sensitive.
 struct Run {
     label: String,
     states: SimulatedStates,
-    expected: Vec<Value>,
+    expected: Vec<Option<Value>>,
     boundary: Vec<String>,
-    with_times: bool,
 }
 
-/// Per-metric counts.
+fn expected_values(
+    scores: &ExpectedSubScores,
+    progress_raw: f64,
+    times: Option<(Option<usize>, Option<usize>)>,
+) -> Vec<Option<Value>> {
+    CHECKS
+        .iter()
+        .map(|c| match c {
+            Check::Sub(s) => Some(Value::Number(
+                scores.get(s.key()).expect("a discrete sub-score"),
+            )),
+            Check::ProgressRaw => Some(Value::Number(progress_raw)),
+            Check::CollisionTime => times.map(|t| Value::Index(t.0)),
+            Check::TtcTime => times.map(|t| Value::Index(t.1)),
+        })
+        .collect()
+}
+
+/// Per-check counts.
 #[derive(Default)]
 struct Tally {
     compared: usize,
@@ -53,117 +134,70 @@ struct Tally {
     mismatched: usize,
 }
 
-const METRICS: [&str; 9] = [
-    "nc",
-    "dac",
-    "ddc",
-    "tlc",
-    "ttc",
-    "lk",
-    "progress_raw",
-    "collision_time_idx",
-    "ttc_time_idx",
-];
-
-fn got_value(g: &GeometricScores, metric: &str) -> Value {
-    let index = |i: Option<usize>| i.map_or(Value::Null, |i| Value::from(i as u64));
-    match metric {
-        "nc" => g.nc.into(),
-        "dac" => g.dac.into(),
-        "ddc" => g.ddc.into(),
-        "tlc" => g.tlc.into(),
-        "ttc" => g.ttc.into(),
-        "lk" => g.lk.into(),
-        "progress_raw" => g.progress_raw.into(),
-        "collision_time_idx" => index(g.collision_time_idx),
-        "ttc_time_idx" => index(g.ttc_time_idx),
-        _ => unreachable!(),
+fn runs(case: &SceneCase) -> Vec<Run> {
+    let reference = &case.expected.reference_plan;
+    let mut runs = vec![Run {
+        label: "reference".into(),
+        states: states_from(&reference.simulated_states),
+        expected: expected_values(&reference.sub_scores(), reference.progress_raw, None),
+        boundary: reference.boundary_sensitive.clone(),
+    }];
+    for (i, states) in case.expected.simulated_states.iter() {
+        let (_, e) = case.proposal(i).expect("a listed proposal");
+        runs.push(Run {
+            label: format!("proposal {i}"),
+            states: states_from(states),
+            expected: expected_values(
+                &e.sub_scores,
+                e.progress_raw,
+                Some((e.collision_time_idx, e.ttc_time_idx)),
+            ),
+            boundary: e.boundary_sensitive.to_vec(),
+        });
     }
-}
-
-fn matches(metric: &str, got: &Value, expected: &Value) -> bool {
-    match metric {
-        "progress_raw" => {
-            (got.as_f64().expect("number") - expected.as_f64().expect("number")).abs() <= 1e-5
-        }
-        "collision_time_idx" | "ttc_time_idx" => got.as_u64() == expected.as_u64(),
-        _ => got.as_f64() == expected.as_f64(),
-    }
+    runs
 }
 
 #[test]
 fn conformance_cases_on_provided_states() {
-    let files = case_files();
+    let files = ztrs_conformance::list_cases(&[cases_dir()]).expect("the fixtures are checked in");
     assert_eq!(
         files.len(),
         148,
         "147 scene cases + the full-vocabulary case"
     );
-    let mut tallies: Vec<Tally> = METRICS.iter().map(|_| Tally::default()).collect();
+    let mut tallies: Vec<Tally> = CHECKS.iter().map(|_| Tally::default()).collect();
     let mut failures: Vec<String> = Vec::new();
     let mut trajectories = 0;
     for file in &files {
-        let scene = ztrs_import::conformance::read_case_scene(file).expect("a valid case");
-        let text = ztrs_import::read_text(file).expect("readable");
-        let case: Value = serde_json::from_str(&text).expect("JSON");
+        let case = ztrs_conformance::read_scene_case(file).expect("a valid case");
+        let scene = case.to_scene(file).expect("a valid scene");
         let prepared = PreparedScene::new(&scene).expect("preparable scene");
-        let expected = &case["expected"];
-
-        let sensitive = |v: &Value| -> Vec<String> {
-            v.as_array()
-                .map(|a| {
-                    a.iter()
-                        .filter_map(|s| s.as_str().map(String::from))
-                        .collect()
-                })
-                .unwrap_or_default()
-        };
-        let reference = &expected["reference_plan"];
-        let mut runs = vec![Run {
-            label: "reference".into(),
-            states: states_from(&reference["simulated_states"]),
-            expected: METRICS.iter().map(|m| reference[*m].clone()).collect(),
-            boundary: sensitive(&reference["boundary_sensitive"]),
-            with_times: false,
-        }];
-        let sim = &expected["simulated_states"];
-        let proposals = &expected["proposals"];
-        let indices = sim["proposal_indices"].as_array().expect("indices");
-        for (j, index) in indices.iter().enumerate() {
-            let i = index.as_u64().expect("index") as usize;
-            runs.push(Run {
-                label: format!("proposal {i}"),
-                states: states_from(&sim["states"][j]),
-                expected: METRICS.iter().map(|m| proposals[*m][i].clone()).collect(),
-                boundary: sensitive(&proposals["boundary_sensitive"][i]),
-                with_times: true,
-            });
-        }
-
-        for run in runs {
+        for run in runs(&case) {
             trajectories += 1;
             let got = prepared.score(&run.states, &scene.ego.vehicle);
-            for (m, metric) in METRICS.iter().enumerate() {
-                let is_time = metric.ends_with("_time_idx");
-                if is_time && !run.with_times {
+            for (m, check) in CHECKS.iter().enumerate() {
+                let Some(want) = run.expected[m] else {
                     continue;
-                }
-                let want = &run.expected[m];
-                let have = got_value(&got, metric);
+                };
+                let have = got_value(&got, *check);
                 let tally = &mut tallies[m];
-                let base = metric.trim_end_matches("_time_idx");
-                let base = if base == "collision" { "nc" } else { base };
-                if run.boundary.iter().any(|b| b == metric || b == base) {
+                if run
+                    .boundary
+                    .iter()
+                    .any(|b| b == check.name() || b == check.base())
+                {
                     tally.exempt += 1;
                     continue;
                 }
                 tally.compared += 1;
-                if !matches(metric, &have, want) {
+                if !matches(*check, have, want) {
                     tally.mismatched += 1;
                     failures.push(format!(
-                        "{}: {}: {metric} = {have}, expected {want}",
+                        "{}: {}: {} = {have:?}, expected {want:?}",
                         file.file_name().and_then(|n| n.to_str()).unwrap_or("?"),
-                        run.label
+                        run.label,
+                        check.name()
                     ));
                 }
             }
@@ -177,14 +211,36 @@ fn conformance_cases_on_provided_states() {
         "{:<20} {:>9} {:>7} {:>11}",
         "metric", "compared", "exempt", "mismatched"
     );
-    for (metric, t) in METRICS.iter().zip(&tallies) {
+    for (check, t) in CHECKS.iter().zip(&tallies) {
         println!(
-            "{metric:<20} {:>9} {:>7} {:>11}",
-            t.compared, t.exempt, t.mismatched
+            "{:<20} {:>9} {:>7} {:>11}",
+            check.name(),
+            t.compared,
+            t.exempt,
+            t.mismatched
         );
     }
     for f in failures.iter().take(40) {
         println!("MISMATCH {f}");
     }
     assert!(failures.is_empty(), "{} mismatches", failures.len());
+}
+
+/// The reader's sub-score lookup knows every discrete `SubScore` by both of its names, and nothing else.
+#[test]
+fn expected_sub_scores_resolve_every_sub_score_name() {
+    let scores = ExpectedSubScores {
+        nc: 1.0,
+        dac: 2.0,
+        ddc: 3.0,
+        tlc: 4.0,
+        ttc: 5.0,
+        lk: 6.0,
+        hc: 7.0,
+    };
+    for s in SubScore::ALL {
+        let discrete = !matches!(s, SubScore::Ep | SubScore::Ec);
+        assert_eq!(scores.get(s.key()).is_some(), discrete, "{s}");
+        assert_eq!(scores.get(s.navsim_name()), scores.get(s.key()), "{s}");
+    }
 }
