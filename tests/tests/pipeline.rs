@@ -1,7 +1,6 @@
 //! Import every fixture, store, reload, draw.
 
 use std::path::PathBuf;
-use std::time::Instant;
 use ztrs_import::commonroad::{self, CommonRoadConfig};
 use ztrs_scene::{Dataset, DatasetEntry};
 use ztrs_tests::{fixtures, repo_root};
@@ -121,8 +120,10 @@ fn fixtures_import_store_reload_and_draw() {
     std::fs::remove_dir_all(&dir).unwrap();
 }
 
+/// A dataset of a thousand scenes saves and reloads whole. (How long loading takes is measured by
+/// `cargo xtask bench load`, not asserted here: wall-clock limits are flaky on a loaded machine.)
 #[test]
-fn loading_takes_well_under_a_second_per_thousand_scenes() {
+fn a_thousand_scenes_save_and_reload() {
     let base = import_all();
     let mut big = Dataset::new();
     let mut copy = 0;
@@ -138,10 +139,8 @@ fn loading_takes_well_under_a_second_per_thousand_scenes() {
     std::fs::create_dir_all(&dir).unwrap();
     let path = dir.join("big.ztrs");
     big.save(&path).unwrap();
-    let start = Instant::now();
     let loaded = Dataset::load(&path).unwrap();
-    let per_thousand = start.elapsed().as_secs_f64() * 1000.0 / loaded.len() as f64;
     std::fs::remove_dir_all(&dir).unwrap();
     assert_eq!(loaded.len(), big.len());
-    assert!(per_thousand < 1.0, "{per_thousand:.3} s per 1000 scenes");
+    assert_eq!(loaded, big);
 }

@@ -1,19 +1,27 @@
-//! `cargo xtask bench epdms`: throughput of the full scorer (composition, simulation and every
-//! sub-score) on a conformance case, per core.
+//! `cargo xtask bench epdms|load|viz`: wall-clock figures, measured here rather than asserted in tests.
+//!
+//! - `epdms`: throughput of the full scorer (composition, simulation and every sub-score) on a
+//!   conformance case, per core.
+//! - `load`: seconds to load a dataset file of `--scenes` scenes (the conformance scenes, repeated under new
+//!   ids), per 1000 scenes.
+//! - `viz`: milliseconds per bird's-eye-view picture of a conformance scene, bare and with 2048 vocabulary
+//!   trajectories drawn over it.
 
 use anyhow::{Context, Result};
 use std::path::PathBuf;
 use std::time::Instant;
 use ztrs_epdms::score::{HumanFilter, ProgressMode, ScoreConfig, Scorer};
-use ztrs_scene::Pose;
+use ztrs_epdms::simulation::compose_plan;
+use ztrs_scene::{Dataset, DatasetEntry, Pose};
+use ztrs_viz::{BevOptions, Overlay, ScoredTrajectory, render_bev};
 use ztrs_vocab::Vocabulary;
 
 #[derive(clap::Args)]
 pub(crate) struct Args {
-    /// What to measure (`epdms`).
-    #[arg(value_parser = ["epdms"])]
+    /// What to measure: `epdms` (scorer throughput), `load` (dataset loading), `viz` (pictures).
+    #[arg(value_parser = ["epdms", "load", "viz"])]
     target: String,
-    /// The conformance case to score (its scene and proposals).
+    /// The conformance case to score (`epdms`) or draw (`viz`).
     #[arg(
         long,
         default_value = "data-fixtures/conformance/epdms/v_fullvocab_intersection_1900.json.gz"
@@ -28,9 +36,131 @@ pub(crate) struct Args {
     /// Timed repetitions (the best is reported).
     #[arg(long, default_value_t = 3)]
     repeats: usize,
+    /// The scene cases whose scenes make up the `load` dataset.
+    #[arg(long, default_value = "data-fixtures/conformance/epdms")]
+    cases: PathBuf,
+    /// Scenes in the `load` dataset (at least).
+    #[arg(long, default_value_t = 1000)]
+    scenes: usize,
 }
 
 pub(crate) fn run(args: Args) -> Result<()> {
+    match args.target.as_str() {
+        "load" => load(&args),
+        "viz" => viz(&args),
+        _ => epdms(&args),
+    }
+}
+
+/// The best of `repeats` timings of `f`, seconds.
+fn best_of(repeats: usize, mut f: impl FnMut() -> Result<()>) -> Result<f64> {
+    let mut best = f64::INFINITY;
+    for _ in 0..repeats.max(1) {
+        let start = Instant::now();
+        f()?;
+        best = best.min(start.elapsed().as_secs_f64());
+    }
+    Ok(best)
+}
+
+fn load(args: &Args) -> Result<()> {
+    let base = ztrs_conformance::scenes_in_dir(&args.cases)?.scenes;
+    anyhow::ensure!(
+        !base.is_empty(),
+        "no scene cases in {}",
+        args.cases.display()
+    );
+    let mut dataset = Dataset::new();
+    let mut copy = 0;
+    while dataset.len() < args.scenes {
+        for scene in &base {
+            let mut scene = scene.clone();
+            scene.id = format!("{}#{copy}", scene.id);
+            dataset.push(DatasetEntry {
+                scene,
+                previous: None,
+            })?;
+        }
+        copy += 1;
+    }
+    let dir = std::env::temp_dir().join(format!("ztrs-bench-load-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).with_context(|| format!("{}", dir.display()))?;
+    let path = dir.join("bench.ztrs");
+    dataset.save(&path)?;
+    let bytes = std::fs::metadata(&path)?.len();
+    let mut loaded_len = 0;
+    let best = best_of(args.repeats, || {
+        loaded_len = Dataset::load(&path)?.len();
+        Ok(())
+    });
+    std::fs::remove_dir_all(&dir)?;
+    let best = best?;
+    anyhow::ensure!(loaded_len == dataset.len(), "loaded {loaded_len} scenes");
+    println!(
+        "scenes: {}  file: {:.1} MB  maps: {}",
+        dataset.len(),
+        bytes as f64 / 1e6,
+        dataset.n_maps()
+    );
+    println!("best of {}: {:.3} s per load", args.repeats, best);
+    println!(
+        "seconds_per_1000_scenes: {:.3}",
+        best * 1000.0 / dataset.len() as f64
+    );
+    Ok(())
+}
+
+fn viz(args: &Args) -> Result<()> {
+    let vocab = Vocabulary::load_npy(&args.vocab)?;
+    let scene = ztrs_conformance::read_case_scene(&args.case)?;
+    let ego = scene.ego.current.pose;
+    let n = vocab.len().min(2048);
+    let trajectories = (0..n)
+        .map(|i| {
+            let local = vocab.poses(i).context("vocabulary entry")?;
+            Ok(ScoredTrajectory {
+                poses: compose_plan(&ego, &local, 0.1)[1..].to_vec(),
+                score: i as f32 / n.max(1) as f32,
+            })
+        })
+        .collect::<Result<Vec<_>>>()?;
+    let overlay = Overlay { trajectories };
+    let cases: [(&str, BevOptions, Option<&Overlay>); 4] = [
+        (
+            "ego view 1000x1000 at 0.1 m/px",
+            BevOptions::ego_view(1000, 1000, 0.1),
+            None,
+        ),
+        (
+            "ego view 1000x1000 at 0.5 m/px",
+            BevOptions::ego_view(1000, 1000, 0.5),
+            None,
+        ),
+        ("fit 1200x1200", BevOptions::fit(1200, 1200), None),
+        (
+            "ego view + trajectories",
+            BevOptions::ego_view(1000, 1000, 0.1),
+            Some(&overlay),
+        ),
+    ];
+    println!(
+        "scene: {}  polygons: {}  agents: {}  trajectories: {n}",
+        scene.id,
+        scene.map.polygons.len(),
+        scene.agents.len()
+    );
+    for (name, options, overlay) in cases {
+        let _ = render_bev(&scene, &options, overlay)?; // warm-up
+        let best = best_of(args.repeats, || {
+            let _ = render_bev(&scene, &options, overlay)?;
+            Ok(())
+        })?;
+        println!("{name}: {:.1} ms per picture", best * 1e3);
+    }
+    Ok(())
+}
+
+fn epdms(args: &Args) -> Result<()> {
     let vocab = Vocabulary::load_npy(&args.vocab)?;
     let case = ztrs_conformance::read_scene_case(&args.case)?;
     let scene = case.to_scene(&args.case)?;

@@ -453,7 +453,11 @@ pub fn merge(shards: &[PathBuf], out: &Path) -> Result<Report> {
     let mut checksums = Vec::with_capacity(next);
     for t in &tables {
         for i in 0..t.len() {
-            checksums.push(t.block_checksum(i).unwrap_or_default());
+            checksums.push(t.block_checksum(i).ok_or(Error::OutOfRange {
+                what: "block",
+                index: i,
+                len: t.len(),
+            })?);
         }
     }
     let head = encode_head(&header_json, &layout, &checksums);

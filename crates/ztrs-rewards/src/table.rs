@@ -366,28 +366,53 @@ impl RewardTable {
         let bytes = self.block_bytes(i)?;
         let b = &self.block;
         let n = b.n;
-        // The mapping is page-aligned and every array offset a multiple of 64, so the casts cannot fail.
-        let f32s = |at: usize| -> &[f32] {
-            bytemuck::try_cast_slice(&bytes[at..at + 4 * n]).unwrap_or_default()
+        let scene = self.scene_id(i).unwrap_or("?");
+        // The mapping is page-aligned and every array offset a multiple of 64 bytes long enough for whole
+        // values, so none of these casts can fail on a file that opened; a failure would mean a layout bug
+        // and is reported as corruption of that block and column rather than read as an empty slice.
+        let column = |name: &str, at: usize, len: usize| -> Result<&[u8]> {
+            bytes.get(at..at + len).ok_or_else(|| Error::Corrupt {
+                path: self.path.clone(),
+                field: format!("block {i} (scene {scene}), column {name}"),
+                reason: format!(
+                    "bytes {at}..{} lie outside the block of {} bytes",
+                    at + len,
+                    bytes.len()
+                ),
+            })
         };
-        let comfort = std::array::from_fn(|f| {
-            let at = b.comfort[f];
-            let raw = &bytes[at..at + b.comfort_bytes()];
-            match b.comfort_encoding {
+        let ep = cast_column(&self.path, i, scene, "ep", column("ep", b.ep, 4 * n)?)?;
+        let reward = cast_column(
+            &self.path,
+            i,
+            scene,
+            "reward",
+            column("reward", b.reward, 4 * n)?,
+        )?;
+        let mut comfort = Vec::with_capacity(b.comfort.len());
+        for (f, &at) in b.comfort.iter().enumerate() {
+            let name = format!("comfort[{f}]");
+            let raw = column(&name, at, b.comfort_bytes())?;
+            comfort.push(match b.comfort_encoding {
                 ComfortEncoding::FixedI32 => {
-                    ComfortColumn::FixedI32(bytemuck::try_cast_slice(raw).unwrap_or_default())
+                    ComfortColumn::FixedI32(cast_column(&self.path, i, scene, &name, raw)?)
                 }
                 ComfortEncoding::F16 => {
-                    ComfortColumn::F16(bytemuck::try_cast_slice(raw).unwrap_or_default())
+                    ComfortColumn::F16(cast_column(&self.path, i, scene, &name, raw)?)
                 }
-            }
-        });
+            });
+        }
+        let comfort: [ComfortColumn<'_>; 4] = comfort.try_into().map_err(|_| Error::Corrupt {
+            path: self.path.clone(),
+            field: format!("block {i} (scene {scene})"),
+            reason: "expected 4 comfort columns".into(),
+        })?;
         Ok(SceneRewards {
             id: self.scene_id(i).unwrap_or_default(),
             record: decode_record(bytes),
             codes: std::array::from_fn(|k| &bytes[b.codes[k]..b.codes[k] + n]),
-            ep: f32s(b.ep),
-            reward: f32s(b.reward),
+            ep,
+            reward,
             comfort,
         })
     }
@@ -549,4 +574,51 @@ pub fn column_means(table: &RewardTable) -> Result<[f64; 9]> {
         count += scene.len();
     }
     Ok(sums.map(|s| if count == 0 { 0.0 } else { s / count as f64 }))
+}
+
+/// Views `bytes` (one column of block `block`) as `T`s, or an [`Error::Corrupt`] naming the file, the
+/// block, its scene and the column when the bytes are misaligned or not a whole number of values.
+fn cast_column<'a, T: bytemuck::AnyBitPattern>(
+    path: &Path,
+    block: usize,
+    scene: &str,
+    column: &str,
+    bytes: &'a [u8],
+) -> Result<&'a [T]> {
+    bytemuck::try_cast_slice(bytes).map_err(|e| Error::Corrupt {
+        path: path.to_path_buf(),
+        field: format!("block {block} (scene {scene}), column {column}"),
+        reason: format!(
+            "{} bytes at address {:p} cannot be viewed as {}: {e}",
+            bytes.len(),
+            bytes.as_ptr(),
+            std::any::type_name::<T>()
+        ),
+    })
+}
+
+#[cfg(test)]
+#[allow(clippy::unwrap_used)]
+mod cast_tests {
+    use super::*;
+
+    #[test]
+    fn misaligned_or_short_columns_are_corruption_not_empty() {
+        let words = [0u32; 4];
+        let bytes: &[u8] = bytemuck::cast_slice(&words);
+        let path = Path::new("t.rwd");
+        let ok: &[f32] = cast_column(path, 3, "s", "ep", &bytes[4..12]).unwrap();
+        assert_eq!(ok.len(), 2);
+        for (what, slice) in [("misaligned", &bytes[1..9]), ("short", &bytes[0..6])] {
+            let err = cast_column::<f32>(path, 3, "s", "ep", slice).unwrap_err();
+            let message = err.to_string();
+            assert!(
+                matches!(&err, Error::Corrupt { field, .. } if field == "block 3 (scene s), column ep"),
+                "{what}: {message}"
+            );
+            assert!(message.starts_with("t.rwd: corrupted"), "{what}: {message}");
+        }
+        assert!(cast_column::<f16>(path, 0, "s", "comfort[2]", &bytes[1..3]).is_err());
+        assert!(cast_column::<i32>(path, 0, "s", "comfort[0]", &bytes[2..10]).is_err());
+    }
 }

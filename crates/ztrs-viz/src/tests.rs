@@ -6,7 +6,6 @@
 use super::*;
 use crate::palette::Rgba;
 use std::sync::Arc;
-use std::time::Instant;
 use ztrs_scene::{
     Agent, AgentClass, AgentState, DrivingCommand, Ego, EgoState, Lane, LightState, Map, MapLayer,
     MapPolygon, NUM_FRAMES, Point, Route, SceneSource, StopLine, TimedEgoState, TrafficLight,
@@ -727,8 +726,11 @@ fn grid_scene(n: usize) -> Scene {
     scene
 }
 
+/// A map of a few hundred lanes with 2048 trajectories over it renders in every view. (How long it takes
+/// is measured by `cargo xtask bench viz`, not asserted here: wall-clock limits are flaky on a loaded
+/// machine.)
 #[test]
-fn a_few_hundred_lanes_render_quickly() {
+fn a_few_hundred_lanes_render() {
     let scene = grid_scene(6); // 6 × 6 × 2 roads × 4 lanes = 288 lanes, 72 connectors
     assert!(scene.map.lanes.len() > 300);
     let trajectories = (0..2048)
@@ -767,20 +769,18 @@ fn a_few_hundred_lanes_render_quickly() {
         ),
     ];
     for (name, options, overlay) in cases {
-        let _ = render_bev(&scene, &options, overlay).unwrap(); // warm-up
-        let start = Instant::now();
-        let runs = 5;
-        for _ in 0..runs {
-            let _ = render_bev(&scene, &options, overlay).unwrap();
-        }
-        let ms = start.elapsed().as_secs_f64() * 1000.0 / f64::from(runs);
-        println!("{name}: {ms:.1} ms per picture");
-        let limit = if cfg!(debug_assertions) {
-            2000.0
-        } else {
-            100.0
-        };
-        assert!(ms < limit, "{name}: {ms:.1} ms");
+        let pixmap = render_bev(&scene, &options, overlay).unwrap();
+        assert_eq!(
+            (pixmap.width(), pixmap.height()),
+            (options.width_px, options.height_px),
+            "{name}"
+        );
+        // Something is drawn: not every pixel has the background colour.
+        let first = &pixmap.data()[..4];
+        assert!(
+            pixmap.data().chunks_exact(4).any(|p| p != first),
+            "{name}: a blank picture"
+        );
     }
     if let Some(path) = std::env::var_os("ZTRS_VIZ_TEST_PNG") {
         let path = std::path::PathBuf::from(path).with_extension("grid.png");
