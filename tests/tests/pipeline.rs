@@ -81,27 +81,12 @@ fn fixture_counts_are_pinned() {
     );
 }
 
-/// blake3 over every scene, its previous frame and the map each names, in dataset order: what the
-/// metric, the planner and the reward table consume, independent of how the dataset file stores it.
-pub(crate) fn scenes_digest(dataset: &Dataset) -> String {
-    let mut hasher = blake3::Hasher::new();
-    let config = bincode::config::standard();
-    for entry in dataset.entries() {
-        for scene in std::iter::once(&entry.scene).chain(entry.previous.as_ref()) {
-            let _ = hasher.update(&bincode::serde::encode_to_vec(&*scene.map, config).unwrap());
-            let _ = hasher.update(&bincode::serde::encode_to_vec(scene, config).unwrap());
-        }
-        let _ = hasher.update(&[u8::from(entry.previous.is_some())]);
-    }
-    hasher.finalize().to_hex().to_string()
-}
-
 /// Every fixture scene and previous frame, pinned bit for bit (the digest was taken before scenes were
 /// cut from recordings, issue 9): a change to any scene shows up here.
 #[test]
 fn fixture_scenes_are_pinned() {
     let dataset = import_all();
-    let digest = scenes_digest(&dataset);
+    let digest = dataset.scenes_digest().unwrap();
     assert_eq!(
         digest,
         "9bd97ae47a3bddb0502ba3649f84873fe79d15a640b5c69d4d6d2ff9e18240af"

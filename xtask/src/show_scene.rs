@@ -11,11 +11,15 @@ pub(crate) struct Args {
     #[arg(long)]
     dataset: PathBuf,
     /// The scene id (`cargo xtask show-scene --dataset D --list` prints them).
-    #[arg(long, required_unless_present = "list")]
+    #[arg(long, required_unless_present_any = ["list", "digest"])]
     id: Option<String>,
     /// Print the scene ids and exit.
     #[arg(long)]
     list: bool,
+    /// Print the number of samples and the digest of every scene and previous frame
+    /// (`Dataset::scenes_digest`: equal digests, equal scenes whatever the file format) and exit.
+    #[arg(long)]
+    digest: bool,
     /// Draw the scene's previous frame (t0 − 0.5 s) instead.
     #[arg(long)]
     previous: bool,
@@ -39,6 +43,15 @@ pub(crate) fn run(args: Args) -> Result<()> {
         for scene in dataset.scenes() {
             println!("{}", scene.id);
         }
+        return Ok(());
+    }
+    if args.digest {
+        println!(
+            "{} samples, {} recordings, scenes digest {}",
+            dataset.len(),
+            dataset.recordings().len(),
+            dataset.scenes_digest()?
+        );
         return Ok(());
     }
     let id = args.id.as_deref().unwrap_or_default();

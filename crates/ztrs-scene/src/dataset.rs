@@ -351,6 +351,31 @@ impl Dataset {
             .map_err(|e| e.to_string())
     }
 
+    /// A digest of the samples themselves (blake3 over the bincode form of every scene, its previous frame
+    /// and the map each names, in order), independent of how the file stores them: two datasets with the
+    /// same digest give every consumer the same scenes, reference plans included.
+    ///
+    /// # Errors
+    /// [`Error::Codec`] if encoding fails.
+    pub fn scenes_digest(&self) -> Result<String> {
+        let codec = |e: bincode::error::EncodeError| Error::Codec {
+            path: "<memory>".into(),
+            detail: e.to_string(),
+        };
+        let config = bincode::config::standard();
+        let mut hasher = blake3::Hasher::new();
+        for entry in &self.entries {
+            for scene in std::iter::once(&entry.scene).chain(entry.previous.as_ref()) {
+                let _ = hasher
+                    .update(&bincode::serde::encode_to_vec(&*scene.map, config).map_err(codec)?);
+                let _ =
+                    hasher.update(&bincode::serde::encode_to_vec(scene, config).map_err(codec)?);
+            }
+            let _ = hasher.update(&[u8::from(entry.previous.is_some())]);
+        }
+        Ok(hasher.finalize().to_hex().to_string())
+    }
+
     /// A content hash of the dataset (blake3 of the payload that [`Dataset::save`] writes, as hex).
     ///
     /// # Errors

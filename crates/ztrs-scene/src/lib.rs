@@ -4,9 +4,14 @@
 //! stop lines), the [`Route`], the [`Ego`] (vehicle parameters, state at t0, 2 Hz history, the recorded
 //! future if there is one, a [`DrivingCommand`]), the other road users ([`Agent`], 41 frames at 10 Hz over
 //! the 4 s horizon) and the traffic-light states of the lane connectors ([`TrafficLight`]).
-//! A [`Dataset`] is an ordered collection of scenes with stable string ids, each with the same ego's
+//! A [`Recording`] is a whole source of recorded traffic (map, every object's 10 Hz track, light
+//! timelines); a scene of recorded traffic is a window cut from it for one ego and t0 ([`SceneKey`],
+//! [`Recording::cut`]).
+//! A [`Dataset`] is an ordered collection of samples with stable string ids, each with the same ego's
 //! sample 0.5 s earlier (EC and EPO's consistency term compare consecutive frames); it is stored in one
-//! versioned binary file ([`Dataset::save`], [`Dataset::load`]).
+//! versioned binary file ([`Dataset::save`], [`Dataset::load`]) that holds each recording once and the
+//! keys of its samples, and cuts the scenes on load; samples that are snapshots by nature (conformance
+//! cases) are stored whole.
 //!
 //! Conventions (shared/specs/epdms.md section 0): metres, seconds, radians; one global Cartesian frame per
 //! scene; ego poses are **rear-axle** poses; ego velocity and acceleration are body-frame values; agent
