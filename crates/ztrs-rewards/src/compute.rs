@@ -133,7 +133,17 @@ pub fn score_scene(scene: &Scene, plans: &[&[Pose]]) -> Result<SceneScores> {
             .map(row),
         None => None,
     };
-    let series = batch.proposal_comfort_series.unwrap_or_default();
+    let series = batch
+        .proposal_comfort_series
+        .filter(|s| s.len() == plans.len())
+        .ok_or_else(|| Error::Scene {
+            scene_id: scene.id.clone(),
+            field: "proposal_comfort_series".into(),
+            reason: format!(
+                "the scorer returned no comfort series for the {} plans (EC needs them)",
+                plans.len()
+            ),
+        })?;
     let comfort = series
         .iter()
         .map(|s| {

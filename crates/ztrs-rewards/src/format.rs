@@ -20,6 +20,7 @@ use crate::error::{Error, Result};
 use half::f16;
 use serde::{Deserialize, Serialize};
 use std::path::Path;
+use ztrs_epdms::SubScore;
 use ztrs_epdms::comfort::EC_SAMPLES;
 
 /// The first 8 bytes of every reward table.
@@ -101,19 +102,24 @@ pub const DISCRETE: [Metric; 7] = [
 pub const F32_MAX_ERROR: f64 = 5.960_464_477_539_063e-8 / 2.0;
 
 impl Metric {
-    /// The NAVSIM column name.
+    /// The EPDMS sub-metric this column holds, `None` for the reward.
+    pub fn sub_score(self) -> Option<SubScore> {
+        Some(match self {
+            Metric::Nc => SubScore::Nc,
+            Metric::Dac => SubScore::Dac,
+            Metric::Ddc => SubScore::Ddc,
+            Metric::Tlc => SubScore::Tlc,
+            Metric::Ep => SubScore::Ep,
+            Metric::Ttc => SubScore::Ttc,
+            Metric::Lk => SubScore::Lk,
+            Metric::Hc => SubScore::Hc,
+            Metric::Reward => return None,
+        })
+    }
+
+    /// The NAVSIM column name ([`SubScore::navsim_name`], `pdm_score` for the reward).
     pub fn name(self) -> &'static str {
-        match self {
-            Metric::Nc => "no_at_fault_collisions",
-            Metric::Dac => "drivable_area_compliance",
-            Metric::Ddc => "driving_direction_compliance",
-            Metric::Tlc => "traffic_light_compliance",
-            Metric::Ep => "ego_progress",
-            Metric::Ttc => "time_to_collision_within_bound",
-            Metric::Lk => "lane_keeping",
-            Metric::Hc => "history_comfort",
-            Metric::Reward => "pdm_score",
-        }
+        self.sub_score().map_or("pdm_score", SubScore::navsim_name)
     }
 
     /// The position among [`DISCRETE`], `None` for EP and the reward.
