@@ -1,6 +1,6 @@
 //! End-to-end tests over data-fixtures/: the pipeline as it exists (import -> dataset file -> picture,
 //! PDM-Closed reference plans and their scores),
-//! and the workspace's written rules (layering, crate docs, README/CI agreement).
+//! and the workspace's written rules (layering, forbidden crates, no IO, crate docs, README/CI agreement).
 
 #![expect(
     clippy::unwrap_used,
