@@ -655,25 +655,29 @@ fn each_library_crate_has_one_error_enum() {
     );
 }
 
-/// The text of `## {title}` in ARCHITECTURE.md, up to the next `## `.
-fn section(title: &str) -> String {
+/// The text of `## {title}` in ARCHITECTURE.md, up to the next `## `, and the line of its heading.
+fn section(title: &str) -> (usize, String) {
     let architecture = std::fs::read_to_string(repo_root().join("ARCHITECTURE.md")).unwrap();
     let start = architecture
         .find(&format!("\n## {title}\n"))
         .unwrap_or_else(|| panic!("ARCHITECTURE.md has no section {title}"));
     let rest = &architecture[start + 1..];
     let end = rest[3..].find("\n## ").map_or(rest.len(), |e| e + 3);
-    rest[..end].to_owned()
+    let line = architecture[..=start].lines().count() + 1;
+    (line, rest[..end].to_owned())
 }
 
-/// The bullet of `section` that starts with `` - `name` ``, joined into one line.
-fn bullet(section: &str, name: &str) -> Option<String> {
+/// The bullet of `section` (whose heading is on line `heading`) that starts with `` - `name` ``:
+/// its line in ARCHITECTURE.md, and its text joined into one line.
+fn bullet((heading, section): &(usize, String), name: &str) -> Option<(usize, String)> {
     let head = format!("- `{name}`");
     let start = section.find(&head)?;
     let rest = &section[start..];
     let end = rest[1..].find("\n-").map_or(rest.len(), |e| e + 1);
     let end = rest[..end].find("\n\n").unwrap_or(end);
-    Some(rest[..end].split_whitespace().collect::<Vec<_>>().join(" "))
+    let line = heading + section[..start].matches('\n').count();
+    let text = rest[..end].split_whitespace().collect::<Vec<_>>().join(" ");
+    Some((line, text))
 }
 
 #[test]
@@ -684,7 +688,8 @@ fn every_crate_is_in_the_codemap() {
         let name = crate_name(&dir);
         if bullet(&codemap, &name).is_none() {
             violations.push(format!(
-                "{name} (ARCHITECTURE.md): no \"- `{name}`\" entry in the Codemap"
+                "{name} (ARCHITECTURE.md:{}): no \"- `{name}`\" entry in the Codemap",
+                codemap.0
             ));
         }
     }
@@ -716,23 +721,36 @@ fn the_invariants_state_what_is_checked() {
     let mut violations = Vec::new();
     for dir in crate_dirs() {
         let name = crate_name(&dir);
-        let Some(text) = bullet(&invariants, &name) else {
+        let Some((line, text)) = bullet(&invariants, &name) else {
             violations.push(format!(
-                "{name} (ARCHITECTURE.md): no \"- `{name}`\" line in the Invariants"
+                "{name} (ARCHITECTURE.md:{}): no \"- `{name}`\" line in the Invariants",
+                invariants.0
             ));
             continue;
         };
         let mut wrong = |what: String| {
-            violations.push(format!("{name} (ARCHITECTURE.md, Invariants): {what}"));
+            violations.push(format!(
+                "{name} (ARCHITECTURE.md:{line}, Invariants): {what}"
+            ));
         };
+        // Asides in parentheses (what the epdms test code reads) say nothing about what is linked.
+        let prose = without_parentheses(&text);
         match allowed(&name).flatten() {
             Some(allowed) => {
                 if allowed.is_empty() != text.contains("no other workspace crate") {
-                    wrong("\"depends on no other workspace crate\" iff ALLOWED is empty".into());
+                    wrong(
+                        "says \"no other workspace crate\" exactly when ALLOWED is empty, which it does not"
+                            .into(),
+                    );
                 }
                 for dep in allowed {
-                    if !text.contains(&format!("`{dep}`")) {
+                    if !prose.contains(&format!("`{dep}`")) {
                         wrong(format!("does not name {dep}, which ALLOWED allows"));
+                    }
+                }
+                for named in prose.split('`').skip(1).step_by(2) {
+                    if named.starts_with("ztrs-") && named != name && !allowed.contains(&named) {
+                        wrong(format!("names {named}, which ALLOWED does not allow"));
                     }
                 }
             }
@@ -746,20 +764,24 @@ fn the_invariants_state_what_is_checked() {
             .iter()
             .find(|(n, _)| *n == name)
             .map_or(&[][..], |(_, f)| *f);
-        // Asides in parentheses (the epdms test code) say nothing about forbidden crates.
-        let prose = without_parentheses(&text);
         for family in FAMILIES {
             let listed = forbidden.iter().any(|f| f.word == family.word);
-            if listed != prose.contains(family.word) {
+            let said = prose.contains(family.word);
+            if listed != said {
+                let (doc, table) = if said { ("", "not ") } else { ("not ", "") };
                 wrong(format!(
-                    "mentions {} {}, FORBIDDEN lists it {listed}",
-                    family.word,
-                    prose.contains(family.word)
+                    "does {doc}forbid {}, but FORBIDDEN does {table}list it",
+                    family.word
                 ));
             }
         }
-        if NO_IO.contains(&name.as_str()) != text.contains("does no IO") {
-            wrong("says \"does no IO\" iff NO_IO lists it".into());
+        let no_io = NO_IO.contains(&name.as_str());
+        if no_io != text.contains("does no IO") {
+            wrong(if no_io {
+                "does not say \"does no IO\", but NO_IO lists it".into()
+            } else {
+                "says \"does no IO\", but NO_IO does not list it".into()
+            });
         }
     }
     report(
