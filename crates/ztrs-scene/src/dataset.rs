@@ -93,6 +93,10 @@ struct StoredRecordingRef<'a> {
 }
 
 #[derive(Serialize, Deserialize)]
+#[expect(
+    clippy::large_enum_variant,
+    reason = "decoded one entry at a time while a dataset is read; boxing would change nothing on disk"
+)]
 enum StoredEntry {
     Cut {
         recording: u32,
