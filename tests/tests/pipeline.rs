@@ -27,19 +27,29 @@ pub(crate) fn import_all() -> Dataset {
     import_all_with_report().0
 }
 
+/// `file` relative to the repository root, so that scenes (their `source.file`) do not depend on where
+/// the repository is checked out.
+fn relative(file: &str) -> String {
+    let root = format!("{}/", repo_root().display());
+    file.strip_prefix(&root).unwrap_or(file).to_string()
+}
+
 fn import_all_with_report() -> (Dataset, ztrs_import::ImportReport) {
     let mut dataset = Dataset::new();
     let mut total = ztrs_import::ImportReport::default();
     for file in commonroad_fixtures() {
         let import = commonroad::import_file(&file, &config()).unwrap();
         total.merge(import.report.clone());
+        let mut recording = ztrs_scene::Recording::clone(&import.recording);
+        recording.source.file = relative(&recording.source.file);
         dataset
-            .push_recording(import.recording, import.keys)
+            .push_recording(std::sync::Arc::new(recording), import.keys)
             .unwrap();
     }
     let cases = ztrs_conformance::scenes_in_dir(&fixtures().join("conformance/epdms")).unwrap();
     assert_eq!(cases.scenes.len(), 148);
-    for scene in cases.scenes {
+    for mut scene in cases.scenes {
+        scene.source.file = relative(&scene.source.file);
         dataset
             .push(DatasetEntry {
                 scene,
@@ -82,7 +92,8 @@ fn fixture_counts_are_pinned() {
 }
 
 /// Every fixture scene and previous frame, pinned bit for bit (the digest was taken before scenes were
-/// cut from recordings, issue 9): a change to any scene shows up here.
+/// cut from recordings, issue 9, with the same repository-relative file names): a change to any scene
+/// shows up here.
 #[test]
 fn fixture_scenes_are_pinned() {
     let dataset = import_all();
