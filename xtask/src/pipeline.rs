@@ -2,21 +2,30 @@
 //! pipeline exists: import -> reference plans (PDM-Closed) -> planner evaluation (PDM-Closed, the
 //! recorded human, constant velocity) -> vocabulary (k-means over the fixtures' vehicle windows, and its
 //! quality next to the reference vocabulary) -> reward table -> pictures -> summary. Later stages
-//! (training, evaluation of learned planners) join here as their issues land. The vocabulary and reward
-//! stages run the `build-vocab`, `vocab-quality` and `precompute-rewards` commands with the arguments
-//! shown in their stage rows.
+//! (training, evaluation of learned planners) join here as their issues land.
+//!
+//! Every stage works on the dataset in memory (saved once, after the reference plans): the vocabulary
+//! stage calls `vocab::build_vocabulary` and `vocab::measure_quality`, the reward stage
+//! `rewards::write_table`, the typed functions behind `build-vocab`, `vocab-quality` and
+//! `precompute-rewards`, so that the files and summaries are those the commands write. Each stage row
+//! of the summary shows the equivalent command line, formatted from the stage's typed settings, to
+//! rerun the stage by hand.
 
 use crate::import::{Summary, import, print_summary};
 use crate::planner::{PlanSummary, load_config, plan_dataset, print_plan_summary};
+use crate::rewards::{PrecomputeSettings, write_table};
 use crate::show_scene::save_scene_png;
 use crate::util::write_json;
+use crate::vocab::{BuildSettings, QualitySettings, build_vocabulary, measure_quality};
 use anyhow::{Context, Result};
 use serde::Serialize;
 use std::fmt::Write as _;
 use std::path::PathBuf;
+use ztrs_epdms::SubScore;
 use ztrs_eval::{EvalOptions, PLANNER_NAMES, Report};
 use ztrs_import::commonroad::CommonRoadConfig;
 use ztrs_scene::Scene;
+use ztrs_vocab::Vocabulary;
 
 #[derive(clap::Args)]
 pub(crate) struct Args {
@@ -41,19 +50,6 @@ pub(crate) struct Args {
     /// The reference vocabulary the k-means one is compared with.
     #[arg(long, default_value = "data-fixtures/vocab/navsim_8192.npy")]
     reference_vocab: PathBuf,
-}
-
-/// Parses the arguments of another command (as its command line would).
-#[derive(clap::Parser)]
-struct Command<T: clap::Args> {
-    #[command(flatten)]
-    args: T,
-}
-
-fn command_args<T: clap::Args>(argv: &[String]) -> Result<T> {
-    use clap::Parser as _;
-    let argv = std::iter::once("pipeline".to_string()).chain(argv.iter().cloned());
-    Ok(Command::<T>::try_parse_from(argv)?.args)
 }
 
 #[derive(Serialize)]
@@ -138,50 +134,36 @@ pub(crate) fn run(args: Args) -> Result<()> {
         planners.push(report);
     }
 
-    let path = |name: &str| args.out.join(name).display().to_string();
     println!("[4/7] vocabulary");
-    let vocab_path = path("vocab.npy");
-    let build_argv: Vec<String> = [
-        "--dataset",
-        &path("dataset.ztrs"),
-        "--k",
-        &args.vocab_k.to_string(),
-        "--seed",
-        "0",
-        "--out",
-        &vocab_path,
-    ]
-    .iter()
-    .map(|s| s.to_string())
-    .collect();
-    crate::vocab::build(command_args(&build_argv)?)?;
-    let quality_argv: Vec<String> = [
-        "--dataset",
-        &path("dataset.ztrs"),
-        "--vocab",
-        &vocab_path,
-        &args.reference_vocab.display().to_string(),
-        "--json",
-        &path("vocab-quality.json"),
-    ]
-    .iter()
-    .map(|s| s.to_string())
-    .collect();
-    crate::vocab::quality(command_args(&quality_argv)?)?;
+    let vocab_path = args.out.join("vocab.npy");
+    let build_settings = BuildSettings {
+        k: args.vocab_k,
+        ..BuildSettings::DEFAULT
+    };
+    let vocabulary = build_vocabulary(&dataset, &dataset_path, &build_settings, &vocab_path)?;
+    let reference_vocabulary = Vocabulary::load_npy(&args.reference_vocab)?;
+    let quality_settings = QualitySettings::DEFAULT;
+    let quality_path = args.out.join("vocab-quality.json");
+    measure_quality(
+        &dataset,
+        &dataset_path,
+        &[
+            (&vocab_path, &vocabulary),
+            (&args.reference_vocab, &reference_vocabulary),
+        ],
+        &quality_settings,
+        Some(&quality_path),
+    )?;
 
     println!("[5/7] rewards");
-    let rewards_argv: Vec<String> = [
-        "--dataset",
-        &path("dataset.ztrs"),
-        "--vocab",
-        &vocab_path,
-        "--out",
-        &path("rewards.rwd"),
-    ]
-    .iter()
-    .map(|s| s.to_string())
-    .collect();
-    crate::rewards::precompute(command_args(&rewards_argv)?)?;
+    let reward_settings = PrecomputeSettings::default();
+    let table_path = args.out.join("rewards.rwd");
+    write_table(
+        &dataset,
+        &vocabulary,
+        &reward_settings.options()?,
+        &table_path,
+    )?;
 
     println!("[6/7] pictures");
     let mut pictures = Vec::new();
@@ -232,17 +214,21 @@ pub(crate) fn run(args: Args) -> Result<()> {
             stage: "vocabulary",
             status: "done",
             detail: format!(
-                "build-vocab {} (summary vocab.json); vocab-quality {} (vocab-quality.json)",
-                build_argv.join(" "),
-                quality_argv.join(" ")
+                "{} (summary vocab.json); {} (vocab-quality.json)",
+                build_settings.command_line(&dataset_path, &vocab_path),
+                quality_settings.command_line(
+                    &dataset_path,
+                    &[&vocab_path, &args.reference_vocab],
+                    Some(&quality_path)
+                )
             ),
         },
         StageReport {
             stage: "rewards",
             status: "done",
             detail: format!(
-                "precompute-rewards {} (summary rewards.summary.md)",
-                rewards_argv.join(" ")
+                "{} (summary rewards.summary.md)",
+                reward_settings.command_line(&dataset_path, &vocab_path, &table_path)
             ),
         },
     ];
@@ -288,11 +274,18 @@ fn markdown(summary: &PipelineSummary) -> String {
         "\nPer scene: {:.1} agents, {:.1} lights, {:.1} route lanes, ego speed {:.2} m/s; commands {:?}.\n",
         s.agents_mean, s.lights_mean, s.route_lanes_mean, s.ego_speed_mean_mps, s.commands
     );
-    md.push_str("| planner | scenes | EPDMS | NC | DAC | DDC | TLC | EP | TTC | LK | HC | EC |\n");
-    md.push_str("|---|---|---|---|---|---|---|---|---|---|---|---|\n");
+    md.push_str("| planner | scenes | EPDMS |");
+    for m in SubScore::ALL {
+        let _ = write!(md, " {} |", m.key().to_uppercase());
+    }
+    md.push_str("\n|---|---|---|");
+    for _ in SubScore::ALL {
+        md.push_str("---|");
+    }
+    md.push('\n');
     for r in &summary.planners {
         let _ = write!(md, "| {} | {} | {:.4} |", r.planner, r.scenes, r.epdms);
-        for m in ztrs_epdms::SubScore::ALL {
+        for m in SubScore::ALL {
             let _ = write!(
                 md,
                 " {:.3} |",

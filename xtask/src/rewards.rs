@@ -4,8 +4,12 @@
 //! Settings that change the bytes (the comfort encoding, scenes per journal step) come from
 //! `xtask/configs/rewards.toml`; the thread count and the shard never change them. The scoring, the
 //! format, resumption and merging are in `ztrs-rewards`; this module only drives them.
+//!
+//! `precompute-rewards` parses its flags into [`PrecomputeSettings`], turns them into the library's
+//! `Options` and calls [`write_table`] on the dataset and vocabulary in memory; `cargo xtask pipeline`
+//! calls the same function, and prints the settings back as a command line.
 
-use crate::util::{progress, write_json};
+use crate::util::{CommandLine, progress, write_json};
 use anyhow::{Context, Result};
 use serde::{Deserialize, Serialize};
 use std::path::{Path, PathBuf};
@@ -34,8 +38,81 @@ pub(crate) struct PrecomputeArgs {
     #[arg(long)]
     threads: Option<usize>,
     /// Settings (TOML).
-    #[arg(long, default_value = "xtask/configs/rewards.toml")]
+    #[arg(long, default_value = DEFAULT_CONFIG)]
     config: PathBuf,
+}
+
+/// The settings file `precompute-rewards` reads unless told otherwise.
+const DEFAULT_CONFIG: &str = "xtask/configs/rewards.toml";
+
+/// The settings of a reward-table run: every flag of `precompute-rewards` but its inputs and output.
+#[derive(Clone, Debug, PartialEq)]
+pub(crate) struct PrecomputeSettings {
+    /// The part of the dataset to compute.
+    pub(crate) shard: Shard,
+    /// Worker threads (`None`: every core); the table is the same for any count.
+    pub(crate) threads: Option<usize>,
+    /// The settings that change the bytes (TOML: comfort encoding, scenes per journal step).
+    pub(crate) config: PathBuf,
+}
+
+impl Default for PrecomputeSettings {
+    /// The defaults of `precompute-rewards`.
+    fn default() -> Self {
+        PrecomputeSettings {
+            shard: Shard::ALL,
+            threads: None,
+            config: PathBuf::from(DEFAULT_CONFIG),
+        }
+    }
+}
+
+impl PrecomputeSettings {
+    /// The library's options: reads and checks the settings file, resolves the thread count.
+    pub(crate) fn options(&self) -> Result<Options> {
+        let config = load_config(&self.config)?;
+        let comfort_encoding = ComfortEncoding::from_name(&config.comfort_encoding)
+            .with_context(|| format!("{}", self.config.display()))?;
+        let threads = self.threads.unwrap_or_else(|| {
+            std::thread::available_parallelism()
+                .map(|n| n.get())
+                .unwrap_or(1)
+        });
+        Ok(Options {
+            shard: self.shard,
+            threads,
+            chunk_scenes: config.chunk_scenes,
+            comfort_encoding,
+        })
+    }
+
+    /// The `precompute-rewards` command line that writes `out` from `dataset` and `vocab` with these
+    /// settings: `--dataset`, `--vocab` and `--out` always, the other flags where they differ from the
+    /// defaults.
+    pub(crate) fn command_line(&self, dataset: &Path, vocab: &Path, out: &Path) -> CommandLine {
+        let d = Self::default();
+        CommandLine::new("precompute-rewards")
+            .value("dataset", dataset.display())
+            .value("vocab", vocab.display())
+            .value("out", out.display())
+            .value_if(
+                "shard",
+                format_args!("{}/{}", self.shard.index, self.shard.count),
+                self.shard != d.shard,
+            )
+            .value_if_some("threads", self.threads)
+            .value_if("config", self.config.display(), self.config != d.config)
+    }
+}
+
+impl PrecomputeArgs {
+    fn settings(&self) -> Result<PrecomputeSettings> {
+        Ok(PrecomputeSettings {
+            shard: Shard::parse(&self.shard)?,
+            threads: self.threads,
+            config: self.config.clone(),
+        })
+    }
 }
 
 #[derive(clap::Args)]
@@ -99,33 +176,34 @@ fn load_config(path: &Path) -> Result<Config> {
     Ok(config)
 }
 
+/// `cargo xtask precompute-rewards`: reads the settings, loads the dataset and the vocabulary and calls
+/// [`write_table`].
 pub(crate) fn precompute(args: PrecomputeArgs) -> Result<()> {
-    let config = load_config(&args.config)?;
-    let encoding = ComfortEncoding::from_name(&config.comfort_encoding)
-        .with_context(|| format!("{}", args.config.display()))?;
-    let shard = Shard::parse(&args.shard)?;
-    let threads = args.threads.unwrap_or_else(|| {
-        std::thread::available_parallelism()
-            .map(|n| n.get())
-            .unwrap_or(1)
-    });
+    let options = args.settings()?.options()?;
     let dataset = Dataset::load(&args.dataset)?;
-    let dataset_hash = dataset.content_hash()?;
     let vocabulary = Vocabulary::load_npy(&args.vocab)?;
-    let options = Options {
-        shard,
-        threads,
-        chunk_scenes: config.chunk_scenes,
-        comfort_encoding: encoding,
-    };
+    write_table(&dataset, &vocabulary, &options, &args.out)
+}
+
+/// Computes the reward table of `dataset` and `vocabulary` (the part `options.shard` names; resumed
+/// where `out` holds an interrupted run) with a progress bar, and writes `<out>.summary.json` and
+/// `<out>.summary.md` beside it (throughput, size, column means, a timed batch read).
+pub(crate) fn write_table(
+    dataset: &Dataset,
+    vocabulary: &Vocabulary,
+    options: &Options,
+    out: &Path,
+) -> Result<()> {
+    let dataset_hash = dataset.content_hash()?;
     let inputs = Inputs {
-        dataset: &dataset,
+        dataset,
         dataset_hash: &dataset_hash,
-        vocabulary: &vocabulary,
+        vocabulary,
     };
+    let (shard, threads, encoding) = (options.shard, options.threads, options.comfort_encoding);
     let bar = progress(shard.range(dataset.len()).len() as u64, "scenes");
     let start = Instant::now();
-    let report = ztrs_rewards::precompute(&inputs, &args.out, &options, &|p| {
+    let report = ztrs_rewards::precompute(&inputs, out, options, &|p| {
         bar.set_position(p.done as u64);
         if p.resumed > 0 {
             bar.set_message(format!("{} resumed", p.resumed));
@@ -133,7 +211,7 @@ pub(crate) fn precompute(args: PrecomputeArgs) -> Result<()> {
     })?;
     bar.finish_and_clear();
     let seconds = start.elapsed().as_secs_f64();
-    let table = RewardTable::open(&args.out, Verify::Full)?;
+    let table = RewardTable::open(out, Verify::Full)?;
     let means = column_means(&table)?;
     let trajectories = report.computed * report.entries;
     let per_s = |x: usize| {
@@ -144,7 +222,7 @@ pub(crate) fn precompute(args: PrecomputeArgs) -> Result<()> {
         }
     };
     let summary = Summary {
-        table: args.out.display().to_string(),
+        table: out.display().to_string(),
         shard: format!("{}/{}", shard.index, shard.count),
         threads,
         scenes: report.scenes,
@@ -167,9 +245,9 @@ pub(crate) fn precompute(args: PrecomputeArgs) -> Result<()> {
             .collect(),
         batch_read: batch_read(&table)?,
     };
-    let json = args.out.with_extension("summary.json");
+    let json = out.with_extension("summary.json");
     write_json(&json, &summary)?;
-    let md = args.out.with_extension("summary.md");
+    let md = out.with_extension("summary.md");
     ztrs_scene::write_atomically(&md, markdown(&summary).as_bytes())?;
     println!(
         "{} scenes ({} computed, {} resumed) x {} entries in {:.1} s: {:.2} scenes/s, {:.0} trajectories/s, {:.0} per core ({threads} threads); mean reward {:.4}; {} bytes ({:.0} per scene)",
@@ -270,4 +348,45 @@ pub(crate) fn merge(args: MergeArgs) -> Result<()> {
         args.out.display()
     );
     Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use clap::Parser as _;
+
+    #[test]
+    fn precompute_command_lines_parse_back_to_their_settings() -> Result<()> {
+        let (dataset, vocab, out) = (Path::new("d.ztrs"), Path::new("v.npy"), Path::new("r.rwd"));
+        let every_flag = PrecomputeSettings {
+            shard: Shard { index: 1, count: 4 },
+            threads: Some(3),
+            config: "other.toml".into(),
+        };
+        for settings in [PrecomputeSettings::default(), every_flag] {
+            let line = settings.command_line(dataset, vocab, out);
+            let text = line.to_string();
+            let argv = std::iter::once("xtask").chain(text.split(' '));
+            let crate::Command::PrecomputeRewards(args) = crate::Cli::try_parse_from(argv)?.command
+            else {
+                anyhow::bail!("`{line}` is not precompute-rewards");
+            };
+            assert_eq!(args.settings()?, settings, "{line}");
+            assert_eq!(
+                (
+                    args.dataset.as_path(),
+                    args.vocab.as_path(),
+                    args.out.as_path()
+                ),
+                (dataset, vocab, out)
+            );
+        }
+        assert_eq!(
+            PrecomputeSettings::default()
+                .command_line(dataset, vocab, out)
+                .to_string(),
+            "precompute-rewards --dataset d.ztrs --vocab v.npy --out r.rwd"
+        );
+        Ok(())
+    }
 }

@@ -3,9 +3,14 @@
 //!
 //! Both split the dataset's source files with `ztrs_vocab::corpus::is_held_out(file, fraction)`:
 //! build-vocab clusters the other files, vocab-quality measures on the held-out ones.
+//!
+//! Each command parses its flags into typed settings ([`BuildSettings`], [`QualitySettings`]), loads its
+//! inputs and calls a typed function on the dataset in memory ([`build_vocabulary`],
+//! [`measure_quality`]) that runs `ztrs_vocab` and writes the files and summaries; `cargo xtask
+//! pipeline` calls the same functions, and prints the settings back as a command line.
 
 use crate::import::with_suffix;
-use crate::util::{progress, write_json};
+use crate::util::{CommandLine, progress, write_json};
 use anyhow::{Context, Result};
 use serde::Serialize;
 use std::collections::BTreeMap;
@@ -17,25 +22,85 @@ use ztrs_vocab::kmeans::{self, KMeansConfig, Points, Progress};
 use ztrs_vocab::quality;
 use ztrs_vocab::{Vocabulary, corpus::DIM};
 
+/// The settings of a k-means vocabulary build: every flag of `build-vocab` but its input and output.
+#[derive(Clone, Debug, PartialEq)]
+pub(crate) struct BuildSettings {
+    /// Number of vocabulary entries.
+    pub(crate) k: usize,
+    /// Seed of the k-means++ draws.
+    pub(crate) seed: u64,
+    /// Maximum Lloyd iterations.
+    pub(crate) max_iter: usize,
+    /// Relative centre-shift tolerance (0 = until no label changes).
+    pub(crate) tol: f64,
+    /// Share of source files held out (by file-name hash), not clustered.
+    pub(crate) holdout_fraction: f64,
+    /// Where to write the clustered corpus as well (`.npy`, N × 40 × 3).
+    pub(crate) corpus_out: Option<PathBuf>,
+    /// Where to write the k-means++ centres as well (`.npy`, k × 40 × 3).
+    pub(crate) init_out: Option<PathBuf>,
+    /// Worker threads (`None`: every core); the vocabulary is the same for any count.
+    pub(crate) threads: Option<usize>,
+}
+
+impl BuildSettings {
+    /// The defaults of `build-vocab`.
+    pub(crate) const DEFAULT: BuildSettings = BuildSettings {
+        k: 8192,
+        seed: 0,
+        max_iter: 100,
+        tol: 1e-4,
+        holdout_fraction: 0.2,
+        corpus_out: None,
+        init_out: None,
+        threads: None,
+    };
+
+    /// The `build-vocab` command line that builds `out` from `dataset` with these settings: `--dataset`,
+    /// `--k`, `--seed` and `--out` always, the other flags where they differ from the defaults.
+    pub(crate) fn command_line(&self, dataset: &Path, out: &Path) -> CommandLine {
+        let d = Self::DEFAULT;
+        CommandLine::new("build-vocab")
+            .value("dataset", dataset.display())
+            .value("k", self.k)
+            .value("seed", self.seed)
+            .value("out", out.display())
+            .value_if("max-iter", self.max_iter, self.max_iter != d.max_iter)
+            .value_if("tol", self.tol, self.tol != d.tol)
+            .value_if(
+                "holdout-fraction",
+                self.holdout_fraction,
+                self.holdout_fraction != d.holdout_fraction,
+            )
+            .value_if_some("corpus-out", self.corpus_out.as_ref().map(|p| p.display()))
+            .value_if_some("init-out", self.init_out.as_ref().map(|p| p.display()))
+            .value_if_some("threads", self.threads)
+    }
+
+    fn validate(&self) -> Result<()> {
+        check_fraction(self.holdout_fraction)
+    }
+}
+
 #[derive(clap::Args)]
 pub(crate) struct BuildArgs {
     /// The dataset file (`cargo xtask import`).
     #[arg(long)]
     dataset: PathBuf,
     /// Number of vocabulary entries.
-    #[arg(long, default_value_t = 8192)]
+    #[arg(long, default_value_t = BuildSettings::DEFAULT.k)]
     k: usize,
     /// Seed of the k-means++ draws.
-    #[arg(long, default_value_t = 0)]
+    #[arg(long, default_value_t = BuildSettings::DEFAULT.seed)]
     seed: u64,
     /// Maximum Lloyd iterations.
-    #[arg(long, default_value_t = 100)]
+    #[arg(long, default_value_t = BuildSettings::DEFAULT.max_iter)]
     max_iter: usize,
     /// Relative centre-shift tolerance (scikit-learn's `tol`; 0 = until no label changes).
-    #[arg(long, default_value_t = 1e-4)]
+    #[arg(long, default_value_t = BuildSettings::DEFAULT.tol)]
     tol: f64,
     /// Share of source files held out for `vocab-quality` (by file-name hash; 0 = cluster everything).
-    #[arg(long, default_value_t = 0.2)]
+    #[arg(long, default_value_t = BuildSettings::DEFAULT.holdout_fraction)]
     holdout_fraction: f64,
     /// The vocabulary to write (`.npy`, shape (k, 40, 3)); a `<out>.json` summary is written beside it.
     #[arg(long)]
@@ -51,6 +116,72 @@ pub(crate) struct BuildArgs {
     threads: Option<usize>,
 }
 
+impl BuildArgs {
+    fn settings(&self) -> BuildSettings {
+        BuildSettings {
+            k: self.k,
+            seed: self.seed,
+            max_iter: self.max_iter,
+            tol: self.tol,
+            holdout_fraction: self.holdout_fraction,
+            corpus_out: self.corpus_out.clone(),
+            init_out: self.init_out.clone(),
+            threads: self.threads,
+        }
+    }
+}
+
+/// The settings of a vocabulary measurement: every flag of `vocab-quality` but its inputs and output.
+#[derive(Clone, Debug, PartialEq)]
+pub(crate) struct QualitySettings {
+    /// Share of source files held out (must match the build's).
+    pub(crate) holdout_fraction: f64,
+    /// Measure on every window instead of the held-out ones.
+    pub(crate) all: bool,
+    /// A trajectory that never leaves a circle of this radius (m) is near-stationary.
+    pub(crate) stationary_radius_m: f32,
+}
+
+impl QualitySettings {
+    /// The defaults of `vocab-quality`.
+    pub(crate) const DEFAULT: QualitySettings = QualitySettings {
+        holdout_fraction: 0.2,
+        all: false,
+        stationary_radius_m: 1.0,
+    };
+
+    /// The `vocab-quality` command line that measures `vocabs` on `dataset` with these settings:
+    /// `--dataset`, `--vocab` and `--json` (when given) always, the other flags where they differ from
+    /// the defaults.
+    pub(crate) fn command_line(
+        &self,
+        dataset: &Path,
+        vocabs: &[&Path],
+        json: Option<&Path>,
+    ) -> CommandLine {
+        let d = Self::DEFAULT;
+        CommandLine::new("vocab-quality")
+            .value("dataset", dataset.display())
+            .values("vocab", vocabs.iter().map(|p| p.display()))
+            .value_if_some("json", json.map(Path::display))
+            .value_if(
+                "holdout-fraction",
+                self.holdout_fraction,
+                self.holdout_fraction != d.holdout_fraction,
+            )
+            .flag_if("all", self.all)
+            .value_if(
+                "stationary-radius-m",
+                self.stationary_radius_m,
+                self.stationary_radius_m != d.stationary_radius_m,
+            )
+    }
+
+    fn validate(&self) -> Result<()> {
+        check_fraction(self.holdout_fraction)
+    }
+}
+
 #[derive(clap::Args)]
 pub(crate) struct QualityArgs {
     /// The dataset file (`cargo xtask import`).
@@ -60,17 +191,27 @@ pub(crate) struct QualityArgs {
     #[arg(long, num_args = 1.., required = true)]
     vocab: Vec<PathBuf>,
     /// Share of source files held out (must match the one build-vocab used).
-    #[arg(long, default_value_t = 0.2)]
+    #[arg(long, default_value_t = QualitySettings::DEFAULT.holdout_fraction)]
     holdout_fraction: f64,
     /// Measure on every window instead of the held-out ones.
     #[arg(long)]
     all: bool,
     /// A trajectory that never leaves a circle of this radius (m) is near-stationary.
-    #[arg(long, default_value_t = 1.0)]
+    #[arg(long, default_value_t = QualitySettings::DEFAULT.stationary_radius_m)]
     stationary_radius_m: f32,
     /// Where to write the table as JSON.
     #[arg(long)]
     json: Option<PathBuf>,
+}
+
+impl QualityArgs {
+    fn settings(&self) -> QualitySettings {
+        QualitySettings {
+            holdout_fraction: self.holdout_fraction,
+            all: self.all,
+            stationary_radius_m: self.stationary_radius_m,
+        }
+    }
 }
 
 #[derive(Serialize)]
@@ -112,6 +253,7 @@ struct BuildSummary {
     inertia_per_window: f64,
     seeding_seconds: f64,
     lloyd_seconds: f64,
+    /// Corpus, k-means and writing (loading the dataset is not counted).
     seconds: f64,
     vocab_hash: String,
     history: Vec<IterationSummary>,
@@ -163,57 +305,82 @@ fn check_fraction(fraction: f64) -> Result<()> {
     Ok(())
 }
 
+/// `cargo xtask build-vocab`: loads the dataset and calls [`build_vocabulary`].
 pub(crate) fn build(args: BuildArgs) -> Result<()> {
-    match args.threads {
+    let settings = args.settings();
+    settings.validate()?;
+    let data = load(&args.dataset)?;
+    build_vocabulary(&data, &args.dataset, &settings, &args.out)?;
+    Ok(())
+}
+
+/// Builds the k-means vocabulary of `data` (loaded from or saved to `dataset_path`, the name its summary
+/// gives) over the windows of its non-held-out files, writes it to `out` (`.npy`) with the `<out>.json`
+/// summary beside it (and the corpus and initial centres where `settings` asks for them), prints the
+/// corpus sizes and the k-means run, and returns the vocabulary.
+pub(crate) fn build_vocabulary(
+    data: &Dataset,
+    dataset_path: &Path,
+    settings: &BuildSettings,
+    out: &Path,
+) -> Result<Vocabulary> {
+    settings.validate()?;
+    match settings.threads {
         Some(n) => rayon::ThreadPoolBuilder::new()
             .num_threads(n.max(1))
             .build()?
-            .install(|| build_with_current_threads(args)),
-        None => build_with_current_threads(args),
+            .install(|| build_with_current_threads(data, dataset_path, settings, out)),
+        None => build_with_current_threads(data, dataset_path, settings, out),
     }
 }
 
-fn build_with_current_threads(args: BuildArgs) -> Result<()> {
+fn build_with_current_threads(
+    data: &Dataset,
+    dataset_path: &Path,
+    settings: &BuildSettings,
+    out: &Path,
+) -> Result<Vocabulary> {
     let started = Instant::now();
-    check_fraction(args.holdout_fraction)?;
-    let data = load(&args.dataset)?;
-    let (_, all_stats) = corpus::extract(&data, |_| true);
+    let (_, all_stats) = corpus::extract(data, |_| true);
     print_stats("corpus (all files)", &all_stats);
-    let fraction = args.holdout_fraction;
+    let fraction = settings.holdout_fraction;
     let (train, train_stats) =
-        corpus::extract(&data, |s| !corpus::is_held_out(&s.source.file, fraction));
+        corpus::extract(data, |s| !corpus::is_held_out(&s.source.file, fraction));
     print_stats("corpus (clustered)", &train_stats);
     let config = KMeansConfig {
-        k: args.k,
-        seed: args.seed,
-        max_iter: args.max_iter,
-        tol: args.tol,
+        k: settings.k,
+        seed: settings.seed,
+        max_iter: settings.max_iter,
+        tol: settings.tol,
     };
     let flat = train.flattened();
     let points = Points::new(&flat, DIM)?;
     config
         .validate(points.len())
         .context("k-means settings for this corpus")?;
-    if let Some(path) = &args.corpus_out {
+    if let Some(path) = &settings.corpus_out {
         Vocabulary::new(train.trajectories().to_vec())?.save_npy(path)?;
         println!("wrote {}", path.display());
     }
     let seeding = Instant::now();
-    let bar = progress(args.k as u64, "k-means++");
-    let init = kmeans::kmeans_plus_plus(points, args.k, args.seed, &mut |p| {
+    let bar = progress(settings.k as u64, "k-means++");
+    let init = kmeans::kmeans_plus_plus(points, settings.k, settings.seed, &mut |p| {
         if let Progress::Seeding { done, .. } = p {
             bar.set_position(done as u64);
         }
     })?;
     bar.finish_and_clear();
     let seeding_seconds = seeding.elapsed().as_secs_f64();
-    println!("k-means++: {} centres in {seeding_seconds:.1} s", args.k);
-    if let Some(path) = &args.init_out {
+    println!(
+        "k-means++: {} centres in {seeding_seconds:.1} s",
+        settings.k
+    );
+    if let Some(path) = &settings.init_out {
         Vocabulary::from_flat(&init)?.save_npy(path)?;
         println!("wrote {}", path.display());
     }
     let lloyd = Instant::now();
-    let bar = progress(args.max_iter as u64, "Lloyd");
+    let bar = progress(settings.max_iter as u64, "Lloyd");
     let n = points.len();
     let result = kmeans::lloyd(points, init, &config, &mut |p| {
         if let Progress::Iteration(s) = p {
@@ -241,17 +408,17 @@ fn build_with_current_threads(args: BuildArgs) -> Result<()> {
     bar.finish_and_clear();
     let lloyd_seconds = lloyd.elapsed().as_secs_f64();
     let vocab = Vocabulary::from_flat(&result.centres)?;
-    vocab.save_npy(&args.out)?;
+    vocab.save_npy(out)?;
     let summary = BuildSummary {
-        dataset: args.dataset.display().to_string(),
+        dataset: dataset_path.display().to_string(),
         dataset_hash: data.content_hash()?,
         holdout_fraction: fraction,
         corpus_all: (&all_stats).into(),
         corpus_train: (&train_stats).into(),
-        k: args.k,
-        seed: args.seed,
-        max_iter: args.max_iter,
-        tol: args.tol,
+        k: settings.k,
+        seed: settings.seed,
+        max_iter: settings.max_iter,
+        tol: settings.tol,
         threads: rayon::current_num_threads(),
         iterations: result.iterations,
         converged: result.converged,
@@ -274,11 +441,11 @@ fn build_with_current_threads(args: BuildArgs) -> Result<()> {
             })
             .collect(),
     };
-    let json = with_suffix(&args.out, ".json");
+    let json = with_suffix(out, ".json");
     write_json(&json, &summary)?;
     println!(
         "k = {}, n = {n}: {} iterations ({}), inertia {:.6e} ({:.4} per window), k-means++ {seeding_seconds:.1} s, Lloyd {lloyd_seconds:.1} s",
-        args.k,
+        settings.k,
         result.iterations,
         if result.converged {
             "converged"
@@ -288,8 +455,8 @@ fn build_with_current_threads(args: BuildArgs) -> Result<()> {
         result.inertia,
         result.inertia / n as f64,
     );
-    println!("wrote {} and {}", args.out.display(), json.display());
-    Ok(())
+    println!("wrote {} and {}", out.display(), json.display());
+    Ok(vocab)
 }
 
 #[derive(Serialize)]
@@ -317,17 +484,40 @@ struct QualitySummary {
     rows: Vec<QualityRow>,
 }
 
+/// `cargo xtask vocab-quality`: loads the vocabularies and the dataset and calls [`measure_quality`].
 pub(crate) fn quality(args: QualityArgs) -> Result<()> {
-    check_fraction(args.holdout_fraction)?;
+    let settings = args.settings();
+    settings.validate()?;
     let vocabs: Vec<(PathBuf, Vocabulary)> = args
         .vocab
         .iter()
         .map(|p| Ok((p.clone(), Vocabulary::load_npy(p)?)))
         .collect::<Result<_>>()?;
     let data = load(&args.dataset)?;
-    let fraction = args.holdout_fraction;
-    let all = args.all;
-    let (held, stats): (Corpus, CorpusStats) = corpus::extract(&data, |s| {
+    let named: Vec<(&Path, &Vocabulary)> = vocabs.iter().map(|(p, v)| (p.as_path(), v)).collect();
+    measure_quality(
+        &data,
+        &args.dataset,
+        &named,
+        &settings,
+        args.json.as_deref(),
+    )
+}
+
+/// Measures `vocabs` (each named by its file) on the held-out windows of `data` (every window with
+/// `settings.all`; `dataset_path` is the name the summary gives the dataset), prints the table and
+/// writes it to `json` when given.
+pub(crate) fn measure_quality(
+    data: &Dataset,
+    dataset_path: &Path,
+    vocabs: &[(&Path, &Vocabulary)],
+    settings: &QualitySettings,
+    json: Option<&Path>,
+) -> Result<()> {
+    settings.validate()?;
+    let fraction = settings.holdout_fraction;
+    let all = settings.all;
+    let (held, stats): (Corpus, CorpusStats) = corpus::extract(data, |s| {
         all || corpus::is_held_out(&s.source.file, fraction)
     });
     print_stats(
@@ -340,9 +530,9 @@ pub(crate) fn quality(args: QualityArgs) -> Result<()> {
     );
     anyhow::ensure!(!held.is_empty(), "no window to measure on");
     let mut rows = Vec::new();
-    for (path, vocab) in &vocabs {
+    for (path, vocab) in vocabs {
         let started = Instant::now();
-        let q = quality::measure(held.trajectories(), vocab, args.stationary_radius_m);
+        let q = quality::measure(held.trajectories(), vocab, settings.stationary_radius_m);
         rows.push(QualityRow {
             vocab: path.display().to_string(),
             vocab_hash: vocab.content_hash().to_string(),
@@ -377,23 +567,97 @@ pub(crate) fn quality(args: QualityArgs) -> Result<()> {
     if let Some(first) = rows.first() {
         println!(
             "near-stationary (never beyond {} m) recorded windows: {:.1}%",
-            args.stationary_radius_m,
+            settings.stationary_radius_m,
             100.0 * first.stationary_recorded
         );
     }
-    if let Some(json) = &args.json {
+    if let Some(json) = json {
         write_json(
             json,
             &QualitySummary {
-                dataset: args.dataset.display().to_string(),
+                dataset: dataset_path.display().to_string(),
                 holdout_fraction: fraction,
                 all_windows: all,
                 corpus: (&stats).into(),
-                stationary_radius_m: args.stationary_radius_m,
+                stationary_radius_m: settings.stationary_radius_m,
                 rows,
             },
         )?;
         println!("wrote {}", json.display());
     }
     Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use clap::Parser as _;
+
+    fn parse(line: &CommandLine) -> Result<crate::Command> {
+        let text = line.to_string();
+        let argv = std::iter::once("xtask").chain(text.split(' '));
+        Ok(crate::Cli::try_parse_from(argv)?.command)
+    }
+
+    #[test]
+    fn build_command_lines_parse_back_to_their_settings() -> Result<()> {
+        let (dataset, out) = (Path::new("d.ztrs"), Path::new("v.npy"));
+        let every_flag = BuildSettings {
+            k: 64,
+            seed: 7,
+            max_iter: 20,
+            tol: 0.0,
+            holdout_fraction: 0.5,
+            corpus_out: Some("c.npy".into()),
+            init_out: Some("i.npy".into()),
+            threads: Some(3),
+        };
+        let toy = BuildSettings {
+            k: 256,
+            ..BuildSettings::DEFAULT
+        };
+        for settings in [BuildSettings::DEFAULT, toy.clone(), every_flag] {
+            let line = settings.command_line(dataset, out);
+            let crate::Command::BuildVocab(args) = parse(&line)? else {
+                anyhow::bail!("`{line}` is not build-vocab");
+            };
+            assert_eq!(args.settings(), settings, "{line}");
+            assert_eq!((args.dataset.as_path(), args.out.as_path()), (dataset, out));
+        }
+        assert_eq!(
+            toy.command_line(dataset, out).to_string(),
+            "build-vocab --dataset d.ztrs --k 256 --seed 0 --out v.npy"
+        );
+        Ok(())
+    }
+
+    #[test]
+    fn quality_command_lines_parse_back_to_their_settings() -> Result<()> {
+        let dataset = Path::new("d.ztrs");
+        let vocabs = [Path::new("a.npy"), Path::new("b.npy")];
+        let every_flag = QualitySettings {
+            holdout_fraction: 0.3,
+            all: true,
+            stationary_radius_m: 2.5,
+        };
+        for settings in [QualitySettings::DEFAULT, every_flag] {
+            for json in [None, Some(Path::new("q.json"))] {
+                let line = settings.command_line(dataset, &vocabs, json);
+                let crate::Command::VocabQuality(args) = parse(&line)? else {
+                    anyhow::bail!("`{line}` is not vocab-quality");
+                };
+                assert_eq!(args.settings(), settings, "{line}");
+                assert_eq!(args.dataset, dataset);
+                assert_eq!(args.vocab, vocabs);
+                assert_eq!(args.json.as_deref(), json);
+            }
+        }
+        assert_eq!(
+            QualitySettings::DEFAULT
+                .command_line(dataset, &vocabs, Some(Path::new("q.json")))
+                .to_string(),
+            "vocab-quality --dataset d.ztrs --vocab a.npy b.npy --json q.json"
+        );
+        Ok(())
+    }
 }
