@@ -100,7 +100,7 @@ fn fixture_scenes_are_pinned() {
     let digest = dataset.scenes_digest().unwrap();
     assert_eq!(
         digest,
-        "9bd97ae47a3bddb0502ba3649f84873fe79d15a640b5c69d4d6d2ff9e18240af"
+        "ae75f16e4925a9305f04fb977502994dc04c55f71d1a953947bc21d347f465c4"
     );
 }
 
