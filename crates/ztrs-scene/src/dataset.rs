@@ -15,6 +15,7 @@ use crate::error::{Error, Result};
 use crate::geometry::Pose;
 use crate::recording::{Recording, SceneKey};
 use crate::scene::{Map, Scene};
+use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 use std::collections::{HashMap, HashSet};
 use std::io::Write;
@@ -493,13 +494,15 @@ impl Dataset {
             recording.map = map_at(r.map_index, &format!("recording {}", recording.name))?;
             recordings.push(Arc::new(recording));
         }
-        let mut dataset = Dataset::new();
         for recording in &recordings {
             recording.validate()?;
         }
-        dataset.recordings = recordings;
-        for entry in stored.entries {
-            match entry {
+        // Cutting is a pure function of the recording and the key: the entries are cut in parallel and
+        // then added in file order, so the result does not depend on the number of threads.
+        let prepared: Vec<Result<(DatasetEntry, EntryOrigin)>> = stored
+            .entries
+            .into_par_iter()
+            .map(|entry| match entry {
                 StoredEntry::Cut {
                     recording,
                     key,
@@ -507,33 +510,57 @@ impl Dataset {
                     previous_plan,
                 } => {
                     let r = recording as usize;
-                    let recording = dataset.recordings.get(r).cloned().ok_or_else(|| {
+                    let recording = recordings.get(r).ok_or_else(|| {
                         corrupt(format!(
                             "entry {} names recording {r} of {}",
                             key.scene.id,
-                            dataset.recordings.len()
+                            recordings.len()
                         ))
                     })?;
-                    let at = dataset.len();
-                    for (entry, key) in dataset.cut_keys(&recording, vec![key])? {
-                        dataset.insert(entry, EntryOrigin::Recording { recording: r, key });
+                    let (mut scene, mut previous) = recording.cut_pair(&key)?;
+                    scene.reference_plan = plan;
+                    match (previous.as_mut(), previous_plan) {
+                        (Some(p), plan) => p.reference_plan = plan,
+                        (None, None) => {}
+                        (None, Some(_)) => {
+                            return Err(corrupt(format!(
+                                "entry {} has a previous plan but no previous frame",
+                                key.scene.id
+                            )));
+                        }
                     }
-                    dataset.set_reference_plan(at, Frame::Sample, plan)?;
-                    if previous_plan.is_some() {
-                        dataset.set_reference_plan(at, Frame::Previous, previous_plan)?;
+                    scene.validate()?;
+                    if let Some(p) = &previous {
+                        p.validate()?;
                     }
+                    Ok((
+                        DatasetEntry { scene, previous },
+                        EntryOrigin::Recording { recording: r, key },
+                    ))
                 }
                 StoredEntry::Standalone { scene, previous } => {
                     let relink = |stored: StoredScene| -> Result<Scene> {
                         let mut scene = stored.scene;
                         scene.map = map_at(stored.map_index, &format!("scene {}", scene.id))?;
+                        scene.validate()?;
                         Ok(scene)
                     };
                     let scene = relink(scene)?;
                     let previous = previous.map(relink).transpose()?;
-                    dataset.push(DatasetEntry { scene, previous })?;
+                    Ok((DatasetEntry { scene, previous }, EntryOrigin::Standalone))
                 }
+            })
+            .collect();
+        let mut dataset = Dataset {
+            recordings,
+            ..Dataset::default()
+        };
+        for item in prepared {
+            let (entry, origin) = item?;
+            if dataset.index.contains_key(&entry.scene.id) {
+                return Err(Error::DuplicateId(entry.scene.id));
             }
+            dataset.insert(entry, origin);
         }
         Ok(dataset)
     }

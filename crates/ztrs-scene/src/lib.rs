@@ -44,4 +44,6 @@ pub use scene::{
 };
 
 #[cfg(test)]
+mod recording_tests;
+#[cfg(test)]
 mod tests;
