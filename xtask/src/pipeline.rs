@@ -214,7 +214,7 @@ pub(crate) fn run(args: Args) -> Result<()> {
             stage: "vocabulary",
             status: "done",
             detail: format!(
-                "{} (summary vocab.json); {} (vocab-quality.json)",
+                "{} (summary vocab.npy.json); {} (vocab-quality.json)",
                 build_settings.command_line(&dataset_path, &vocab_path),
                 quality_settings.command_line(
                     &dataset_path,
