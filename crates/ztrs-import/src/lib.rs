@@ -4,6 +4,8 @@
 //!   connector, roadblock and intersection polygons with their graph; every recorded car that is present
 //!   long enough becomes an ego at deterministic t0 values ([`commonroad::CommonRoadConfig`]); agents are
 //!   resampled to 10 Hz; traffic-light cycles become per-frame states of the lane connectors.
+//! - [`stop_positions`]: evidence for stop lines, not part of the import: where recorded vehicles stop at
+//!   red relative to the connector starts, and whether a scene's ego starts over a red connector.
 //!
 //! Bad input gives an [`Error`] naming the file, the line, the element and the field, or a counted
 //! [`Skip`] with its reason; never a panic and never a silently wrong scene.
@@ -15,6 +17,7 @@
 pub mod commonroad;
 mod error;
 mod report;
+pub mod stop_positions;
 
 pub use error::{Error, Result};
 pub use report::{ImportReport, Skip};
