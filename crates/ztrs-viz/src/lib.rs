@@ -33,11 +33,15 @@
 //!     and colour squares for vehicle, pedestrian, bicycle, static object, ego, route, reference plan
 //!     and recorded future, followed by the score gradient when an overlay has trajectories.
 //!
-//! What this crate does not do: write any format other than PNG, draw text (the legend has none), score
+//! [`render_histogram`] draws a [`Histogram`] (stacked series over fixed bins, with axes, labels and
+//! markers in a built-in pixel font) for evidence plots such as the stop positions of docs/scene-import.md.
+//!
+//! What this crate does not do: write any format other than PNG, draw text in the BEV pictures (the legend has none), score
 //! trajectories or depend on the metric or model crates; the scores it colours come from its caller.
 
 mod canvas;
 mod error;
+mod histogram;
 mod legend;
 mod palette;
 mod render;
@@ -46,6 +50,7 @@ mod view;
 use std::path::Path;
 
 pub use error::{Error, Result};
+pub use histogram::{Histogram, Series, render_histogram};
 pub use tiny_skia::Pixmap;
 pub use view::ViewTransform;
 use ztrs_scene::{Pose, Scene};
