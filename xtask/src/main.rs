@@ -8,6 +8,7 @@ mod pipeline;
 mod planner;
 mod rewards;
 mod show_scene;
+mod stops;
 mod util;
 mod vocab;
 
@@ -46,6 +47,8 @@ enum Command {
     PrecomputeRewards(rewards::PrecomputeArgs),
     /// Join the shard tables of `precompute-rewards --shard i/n` into one table.
     MergeRewards(rewards::MergeArgs),
+    /// Where recorded vehicles stop at red relative to the connector starts (stop-line evidence).
+    StopPositions(stops::Args),
     /// Run the whole pipeline on the embedded default data (data-fixtures/) and write a summary.
     Pipeline(pipeline::Args),
 }
@@ -60,6 +63,7 @@ fn main() -> std::process::ExitCode {
         Command::EvalPlanner(args) => planner::eval_planner(args),
         Command::ShowScene(args) => show_scene::run(args),
         Command::Pipeline(args) => pipeline::run(args),
+        Command::StopPositions(args) => stops::run(args),
         Command::Conformance(args) => conformance::run(args),
         Command::Bench(args) => bench::run(args),
         Command::PrecomputeRewards(args) => rewards::precompute(args),

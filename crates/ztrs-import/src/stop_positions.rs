@@ -141,6 +141,16 @@ pub struct StopEvent {
     pub red_end_tick: Option<i64>,
     /// The first tick after the stop (`None` when the track ends stopped).
     pub move_off_tick: Option<i64>,
+    /// Whether the vehicle is seen moving before the stop (the stop does not start at its first tick).
+    /// A vehicle stopped over its whole track (`!arrived && move_off_tick.is_none()`) shows no stopping
+    /// behaviour: in SinD's short clips that is mostly the same standing vehicle in every clip.
+    pub arrived: bool,
+    /// For a stop past the connector start: the first tick of the run of ticks before the stop in which
+    /// the front bumper is past the start (when it crossed it; `None` when the track starts past it or the
+    /// stop is before the start).
+    pub entry_tick: Option<i64>,
+    /// The light at `entry_tick`: red there means it entered on red.
+    pub light_at_entry: Option<LightState>,
 }
 
 /// An approach lane followed by one governed connector.
@@ -421,6 +431,15 @@ pub fn stop_events(recording: &Recording, settings: &StopSettings) -> Result<Vec
                     .map(|&(t, _)| t),
                 _ => None,
             };
+            let entry_tick = if rest_position_m > 0.0 {
+                let mut t = first;
+                while t > object.first_tick && position(t - 1).is_some_and(|s| s > 0.0) {
+                    t -= 1;
+                }
+                (t > object.first_tick).then_some(t)
+            } else {
+                None
+            };
             let connector = &map.lanes[path.connector];
             events.push(StopEvent {
                 file: recording.source.file.clone(),
@@ -439,6 +458,9 @@ pub fn stop_events(recording: &Recording, settings: &StopSettings) -> Result<Vec
                 inside_connector: position_m > settings.inside_connector_m,
                 red_end_tick,
                 move_off_tick: (last < object.last_tick()).then_some(last + 1),
+                arrived: first > object.first_tick,
+                entry_tick,
+                light_at_entry: entry_tick.map(|t| light.state_at(t)),
             });
         }
     }
@@ -452,6 +474,9 @@ pub struct RedOverlap {
     pub connector_id: String,
     /// Its turn.
     pub turn: TurnDirection,
+    /// The first frame (0..=40) at which its light is red: at 0 every trajectory fails TLC at t = 0; later
+    /// ones fail every trajectory that is still over the connector then (standing still included).
+    pub first_red_frame: usize,
     /// The ego's front-bumper midpoint projected onto the connector's centre line, as arc length (m) from
     /// the connector start (negative before it, along the first segment extended).
     pub front_bumper_past_start_m: f64,
@@ -464,9 +489,9 @@ fn polygon(ring: &[Point]) -> Polygon<f64> {
     )
 }
 
-/// The red (frame 0) on-route connectors whose polygon the ego box at t0 intersects (what makes TLC 0
-/// for every trajectory, standing still included), the one with the front bumper farthest past its start
-/// first. Ignores `lights_scorable` (the caller decides) and connectors without a polygon or centre line.
+/// The on-route connectors, red at some frame of the horizon, whose polygon the ego box at t0 intersects
+/// (red at frame 0: what makes TLC 0 for every trajectory, standing still included), ordered by first red
+/// frame, then with the front bumper farthest past its start first. Ignores `lights_scorable` (the caller decides) and connectors without a polygon or centre line.
 pub fn ego_over_red_at_t0(scene: &Scene) -> Vec<RedOverlap> {
     let pose = &scene.ego.current.pose;
     let corners = scene.ego.vehicle.corners(pose);
@@ -478,9 +503,10 @@ pub fn ego_over_red_at_t0(scene: &Scene) -> Vec<RedOverlap> {
     let mut out = Vec::new();
     for light in &scene.traffic_lights {
         let id = light.lane_connector_id.as_str();
-        if !light.states.first().is_some_and(|s| s.is_red())
-            || !scene.route.lane_ids.iter().any(|l| l == id)
-        {
+        let Some(first_red_frame) = light.states.iter().position(|s| s.is_red()) else {
+            continue;
+        };
+        if !scene.route.lane_ids.iter().any(|l| l == id) {
             continue;
         }
         let Some(area) = scene.map.polygon(id) else {
@@ -499,12 +525,15 @@ pub fn ego_over_red_at_t0(scene: &Scene) -> Vec<RedOverlap> {
         out.push(RedOverlap {
             connector_id: id.to_string(),
             turn: lane.turn,
+            first_red_frame,
             front_bumper_past_start_m: proj.s,
         });
     }
     out.sort_by(|a, b| {
-        b.front_bumper_past_start_m
-            .total_cmp(&a.front_bumper_past_start_m)
+        a.first_red_frame.cmp(&b.first_red_frame).then(
+            b.front_bumper_past_start_m
+                .total_cmp(&a.front_bumper_past_start_m),
+        )
     });
     out
 }

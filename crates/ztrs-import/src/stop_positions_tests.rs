@@ -159,7 +159,14 @@ fn stop_events_come_out_as_constructed() {
         assert_eq!((event.tick, event.end_tick), (50, 204));
         assert_eq!(event.red_end_tick, Some(GREEN_AT));
         assert_eq!(event.move_off_tick, Some(205));
+        assert!(event.arrived);
     }
+    // "past" crosses the connector start between ticks 49 (-0.4) and 50 (0.4), on red.
+    assert_eq!(events[0].entry_tick, Some(50));
+    assert_eq!(events[0].light_at_entry, Some(LightState::Red));
+    assert_eq!(events[1].entry_tick, None);
+    // "inside" crosses it at tick 41 (8.0 - 0.8 * 9 = 0.8).
+    assert_eq!(events[2].entry_tick, Some(41));
     assert_eq!(
         events
             .iter()
@@ -205,6 +212,7 @@ fn a_stop_on_green_is_not_at_red_and_a_car_that_never_moves_on_still_counts() {
     assert!(events[0].connector_taken);
     assert!(!events[1].connector_taken);
     assert_eq!(events[1].move_off_tick, None);
+    assert!(events[1].arrived);
     assert!((events[1].position_m + 3.0).abs() < 1e-9);
 }
 
@@ -236,9 +244,16 @@ fn the_ego_over_a_red_connector_at_t0_is_found_with_its_overshoot() {
     let overlaps = ego_over_red_at_t0(&scene);
     assert_eq!(overlaps.len(), 1);
     assert_eq!(overlaps[0].connector_id, "c");
+    assert_eq!(overlaps[0].first_red_frame, 0);
     assert!((overlaps[0].front_bumper_past_start_m - 0.4).abs() < 1e-9);
     // "before" waits 2 m short of it.
     assert!(ego_over_red_at_t0(&rec.cut(1, &key(100)).unwrap()).is_empty());
     // On green nothing is red.
     assert!(ego_over_red_at_t0(&rec.cut(0, &key(GREEN_AT)).unwrap()).is_empty());
+    // Green first, red from frame 10 on: the overlap is found with its first red frame.
+    let mut rec = rec;
+    rec.lights[0].changes = vec![(0, LightState::Green), (110, LightState::Red)];
+    let overlaps = ego_over_red_at_t0(&rec.cut(0, &key(100)).unwrap());
+    assert_eq!(overlaps.len(), 1);
+    assert_eq!(overlaps[0].first_red_frame, 10);
 }
