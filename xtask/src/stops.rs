@@ -339,7 +339,7 @@ fn by_turn(values: &[(TurnDirection, f64)]) -> Vec<Series> {
     TURN_COLOURS
         .iter()
         .map(|&(turn, rgb)| Series {
-            label: turn_name(turn).into(),
+            label: format!("{} turn", turn_name(turn)),
             rgb,
             values: values
                 .iter()
@@ -578,7 +578,7 @@ pub(crate) fn run(args: Args) -> Result<()> {
             .collect();
         let histogram = Histogram {
             title: format!(
-                "SinD: ego box over a red on-route connector at t0, {} of {} scenes (> 12 m in the last bin)",
+                "SinD: ego box over a red route connector at t0: {} / {} scenes (>12 m: last bin)",
                 report.scenes_ego_over_red, report.scenes
             ),
             x_label: "ego front bumper past the connector start (m)".into(),
