@@ -315,10 +315,11 @@ const MARKER: [u8; 3] = [0xd0, 0x20, 0x20];
 /// width is not finite and positive, or there are more than 10,000 bins.
 pub fn render_histogram(histogram: &Histogram, width_px: u32, height_px: u32) -> Result<Pixmap> {
     let h = histogram;
-    if !(h.x_min.is_finite() && h.x_max.is_finite() && h.x_max > h.x_min)
-        || !(h.bin_width.is_finite() && h.bin_width > 0.0)
-        || (h.x_max - h.x_min) / h.bin_width > 10_000.0
-    {
+    let range_ok = h.x_min.is_finite() && h.x_max.is_finite() && h.x_max > h.x_min;
+    let bins_ok = h.bin_width.is_finite()
+        && h.bin_width > 0.0
+        && (h.x_max - h.x_min) / h.bin_width <= 10_000.0;
+    if !(range_ok && bins_ok) {
         return Err(Error::InvalidOptions(format!(
             "histogram range [{}, {}] with bin width {}",
             h.x_min, h.x_max, h.bin_width
