@@ -91,16 +91,17 @@ fn fixture_counts_are_pinned() {
     );
 }
 
-/// Every fixture scene and previous frame, pinned bit for bit (the digest was taken before scenes were
-/// cut from recordings, issue 9, with the same repository-relative file names): a change to any scene
-/// shows up here.
+/// Every fixture scene and previous frame, pinned bit for bit: a change to any scene shows up here.
+/// History of the value: taken before scenes were cut from recordings (issue 9, with the same
+/// repository-relative file names) and unchanged by that; changed on purpose when a connector listed
+/// under two turns took the turn of its centre line (issue 10: SinD connector 29 became a right turn).
 #[test]
 fn fixture_scenes_are_pinned() {
     let dataset = import_all();
     let digest = dataset.scenes_digest().unwrap();
     assert_eq!(
         digest,
-        "ae75f16e4925a9305f04fb977502994dc04c55f71d1a953947bc21d347f465c4"
+        "3e79f63f6b7afa7fecd634a934c9ddf1ee8442b16af19fec4bfde7ad0df775c5"
     );
 }
 

@@ -262,7 +262,12 @@ pub(crate) fn build(
     for (i, lanelet) in lanelets.iter().enumerate() {
         let turn = match turns.get(lanelet.id.as_str()) {
             Some(set) if set.len() == 1 => set[0],
-            _ => TurnDirection::Unknown,
+            // Listed under several turns (SinD lists a right-turn connector as its incoming lane's left
+            // and right successor): the turn its centre line makes decides, if it is one of those listed.
+            Some(set) => Some(geometric_turn(&centerline(&lanelet.left, &lanelet.right)))
+                .filter(|turn| set.contains(turn))
+                .unwrap_or(TurnDirection::Unknown),
+            None => TurnDirection::Unknown,
         };
         let speed_limit_mps = lanelet.speed_limit.or_else(|| {
             lanelet
@@ -529,6 +534,28 @@ pub(crate) fn build(
         lane_rings,
         lane_boxes,
         connector_lights,
+    }
+}
+
+/// The heading change (rad) beyond which a connector's centre line is a left or right turn.
+const TURN_THRESHOLD_RAD: f64 = std::f64::consts::FRAC_PI_4;
+
+/// Left, right or straight by the heading change from the first to the last segment of `line`
+/// (more than 45° either way is a turn).
+fn geometric_turn(line: &[Point]) -> TurnDirection {
+    let n = line.len();
+    if n < 2 {
+        return TurnDirection::Unknown;
+    }
+    let heading = |a: Point, b: Point| (b[1] - a[1]).atan2(b[0] - a[0]);
+    let change =
+        ztrs_scene::normalize_angle(heading(line[n - 2], line[n - 1]) - heading(line[0], line[1]));
+    if change > TURN_THRESHOLD_RAD {
+        TurnDirection::Left
+    } else if change < -TURN_THRESHOLD_RAD {
+        TurnDirection::Right
+    } else {
+        TurnDirection::Straight
     }
 }
 

@@ -27,7 +27,10 @@
 //! - **Agents.** Every other obstacle that comes within `agent_radius_m` of the ego's t0 position
 //!   during the horizon, with its 41 frames (absent frames are `None`).
 //! - **Lights.** A light referenced by an incoming lane (or its stop line) governs that lane's connector
-//!   successors whose turn its `direction` allows. Colours map to red / red-yellow / yellow / green /
+//!   successors whose turn its `direction` allows. A connector's turn is the one the file's intersection
+//!   lists it under; listed under several (SinD's connector 29, a −92° right turn, is both a left and a
+//!   right successor), the turn of its centre line decides (more than 45° either way is a turn) if it is
+//!   one of those listed, else the turn is unknown. Colours map to red / red-yellow / yellow / green /
 //!   unknown; only red is red (NAVSIM). Groups listed in `ignore_lights_on_right_turns` (SinD, where the
 //!   signal does not govern right turns) leave right-turn connectors ungoverned. NGSIM's cycles are
 //!   synthetic: its scenes are flagged `lights_scorable = false`.

@@ -3,7 +3,7 @@
 
 use super::*;
 use std::path::PathBuf;
-use ztrs_scene::{LightState, Scene};
+use ztrs_scene::{LightState, Scene, TurnDirection};
 
 fn fixture(rel: &str) -> PathBuf {
     PathBuf::from(concat!(
@@ -555,4 +555,31 @@ fn slits_narrower_than_the_setting_are_filled() {
     off.fill_gaps_narrower_than_m = 0.0;
     let unfilled = import_str(&slit_document(0.5), Path::new("t.xml"), &off).unwrap();
     assert!(!drivable_at(&unfilled.entries[0].scene, [100.25, 0.0]));
+}
+
+/// SinD lists connector 29 (a right turn of about −92°) as both a left and a right successor of its
+/// incoming lane; its centre line decides, so it is a right turn and, in SinD, ungoverned by the light.
+#[test]
+fn a_connector_listed_under_two_turns_takes_the_turn_of_its_centre_line() {
+    let import = import_file(&fixture(SIND), &config()).unwrap();
+    let map = &import.recording.map;
+    let lane = map.lane("29").expect("connector 29 in the SinD map");
+    assert!(lane.is_connector);
+    assert_eq!(lane.turn, TurnDirection::Right);
+    assert!(
+        import
+            .recording
+            .lights
+            .iter()
+            .all(|l| l.lane_connector_id != "29"),
+        "a SinD right turn has no light"
+    );
+    // Every connector of the map has a known turn.
+    let unknown: Vec<&str> = map
+        .lanes
+        .iter()
+        .filter(|l| l.is_connector && l.turn == TurnDirection::Unknown)
+        .map(|l| l.id.as_str())
+        .collect();
+    assert!(unknown.is_empty(), "{unknown:?}");
 }
