@@ -40,10 +40,10 @@ fn import_all_with_report() -> (Dataset, ztrs_import::ImportReport) {
     for file in commonroad_fixtures() {
         let import = commonroad::import_file(&file, &config()).unwrap();
         total.merge(import.report.clone());
-        let mut recording = ztrs_scene::Recording::clone(&import.recording);
+        let mut recording = ztrs_scene::Recording::clone(import.recording());
         recording.source.file = relative(&recording.source.file);
         dataset
-            .push_recording(std::sync::Arc::new(recording), import.keys)
+            .push_recording(std::sync::Arc::new(recording), import.cut.keys().to_vec())
             .unwrap();
     }
     let cases = ztrs_conformance::scenes_in_dir(&fixtures().join("conformance/epdms")).unwrap();

@@ -121,7 +121,7 @@ pub(crate) fn import(
                 counts.egos += file.report.egos;
                 report.merge(file.report);
                 dataset
-                    .push_recording(file.recording, file.keys)
+                    .push_cut(file.cut)
                     .with_context(|| format!("{}", path.display()))?;
             }
             Err(error) if skip_bad_files => {

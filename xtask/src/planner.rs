@@ -119,10 +119,9 @@ pub(crate) fn plan_dataset(
         let frames = [(Frame::Sample, Some(scene)), (Frame::Previous, previous)];
         for (frame, outcome) in frames {
             let plan = match outcome {
-                None | Some(Outcome::Kept) => {
-                    if outcome.is_some() {
-                        summary.kept += 1;
-                    }
+                None => continue,
+                Some(Outcome::Kept) => {
+                    summary.kept += 1;
                     continue;
                 }
                 Some(Outcome::Planned(plan)) => {

@@ -184,11 +184,11 @@ struct FileResult {
 
 fn measure(path: &Path, config: &CommonRoadConfig, settings: &StopSettings) -> Result<FileResult> {
     let import = commonroad::import_file(path, config)?;
-    let recording = &import.recording;
+    let recording = import.recording();
     let events = stop_events(recording, settings)?;
     let mut scenes = 0;
     let mut over_red = Vec::new();
-    for entry in &import.entries {
+    for entry in import.entries() {
         let scene = &entry.scene;
         if !scene.source.lights_scorable {
             continue;

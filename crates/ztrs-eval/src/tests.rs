@@ -269,9 +269,7 @@ fn fixture_dataset() -> Dataset {
         files.sort();
         for file in files {
             let import = ztrs_import::commonroad::import_file(&file, &config).unwrap();
-            for entry in import.entries {
-                dataset.push(entry).unwrap();
-            }
+            dataset.push_cut(import.cut).unwrap();
         }
     }
     dataset

@@ -37,6 +37,55 @@ pub struct DatasetEntry {
     pub previous: Option<Scene>,
 }
 
+/// A recording with the samples its keys cut from it, each checked against the scene model and with
+/// unique ids: what an importer hands to [`Dataset::push_cut`], so that every scene is cut once.
+#[derive(Clone, Debug, PartialEq)]
+pub struct CutRecording {
+    recording: Arc<Recording>,
+    keys: Vec<SceneKey>,
+    entries: Vec<DatasetEntry>,
+}
+
+impl CutRecording {
+    /// Cuts every key from `recording`, in order.
+    ///
+    /// # Errors
+    /// [`Error::InvalidRecording`], [`Error::InvalidScene`] (a key that cannot be cut, or a scene that
+    /// breaks the model's invariants), [`Error::DuplicateId`] (two keys with one id).
+    pub fn new(recording: Arc<Recording>, keys: Vec<SceneKey>) -> Result<CutRecording> {
+        recording.validate()?;
+        let mut entries = Vec::with_capacity(keys.len());
+        let mut ids = HashSet::with_capacity(keys.len());
+        for key in &keys {
+            let (scene, previous) = recording.cut_pair(key)?;
+            if !ids.insert(scene.id.clone()) {
+                return Err(Error::DuplicateId(scene.id));
+            }
+            entries.push(DatasetEntry { scene, previous });
+        }
+        Ok(CutRecording {
+            recording,
+            keys,
+            entries,
+        })
+    }
+
+    /// The recording.
+    pub fn recording(&self) -> &Arc<Recording> {
+        &self.recording
+    }
+
+    /// The keys, in order.
+    pub fn keys(&self) -> &[SceneKey] {
+        &self.keys
+    }
+
+    /// The samples cut by the keys, in the same order.
+    pub fn entries(&self) -> &[DatasetEntry] {
+        &self.entries
+    }
+}
+
 /// Where an entry's scenes come from.
 #[derive(Clone, Debug, PartialEq)]
 pub enum EntryOrigin {
@@ -177,36 +226,28 @@ impl Dataset {
     /// [`Error::InvalidRecording`], [`Error::InvalidScene`] (a key that cannot be cut, or a scene that
     /// breaks the model's invariants), [`Error::DuplicateId`].
     pub fn push_recording(&mut self, recording: Arc<Recording>, keys: Vec<SceneKey>) -> Result<()> {
-        recording.validate()?;
-        let cut = self.cut_keys(&recording, keys)?;
+        self.push_cut(CutRecording::new(recording, keys)?)
+    }
+
+    /// Adds a recording with the samples already cut from it, in order. Nothing is added if an id is
+    /// taken.
+    ///
+    /// # Errors
+    /// [`Error::DuplicateId`].
+    pub fn push_cut(&mut self, cut: CutRecording) -> Result<()> {
+        if let Some(taken) = cut
+            .entries
+            .iter()
+            .find(|e| self.index.contains_key(&e.scene.id))
+        {
+            return Err(Error::DuplicateId(taken.scene.id.clone()));
+        }
         let r = self.recordings.len();
-        self.recordings.push(recording);
-        for (entry, key) in cut {
+        self.recordings.push(cut.recording);
+        for (entry, key) in cut.entries.into_iter().zip(cut.keys) {
             self.insert(entry, EntryOrigin::Recording { recording: r, key });
         }
         Ok(())
-    }
-
-    /// The entries of `keys` cut from `recording`, checked against the model and for unique ids.
-    fn cut_keys(
-        &self,
-        recording: &Recording,
-        keys: Vec<SceneKey>,
-    ) -> Result<Vec<(DatasetEntry, SceneKey)>> {
-        let mut cut = Vec::with_capacity(keys.len());
-        let mut ids = HashSet::with_capacity(keys.len());
-        for key in keys {
-            let (scene, previous) = recording.cut_pair(&key)?;
-            scene.validate()?;
-            if let Some(previous) = &previous {
-                previous.validate()?;
-            }
-            if self.index.contains_key(&scene.id) || !ids.insert(scene.id.clone()) {
-                return Err(Error::DuplicateId(scene.id));
-            }
-            cut.push((DatasetEntry { scene, previous }, key));
-        }
-        Ok(cut)
     }
 
     /// Number of samples.
@@ -283,12 +324,7 @@ impl Dataset {
                 .as_mut()
                 .ok_or_else(|| fail(id.clone(), "the entry has no previous frame"))?,
         };
-        if plan
-            .as_ref()
-            .is_some_and(|p| p.iter().any(|pose| !pose.is_finite()))
-        {
-            return Err(fail(id, "non-finite pose"));
-        }
+        check_plan(&id, plan.as_deref())?;
         scene.reference_plan = plan;
         Ok(())
     }
@@ -518,6 +554,8 @@ impl Dataset {
                         ))
                     })?;
                     let (mut scene, mut previous) = recording.cut_pair(&key)?;
+                    check_plan(&key.scene.id, plan.as_deref())?;
+                    check_plan(&key.scene.id, previous_plan.as_deref())?;
                     scene.reference_plan = plan;
                     match (previous.as_mut(), previous_plan) {
                         (Some(p), plan) => p.reference_plan = plan,
@@ -528,10 +566,6 @@ impl Dataset {
                                 key.scene.id
                             )));
                         }
-                    }
-                    scene.validate()?;
-                    if let Some(p) = &previous {
-                        p.validate()?;
                     }
                     Ok((
                         DatasetEntry { scene, previous },
@@ -564,6 +598,18 @@ impl Dataset {
         }
         Ok(dataset)
     }
+}
+
+/// [`Error::InvalidScene`] (field `reference_plan`) when a pose of `plan` is not finite.
+fn check_plan(scene_id: &str, plan: Option<&[Pose]>) -> Result<()> {
+    if plan.is_some_and(|p| p.iter().any(|pose| !pose.is_finite())) {
+        return Err(Error::InvalidScene {
+            scene_id: scene_id.to_string(),
+            field: "reference_plan".into(),
+            reason: "non-finite pose".into(),
+        });
+    }
+    Ok(())
 }
 
 /// Writes `bytes` to `path` through a temporary file in the same folder and a rename, so that a reader

@@ -28,7 +28,7 @@ mod recording;
 mod scene;
 
 pub use dataset::{
-    DATASET_FORMAT_VERSION, DATASET_MAGIC, Dataset, DatasetEntry, EntryOrigin, Frame,
+    CutRecording, DATASET_FORMAT_VERSION, DATASET_MAGIC, Dataset, DatasetEntry, EntryOrigin, Frame,
     write_atomically,
 };
 pub use error::{Error, Result};

@@ -292,11 +292,12 @@ impl Recording {
         })
     }
 
-    /// The scene of object `ego` at the frame `key` (module doc: rules of a cut). The scene has no
-    /// reference plan.
+    /// The scene of object `ego` at the frame `key` (module doc: rules of a cut), checked against the
+    /// scene model ([`Scene::validate`]). The scene has no reference plan.
     ///
     /// # Errors
-    /// [`Error::InvalidScene`] when the ego track does not cover the window or an index is out of range.
+    /// [`Error::InvalidScene`] when the ego track does not cover the window, an index is out of range or
+    /// the scene breaks the model's invariants.
     pub fn cut(&self, ego: u32, key: &FrameKey) -> Result<Scene> {
         let object = self.object(ego, &key.id)?;
         let t0 = key.t0_tick;
@@ -371,7 +372,7 @@ impl Recording {
             })
             .collect();
 
-        Ok(Scene {
+        let scene = Scene {
             id: key.id.clone(),
             source: SceneSource {
                 file: self.source.file.clone(),
@@ -392,7 +393,9 @@ impl Recording {
             agents,
             traffic_lights,
             reference_plan: None,
-        })
+        };
+        scene.validate()?;
+        Ok(scene)
     }
 
     /// The scene and previous frame of a sample key.

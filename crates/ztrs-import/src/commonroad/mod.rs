@@ -49,7 +49,7 @@ use crate::report::ImportReport;
 use serde::Deserialize;
 use std::path::Path;
 use std::sync::Arc;
-use ztrs_scene::{DatasetEntry, Recording, SceneKey};
+use ztrs_scene::{CutRecording, DatasetEntry, Recording};
 
 pub use ztrs_scene::EgoAlignment;
 
@@ -154,13 +154,10 @@ impl CommonRoadConfig {
 
 /// The recording of one file, its samples and what the import saw.
 pub struct FileImport {
-    /// The file as a whole: map, 10 Hz tracks, light timelines.
-    pub recording: Arc<Recording>,
-    /// One key per sample (ego, t0, route), with its previous frame; add them to a dataset with
-    /// `Dataset::push_recording`.
-    pub keys: Vec<SceneKey>,
-    /// The samples cut from the recording by `keys` (validated), for inspection.
-    pub entries: Vec<DatasetEntry>,
+    /// The file as a whole (map, 10 Hz tracks, light timelines), one key per sample (ego, t0, route,
+    /// with its previous frame) and the samples cut by the keys; add it to a dataset with
+    /// `Dataset::push_cut`.
+    pub cut: CutRecording,
     /// Counts and skips.
     pub report: ImportReport,
     /// The data group the file was recognised as (`sind`, `ngsim`, `sumo`, `commonroad`).
@@ -169,6 +166,18 @@ pub struct FileImport {
     pub dt_s: f64,
     /// The format version of the file.
     pub format_version: String,
+}
+
+impl FileImport {
+    /// The recording.
+    pub fn recording(&self) -> &Arc<Recording> {
+        self.cut.recording()
+    }
+
+    /// The samples, in order.
+    pub fn entries(&self) -> &[DatasetEntry] {
+        self.cut.entries()
+    }
 }
 
 /// Imports one CommonRoad file (`.xml` or `.xml.gz`).

@@ -12,7 +12,7 @@ use std::collections::BTreeSet;
 use std::path::Path;
 use std::sync::Arc;
 use ztrs_scene::{
-    AgentClass, CutSettings, DatasetEntry, DrivingCommand, FrameKey, HISTORY_TICKS, HORIZON_TICKS,
+    AgentClass, CutRecording, CutSettings, DrivingCommand, FrameKey, HISTORY_TICKS, HORIZON_TICKS,
     LightTimeline, ObjectState, PREVIOUS_TICKS, Point, Pose, RecordedObject, Recording,
     RecordingSource, RouteKey, SceneKey, TICK_S, TurnDirection, VehicleParameters, normalize_angle,
 };
@@ -573,26 +573,13 @@ pub(super) fn build(
             report.egos += 1;
         }
     }
-    let recording = Arc::new(ctx.recording);
-    let scene_error = |source| Error::Scene {
+    report.scenes = keys.len();
+    let cut = CutRecording::new(Arc::new(ctx.recording), keys).map_err(|source| Error::Scene {
         path: path.to_path_buf(),
         source,
-    };
-    recording.validate().map_err(scene_error)?;
-    let mut entries = Vec::with_capacity(keys.len());
-    for key in &keys {
-        let (scene, previous) = recording.cut_pair(key).map_err(scene_error)?;
-        scene.validate().map_err(scene_error)?;
-        if let Some(previous) = &previous {
-            previous.validate().map_err(scene_error)?;
-        }
-        entries.push(DatasetEntry { scene, previous });
-    }
-    report.scenes = keys.len();
+    })?;
     Ok(FileImport {
-        recording,
-        keys,
-        entries,
+        cut,
         report,
         group: group.to_string(),
         dt_s: dt,

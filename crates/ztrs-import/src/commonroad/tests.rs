@@ -25,7 +25,7 @@ const SIND: &str = "sind/CHN_SIND-8021_1_T-75.cr.xml.gz";
 
 fn scene<'a>(import: &'a FileImport, id: &str) -> &'a Scene {
     import
-        .entries
+        .entries()
         .iter()
         .map(|e| &e.scene)
         .find(|s| s.id == id)
@@ -38,7 +38,7 @@ fn sind_is_read_at_its_real_half_second_step() {
     assert_eq!(import.dt_s, 0.5);
     assert_eq!(import.group, "sind");
     assert_eq!(import.format_version, "2020a");
-    assert_eq!(import.report.scenes, import.entries.len());
+    assert_eq!(import.report.scenes, import.entries().len());
     assert!(import.report.scenes >= 15, "{:?}", import.report);
     // Car 10008 stands at the kerb of an exit lane for the whole recording: parked, not an ego.
     assert!(
@@ -50,11 +50,11 @@ fn sind_is_read_at_its_real_half_second_step() {
     );
     assert!(
         import
-            .entries
+            .entries()
             .iter()
             .all(|e| e.scene.source.ego_object_id.as_deref() != Some("10008"))
     );
-    for entry in &import.entries {
+    for entry in import.entries() {
         let scene = &entry.scene;
         let ego = scene.source.ego_object_id.as_deref().unwrap();
         assert!(
@@ -117,7 +117,7 @@ fn the_ego_box_shares_the_recorded_front_bumper() {
 #[test]
 fn every_sample_has_its_previous_frame_half_a_second_earlier() {
     let import = import_file(&fixture(SIND), &config()).unwrap();
-    for entry in &import.entries {
+    for entry in import.entries() {
         let previous = entry.previous.as_ref().unwrap();
         assert!((entry.scene.source.t0_s - previous.source.t0_s - 0.5).abs() < 1e-9);
         assert_eq!(
@@ -137,7 +137,7 @@ fn recorded_light_turns_yellow_at_step_19() {
     let import = import_file(&fixture(SIND), &config()).unwrap();
     let governed = ["45", "46", "37", "38", "39", "41", "24"];
     let mut checked = 0;
-    for scene in import.entries.iter().map(|e| &e.scene) {
+    for scene in import.entries().iter().map(|e| &e.scene) {
         let t0_tick = (scene.source.t0_s * 10.0).round() as i64;
         if !(56..=95).contains(&t0_tick) {
             continue;
@@ -170,7 +170,7 @@ fn recorded_light_turns_yellow_at_step_19() {
 #[test]
 fn sind_right_turns_are_not_governed_by_the_signal() {
     let import = import_file(&fixture(SIND), &config()).unwrap();
-    let scene = &import.entries[0].scene;
+    let scene = &import.entries()[0].scene;
     for light in &scene.traffic_lights {
         let lane = scene.map.lane(&light.lane_connector_id).unwrap();
         assert!(lane.is_connector);
@@ -179,7 +179,7 @@ fn sind_right_turns_are_not_governed_by_the_signal() {
     let mut with_right = config();
     with_right.ignore_lights_on_right_turns.clear();
     let import = import_file(&fixture(SIND), &with_right).unwrap();
-    let lights = &import.entries[0].scene.traffic_lights;
+    let lights = &import.entries()[0].scene.traffic_lights;
     assert!(lights.len() > scene.traffic_lights.len());
 }
 
@@ -232,13 +232,13 @@ fn ngsim_2018b_and_2020a_both_import() {
         assert!(import.report.scenes > 0);
         assert!(
             import
-                .entries
+                .entries()
                 .iter()
                 .all(|e| !e.scene.source.lights_scorable)
         );
     }
     assert!(
-        new.entries
+        new.entries()
             .iter()
             .any(|e| !e.scene.traffic_lights.is_empty()),
         "2020a NGSIM has synthetic lights"
@@ -246,7 +246,7 @@ fn ngsim_2018b_and_2020a_both_import() {
     let freeway = import_file(&fixture("ngsim/USA_US101-16_1_T-1.xml.gz"), &config()).unwrap();
     assert!(freeway.report.scenes > 0);
     let speeds: Vec<f64> = freeway
-        .entries
+        .entries()
         .iter()
         .map(|e| e.scene.ego.current.vx)
         .collect();
@@ -258,9 +258,9 @@ fn projected_coordinates_of_millions_of_metres_stay_exact() {
     let import = import_file(&fixture("sumo/DEU_Muc-17_1_T-1.xml.gz"), &config()).unwrap();
     assert_eq!(import.group, "sumo");
     assert!(import.report.scenes > 0);
-    let pose = import.entries[0].scene.ego.current.pose;
+    let pose = import.entries()[0].scene.ego.current.pose;
     assert!(pose.x.abs().max(pose.y.abs()) > 1e6, "{pose:?}");
-    for scene in import.entries.iter().map(|e| &e.scene) {
+    for scene in import.entries().iter().map(|e| &e.scene) {
         assert!(scene.ego.current.pose.heading.abs() <= std::f64::consts::PI);
         scene.validate().unwrap();
     }
@@ -275,8 +275,8 @@ fn gzipped_and_plain_files_give_the_same_scenes() {
     std::fs::write(&plain, crate::read_text(&gz).unwrap()).unwrap();
     let a = import_file(&gz, &config()).unwrap();
     let b = import_file(&plain, &config()).unwrap();
-    assert_eq!(a.entries.len(), b.entries.len());
-    for (x, y) in a.entries.iter().zip(&b.entries) {
+    assert_eq!(a.entries().len(), b.entries().len());
+    for (x, y) in a.entries().iter().zip(b.entries()) {
         let mut y = y.scene.clone();
         y.source.file = x.scene.source.file.clone();
         assert_eq!(x.scene, y);
@@ -336,11 +336,15 @@ fn a_straight_road_gives_samples_every_two_seconds() {
     ))
     .unwrap();
     // Car 7 is present 8.0 s: t0 = 2.0 s and 4.0 s. Car 8 is too short to be an ego.
-    let ids: Vec<&str> = import.entries.iter().map(|e| e.scene.id.as_str()).collect();
+    let ids: Vec<&str> = import
+        .entries()
+        .iter()
+        .map(|e| e.scene.id.as_str())
+        .collect();
     assert_eq!(ids, ["TEST-1/ego-7/t2.0", "TEST-1/ego-7/t4.0"]);
     assert_eq!(import.report.egos, 1);
     assert_eq!(import.report.skipped.get("ego-too-short"), Some(&1));
-    let scene = &import.entries[0].scene;
+    let scene = &import.entries()[0].scene;
     assert_eq!(scene.ego.command, ztrs_scene::DrivingCommand::Straight);
     assert!((scene.ego.current.vx - 10.0).abs() < 1e-9 && scene.ego.current.ax.abs() < 1e-9);
     // Front bumper at 5 + 20 + 2 = 27 m: rear axle at 27 − 4.049.
@@ -533,7 +537,7 @@ fn drivable_at(scene: &Scene, p: [f64; 2]) -> bool {
 #[test]
 fn slits_narrower_than_the_setting_are_filled() {
     let narrow = import_text(&slit_document(0.5)).unwrap();
-    let scene = &narrow.entries[0].scene;
+    let scene = &narrow.entries()[0].scene;
     assert!(
         scene
             .map
@@ -548,13 +552,13 @@ fn slits_narrower_than_the_setting_are_filled() {
     );
     let wide = import_text(&slit_document(3.0)).unwrap();
     assert!(
-        !drivable_at(&wide.entries[0].scene, [101.5, 0.0]),
+        !drivable_at(&wide.entries()[0].scene, [101.5, 0.0]),
         "a 3 m gap is not a slit"
     );
     let mut off = config();
     off.fill_gaps_narrower_than_m = 0.0;
     let unfilled = import_str(&slit_document(0.5), Path::new("t.xml"), &off).unwrap();
-    assert!(!drivable_at(&unfilled.entries[0].scene, [100.25, 0.0]));
+    assert!(!drivable_at(&unfilled.entries()[0].scene, [100.25, 0.0]));
 }
 
 /// SinD lists connector 29 (a right turn of about −92°) as both a left and a right successor of its
@@ -562,13 +566,13 @@ fn slits_narrower_than_the_setting_are_filled() {
 #[test]
 fn a_connector_listed_under_two_turns_takes_the_turn_of_its_centre_line() {
     let import = import_file(&fixture(SIND), &config()).unwrap();
-    let map = &import.recording.map;
+    let map = &import.recording().map;
     let lane = map.lane("29").expect("connector 29 in the SinD map");
     assert!(lane.is_connector);
     assert_eq!(lane.turn, TurnDirection::Right);
     assert!(
         import
-            .recording
+            .recording()
             .lights
             .iter()
             .all(|l| l.lane_connector_id != "29"),
