@@ -101,7 +101,7 @@ fn fixture_scenes_are_pinned() {
     let digest = dataset.scenes_digest().unwrap();
     assert_eq!(
         digest,
-        "3e79f63f6b7afa7fecd634a934c9ddf1ee8442b16af19fec4bfde7ad0df775c5"
+        "3beceea6d0e5637f45cfa3dc0adfc66dc2df0bdc04631ceb1bdd5b651c2c922d"
     );
 }
 

@@ -8,6 +8,7 @@ mod pipeline;
 mod planner;
 mod rewards;
 mod show_scene;
+mod stop_lines;
 mod stops;
 mod util;
 mod vocab;
@@ -49,6 +50,8 @@ enum Command {
     MergeRewards(rewards::MergeArgs),
     /// Where recorded vehicles stop at red relative to the connector starts (stop-line evidence).
     StopPositions(stops::Args),
+    /// Compute the stop-line table (per-approach shifts of the connector starts) from the recordings.
+    StopLines(stop_lines::Args),
     /// Run the whole pipeline on the embedded default data (data-fixtures/) and write a summary.
     Pipeline(pipeline::Args),
 }
@@ -64,6 +67,7 @@ fn main() -> std::process::ExitCode {
         Command::ShowScene(args) => show_scene::run(args),
         Command::Pipeline(args) => pipeline::run(args),
         Command::StopPositions(args) => stops::run(args),
+        Command::StopLines(args) => stop_lines::run(args),
         Command::Conformance(args) => conformance::run(args),
         Command::Bench(args) => bench::run(args),
         Command::PrecomputeRewards(args) => rewards::precompute(args),

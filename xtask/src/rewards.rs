@@ -15,7 +15,7 @@ use serde::{Deserialize, Serialize};
 use std::path::{Path, PathBuf};
 use std::time::Instant;
 use ztrs_rewards::format::METRICS;
-use ztrs_rewards::table::column_means;
+use ztrs_rewards::table::{column_means, constant_reward_scenes};
 use ztrs_rewards::{ComfortEncoding, Inputs, Options, RewardTable, Shard, Verify};
 use ztrs_scene::Dataset;
 use ztrs_vocab::Vocabulary;
@@ -153,6 +153,8 @@ struct Summary {
     bytes_per_scene: f64,
     comfort_encoding: String,
     mean_reward: f64,
+    /// Scenes whose reward is the same for every vocabulary entry.
+    constant_reward_scenes: usize,
     metric_means: Vec<(String, f64)>,
     batch_read: Option<BatchRead>,
 }
@@ -238,6 +240,7 @@ pub(crate) fn write_table(
         bytes_per_scene: report.bytes as f64 / report.scenes.max(1) as f64,
         comfort_encoding: encoding.name().into(),
         mean_reward: means[8],
+        constant_reward_scenes: constant_reward_scenes(&table)?,
         metric_means: METRICS
             .iter()
             .zip(means)
@@ -304,7 +307,7 @@ fn batch_read(table: &RewardTable) -> Result<Option<BatchRead>> {
 
 fn markdown(s: &Summary) -> String {
     let mut md = format!(
-        "# Reward table `{}`\n\n| quantity | value |\n|---|---|\n| shard | {} |\n| threads | {} |\n| scenes | {} ({} computed, {} resumed) |\n| vocabulary entries | {} |\n| trajectories scored | {} |\n| seconds | {:.2} |\n| scenes/s | {:.3} |\n| trajectories/s | {:.0} |\n| trajectories/s per core | {:.0} |\n| table bytes | {} ({:.0} per scene) |\n| comfort encoding | {} |\n| mean reward | {:.6} |\n",
+        "# Reward table `{}`\n\n| quantity | value |\n|---|---|\n| shard | {} |\n| threads | {} |\n| scenes | {} ({} computed, {} resumed) |\n| vocabulary entries | {} |\n| trajectories scored | {} |\n| seconds | {:.2} |\n| scenes/s | {:.3} |\n| trajectories/s | {:.0} |\n| trajectories/s per core | {:.0} |\n| table bytes | {} ({:.0} per scene) |\n| comfort encoding | {} |\n| mean reward | {:.6} |\n| scenes with a constant reward | {} ({:.2} %) |\n",
         s.table,
         s.shard,
         s.threads,
@@ -320,7 +323,9 @@ fn markdown(s: &Summary) -> String {
         s.table_bytes,
         s.bytes_per_scene,
         s.comfort_encoding,
-        s.mean_reward
+        s.mean_reward,
+        s.constant_reward_scenes,
+        100.0 * s.constant_reward_scenes as f64 / s.scenes.max(1) as f64
     );
     md.push_str("\n| metric | mean |\n|---|---|\n");
     for (name, v) in &s.metric_means {

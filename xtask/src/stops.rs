@@ -1,6 +1,8 @@
 //! `cargo xtask stop-positions`: where recorded vehicles stop at red, relative to the lane-connector
 //! starts of the imported maps (`ztrs_import::stop_positions`), and how many scenes start with the ego
-//! already over a red on-route connector. Evidence for the stop-line rule; changes no import output.
+//! already over a red on-route connector. Evidence for the stop-line rule; changes no import output. By
+//! default the maps are imported with the stop-line table of `--config` (positions relative to the moved
+//! starts); `--unshifted` measures against the starts the files give.
 
 use crate::import::with_suffix;
 use crate::util::{collect_files, progress, write_json};
@@ -11,8 +13,9 @@ use std::collections::BTreeMap;
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
 use ztrs_import::commonroad::{self, CommonRoadConfig};
+use ztrs_import::stop_lines::{geometry_digest, percentile};
 use ztrs_import::stop_positions::{StopEvent, StopSettings, ego_over_red_at_t0, stop_events};
-use ztrs_scene::{Map, TICK_S, TurnDirection};
+use ztrs_scene::{TICK_S, TurnDirection};
 use ztrs_viz::{Histogram, Series, render_histogram, save_png};
 
 #[derive(clap::Args)]
@@ -38,6 +41,10 @@ pub(crate) struct Args {
     /// A stop lasts at least this long (s).
     #[arg(long, default_value_t = StopSettings::sind_evidence().min_stop_s)]
     min_stop_s: f64,
+    /// Measure against the connector starts as the files give them (without the stop-line table of
+    /// `--config`): the evidence the table is made from.
+    #[arg(long)]
+    unshifted: bool,
 }
 
 /// Percentiles of a sample.
@@ -49,16 +56,6 @@ struct Stats {
     p95: Option<f64>,
     p99: Option<f64>,
     max: Option<f64>,
-}
-
-fn percentile(sorted: &[f64], q: f64) -> Option<f64> {
-    if sorted.is_empty() {
-        return None;
-    }
-    let r = q * (sorted.len() - 1) as f64;
-    let (i, f) = (r.floor() as usize, r - r.floor());
-    let next = sorted.get(i + 1).copied().unwrap_or(sorted[i]);
-    Some(sorted[i] + f * (next - sorted[i]))
 }
 
 fn stats(values: impl IntoIterator<Item = f64>) -> Stats {
@@ -107,6 +104,8 @@ struct EgoOverRed {
 #[derive(Serialize)]
 struct Report {
     settings: StopSettings,
+    /// `as the files give them`, or `moved by the stop-line table`.
+    connector_starts: &'static str,
     files: usize,
     /// Stops of vehicles stopped over their whole track (left out of everything below).
     stationary_whole_track: usize,
@@ -143,26 +142,6 @@ struct Report {
     ego_front_bumper_past_start: Stats,
     ego_over_red: Vec<EgoOverRed>,
     events: Vec<StopEvent>,
-}
-
-fn geometry_digest(map: &Map) -> String {
-    let mut hash: u64 = 0xcbf2_9ce4_8422_2325;
-    let mut eat = |bytes: &[u8]| {
-        for b in bytes {
-            hash ^= u64::from(*b);
-            hash = hash.wrapping_mul(0x0100_0000_01b3);
-        }
-    };
-    let mut lanes: Vec<_> = map.lanes.iter().collect();
-    lanes.sort_by(|a, b| a.id.cmp(&b.id));
-    for lane in lanes {
-        eat(lane.id.as_bytes());
-        for p in &lane.centerline {
-            eat(&((p[0] * 100.0).round() as i64).to_le_bytes());
-            eat(&((p[1] * 100.0).round() as i64).to_le_bytes());
-        }
-    }
-    format!("{hash:016x}")
 }
 
 fn turn_name(turn: TurnDirection) -> &'static str {
@@ -207,7 +186,7 @@ fn measure(path: &Path, config: &CommonRoadConfig, settings: &StopSettings) -> R
     }
     Ok(FileResult {
         file: recording.source.file.clone(),
-        geometry: geometry_digest(&recording.map),
+        geometry: geometry_digest(&recording.map.lanes),
         events,
         scenes,
         over_red,
@@ -247,8 +226,8 @@ fn markdown(report: &Report) -> String {
     let _ = writeln!(
         md,
         "{} files, settings {:?}. Positions: front bumper, metres along the lane relative to the \
-         connector start (negative = before it).\n",
-        report.files, report.settings
+         connector start (negative = before it); connector starts: {}.\n",
+        report.files, report.settings, report.connector_starts
     );
     let _ = writeln!(
         md,
@@ -352,7 +331,10 @@ fn by_turn(values: &[(TurnDirection, f64)]) -> Vec<Series> {
 }
 
 pub(crate) fn run(args: Args) -> Result<()> {
-    let config = CommonRoadConfig::from_toml_file(&args.config)?;
+    let mut config = CommonRoadConfig::from_toml_file(&args.config)?;
+    if args.unshifted {
+        config.stop_lines = None;
+    }
     let settings = StopSettings {
         max_speed_mps: args.max_speed_mps,
         min_stop_s: args.min_stop_s,
@@ -485,6 +467,11 @@ pub(crate) fn run(args: Args) -> Result<()> {
         .count();
     let report = Report {
         settings,
+        connector_starts: if config.stop_lines.is_some() {
+            "moved by the stop-line table"
+        } else {
+            "as the files give them"
+        },
         files: files.len(),
         stationary_whole_track: stationary,
         stops,
@@ -547,6 +534,11 @@ pub(crate) fn run(args: Args) -> Result<()> {
     ztrs_scene::write_atomically(&md_path, md.as_bytes())?;
     print!("{md}");
 
+    let starts = if config.stop_lines.is_some() {
+        "moved stop lines"
+    } else {
+        "stop lines of the files"
+    };
     if let Some(png) = &args.png {
         let values: Vec<(TurnDirection, f64)> = report
             .events
@@ -555,8 +547,9 @@ pub(crate) fn run(args: Args) -> Result<()> {
             .collect();
         let histogram = Histogram {
             title: format!(
-                "SinD: vehicles stopping at red, {} stops (outside -12..+8 m in the edge bins)",
-                values.len()
+                "SinD: vehicles stopping at red, {} stops (outside -12..+8 m in the edge bins), {}",
+                values.len(),
+                starts
             ),
             x_label: "front bumper relative to the connector start (m)".into(),
             y_label: "stops per 0.25 m".into(),
@@ -578,8 +571,8 @@ pub(crate) fn run(args: Args) -> Result<()> {
             .collect();
         let histogram = Histogram {
             title: format!(
-                "SinD: ego box over a red route connector at t0: {} / {} scenes (>12 m: last bin)",
-                report.scenes_ego_over_red, report.scenes
+                "SinD: ego box over a red route connector at t0: {} / {} scenes (>12 m: last bin), {}",
+                report.scenes_ego_over_red, report.scenes, starts
             ),
             x_label: "ego front bumper past the connector start (m)".into(),
             y_label: "scenes per 0.25 m".into(),

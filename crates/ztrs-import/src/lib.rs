@@ -6,6 +6,8 @@
 //!   resampled to 10 Hz; traffic-light cycles become per-frame states of the lane connectors.
 //! - [`stop_positions`]: evidence for stop lines, not part of the import: where recorded vehicles stop at
 //!   red relative to the connector starts, and whether a scene's ego starts over a red connector.
+//! - [`stop_lines`]: the rule that turns that evidence into a per-approach shift of the connector starts,
+//!   and the checked-in table of those shifts that the CommonRoad importer applies.
 //!
 //! Bad input gives an [`Error`] naming the file, the line, the element and the field, or a counted
 //! [`Skip`] with its reason; never a panic and never a silently wrong scene.
@@ -17,6 +19,7 @@
 pub mod commonroad;
 mod error;
 mod report;
+pub mod stop_lines;
 pub mod stop_positions;
 
 pub use error::{Error, Result};

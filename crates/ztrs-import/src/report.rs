@@ -25,6 +25,10 @@ pub struct ImportReport {
     pub scenes: usize,
     /// Distinct egos (recorded objects that produced at least one sample).
     pub egos: usize,
+    /// Approach lanes whose connector starts the stop-line table moved (`crate::stop_lines`); left out
+    /// of the JSON when 0.
+    #[serde(skip_serializing_if = "is_zero")]
+    pub stop_lines_moved: usize,
     /// Skips by reason.
     pub skipped: BTreeMap<String, usize>,
     /// Every skip.
@@ -48,9 +52,14 @@ impl ImportReport {
         self.files += other.files;
         self.scenes += other.scenes;
         self.egos += other.egos;
+        self.stop_lines_moved += other.stop_lines_moved;
         for (reason, n) in other.skipped {
             *self.skipped.entry(reason).or_insert(0) += n;
         }
         self.skips.extend(other.skips);
     }
+}
+
+fn is_zero(n: &usize) -> bool {
+    *n == 0
 }

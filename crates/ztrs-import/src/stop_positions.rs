@@ -226,6 +226,17 @@ fn cumulative(points: &[Point]) -> Vec<f64> {
     s
 }
 
+/// The governed approach lanes of a map: lanes (not connectors) with a successor connector that has a light
+/// timeline in `lights`, in map order.
+pub fn approach_lanes(map: &Map, lights: &[LightTimeline]) -> Vec<String> {
+    let mut seen = std::collections::BTreeSet::new();
+    paths(map, lights)
+        .into_iter()
+        .map(|p| map.lanes[p.approach].id.clone())
+        .filter(|id| seen.insert(id.clone()))
+        .collect()
+}
+
 fn paths(map: &Map, lights: &[LightTimeline]) -> Vec<Path> {
     let lane_index: HashMap<&str, usize> = map
         .lanes

@@ -576,6 +576,24 @@ pub fn column_means(table: &RewardTable) -> Result<[f64; 9]> {
     Ok(sums.map(|s| if count == 0 { 0.0 } else { s / count as f64 }))
 }
 
+/// How many scenes of `table` have the same reward (`pdm_score`) for every vocabulary entry: they teach
+/// a policy nothing (ZTRS's human filter makes every reward 1 where the recorded human scores 0).
+///
+/// # Errors
+/// [`Error::Corrupt`] when a block cannot be read.
+pub fn constant_reward_scenes(table: &RewardTable) -> Result<usize> {
+    let mut constant = 0;
+    for i in 0..table.len() {
+        let scene = table.scene(i)?;
+        let same = match scene.column(Metric::Reward) {
+            Column::Discrete(c) => c.windows(2).all(|w| w[0] == w[1]),
+            Column::Continuous(c) => c.windows(2).all(|w| w[0].to_bits() == w[1].to_bits()),
+        };
+        constant += usize::from(same);
+    }
+    Ok(constant)
+}
+
 /// Views `bytes` (one column of block `block`) as `T`s, or an [`Error::Corrupt`] naming the file, the
 /// block, its scene and the column when the bytes are misaligned or not a whole number of values.
 fn cast_column<'a, T: bytemuck::AnyBitPattern>(

@@ -6,6 +6,7 @@
 
 use super::xml::RawScenario;
 use crate::report::ImportReport;
+use crate::stop_lines::{MapStopLines, StopLineTable, geometry_digest};
 use geo::{Area, BooleanOps, Buffer, Euclidean, Length, LineString, MultiPolygon, Polygon};
 use std::collections::{BTreeMap, BTreeSet, HashMap};
 use ztrs_scene::{Lane, Map, MapLayer, MapPolygon, Point, StopLine, TurnDirection};
@@ -164,6 +165,7 @@ pub(crate) fn build(
     raw: &RawScenario,
     extend_m: f64,
     fill_gaps_m: f64,
+    stop_lines: Option<&StopLineTable>,
     file: &str,
     report: &mut ImportReport,
 ) -> BuiltMap {
@@ -359,6 +361,18 @@ pub(crate) fn build(
         lanes.extend(extensions);
     }
 
+    // Stop lines where the recordings say drivers stop (`crate::stop_lines`): the intersection keeps the
+    // connectors' rings as the file gives them, so the drivable area does not change.
+    let unshifted_rings: HashMap<String, Vec<Point>> = lanes
+        .iter()
+        .filter(|l| l.is_connector)
+        .map(|l| (l.id.clone(), lane_ring(&l.left_boundary, &l.right_boundary)))
+        .collect();
+    let moved = match stop_lines.and_then(|t| t.map(&geometry_digest(&lanes))) {
+        Some(shifts) => shift_connector_starts(&mut lanes, shifts, file, report),
+        None => BTreeSet::new(),
+    };
+
     let lane_rings: Vec<Vec<Point>> = lanes
         .iter()
         .map(|l| lane_ring(&l.left_boundary, &l.right_boundary))
@@ -423,12 +437,13 @@ pub(crate) fn build(
     for (id, rings) in &by_roadblock {
         push_union(&mut polygons, id, MapLayer::Roadblock, rings);
     }
+    let unshifted_ring = |id: &str| -> Option<&Vec<Point>> {
+        unshifted_rings
+            .get(id)
+            .or_else(|| lane_index.get(id).map(|&i| &lane_rings[i]))
+    };
     for (id, members) in &intersection_members {
-        let rings: Vec<&Vec<Point>> = members
-            .iter()
-            .filter_map(|m| lane_index.get(*m))
-            .map(|&i| &lane_rings[i])
-            .collect();
+        let rings: Vec<&Vec<Point>> = members.iter().filter_map(|m| unshifted_ring(m)).collect();
         if !rings.is_empty() {
             push_union(
                 &mut polygons,
@@ -441,8 +456,7 @@ pub(crate) fn build(
     if !typed_intersection.is_empty() {
         let rings: Vec<&Vec<Point>> = typed_intersection
             .iter()
-            .filter_map(|m| lane_index.get(*m))
-            .map(|&i| &lane_rings[i])
+            .filter_map(|m| unshifted_ring(m))
             .collect();
         push_union(
             &mut polygons,
@@ -465,7 +479,7 @@ pub(crate) fn build(
     }
 
     // Stop lines: their points, or the lanelet's end when the file gives none.
-    let mut stop_lines = Vec::new();
+    let mut stop_line_list = Vec::new();
     for lanelet in &lanelets {
         if let Some(points) = &lanelet.stop_line {
             let (start, end) = if points.len() >= 2 {
@@ -476,7 +490,18 @@ pub(crate) fn build(
                     lanelet.right[lanelet.right.len() - 1],
                 )
             };
-            stop_lines.push(StopLine {
+            // A moved stop line sits at the lane's new end.
+            let (start, end) = match lane_index.get(&lanelet.id) {
+                Some(&i) if moved.contains(&lanelet.id) => {
+                    let lane = &lanes[i];
+                    (
+                        lane.left_boundary[lane.left_boundary.len() - 1],
+                        lane.right_boundary[lane.right_boundary.len() - 1],
+                    )
+                }
+                _ => (start, end),
+            };
+            stop_line_list.push(StopLine {
                 lane_id: lanelet.id.clone(),
                 start,
                 end,
@@ -528,7 +553,7 @@ pub(crate) fn build(
             name: raw.benchmark_id.clone(),
             polygons,
             lanes,
-            stop_lines,
+            stop_lines: stop_line_list,
         },
         lane_index,
         lane_rings,
@@ -543,13 +568,10 @@ const TURN_THRESHOLD_RAD: f64 = std::f64::consts::FRAC_PI_4;
 /// Left, right or straight by the heading change from the first to the last segment of `line`
 /// (more than 45° either way is a turn).
 fn geometric_turn(line: &[Point]) -> TurnDirection {
-    let n = line.len();
-    if n < 2 {
+    if line.len() < 2 {
         return TurnDirection::Unknown;
     }
-    let heading = |a: Point, b: Point| (b[1] - a[1]).atan2(b[0] - a[0]);
-    let change =
-        ztrs_scene::normalize_angle(heading(line[n - 2], line[n - 1]) - heading(line[0], line[1]));
+    let change = heading_change(line);
     if change > TURN_THRESHOLD_RAD {
         TurnDirection::Left
     } else if change < -TURN_THRESHOLD_RAD {
@@ -674,4 +696,152 @@ fn regroup_connectors(lanes: &mut [Lane]) {
             lane.roadblock_id = id;
         }
     }
+}
+
+fn polyline_length(line: &[Point]) -> f64 {
+    line.windows(2)
+        .map(|w| (w[1][0] - w[0][0]).hypot(w[1][1] - w[0][1]))
+        .sum()
+}
+
+/// `line` cut at arc length `s` (clamped to the line): the part up to the cut point and the part from it
+/// (both contain the cut point; a point within a micrometre of it is not repeated).
+fn split_at_length(line: &[Point], s: f64) -> (Vec<Point>, Vec<Point>) {
+    let mut walked = 0.0;
+    for (i, w) in line.windows(2).enumerate() {
+        let len = (w[1][0] - w[0][0]).hypot(w[1][1] - w[0][1]);
+        if walked + len >= s && len > 0.0 {
+            let cut = lerp(w[0], w[1], ((s - walked) / len).clamp(0.0, 1.0));
+            let close = |p: Point| (p[0] - cut[0]).hypot(p[1] - cut[1]) < 1e-6;
+            let mut before = line[..=i].to_vec();
+            if !close(before[before.len() - 1]) {
+                before.push(cut);
+            }
+            let mut after = vec![cut];
+            after.extend(line[i + 1..].iter().copied().filter(|p| !close(*p)));
+            if after.len() < 2 {
+                after.push(line[line.len() - 1]);
+            }
+            return (before, after);
+        }
+        walked += len;
+    }
+    (line.to_vec(), vec![line[line.len() - 1]; 2])
+}
+
+/// Appends `tail` to `line`, leaving out its first point when `line` already ends there.
+fn append_line(line: &mut Vec<Point>, tail: &[Point]) {
+    let skip = usize::from(
+        line.last()
+            .zip(tail.first())
+            .is_some_and(|(a, b)| (a[0] - b[0]).hypot(a[1] - b[1]) < 1e-6),
+    );
+    line.extend_from_slice(&tail[skip.min(tail.len())..]);
+}
+
+/// Moves the connector starts of each approach lane in `shifts` forward by its shift: every connector
+/// that leaves the lane loses its first `shift` metres (its bounds cut at the same fraction of their
+/// lengths, its centre line at `shift` metres), and the lane gains those metres of its straightest
+/// connector, so lane and connectors still meet. Approaches whose connectors also leave another lane, or
+/// are shorter than twice the shift, are left as they are (a counted skip). Returns the moved lanes.
+fn shift_connector_starts(
+    lanes: &mut [Lane],
+    shifts: &MapStopLines,
+    file: &str,
+    report: &mut ImportReport,
+) -> BTreeSet<String> {
+    let index: HashMap<String, usize> = lanes
+        .iter()
+        .enumerate()
+        .map(|(i, l)| (l.id.clone(), i))
+        .collect();
+    let mut moved = BTreeSet::new();
+    for approach in &shifts.approaches {
+        let shift = approach.shift_m;
+        if shift <= 0.0 {
+            continue;
+        }
+        let mut skip = |detail: String| {
+            report.skip(
+                file,
+                format!("stop line of lanelet {}", approach.lane),
+                "stop-line-not-moved",
+                detail,
+            );
+        };
+        let Some(&a) = index
+            .get(&approach.lane)
+            .filter(|&&a| !lanes[a].is_connector)
+        else {
+            skip("the stop-line table names a lane this map does not have as an approach".into());
+            continue;
+        };
+        let connectors: Vec<usize> = lanes[a]
+            .successors
+            .iter()
+            .filter_map(|s| index.get(s).copied())
+            .filter(|&c| lanes[c].is_connector)
+            .collect();
+        if connectors.is_empty() {
+            skip("the lane has no connector after it".into());
+            continue;
+        }
+        if let Some(&c) = connectors.iter().find(|&&c| {
+            lanes[c].predecessors != [approach.lane.clone()]
+                || polyline_length(&lanes[c].centerline) < 2.0 * shift
+                || polyline_length(&lanes[c].left_boundary) <= 0.0
+                || polyline_length(&lanes[c].right_boundary) <= 0.0
+        }) {
+            skip(format!(
+                "connector {} leaves another lane too, or is shorter than twice the {shift} m shift",
+                lanes[c].id
+            ));
+            continue;
+        }
+        let straightest = connectors
+            .iter()
+            .copied()
+            .min_by(|&x, &y| {
+                heading_change(&lanes[x].centerline)
+                    .abs()
+                    .total_cmp(&heading_change(&lanes[y].centerline).abs())
+                    .then(lanes[x].id.cmp(&lanes[y].id))
+            })
+            .unwrap_or(connectors[0]);
+        // (left, right, centre line) of every connector, cut at the shift.
+        let cut = |lane: &Lane| {
+            let fraction = shift / polyline_length(&lane.centerline);
+            let at = |line: &[Point]| split_at_length(line, fraction * polyline_length(line));
+            (
+                at(&lane.left_boundary),
+                at(&lane.right_boundary),
+                split_at_length(&lane.centerline, shift),
+            )
+        };
+        let (left, right, centre) = cut(&lanes[straightest]);
+        let lane = &mut lanes[a];
+        append_line(&mut lane.left_boundary, &left.0);
+        append_line(&mut lane.right_boundary, &right.0);
+        append_line(&mut lane.centerline, &centre.0);
+        for &c in &connectors {
+            let (left, right, centre) = cut(&lanes[c]);
+            let connector = &mut lanes[c];
+            connector.left_boundary = left.1;
+            connector.right_boundary = right.1;
+            connector.centerline = centre.1;
+        }
+        let _ = moved.insert(approach.lane.clone());
+    }
+    report.stop_lines_moved += moved.len();
+    moved
+}
+
+/// The heading change (rad) from the first to the last segment of `line`.
+fn heading_change(line: &[Point]) -> f64 {
+    let n = line.len();
+    if n < 2 {
+        return 0.0;
+    }
+    let heading = |a: Point, b: Point| (b[1] - a[1]).atan2(b[0] - a[0]);
+    ztrs_scene::normalize_angle(heading(line[n - 2], line[n - 1]) - heading(line[0], line[1]))
 }

@@ -38,6 +38,15 @@
 //!   dead ends extended straight by `extend_dead_ends_m` (the maps are cropped just past the recorded area),
 //!   and slits in the drivable area narrower than `fill_gaps_narrower_than_m` filled with extra roadblock
 //!   pieces (`gap-fill#k`).
+//! - **Stop lines.** With a stop-line table (`stop_line_table`, see [`crate::stop_lines`]) a file whose map
+//!   digest is in the table gets the connector starts of each listed approach lane moved forward by the
+//!   lane's shift: each connector leaving the lane loses its first `shift` metres (so does its red-light
+//!   polygon, which TLC and PDM-Closed use) and the lane is extended by the same metres of its
+//!   straightest connector; a stop line of the lane moves to the lane's new end. The intersection polygon
+//!   is made from the connectors as the file gives them, so the drivable area stays what it was.
+//!   Connectors of the same lane that turn start up to a few centimetres beside the lane's new end (a left
+//!   turn of radius R is off the straight by shift² / 2R). Approaches whose connectors also leave another
+//!   lane, or are shorter than twice the shift, are skipped (`stop-line-not-moved`).
 
 mod map;
 mod samples;
@@ -46,6 +55,7 @@ mod xml;
 
 use crate::error::{Error, Result};
 use crate::report::ImportReport;
+use crate::stop_lines::StopLineTable;
 use serde::Deserialize;
 use std::path::Path;
 use std::sync::Arc;
@@ -77,6 +87,12 @@ pub struct CommonRoadConfig {
     pub route_extension_m: f64,
     /// Data groups (`sind`, `ngsim`, `sumo`, `commonroad`) whose lights do not govern right turns.
     pub ignore_lights_on_right_turns: Vec<String>,
+    /// The stop-line table (`crate::stop_lines`), relative to the configuration file; empty: none.
+    pub stop_line_table: String,
+    /// The table itself, read by [`CommonRoadConfig::from_toml_file`] / [`CommonRoadConfig::from_toml_str`]
+    /// from `stop_line_table` (or set in code); `None` imports the maps as the files give them.
+    #[serde(skip)]
+    pub stop_lines: Option<Arc<StopLineTable>>,
 }
 
 /// The part of an import configuration file this importer reads.
@@ -87,23 +103,26 @@ struct ConfigFile {
 }
 
 impl CommonRoadConfig {
-    /// Reads `[commonroad]` from a TOML file and validates it.
+    /// Reads `[commonroad]` from a TOML file and validates it, with its stop-line table.
     ///
     /// # Errors
-    /// [`Error::Io`], [`Error::Config`] naming the field.
+    /// [`Error::Io`], [`Error::Encoding`], [`Error::Config`] naming the field.
     pub fn from_toml_file(path: &Path) -> Result<Self> {
-        let text = std::fs::read_to_string(path).map_err(|source| Error::Io {
-            path: path.to_path_buf(),
-            source,
-        })?;
+        let text = crate::read_text(path)?;
         Self::from_toml_str(&text, path)
     }
 
-    /// Parses `[commonroad]` from TOML text; `path` names it in errors.
+    /// Reads `[commonroad]` from a TOML file and validates it, leaving its stop-line table unread
+    /// (`stop_lines` is `None`): the maps as the files give them, for measuring a new table.
     ///
     /// # Errors
-    /// [`Error::Config`] naming the field.
-    pub fn from_toml_str(text: &str, path: &Path) -> Result<Self> {
+    /// [`Error::Io`], [`Error::Encoding`], [`Error::Config`] naming the field.
+    pub fn from_toml_file_without_stop_lines(path: &Path) -> Result<Self> {
+        let text = crate::read_text(path)?;
+        Self::parse(&text, path)
+    }
+
+    fn parse(text: &str, path: &Path) -> Result<Self> {
         let file: ConfigFile = toml::from_str(text).map_err(|e| Error::Config {
             path: path.to_path_buf(),
             field: "commonroad".into(),
@@ -111,6 +130,23 @@ impl CommonRoadConfig {
         })?;
         file.commonroad.validate(path)?;
         Ok(file.commonroad)
+    }
+
+    /// Parses `[commonroad]` from TOML text and reads its stop-line table (relative to `path`'s folder);
+    /// `path` names it in errors.
+    ///
+    /// # Errors
+    /// [`Error::Config`] naming the field; [`Error::Io`] / [`Error::Config`] naming the table file.
+    pub fn from_toml_str(text: &str, path: &Path) -> Result<Self> {
+        let mut config = Self::parse(text, path)?;
+        if !config.stop_line_table.is_empty() {
+            let table = path
+                .parent()
+                .unwrap_or_else(|| Path::new("."))
+                .join(&config.stop_line_table);
+            config.stop_lines = Some(Arc::new(StopLineTable::from_toml_file(&table)?));
+        }
+        Ok(config)
     }
 
     /// Checks every value.

@@ -445,6 +445,7 @@ pub(super) fn build(
         raw,
         config.extend_dead_ends_m,
         config.fill_gaps_narrower_than_m,
+        config.stop_lines.as_deref(),
         &file,
         &mut report,
     );

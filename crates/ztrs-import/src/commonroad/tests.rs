@@ -511,27 +511,26 @@ fn slit_document(gap: f64) -> String {
     )
 }
 
-fn drivable_at(scene: &Scene, p: [f64; 2]) -> bool {
-    scene
-        .map
-        .polygons
+fn inside(ring: &[[f64; 2]], p: [f64; 2]) -> bool {
+    let mut inside = false;
+    let mut j = ring.len() - 1;
+    for i in 0..ring.len() {
+        let (a, b) = (ring[i], ring[j]);
+        if (a[1] > p[1]) != (b[1] > p[1])
+            && p[0] < a[0] + (p[1] - a[1]) / (b[1] - a[1]) * (b[0] - a[0])
+        {
+            inside = !inside;
+        }
+        j = i;
+    }
+    inside
+}
+
+fn drivable_at(map: &ztrs_scene::Map, p: [f64; 2]) -> bool {
+    map.polygons
         .iter()
         .filter(|poly| poly.layer.is_drivable())
-        .any(|poly| {
-            let ring = &poly.exterior;
-            let mut inside = false;
-            let mut j = ring.len() - 1;
-            for i in 0..ring.len() {
-                let (a, b) = (ring[i], ring[j]);
-                if (a[1] > p[1]) != (b[1] > p[1])
-                    && p[0] < a[0] + (p[1] - a[1]) / (b[1] - a[1]) * (b[0] - a[0])
-                {
-                    inside = !inside;
-                }
-                j = i;
-            }
-            inside
-        })
+        .any(|poly| inside(&poly.exterior, p))
 }
 
 #[test]
@@ -545,20 +544,23 @@ fn slits_narrower_than_the_setting_are_filled() {
             .iter()
             .any(|p| p.id.starts_with("gap-fill#"))
     );
-    assert!(drivable_at(scene, [100.25, 0.0]) && drivable_at(scene, [100.25, 1.5]));
+    assert!(drivable_at(&scene.map, [100.25, 0.0]) && drivable_at(&scene.map, [100.25, 1.5]));
     assert!(
-        !drivable_at(scene, [100.25, 1.9]),
+        !drivable_at(&scene.map, [100.25, 1.9]),
         "the road's outer edge does not move"
     );
     let wide = import_text(&slit_document(3.0)).unwrap();
     assert!(
-        !drivable_at(&wide.entries()[0].scene, [101.5, 0.0]),
+        !drivable_at(&wide.entries()[0].scene.map, [101.5, 0.0]),
         "a 3 m gap is not a slit"
     );
     let mut off = config();
     off.fill_gaps_narrower_than_m = 0.0;
     let unfilled = import_str(&slit_document(0.5), Path::new("t.xml"), &off).unwrap();
-    assert!(!drivable_at(&unfilled.entries()[0].scene, [100.25, 0.0]));
+    assert!(!drivable_at(
+        &unfilled.entries()[0].scene.map,
+        [100.25, 0.0]
+    ));
 }
 
 /// SinD lists connector 29 (a right turn of about −92°) as both a left and a right successor of its
@@ -586,4 +588,127 @@ fn a_connector_listed_under_two_turns_takes_the_turn_of_its_centre_line() {
         .map(|l| l.id.as_str())
         .collect();
     assert!(unknown.is_empty(), "{unknown:?}");
+}
+
+fn length(line: &[[f64; 2]]) -> f64 {
+    line.windows(2)
+        .map(|w| (w[1][0] - w[0][0]).hypot(w[1][1] - w[0][1]))
+        .sum()
+}
+
+/// The point `s` metres along `line`.
+fn point_at(line: &[[f64; 2]], s: f64) -> [f64; 2] {
+    let mut walked = 0.0;
+    for w in line.windows(2) {
+        let len = (w[1][0] - w[0][0]).hypot(w[1][1] - w[0][1]);
+        if walked + len >= s && len > 0.0 {
+            let t = (s - walked) / len;
+            return [
+                w[0][0] + (w[1][0] - w[0][0]) * t,
+                w[0][1] + (w[1][1] - w[0][1]) * t,
+            ];
+        }
+        walked += len;
+    }
+    line[line.len() - 1]
+}
+
+#[test]
+fn the_stop_line_table_moves_the_connector_starts_of_a_sind_approach() {
+    use crate::stop_lines::{ShiftSource, file_evidence, geometry_digest};
+    let with_table = config();
+    let table = with_table
+        .stop_lines
+        .clone()
+        .expect("import.toml names a stop-line table");
+    let mut without = with_table.clone();
+    without.stop_lines = None;
+    let plain = import_file(&fixture(SIND), &without).unwrap();
+    let moved = import_file(&fixture(SIND), &with_table).unwrap();
+    let (before, after) = (&plain.recording().map, &moved.recording().map);
+
+    // The fixture's intersection is the one the table was measured on (236 SinD files), and its approach
+    // 11 has enough red stops of its own: p95 0.18 m + 0.5 m.
+    let entry = table
+        .map(&geometry_digest(&before.lanes))
+        .expect("the SinD intersection is in the checked-in table");
+    assert_eq!(entry.files, 236);
+    let approach = entry.approaches.iter().find(|a| a.lane == "11").unwrap();
+    assert_eq!(approach.source, ShiftSource::Approach);
+    assert!(approach.red_stops >= table.rule.min_stops_per_approach);
+    let p95 = approach.percentile_m.unwrap();
+    assert_eq!(approach.shift_m, ((p95 + 0.5) * 100.0).round() / 100.0);
+    assert_eq!(approach.shift_m, 0.68);
+    let shift = approach.shift_m;
+    assert_eq!(moved.report.stop_lines_moved, entry.approaches.len());
+    assert_eq!(plain.report.stop_lines_moved, 0);
+
+    // The lane gains the shift, each of its connectors loses it, and they still meet.
+    let lane = |map: &ztrs_scene::Map, id: &str| map.lane(id).unwrap().clone();
+    let (lane_before, lane_after) = (lane(before, "11"), lane(after, "11"));
+    assert!(
+        (length(&lane_after.centerline) - length(&lane_before.centerline) - shift).abs() < 1e-6
+    );
+    let connectors: Vec<String> = lane_before
+        .successors
+        .iter()
+        .filter(|s| before.lane(s).is_some_and(|l| l.is_connector))
+        .cloned()
+        .collect();
+    assert!(connectors.contains(&"35".to_string()), "{connectors:?}");
+    let end = lane_after.centerline[lane_after.centerline.len() - 1];
+    for id in &connectors {
+        let (c_before, c_after) = (lane(before, id), lane(after, id));
+        assert!((length(&c_before.centerline) - length(&c_after.centerline) - shift).abs() < 1e-6);
+        let start = c_after.centerline[0];
+        let expected = point_at(&c_before.centerline, shift);
+        assert!((start[0] - expected[0]).hypot(start[1] - expected[1]) < 1e-9);
+        // Turning connectors start beside the lane's new end by centimetres (shift² / 2R).
+        assert!(
+            (start[0] - end[0]).hypot(start[1] - end[1]) < 0.05,
+            "connector {id}"
+        );
+        // The red-light polygon no longer covers the first metres; the drivable area still does.
+        let old_start = c_before.centerline[0];
+        let just_in = point_at(&c_before.centerline, 0.5 * shift);
+        let red = &after.polygon(id).unwrap().exterior;
+        assert!(
+            !inside(red, just_in),
+            "connector {id}: {just_in:?} is no longer in it"
+        );
+        assert!(inside(red, point_at(&c_before.centerline, shift + 0.2)));
+        assert!(inside(&before.polygon(id).unwrap().exterior, just_in));
+        assert!(drivable_at(after, just_in) && drivable_at(after, old_start));
+    }
+    // Intersections are made from the connectors the file gives: the drivable area is unchanged there.
+    let intersections = |map: &ztrs_scene::Map| {
+        map.polygons
+            .iter()
+            .filter(|p| p.layer == ztrs_scene::MapLayer::Intersection)
+            .cloned()
+            .collect::<Vec<_>>()
+    };
+    assert_eq!(intersections(before), intersections(after));
+    // Lanes that are not approaches keep their geometry.
+    for l in &before.lanes {
+        let touched = entry.shift_m(&l.id).is_some()
+            || l.predecessors.iter().any(|p| entry.shift_m(p).is_some());
+        if !touched {
+            assert_eq!(Some(l), after.lane(&l.id), "lane {}", l.id);
+        }
+    }
+
+    // The fixture's red stop at approach 11 (car 10012 waits 1.37 m before the file's line) is measured
+    // the same on the plain import and sits `shift` further from the moved line.
+    let rule = &table.rule;
+    let stop_of = |import: &FileImport| {
+        let evidence = file_evidence(import.recording(), rule).unwrap();
+        assert_eq!(evidence.red_stops.len(), 1, "{evidence:?}");
+        evidence.red_stops[0].clone()
+    };
+    let (lane_id, position) = stop_of(&plain);
+    assert_eq!(lane_id, "11");
+    assert!((position + 1.37).abs() < 0.005, "{position}");
+    let (_, moved_position) = stop_of(&moved);
+    assert!((position - moved_position - shift).abs() < 1e-6);
 }
