@@ -1,0 +1,81 @@
+//! [`PastAgents`]: agent boxes before t0, for the BEV's motion channels. A [`ztrs_scene::Scene`] holds its
+//! agents from t0 on only, so the past comes from the recording the scene was cut from (or from the
+//! scene's previous frame, whose frame 0 is t0 − 0.5 s).
+
+use ztrs_scene::{AgentClass, Point, Recording, Scene, TICK_S, box_corners};
+
+/// One agent box before t0.
+#[derive(Clone, Debug, PartialEq)]
+pub struct PastBox {
+    /// The agent id.
+    pub id: String,
+    /// Its class.
+    pub class: AgentClass,
+    /// The corners (FL, RL, RR, FR), world frame.
+    pub corners: [Point; 4],
+}
+
+/// The boxes of a scene's agents some time before t0.
+#[derive(Clone, Debug, PartialEq)]
+pub struct PastAgents {
+    /// How long before t0, seconds (> 0).
+    pub seconds_before_t0: f64,
+    /// The boxes of the scene's agents present then.
+    pub boxes: Vec<PastBox>,
+}
+
+impl PastAgents {
+    /// The boxes of `scene`'s agents `seconds_before_t0` before its t0 (rounded to a tick), read from the
+    /// recording it was cut from at `t0_tick` (the key's `scene.t0_tick`). Only agents of the scene are
+    /// taken (the ego is none of them); an agent absent then, or in a gap, has no box.
+    pub fn from_recording(
+        recording: &Recording,
+        t0_tick: i64,
+        scene: &Scene,
+        seconds_before_t0: f64,
+    ) -> PastAgents {
+        let tick = t0_tick - (seconds_before_t0 / TICK_S).round() as i64;
+        let wanted: std::collections::HashSet<&str> =
+            scene.agents.iter().map(|a| a.id.as_str()).collect();
+        let boxes = recording
+            .objects
+            .iter()
+            .filter(|o| wanted.contains(o.id.as_str()))
+            .filter(|o| o.covers_without_gap(tick, tick))
+            .filter_map(|o| {
+                let s = o.at(tick)?;
+                (s.x.is_finite() && s.y.is_finite() && s.heading.is_finite()).then(|| PastBox {
+                    id: o.id.clone(),
+                    class: o.class,
+                    corners: box_corners(s.x, s.y, s.heading, o.length, o.width),
+                })
+            })
+            .collect();
+        PastAgents {
+            seconds_before_t0,
+            boxes,
+        }
+    }
+
+    /// The boxes at frame 0 of `previous` (the same ego's sample 0.5 s before), for the agents of `scene`.
+    pub fn from_previous_frame(previous: &Scene, scene: &Scene) -> PastAgents {
+        let wanted: std::collections::HashSet<&str> =
+            scene.agents.iter().map(|a| a.id.as_str()).collect();
+        let boxes = previous
+            .agents
+            .iter()
+            .filter(|a| wanted.contains(a.id.as_str()))
+            .filter_map(|a| {
+                Some(PastBox {
+                    id: a.id.clone(),
+                    class: a.class,
+                    corners: a.corners(0)?,
+                })
+            })
+            .collect();
+        PastAgents {
+            seconds_before_t0: 0.5,
+            boxes,
+        }
+    }
+}
