@@ -18,6 +18,8 @@
 //! poses are box centres and agent velocities are global-frame vectors. Box corners are ordered
 //! front-left, rear-left, rear-right, front-right ([`box_corners`]).
 //!
+//! [`synthetic`] builds a small scene in code for the tests of the crates above.
+//!
 //! What this crate does not do: parse source formats (that is `ztrs-import`), score anything (that is
 //! `ztrs-epdms`) or draw (that is `ztrs-viz`). It depends on no other workspace crate.
 
@@ -26,6 +28,7 @@ mod error;
 mod geometry;
 mod recording;
 mod scene;
+pub mod synthetic;
 
 pub use dataset::{
     CutRecording, DATASET_FORMAT_VERSION, DATASET_MAGIC, Dataset, DatasetEntry, EntryOrigin, Frame,
