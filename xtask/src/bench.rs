@@ -6,9 +6,12 @@
 //!   ids), per 1000 scenes.
 //! - `viz`: milliseconds per bird's-eye-view picture of a conformance scene, bare and with 2048 vocabulary
 //!   trajectories drawn over it.
+//! - `render`: camera and BEV sensor frames per second on one core (`ztrs-render`, `--config`) over the
+//!   scenes of `--dataset`, or of the CommonRoad files `--commonroad` imported on the fly (default: the
+//!   real SinD / NGSIM / SUMO recordings in data-fixtures/).
 
 use anyhow::{Context, Result};
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 use std::time::Instant;
 use ztrs_epdms::score::{HumanFilter, ProgressMode, ScoreConfig, Scorer};
 use ztrs_epdms::simulation::compose_plan;
@@ -18,8 +21,9 @@ use ztrs_vocab::Vocabulary;
 
 #[derive(clap::Args)]
 pub(crate) struct Args {
-    /// What to measure: `epdms` (scorer throughput), `load` (dataset loading), `viz` (pictures).
-    #[arg(value_parser = ["epdms", "load", "viz"])]
+    /// What to measure: `epdms` (scorer throughput), `load` (dataset loading), `viz` (pictures),
+    /// `render` (sensor frames).
+    #[arg(value_parser = ["epdms", "load", "viz", "render"])]
     target: String,
     /// The conformance case to score (`epdms`) or draw (`viz`).
     #[arg(
@@ -42,12 +46,25 @@ pub(crate) struct Args {
     /// Scenes in the `load` dataset (at least).
     #[arg(long, default_value_t = 1000)]
     scenes: usize,
+    /// `render`: sensor settings.
+    #[arg(long, default_value = crate::sensor::DEFAULT_CONFIG)]
+    config: PathBuf,
+    /// `render`: a dataset file to render (instead of `--commonroad`).
+    #[arg(long)]
+    dataset: Option<PathBuf>,
+    /// `render`: CommonRoad files or folders imported with `xtask/configs/import.toml`.
+    #[arg(long, num_args = 1.., default_value = "data-fixtures/commonroad")]
+    commonroad: Vec<PathBuf>,
+    /// `render`: render at most this many scenes (spread evenly over the dataset).
+    #[arg(long, default_value_t = 2000)]
+    max_scenes: usize,
 }
 
 pub(crate) fn run(args: Args) -> Result<()> {
     match args.target.as_str() {
         "load" => load(&args),
         "viz" => viz(&args),
+        "render" => render(&args),
         _ => epdms(&args),
     }
 }
@@ -212,4 +229,57 @@ fn epdms(args: &Args) -> Result<()> {
         per_s / args.threads as f64
     );
     Ok(())
+}
+
+fn render(args: &Args) -> Result<()> {
+    let dataset = match &args.dataset {
+        Some(path) => Dataset::load(path)?,
+        None => {
+            let config = ztrs_import::commonroad::CommonRoadConfig::from_toml_file(Path::new(
+                "xtask/configs/import.toml",
+            ))?;
+            let is_scene_xml = |name: &str| {
+                (name.ends_with(".xml") || name.ends_with(".xml.gz"))
+                    && !name.contains(".solution.")
+            };
+            let mut dataset = Dataset::new();
+            for file in crate::util::collect_files(&args.commonroad, &is_scene_xml)? {
+                let import = ztrs_import::commonroad::import_file(&file, &config)
+                    .with_context(|| file.display().to_string())?;
+                dataset.push_cut(import.cut)?;
+            }
+            dataset
+        }
+    };
+    let dataset = if dataset.len() > args.max_scenes {
+        thin(&dataset, args.max_scenes)?
+    } else {
+        dataset
+    };
+    crate::sensor::bench(&dataset, &args.config, args.repeats)
+}
+
+/// `n` scenes spread evenly over `dataset`, with their recordings (so past agents stay available).
+fn thin(dataset: &Dataset, n: usize) -> Result<Dataset> {
+    let step = dataset.len() as f64 / n as f64;
+    let keep: std::collections::BTreeSet<usize> =
+        (0..n).map(|k| (k as f64 * step) as usize).collect();
+    let mut out = Dataset::new();
+    let mut by_recording: std::collections::BTreeMap<usize, Vec<ztrs_scene::SceneKey>> =
+        std::collections::BTreeMap::new();
+    for &i in &keep {
+        match dataset.origin(i) {
+            Some(ztrs_scene::EntryOrigin::Recording { recording, key }) => {
+                by_recording
+                    .entry(*recording)
+                    .or_default()
+                    .push(key.clone());
+            }
+            _ => out.push(dataset.entries()[i].clone())?,
+        }
+    }
+    for (r, keys) in by_recording {
+        out.push_recording(dataset.recordings()[r].clone(), keys)?;
+    }
+    Ok(out)
 }

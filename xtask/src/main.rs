@@ -7,6 +7,7 @@ mod import;
 mod pipeline;
 mod planner;
 mod rewards;
+mod sensor;
 mod show_scene;
 mod stop_lines;
 mod stops;
@@ -38,6 +39,8 @@ enum Command {
     PlanReference(planner::PlanArgs),
     /// Score a planner (pdm-closed, human, constant-velocity) over a dataset: mean EPDMS and sub-scores.
     EvalPlanner(planner::EvalArgs),
+    /// Draw what the model sees of one scene: the rendered camera or the BEV raster.
+    ShowSensor(sensor::ShowArgs),
     /// Draw a bird's-eye-view picture of one scene.
     ShowScene(show_scene::Args),
     /// Measure throughput (`cargo xtask bench epdms --threads 1`).
@@ -67,6 +70,7 @@ fn main() -> std::process::ExitCode {
         Command::ShowScene(args) => show_scene::run(args),
         Command::Pipeline(args) => pipeline::run(args),
         Command::StopPositions(args) => stops::run(args),
+        Command::ShowSensor(args) => sensor::show(args),
         Command::StopLines(args) => stop_lines::run(args),
         Command::Conformance(args) => conformance::run(args),
         Command::Bench(args) => bench::run(args),

@@ -64,3 +64,21 @@ fn frames_are_channel_major() {
     let rgb = frame.to_rgb().upscaled(2);
     assert_eq!((rgb.width, rgb.height, rgb.data.len()), (8, 6, 8 * 6 * 3));
 }
+
+fn checked_in(name: &str) -> SensorConfig {
+    let path = Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("../../xtask/configs")
+        .join(name);
+    SensorConfig::from_toml_file(&path).unwrap()
+}
+
+#[test]
+fn the_checked_in_configs_are_valid_and_the_cpu_one_is_the_default() {
+    assert_eq!(checked_in("sensor.toml"), SensorConfig::cpu_default());
+    let paper = checked_in("sensor-paper.toml");
+    assert_eq!(
+        (paper.camera.height_px, paper.camera.width_px()),
+        (512, 2048)
+    );
+    assert_eq!(paper.camera.views.len(), 3);
+}

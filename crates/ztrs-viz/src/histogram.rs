@@ -7,7 +7,8 @@
 //! (k+1)·bin_width)`.
 
 use crate::error::{Error, Result};
-use tiny_skia::{Color, Paint, Pixmap, Rect, Transform};
+use crate::font::fill;
+use tiny_skia::{Color, Pixmap};
 
 /// One series: its values are counted into the bins and stacked on the series before it.
 #[derive(Clone, Debug, PartialEq)]
@@ -70,203 +71,15 @@ impl Histogram {
     }
 }
 
-/// Glyphs of the 5 × 7 font: rows top to bottom, `#` = ink.
-fn glyph(c: char) -> Option<[&'static str; 7]> {
-    Some(match c.to_ascii_uppercase() {
-        '0' => [
-            " ### ", "#   #", "#  ##", "# # #", "##  #", "#   #", " ### ",
-        ],
-        '1' => [
-            "  #  ", " ##  ", "  #  ", "  #  ", "  #  ", "  #  ", " ### ",
-        ],
-        '2' => [
-            " ### ", "#   #", "    #", "   # ", "  #  ", " #   ", "#####",
-        ],
-        '3' => [
-            "#####", "   # ", "  #  ", "   # ", "    #", "#   #", " ### ",
-        ],
-        '4' => [
-            "   # ", "  ## ", " # # ", "#  # ", "#####", "   # ", "   # ",
-        ],
-        '5' => [
-            "#####", "#    ", "#### ", "    #", "    #", "#   #", " ### ",
-        ],
-        '6' => [
-            "  ## ", " #   ", "#    ", "#### ", "#   #", "#   #", " ### ",
-        ],
-        '7' => [
-            "#####", "    #", "   # ", "  #  ", " #   ", " #   ", " #   ",
-        ],
-        '8' => [
-            " ### ", "#   #", "#   #", " ### ", "#   #", "#   #", " ### ",
-        ],
-        '9' => [
-            " ### ", "#   #", "#   #", " ####", "    #", "   # ", " ##  ",
-        ],
-        'A' => [
-            " ### ", "#   #", "#   #", "#####", "#   #", "#   #", "#   #",
-        ],
-        'B' => [
-            "#### ", "#   #", "#   #", "#### ", "#   #", "#   #", "#### ",
-        ],
-        'C' => [
-            " ### ", "#   #", "#    ", "#    ", "#    ", "#   #", " ### ",
-        ],
-        'D' => [
-            "#### ", "#   #", "#   #", "#   #", "#   #", "#   #", "#### ",
-        ],
-        'E' => [
-            "#####", "#    ", "#    ", "#### ", "#    ", "#    ", "#####",
-        ],
-        'F' => [
-            "#####", "#    ", "#    ", "#### ", "#    ", "#    ", "#    ",
-        ],
-        'G' => [
-            " ### ", "#   #", "#    ", "# ###", "#   #", "#   #", " ####",
-        ],
-        'H' => [
-            "#   #", "#   #", "#   #", "#####", "#   #", "#   #", "#   #",
-        ],
-        'I' => [
-            " ### ", "  #  ", "  #  ", "  #  ", "  #  ", "  #  ", " ### ",
-        ],
-        'J' => [
-            "  ###", "   # ", "   # ", "   # ", "   # ", "#  # ", " ##  ",
-        ],
-        'K' => [
-            "#   #", "#  # ", "# #  ", "##   ", "# #  ", "#  # ", "#   #",
-        ],
-        'L' => [
-            "#    ", "#    ", "#    ", "#    ", "#    ", "#    ", "#####",
-        ],
-        'M' => [
-            "#   #", "## ##", "# # #", "# # #", "#   #", "#   #", "#   #",
-        ],
-        'N' => [
-            "#   #", "#   #", "##  #", "# # #", "#  ##", "#   #", "#   #",
-        ],
-        'O' => [
-            " ### ", "#   #", "#   #", "#   #", "#   #", "#   #", " ### ",
-        ],
-        'P' => [
-            "#### ", "#   #", "#   #", "#### ", "#    ", "#    ", "#    ",
-        ],
-        'Q' => [
-            " ### ", "#   #", "#   #", "#   #", "# # #", "#  # ", " ## #",
-        ],
-        'R' => [
-            "#### ", "#   #", "#   #", "#### ", "# #  ", "#  # ", "#   #",
-        ],
-        'S' => [
-            " ####", "#    ", "#    ", " ### ", "    #", "    #", "#### ",
-        ],
-        'T' => [
-            "#####", "  #  ", "  #  ", "  #  ", "  #  ", "  #  ", "  #  ",
-        ],
-        'U' => [
-            "#   #", "#   #", "#   #", "#   #", "#   #", "#   #", " ### ",
-        ],
-        'V' => [
-            "#   #", "#   #", "#   #", "#   #", "#   #", " # # ", "  #  ",
-        ],
-        'W' => [
-            "#   #", "#   #", "#   #", "# # #", "# # #", "# # #", " # # ",
-        ],
-        'X' => [
-            "#   #", "#   #", " # # ", "  #  ", " # # ", "#   #", "#   #",
-        ],
-        'Y' => [
-            "#   #", "#   #", " # # ", "  #  ", "  #  ", "  #  ", "  #  ",
-        ],
-        'Z' => [
-            "#####", "    #", "   # ", "  #  ", " #   ", "#    ", "#####",
-        ],
-        '-' => [
-            "     ", "     ", "     ", "#####", "     ", "     ", "     ",
-        ],
-        '+' => [
-            "     ", "  #  ", "  #  ", "#####", "  #  ", "  #  ", "     ",
-        ],
-        '.' => [
-            "     ", "     ", "     ", "     ", "     ", " ##  ", " ##  ",
-        ],
-        ',' => [
-            "     ", "     ", "     ", "     ", " ##  ", "  #  ", " #   ",
-        ],
-        ':' => [
-            "     ", " ##  ", " ##  ", "     ", " ##  ", " ##  ", "     ",
-        ],
-        '(' => [
-            "   # ", "  #  ", " #   ", " #   ", " #   ", "  #  ", "   # ",
-        ],
-        ')' => [
-            " #   ", "  #  ", "   # ", "   # ", "   # ", "  #  ", " #   ",
-        ],
-        '/' => [
-            "     ", "    #", "   # ", "  #  ", " #   ", "#    ", "     ",
-        ],
-        '%' => [
-            "##   ", "##  #", "   # ", "  #  ", " #   ", "#  ##", "   ##",
-        ],
-        '=' => [
-            "     ", "     ", "#####", "     ", "#####", "     ", "     ",
-        ],
-        '<' => [
-            "   # ", "  #  ", " #   ", "#    ", " #   ", "  #  ", "   # ",
-        ],
-        '>' => [
-            " #   ", "  #  ", "   # ", "    #", "   # ", "  #  ", " #   ",
-        ],
-        '_' => [
-            "     ", "     ", "     ", "     ", "     ", "     ", "#####",
-        ],
-        _ => return None,
-    })
-}
-
-/// Pixels per font pixel.
+/// Pixels per font pixel in histograms.
 const SCALE: f32 = 2.0;
-/// Advance per character, font pixels.
-const ADVANCE: f32 = 6.0;
 
-/// The width of `text` in picture pixels.
-pub(crate) fn text_width(text: &str) -> f32 {
-    text.chars().count() as f32 * ADVANCE * SCALE
+fn text_width(text: &str) -> f32 {
+    crate::font::text_width_at(text, SCALE)
 }
 
-fn paint(rgb: [u8; 3]) -> Paint<'static> {
-    let mut paint = Paint::default();
-    paint.set_color(Color::from_rgba8(rgb[0], rgb[1], rgb[2], 255));
-    paint.anti_alias = false;
-    paint
-}
-
-fn fill(pixmap: &mut Pixmap, x: f32, y: f32, w: f32, h: f32, rgb: [u8; 3]) {
-    if let Some(rect) = Rect::from_xywh(x, y, w.max(0.0), h.max(0.0)) {
-        pixmap.fill_rect(rect, &paint(rgb), Transform::identity(), None);
-    }
-}
-
-/// Draws `text` with its top-left corner at (x, y).
-pub(crate) fn draw_text(pixmap: &mut Pixmap, text: &str, x: f32, y: f32, rgb: [u8; 3]) {
-    for (i, c) in text.chars().enumerate() {
-        let Some(rows) = glyph(c) else { continue };
-        let gx = x + i as f32 * ADVANCE * SCALE;
-        for (r, row) in rows.iter().enumerate() {
-            for (k, b) in row.bytes().enumerate() {
-                if b == b'#' {
-                    fill(
-                        pixmap,
-                        gx + k as f32 * SCALE,
-                        y + r as f32 * SCALE,
-                        SCALE,
-                        SCALE,
-                        rgb,
-                    );
-                }
-            }
-        }
-    }
+fn draw_text(pixmap: &mut Pixmap, text: &str, x: f32, y: f32, rgb: [u8; 3]) {
+    crate::font::draw_text_at(pixmap, text, x, y, rgb, SCALE);
 }
 
 /// A "nice" tick step (1, 2 or 5 × 10^k) for about `target` ticks over `span`.
@@ -504,17 +317,6 @@ mod tests {
         assert!(count([255, 0, 0]) > 200);
         assert!(count(INK) > 500, "axes and text");
         assert!(count(MARKER) > 50, "the marker line");
-    }
-
-    #[test]
-    fn the_font_draws_every_character_of_the_labels() {
-        for c in "0123456789ABCDEFGHIJKLMNOPQRSTUVWXYZ-+.,:()/%=<>_".chars() {
-            let rows = glyph(c).unwrap();
-            assert!(rows.iter().all(|r| r.len() == 5), "{c}");
-            assert!(rows.iter().any(|r| r.contains('#')), "{c}");
-        }
-        assert_eq!(glyph('m'), glyph('M'));
-        assert!(glyph('~').is_none());
     }
 
     #[test]

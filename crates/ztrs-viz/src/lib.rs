@@ -29,18 +29,25 @@
 //! 9. the ego: the reference plan (orange), the recorded future (white), the history (magenta dots,
 //!    older ones fainter) and the box at t0 (bright magenta, white outline and heading tick; a magenta
 //!    ring marks it when the box is under 8 px long);
-//! 10. the legend in the bottom-left corner (pictures of at least 160 px per side): a 10 m scale bar
-//!     and colour squares for vehicle, pedestrian, bicycle, static object, ego, route, reference plan
-//!     and recorded future, followed by the score gradient when an overlay has trajectories.
+//! 10. words (pictures of at least 160 px per side; letters 14 px tall from 900 px on, else 7 px): the
+//!     caption in the top-left corner (scene id; t0 and data group) and the legend in the bottom-left
+//!     corner: a 10 m scale bar labelled "10 M", and labelled colour squares for vehicle, pedestrian,
+//!     bicycle, static object, ego at t0, recorded future, reference plan, route, stop line, lane centre
+//!     line, red light and green light, followed by the score gradient ("score 0 .. 1") when an overlay
+//!     has trajectories.
 //!
 //! [`render_histogram`] draws a [`Histogram`] (stacked series over fixed bins, with axes, labels and
 //! markers in a built-in pixel font) for evidence plots such as the stop positions of docs/scene-import.md.
 //!
-//! What this crate does not do: write any format other than PNG, draw text in the BEV pictures (the legend has none), score
+//! [`annotate`] writes lines and labelled colour squares on any [`Pixmap`] (e.g. a sensor frame's picture).
+//! All words use a built-in 5 × 7 pixel font (no font file).
+//!
+//! What this crate does not do: write any format other than PNG, score
 //! trajectories or depend on the metric or model crates; the scores it colours come from its caller.
 
 mod canvas;
 mod error;
+mod font;
 mod histogram;
 mod legend;
 mod palette;
@@ -51,6 +58,7 @@ use std::path::Path;
 
 pub use error::{Error, Result};
 pub use histogram::{Histogram, Series, render_histogram};
+pub use legend::{Annotation, Corner, annotate};
 pub use tiny_skia::Pixmap;
 pub use view::ViewTransform;
 use ztrs_scene::{Pose, Scene};

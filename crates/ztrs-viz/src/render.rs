@@ -50,7 +50,11 @@ pub(crate) fn draw_scene(
         draw_overlay(canvas, overlay)?;
     }
     draw_ego(canvas, scene)?;
-    crate::legend::draw_legend(canvas, overlay.is_some_and(|o| !o.trajectories.is_empty()));
+    crate::legend::draw_legend(
+        canvas,
+        scene,
+        overlay.is_some_and(|o| !o.trajectories.is_empty()),
+    );
     Ok(())
 }
 

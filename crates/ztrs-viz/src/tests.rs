@@ -244,7 +244,7 @@ fn the_fit_view_shows_the_whole_map_north_up() {
         "east is right"
     );
     assert_colour(
-        rgb_at(&pixmap, &view, at(-40.0, 0.8)),
+        rgb_at(&pixmap, &view, at(-12.0, 0.8)),
         palette::ROADBLOCK,
         "roadblock in the fit view",
     );
@@ -603,4 +603,53 @@ fn a_few_hundred_lanes_render() {
         )
         .unwrap();
     }
+}
+
+/// Pixels of exactly the legend's ink colour inside a rectangle.
+fn ink_in(pixmap: &Pixmap, x0: u32, y0: u32, x1: u32, y1: u32) -> usize {
+    let ink = palette::LEGEND_INK;
+    (y0..y1)
+        .flat_map(|y| (x0..x1).map(move |x| (x, y)))
+        .filter(|&(x, y)| rgb(pixmap, x, y) == [ink.0, ink.1, ink.2])
+        .count()
+}
+
+#[test]
+fn pictures_carry_words_the_caption_and_a_labelled_legend() {
+    let scene = test_scene();
+    let pixmap = render_bev(&scene, &BevOptions::ego_view(1000, 1000, 0.1), None).unwrap();
+    // The caption (top left) has the scene id written in it: at 14 px letters, "SYNTHETIC-ROAD" is
+    // 14 characters x 12 px wide.
+    assert!(
+        ink_in(&pixmap, 10, 10, 10 + 14 * 12, 24) > 150,
+        "caption text"
+    );
+    // Nothing of the caption beyond its text width (plus "t0 = 0.0 s  test" on the second line).
+    assert_eq!(ink_in(&pixmap, 10 + 20 * 12, 10, 600, 60), 0);
+    // The legend (bottom left) has labels after its squares, in both columns.
+    let labels = ink_in(&pixmap, 30, 1000 - 200, 500, 1000 - 10);
+    assert!(labels > 1000, "legend labels: {labels} ink pixels");
+    // Small pictures have 7 px letters.
+    let small = render_bev(&scene, &BevOptions::ego_view(400, 400, 0.1), None).unwrap();
+    assert!(ink_in(&small, 5, 5, 5 + 14 * 6 + 10, 20) > 50);
+}
+
+#[test]
+fn annotate_writes_lines_and_keys_on_any_picture() {
+    let mut pixmap = Pixmap::new(300, 200).unwrap();
+    let annotation = Annotation {
+        lines: vec!["camera 64 x 256".into()],
+        keys: vec![([255, 0, 0], "red light".into())],
+    };
+    annotate(&mut pixmap, &annotation, Corner::TopLeft);
+    assert!(ink_in(&pixmap, 0, 0, 150, 40) > 80, "the words");
+    let red = (0..40u32)
+        .flat_map(|y| (0..40u32).map(move |x| (x, y)))
+        .filter(|&(x, y)| rgb(&pixmap, x, y) == [255, 0, 0])
+        .count();
+    assert_eq!(red, 49, "one 7 x 7 key square");
+    // Nothing to say: the picture is untouched.
+    let mut blank = Pixmap::new(50, 50).unwrap();
+    annotate(&mut blank, &Annotation::default(), Corner::BottomLeft);
+    assert!(blank.pixels().iter().all(|p| p.alpha() == 0));
 }

@@ -1,0 +1,171 @@
+//! `cargo xtask show-sensor` (a picture of what the model sees) and the `render` bench: the sensors of
+//! `ztrs-render` on dataset scenes.
+
+use anyhow::{Context, Result, bail};
+use std::path::{Path, PathBuf};
+use std::time::Instant;
+use ztrs_render::{CameraRenderer, PastAgents, RgbImage, SensorConfig, SensorFrame, render_bev};
+use ztrs_scene::{Dataset, EntryOrigin, Scene};
+use ztrs_viz::{BevOptions, render_bev as draw_bev};
+
+/// The default sensor settings.
+pub(crate) const DEFAULT_CONFIG: &str = "xtask/configs/sensor.toml";
+
+#[derive(clap::Args)]
+pub(crate) struct ShowArgs {
+    /// The dataset file.
+    #[arg(long)]
+    dataset: PathBuf,
+    /// The scene id (`cargo xtask show-scene --dataset D --list` prints them).
+    #[arg(long)]
+    id: String,
+    /// The PNG to write.
+    #[arg(long, default_value = "sensor.png")]
+    out: PathBuf,
+    /// Which sensor.
+    #[arg(long, default_value = "camera", value_parser = ["camera", "bev"])]
+    sensor: String,
+    /// Sensor settings (TOML with a `[sensor]` table).
+    #[arg(long, default_value = DEFAULT_CONFIG)]
+    config: PathBuf,
+    /// Pixels per sensor pixel (0: so that the picture is about 1024 px wide).
+    #[arg(long, default_value_t = 0)]
+    scale: u32,
+    /// Put a bird's-eye-view picture of the same scene (ztrs-viz, with its legend) beside it.
+    #[arg(long)]
+    side_by_side: bool,
+}
+
+/// The agent boxes 0.5 s and 1.0 s before t0 of entry `index`, from the recording it was cut from
+/// (none for standalone scenes).
+pub(crate) fn past_agents(dataset: &Dataset, index: usize) -> Vec<PastAgents> {
+    let Some(EntryOrigin::Recording { recording, key }) = dataset.origin(index) else {
+        return Vec::new();
+    };
+    let (Some(recording), Some(entry)) = (
+        dataset.recordings().get(*recording),
+        dataset.entries().get(index),
+    ) else {
+        return Vec::new();
+    };
+    [0.5, 1.0]
+        .into_iter()
+        .map(|s| PastAgents::from_recording(recording, key.scene.t0_tick, &entry.scene, s))
+        .collect()
+}
+
+/// Renders one sensor of a scene.
+pub(crate) fn render(
+    sensor: &str,
+    scene: &Scene,
+    past: &[PastAgents],
+    config: &SensorConfig,
+    camera: &CameraRenderer,
+) -> Result<SensorFrame> {
+    Ok(match sensor {
+        "bev" => render_bev(scene, past, &config.bev)?,
+        _ => camera.render(scene)?,
+    })
+}
+
+fn pixmap_to_rgb(pixmap: &ztrs_viz::Pixmap) -> RgbImage {
+    let data = pixmap
+        .pixels()
+        .iter()
+        .flat_map(|p| {
+            let c = p.demultiply();
+            [c.red(), c.green(), c.blue()]
+        })
+        .collect();
+    RgbImage {
+        width: pixmap.width(),
+        height: pixmap.height(),
+        data,
+    }
+}
+
+pub(crate) fn show(args: ShowArgs) -> Result<()> {
+    let config = SensorConfig::from_toml_file(&args.config)?;
+    let dataset = Dataset::load(&args.dataset)?;
+    let Some(index) = dataset.position(&args.id) else {
+        bail!(
+            "{}: no scene {:?} (`cargo xtask show-scene --dataset {} --list` lists them)",
+            args.dataset.display(),
+            args.id,
+            args.dataset.display()
+        );
+    };
+    let scene = &dataset.entries()[index].scene;
+    let past = past_agents(&dataset, index);
+    let camera = CameraRenderer::new(&config.camera)?;
+    let frame = render(&args.sensor, scene, &past, &config, &camera)?;
+    let scale = if args.scale == 0 {
+        (1024 / frame.width.max(1)).clamp(1, 16)
+    } else {
+        args.scale
+    };
+    let mut picture = frame.to_rgb().upscaled(scale);
+    if args.side_by_side {
+        let side = picture.height.max(512);
+        let bev = draw_bev(scene, &BevOptions::ego_view(side, side, 0.1), None)?;
+        picture = picture.beside(&pixmap_to_rgb(&bev), 8);
+    }
+    picture.save_png(&args.out)?;
+    println!(
+        "{} {} ({} x {} x {}, scale {scale}) of {} -> {}",
+        args.sensor,
+        args.config.display(),
+        frame.channels,
+        frame.height,
+        frame.width,
+        scene.id,
+        args.out.display()
+    );
+    Ok(())
+}
+
+/// `cargo xtask bench render`: camera and BEV frames per second on one thread over the scenes of
+/// `dataset` (each scene rendered `repeats` times after one warm-up pass; the best pass counts).
+pub(crate) fn bench(dataset: &Dataset, config_path: &Path, repeats: usize) -> Result<()> {
+    let config = SensorConfig::from_toml_file(config_path)
+        .with_context(|| format!("reading {}", config_path.display()))?;
+    anyhow::ensure!(!dataset.is_empty(), "the dataset has no scenes");
+    let camera = CameraRenderer::new(&config.camera)?;
+    let past: Vec<Vec<PastAgents>> = (0..dataset.len())
+        .map(|i| past_agents(dataset, i))
+        .collect();
+    let mut timings = Vec::new();
+    for sensor in ["camera", "bev"] {
+        let mut checksum = 0u64;
+        let mut pass = || -> Result<f64> {
+            let start = Instant::now();
+            for (entry, past) in dataset.entries().iter().zip(&past) {
+                let frame = render(sensor, &entry.scene, past, &config, &camera)?;
+                checksum = checksum.wrapping_add(u64::from(frame.data[frame.data.len() / 2]));
+            }
+            Ok(start.elapsed().as_secs_f64())
+        };
+        let _ = pass()?;
+        let mut best = f64::INFINITY;
+        for _ in 0..repeats.max(1) {
+            best = best.min(pass()?);
+        }
+        let per_s = dataset.len() as f64 / best;
+        timings.push((sensor, per_s, best * 1e6 / dataset.len() as f64, checksum));
+    }
+    println!(
+        "scenes: {}  camera: {} x {} ({} views)  bev: {} channels x {} x {}  config: {}",
+        dataset.len(),
+        config.camera.height_px,
+        config.camera.width_px(),
+        config.camera.views.len(),
+        config.bev.channels.len(),
+        config.bev.height_px,
+        config.bev.width_px,
+        config_path.display()
+    );
+    for (sensor, per_s, us, _) in &timings {
+        println!("{sensor}_frames_per_s_per_core: {per_s:.0}  ({us:.1} us per frame)");
+    }
+    Ok(())
+}
