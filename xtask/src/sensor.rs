@@ -4,9 +4,11 @@
 use anyhow::{Context, Result, bail};
 use std::path::{Path, PathBuf};
 use std::time::Instant;
-use ztrs_render::{CameraRenderer, PastAgents, RgbImage, SensorConfig, SensorFrame, render_bev};
+use ztrs_render::{
+    CameraRenderer, PastAgents, RgbImage, SensorConfig, SensorFrame, bev_display_colour, render_bev,
+};
 use ztrs_scene::{Dataset, EntryOrigin, Scene};
-use ztrs_viz::{BevOptions, render_bev as draw_bev};
+use ztrs_viz::{Annotation, BevOptions, Corner, annotate, pixmap_from_rgb, render_bev as draw_bev};
 
 /// The default sensor settings.
 pub(crate) const DEFAULT_CONFIG: &str = "xtask/configs/sensor.toml";
@@ -84,6 +86,53 @@ fn pixmap_to_rgb(pixmap: &ztrs_viz::Pixmap) -> RgbImage {
     }
 }
 
+/// The words on a sensor picture: what it is, the scene, and a key to its colours.
+fn annotation(
+    args: &ShowArgs,
+    scene: &Scene,
+    frame: &SensorFrame,
+    config: &SensorConfig,
+) -> Annotation {
+    let mut lines = vec![
+        format!(
+            "{} {} x {} x {} ({})",
+            args.sensor,
+            frame.channels,
+            frame.height,
+            frame.width,
+            args.config
+                .file_name()
+                .map_or_else(String::new, |n| n.to_string_lossy().into_owned())
+        ),
+        scene.id.clone(),
+        format!("t0 = {:.1} s  {}", scene.source.t0_s, scene.source.group),
+    ];
+    let keys = if args.sensor == "bev" {
+        let hidden: Vec<&str> = config
+            .bev
+            .channels
+            .iter()
+            .filter(|c| bev_display_colour(**c).is_none())
+            .map(|c| c.name())
+            .collect();
+        if !hidden.is_empty() {
+            lines.push(format!("not drawn: {}", hidden.join(", ")));
+        }
+        config
+            .bev
+            .channels
+            .iter()
+            .filter_map(|c| Some((bev_display_colour(*c)?, c.name().to_string())))
+            .collect()
+    } else {
+        ztrs_render::camera::PALETTE
+            .iter()
+            .map(|(name, rgb)| (*rgb, (*name).to_string()))
+            .collect()
+    };
+    Annotation { lines, keys }
+}
+
 pub(crate) fn show(args: ShowArgs) -> Result<()> {
     let config = SensorConfig::from_toml_file(&args.config)?;
     let dataset = Dataset::load(&args.dataset)?;
@@ -104,7 +153,14 @@ pub(crate) fn show(args: ShowArgs) -> Result<()> {
     } else {
         args.scale
     };
-    let mut picture = frame.to_rgb().upscaled(scale);
+    let picture = frame.to_rgb().upscaled(scale);
+    let mut pixmap = pixmap_from_rgb(picture.width, picture.height, &picture.data)?;
+    annotate(
+        &mut pixmap,
+        &annotation(&args, scene, &frame, &config),
+        Corner::TopLeft,
+    );
+    let mut picture = pixmap_to_rgb(&pixmap);
     if args.side_by_side {
         let side = picture.height.max(512);
         let bev = draw_bev(scene, &BevOptions::ego_view(side, side, 0.1), None)?;

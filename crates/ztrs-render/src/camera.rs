@@ -5,6 +5,9 @@ use crate::error::Result;
 use crate::frame::SensorFrame;
 use ztrs_scene::Scene;
 
+/// What the camera draws in which colour, for legends: (name, RGB).
+pub const PALETTE: &[(&str, [u8; 3])] = &[];
+
 /// A camera with its per-configuration tables.
 #[derive(Debug)]
 pub struct CameraRenderer {

@@ -80,6 +80,24 @@ pub enum BevChannel {
     LaneDirectionSin,
 }
 
+impl BevChannel {
+    /// The name in configuration files (`drivable`, `agents-minus05`, ...).
+    pub fn name(self) -> &'static str {
+        match self {
+            BevChannel::Drivable => "drivable",
+            BevChannel::Centerlines => "centerlines",
+            BevChannel::Route => "route",
+            BevChannel::Agents => "agents",
+            BevChannel::AgentsMinus05 => "agents-minus05",
+            BevChannel::AgentsMinus10 => "agents-minus10",
+            BevChannel::Ego => "ego",
+            BevChannel::RedLights => "red-lights",
+            BevChannel::LaneDirectionCos => "lane-direction-cos",
+            BevChannel::LaneDirectionSin => "lane-direction-sin",
+        }
+    }
+}
+
 /// The BEV raster: ego-centred, ego heading up.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]

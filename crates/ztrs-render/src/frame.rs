@@ -41,8 +41,9 @@ pub struct RgbImage {
     pub data: Vec<u8>,
 }
 
-/// The colour a BEV channel is shown in by [`SensorFrame::to_rgb`].
-fn channel_colour(channel: BevChannel) -> Option<[u8; 3]> {
+/// The colour a BEV channel is shown in by [`SensorFrame::to_rgb`] (`None`: not shown, the lane-direction
+/// channels).
+pub fn bev_display_colour(channel: BevChannel) -> Option<[u8; 3]> {
     match channel {
         BevChannel::Drivable => Some([70, 70, 78]),
         BevChannel::Route => Some([40, 90, 160]),
@@ -135,7 +136,7 @@ impl SensorFrame {
                 for channel in order {
                     let (Some(c), Some(colour)) = (
                         config.channels.iter().position(|&x| x == channel),
-                        channel_colour(channel),
+                        bev_display_colour(channel),
                     ) else {
                         continue;
                     };

@@ -27,7 +27,7 @@ pub use bev::render_bev;
 pub use camera::{CameraRenderer, render_camera};
 pub use config::{BevChannel, BevConfig, CameraConfig, CameraView, MAX_SIDE_PX, SensorConfig};
 pub use error::{Error, Result};
-pub use frame::{FrameConfig, RgbImage, SensorFrame};
+pub use frame::{FrameConfig, RgbImage, SensorFrame, bev_display_colour};
 pub use past::{PastAgents, PastBox};
 
 #[cfg(test)]

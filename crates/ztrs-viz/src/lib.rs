@@ -146,6 +146,31 @@ pub fn render_bev(
     Ok(canvas.pixmap)
 }
 
+/// A picture from 8-bit RGB pixels (rows top to bottom, interleaved), opaque, for [`annotate`] and
+/// [`save_png`].
+///
+/// # Errors
+/// [`Error::InvalidOptions`] when a side is zero or `rgb` is not `width × height × 3` bytes.
+pub fn pixmap_from_rgb(width: u32, height: u32, rgb: &[u8]) -> Result<Pixmap> {
+    let mut pixmap = Pixmap::new(width, height).ok_or_else(|| {
+        Error::InvalidOptions(format!(
+            "a {width} x {height} picture: a side is 0 or too large"
+        ))
+    })?;
+    if rgb.len() != width as usize * height as usize * 3 {
+        return Err(Error::InvalidOptions(format!(
+            "{} bytes of RGB for {width} x {height} pixels",
+            rgb.len()
+        )));
+    }
+    for (p, c) in pixmap.pixels_mut().iter_mut().zip(rgb.chunks_exact(3)) {
+        if let Some(q) = tiny_skia::PremultipliedColorU8::from_rgba(c[0], c[1], c[2], 255) {
+            *p = q;
+        }
+    }
+    Ok(pixmap)
+}
+
 /// Writes `pixmap` to `path` as PNG, atomically (the bytes are encoded first, then written to a
 /// temporary file beside `path` and renamed), so a reader never sees a half-written picture.
 ///
