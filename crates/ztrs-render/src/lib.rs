@@ -22,6 +22,7 @@ mod config;
 mod error;
 mod frame;
 mod past;
+mod raster;
 
 pub use bev::render_bev;
 pub use camera::{CameraRenderer, render_camera};
