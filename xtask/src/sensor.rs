@@ -86,6 +86,25 @@ fn pixmap_to_rgb(pixmap: &ztrs_viz::Pixmap) -> RgbImage {
     }
 }
 
+/// `top` over `bottom` (left-aligned, black where the narrower one ends).
+fn stack(top: &RgbImage, bottom: &RgbImage) -> RgbImage {
+    let width = top.width.max(bottom.width);
+    let mut data = vec![0u8; width as usize * (top.height + bottom.height) as usize * 3];
+    for (image, y0) in [(top, 0), (bottom, top.height)] {
+        let row_bytes = image.width as usize * 3;
+        for row in 0..image.height as usize {
+            let start = ((y0 as usize + row) * width as usize) * 3;
+            data[start..start + row_bytes]
+                .copy_from_slice(&image.data[row * row_bytes..(row + 1) * row_bytes]);
+        }
+    }
+    RgbImage {
+        width,
+        height: top.height + bottom.height,
+        data,
+    }
+}
+
 /// The words on a sensor picture: what it is, the scene, and a key to its colours.
 fn annotation(
     args: &ShowArgs,
@@ -154,13 +173,17 @@ pub(crate) fn show(args: ShowArgs) -> Result<()> {
         args.scale
     };
     let picture = frame.to_rgb().upscaled(scale);
-    let mut pixmap = pixmap_from_rgb(picture.width, picture.height, &picture.data)?;
-    annotate(
-        &mut pixmap,
-        &annotation(&args, scene, &frame, &config),
-        Corner::TopLeft,
-    );
-    let mut picture = pixmap_to_rgb(&pixmap);
+    // The words go on a strip under the picture, so that they hide nothing of it.
+    let words = annotation(&args, scene, &frame, &config);
+    let rows = (words.lines.len() + words.keys.len()) as u32;
+    let strip_h = rows * 12 + 14;
+    let mut strip = pixmap_from_rgb(
+        picture.width,
+        strip_h,
+        &vec![0u8; picture.width as usize * strip_h as usize * 3],
+    )?;
+    annotate(&mut strip, &words, Corner::TopLeft);
+    let mut picture = stack(&picture, &pixmap_to_rgb(&strip));
     if args.side_by_side {
         let side = picture.height.max(512);
         let bev = draw_bev(scene, &BevOptions::ego_view(side, side, 0.1), None)?;
