@@ -74,6 +74,8 @@ use boxes::BoxSpec;
 use ground::{Ctx, EgoFrame, Scratch};
 use map_cache::SegKind;
 use tables::{FOG_LEVELS, Tables};
+
+const _: () = assert!(FOG_LEVELS == 16 && mat::COUNT * FOG_LEVELS <= PALETTE_LEN);
 use ztrs_scene::{AgentClass, LightState, Scene};
 
 /// Material indices (rows of the palette).
@@ -141,6 +143,18 @@ fn material_colour(m: usize) -> [u8; 3] {
     c.map(|v| (f64::from(v) * s).round() as u8)
 }
 
+/// Entries of the packed palette (a power of two at least `mat::COUNT * FOG_LEVELS`).
+const PALETTE_LEN: usize = 1024;
+
+/// [`palette`] packed as `r | g << 8 | b << 16`, padded with black.
+fn packed_palette() -> Box<[u32; PALETTE_LEN]> {
+    let mut out = Box::new([0u32; PALETTE_LEN]);
+    for (o, c) in out.iter_mut().zip(palette()) {
+        *o = u32::from(c[0]) | u32::from(c[1]) << 8 | u32::from(c[2]) << 16;
+    }
+    out
+}
+
 /// `palette[material * FOG_LEVELS + fog]`.
 fn palette() -> Vec<[u8; 3]> {
     let haze = BASE_COLOURS[mat::HAZE as usize];
@@ -189,12 +203,19 @@ fn light_material(state: LightState) -> u8 {
 
 /// A camera with its per-configuration tables and its per-map cache; one renderer may be shared by
 /// threads.
-#[derive(Debug)]
 pub struct CameraRenderer {
     config: CameraConfig,
     tables: Tables,
-    palette: Vec<[u8; 3]>,
+    palette: Box<[u32; PALETTE_LEN]>,
     cache: map_cache::Cache,
+}
+
+impl std::fmt::Debug for CameraRenderer {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("CameraRenderer")
+            .field("config", &self.config)
+            .finish_non_exhaustive()
+    }
 }
 
 impl CameraRenderer {
@@ -207,7 +228,7 @@ impl CameraRenderer {
         Ok(CameraRenderer {
             config: config.clone(),
             tables: Tables::new(config),
-            palette: palette(),
+            palette: packed_palette(),
             cache: map_cache::Cache::default(),
         })
     }
@@ -229,12 +250,18 @@ impl CameraRenderer {
         let mut data = vec![0u8; 3 * n];
         let (r, gb) = data.split_at_mut(n);
         let (g, b) = gb.split_at_mut(n);
-        for i in 0..n {
-            let k = usize::from(mat_buf[i]) * FOG_LEVELS + usize::from(fog_buf[i]);
-            let c = self.palette.get(k).copied().unwrap_or([0, 0, 0]);
-            r[i] = c[0];
-            g[i] = c[1];
-            b[i] = c[2];
+        let palette = &self.palette;
+        for ((((r, g), b), &m), &f) in r
+            .iter_mut()
+            .zip(g.iter_mut())
+            .zip(b.iter_mut())
+            .zip(&mat_buf)
+            .zip(&fog_buf)
+        {
+            let c = palette[((usize::from(m) << 4) | usize::from(f & 15)) & (PALETTE_LEN - 1)];
+            *r = c as u8;
+            *g = (c >> 8) as u8;
+            *b = (c >> 16) as u8;
         }
         Ok(SensorFrame {
             channels: 3,

@@ -5,7 +5,7 @@ use super::*;
 use crate::config::{CameraView, SensorConfig};
 use std::sync::Arc;
 use ztrs_scene::synthetic::{agent, road_scene};
-use ztrs_scene::{AgentClass, LightState, Map, Pose};
+use ztrs_scene::{AgentClass, LightState, Map, MapLayer, Pose, Scene};
 
 fn default_config() -> CameraConfig {
     SensorConfig::cpu_default().camera
@@ -357,24 +357,115 @@ fn a_map_changed_in_place_is_drawn_anew() {
     );
 }
 
+fn speed(name: &str, config: &CameraConfig, scene: &Scene, n: u32) {
+    let renderer = CameraRenderer::new(config).unwrap();
+    let _ = renderer.render(scene).unwrap();
+    let t = std::time::Instant::now();
+    for _ in 0..n {
+        std::hint::black_box(renderer.render(std::hint::black_box(scene)).unwrap());
+    }
+    let us = t.elapsed().as_secs_f64() * 1e6 / f64::from(n);
+    println!("camera {name}: {us:.1} us/frame ({:.0} frames/s)", 1e6 / us);
+}
+
 /// `cargo test -p ztrs-render --release -- --ignored --nocapture camera_speed`
 #[test]
 #[ignore]
-fn camera_speed() {
-    let scene = road_scene();
-    for (name, config, n) in [
-        ("default 64x256", default_config(), 20_000),
-        ("paper 512x2048", paper_config(), 200),
-    ] {
-        let renderer = CameraRenderer::new(&config).unwrap();
-        let _ = renderer.render(&scene).unwrap();
-        let t = std::time::Instant::now();
-        for _ in 0..n {
-            std::hint::black_box(renderer.render(std::hint::black_box(&scene)).unwrap());
+fn camera_speed_default() {
+    speed(
+        "default 64x256, road_scene",
+        &default_config(),
+        &road_scene(),
+        20_000,
+    );
+}
+
+/// `cargo test -p ztrs-render --release -- --ignored --nocapture camera_speed`
+#[test]
+#[ignore]
+fn camera_speed_paper() {
+    speed(
+        "paper 512x2048, road_scene",
+        &paper_config(),
+        &road_scene(),
+        200,
+    );
+}
+
+/// A city-sized map: 20 × 20 roads 50 m apart over 1 km, cut into 25 m roadblocks of two lanes each
+/// (boundaries every metre): about 5,000 polygons and 3,200 lanes; the ego in the middle.
+fn city_scene() -> Scene {
+    use ztrs_scene::synthetic::{at, lane, polygon, rect};
+    let mut scene = road_scene();
+    let mut map = Map::default();
+    for road in 0..20 {
+        let d = -500.0 + 50.0 * f64::from(road) - 1.75;
+        for piece in 0..40 {
+            let s0 = -500.0 + 25.0 * f64::from(piece);
+            let s1 = s0 + 25.0;
+            let id = format!("{road}-{piece}");
+            map.polygons.push(polygon(
+                &format!("rb{id}"),
+                MapLayer::Roadblock,
+                rect(s0, s1, d - 3.5, d + 3.5),
+                vec![],
+            ));
+            for (side, dd) in [("r", -1.75), ("l", 1.75)] {
+                let mut l = lane(&format!("{side}{id}"), false, s0, s1, d + dd);
+                let line = |off: f64| {
+                    (0..=25)
+                        .map(|k| at(s0 + f64::from(k), d + dd + off))
+                        .collect::<Vec<_>>()
+                };
+                l.centerline = line(0.0);
+                l.left_boundary = line(1.75);
+                l.right_boundary = line(-1.75);
+                map.polygons.push(polygon(
+                    &l.id,
+                    MapLayer::Lane,
+                    rect(s0, s1, d + dd - 1.75, d + dd + 1.75),
+                    vec![],
+                ));
+                map.lanes.push(l);
+            }
+            // Cross roads (rotated a quarter turn about the road origin).
+            let cross = |p: [f64; 2]| {
+                let o = at(0.0, 0.0);
+                let (u, v) = (p[0] - o[0], p[1] - o[1]);
+                [o[0] - v, o[1] + u]
+            };
+            let ring = rect(s0, s1, d - 3.5, d + 3.5)
+                .into_iter()
+                .map(cross)
+                .collect();
+            map.polygons.push(polygon(
+                &format!("xb{id}"),
+                MapLayer::Roadblock,
+                ring,
+                vec![],
+            ));
         }
-        let us = t.elapsed().as_secs_f64() * 1e6 / f64::from(n);
-        println!("camera {name}: {us:.1} us/frame ({:.0} frames/s)", 1e6 / us);
     }
+    scene.route.lane_ids = (0..40).map(|piece| format!("r10-{piece}")).collect();
+    scene.map = Arc::new(map);
+    scene
+}
+
+/// `cargo test -p ztrs-render --release -- --ignored --nocapture camera_speed`
+#[test]
+#[ignore]
+fn camera_speed_city() {
+    let scene = city_scene();
+    println!(
+        "city: {} polygons, {} lanes",
+        scene.map.polygons.len(),
+        scene.map.lanes.len()
+    );
+    speed("default 64x256, city", &default_config(), &scene, 5_000);
+    speed("paper 512x2048, city", &paper_config(), &scene, 50);
+    let frame = render_camera(&scene, &default_config()).unwrap();
+    let path = std::env::temp_dir().join("ztrs-camera-city.png");
+    frame.to_rgb().upscaled(4).save_png(&path).unwrap();
 }
 
 /// Writes pictures to the temporary directory for people to look at.

@@ -142,7 +142,7 @@ impl Ctx<'_> {
         let la = self.ego.local(seg.a);
         let lb = self.ego.local(seg.b);
         let (dx, dy) = (lb[0] - la[0], lb[1] - la[1]);
-        let len = dx.hypot(dy);
+        let len = (dx * dx + dy * dy).sqrt();
         if !(len > 0.0 && len.is_finite()) {
             return;
         }
@@ -173,7 +173,7 @@ impl Ctx<'_> {
         }
         let (pa, pb) = (self.view.project(a), self.view.project(b));
         let (ex, ey) = (pb[0] - pa[0], pb[1] - pa[1]);
-        let elen = ex.hypot(ey);
+        let elen = (ex * ex + ey * ey).sqrt();
         if !(elen > 1e-9 && elen.is_finite()) {
             return;
         }

@@ -120,6 +120,47 @@ fn make_poly(exterior: &[Point], holes: &[Vec<Point>]) -> Option<Poly> {
     Some(Poly { bbox, rings })
 }
 
+/// Points off the chord by less than this (m) are dropped from painted lines.
+const SIMPLIFY_M: f64 = 0.02;
+
+/// The finite points of a polyline, simplified (Douglas-Peucker, `SIMPLIFY_M`).
+fn simplify(line: &[Point]) -> Vec<Point> {
+    let pts: Vec<Point> = line.iter().copied().filter(finite).collect();
+    if pts.len() < 3 {
+        return pts;
+    }
+    let mut keep = vec![false; pts.len()];
+    keep[0] = true;
+    keep[pts.len() - 1] = true;
+    let mut stack = vec![(0, pts.len() - 1)];
+    while let Some((i, j)) = stack.pop() {
+        let (a, b) = (pts[i], pts[j]);
+        let (dx, dy) = (b[0] - a[0], b[1] - a[1]);
+        let len = (dx * dx + dy * dy).sqrt();
+        let mut worst = (0.0, 0);
+        for (k, p) in pts.iter().enumerate().take(j).skip(i + 1) {
+            let (px, py) = (p[0] - a[0], p[1] - a[1]);
+            let d = if len > 0.0 {
+                (px * dy - py * dx).abs() / len
+            } else {
+                (px * px + py * py).sqrt()
+            };
+            if d > worst.0 {
+                worst = (d, k);
+            }
+        }
+        if worst.0 > SIMPLIFY_M {
+            keep[worst.1] = true;
+            stack.push((i, worst.1));
+            stack.push((worst.1, j));
+        }
+    }
+    pts.into_iter()
+        .zip(keep)
+        .filter_map(|(p, k)| k.then_some(p))
+        .collect()
+}
+
 /// Dashes along a polyline: `DASH_M` on, `GAP_M` off, from its start.
 fn dashes(line: &[Point], out: &mut Vec<(Point, Point)>) {
     let period = DASH_M + GAP_M;
@@ -197,8 +238,8 @@ impl MapData {
             }
             if !lane.is_connector {
                 for line in [&lane.left_boundary, &lane.right_boundary] {
-                    for w in line.windows(2) {
-                        if finite(&w[0]) && finite(&w[1]) && seen.insert(key(w[0], w[1])) {
+                    for w in simplify(line).windows(2) {
+                        if seen.insert(key(w[0], w[1])) {
                             segs.push(Seg {
                                 a: w[0],
                                 b: w[1],
@@ -208,9 +249,8 @@ impl MapData {
                     }
                 }
             }
-            let centre: Vec<Point> = lane.centerline.iter().copied().filter(finite).collect();
             dash.clear();
-            dashes(&centre, &mut dash);
+            dashes(&simplify(&lane.centerline), &mut dash);
             segs.extend(dash.iter().map(|&(a, b)| Seg {
                 a,
                 b,

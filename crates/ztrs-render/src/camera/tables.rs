@@ -12,7 +12,7 @@ pub(super) const FOG_LEVELS: usize = 16;
 /// The fog level of something `range` metres from the camera.
 pub(super) fn fog_level(range: f64, max_range: f64) -> u8 {
     let q = (range / max_range).clamp(0.0, 1.0);
-    (q * q * (FOG_LEVELS - 1) as f64).round() as u8
+    (q * q * (FOG_LEVELS - 1) as f64 + 0.5) as u8
 }
 
 /// One pinhole view of the rig.
