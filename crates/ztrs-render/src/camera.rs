@@ -24,7 +24,7 @@
 //!    point of each light's lane connector (over the lane, like an overhead signal), coloured by the state
 //!    at frame 0, unshaded and unfogged. When `source.lights_scorable` is false the markers are grey
 //!    (unknown): such lights are synthetic and the metric takes no red from them.
-//!    Nothing further than `max_range_m` from the camera is drawn.
+//!    Nothing further than `max_range_m` from the camera is drawn, nor a box the camera is inside.
 //! 4. Fog: ground and agents blend towards the haze colour by up to 50 % at `max_range_m`, growing with
 //!    the square of the distance (16 levels).
 //!

@@ -36,8 +36,7 @@ fn material_at(frame: &SensorFrame, row: usize, col: usize) -> usize {
 
 /// The agent class index (vehicle 0, pedestrian 1, bicycle 2, static 3) drawn at a pixel, if any.
 fn class_at(frame: &SensorFrame, row: usize, col: usize) -> Option<usize> {
-    let m = material_at(frame, row, col);
-    (m >= usize::from(mat::AGENT)).then(|| (m - usize::from(mat::AGENT)) / 5)
+    class_of(material_at(frame, row, col))
 }
 
 fn count(frame: &SensorFrame, cols: std::ops::Range<usize>, pred: impl Fn(usize) -> bool) -> usize {
@@ -48,6 +47,11 @@ fn count(frame: &SensorFrame, cols: std::ops::Range<usize>, pred: impl Fn(usize)
         }
     }
     n
+}
+
+/// The agent class index of a material, if it is an agent's.
+fn class_of(m: usize) -> Option<usize> {
+    (m >= usize::from(mat::AGENT)).then(|| (m - usize::from(mat::AGENT)) / 5)
 }
 
 fn is_agent(m: usize) -> bool {
@@ -103,9 +107,7 @@ fn an_agent_straight_ahead_is_in_the_centre_columns() {
         (4.5, 1.9),
     )];
     let frame = render_camera(&scene, &default_config()).unwrap();
-    let centre = count(&frame, 120..136, |m| {
-        is_agent(m) && (m - usize::from(mat::AGENT)) / 5 == 0
-    });
+    let centre = count(&frame, 120..136, |m| class_of(m) == Some(0));
     assert!(centre > 50, "{centre} vehicle pixels in the centre columns");
     assert_eq!(count(&frame, 0..32, is_agent), 0);
     assert_eq!(count(&frame, 224..256, is_agent), 0);
@@ -135,14 +137,7 @@ fn a_near_box_hides_a_far_one() {
         for &r in &rows {
             assert_eq!(class_at(&both, r, 128), Some(0), "row {r}: the near car");
         }
-        assert_eq!(
-            count(&both, 0..256, |m| m == usize::from(mat::AGENT) + 5 * 2),
-            0
-        );
-        assert_eq!(
-            count(&both, 0..256, |m| is_agent(m) && (m - 13) / 5 == 2),
-            0
-        );
+        assert_eq!(count(&both, 0..256, |m| class_of(m) == Some(2)), 0);
     }
 }
 
@@ -267,7 +262,7 @@ fn the_paper_layout_renders() {
     let frame = render_camera(&scene, &paper_config()).unwrap();
     assert_eq!(frame.shape(), [3, 512, 2048]);
     // The car 20 m ahead is in the middle view; the sky is at the top of every view.
-    assert!(count(&frame, 683..1365, |m| is_agent(m) && (m - 13) / 5 == 0) > 100);
+    assert!(count(&frame, 683..1365, |m| class_of(m) == Some(0)) > 100);
     for col in [0, 700, 2047] {
         assert_eq!(material_at(&frame, 0, col), usize::from(mat::SKY));
     }

@@ -113,12 +113,46 @@ pub(super) fn draw(b: &BoxSpec, t: &Tables, out: &mut Target<'_>) {
         if !(bounds[0] <= bounds[2] && bounds[1] <= bounds[3]) {
             continue;
         }
+        let all_in_front = cam.iter().all(|c| c[2] >= NEAR_M);
+        let screen = cam.map(|c| view.project(c));
         let c0 = bounds[0].floor().clamp(0.0, view.width as f64) as usize;
         let c1 = (bounds[2].ceil() + 1.0).clamp(0.0, view.width as f64) as usize;
         let r0 = bounds[1].floor().clamp(0.0, t.height as f64) as usize;
         let r1 = (bounds[3].ceil() + 1.0).clamp(0.0, t.height as f64) as usize;
         for row in r0..r1 {
             let start = row * t.width + view.col0;
+            // With every corner in front, the outline is convex: this row's part of it lies between
+            // the outermost crossings of the projected edges with the row (one pixel of margin).
+            let (mut c0, mut c1) = (c0, c1);
+            if all_in_front {
+                let (y0, y1) = (row as f64 - 0.5, row as f64 + 1.5);
+                let (mut lo_x, mut hi_x) = (f64::INFINITY, f64::NEG_INFINITY);
+                for &(i, j) in &EDGES {
+                    let (p, q) = (screen[i], screen[j]);
+                    // The part of the edge within the rows y0..y1.
+                    let (a, b) = if p[1] <= q[1] { (p, q) } else { (q, p) };
+                    if b[1] < y0 || a[1] > y1 {
+                        continue;
+                    }
+                    let dy = b[1] - a[1];
+                    let at = |y: f64| {
+                        if dy > 1e-12 {
+                            a[0] + (b[0] - a[0]) * ((y - a[1]) / dy).clamp(0.0, 1.0)
+                        } else {
+                            a[0]
+                        }
+                    };
+                    for x in [at(y0.max(a[1])), at(y1.min(b[1]))] {
+                        lo_x = lo_x.min(x);
+                        hi_x = hi_x.max(x);
+                    }
+                }
+                if lo_x > hi_x {
+                    continue;
+                }
+                c0 = c0.max(lo_x.floor().clamp(0.0, view.width as f64) as usize);
+                c1 = c1.min((hi_x.ceil() + 1.0).clamp(0.0, view.width as f64) as usize);
+            }
             for i in start + c0..start + c1 {
                 let d = t.rays[i];
                 let dl = [cs * d[0] + sn * d[1], -sn * d[0] + cs * d[1], d[2]];

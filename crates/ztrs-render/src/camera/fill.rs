@@ -41,8 +41,10 @@ impl Crossings {
         if n < 3 {
             return;
         }
-        for i in 0..n {
-            self.add_edge(ring[i], ring[(i + 1) % n]);
+        let mut prev = ring[n - 1];
+        for &p in ring {
+            self.add_edge(prev, p);
+            prev = p;
         }
     }
 

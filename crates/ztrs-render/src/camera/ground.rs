@@ -93,10 +93,11 @@ impl Ctx<'_> {
     /// it to the batch; `solid` rings are wound one way whatever their input order.
     fn add_camera_ring(&self, s: &mut Scratch, solid: bool) {
         s.clipped.clear();
-        let n = s.cam.len();
-        for i in 0..n {
-            let prev = s.cam[(i + n - 1) % n];
-            let cur = s.cam[i];
+        let Some(&last) = s.cam.last() else {
+            return;
+        };
+        let mut prev = last;
+        for &cur in &s.cam {
             let (pin, cin) = (prev[2] >= NEAR_M, cur[2] >= NEAR_M);
             if cin != pin {
                 let t = (NEAR_M - prev[2]) / (cur[2] - prev[2]);
@@ -109,6 +110,7 @@ impl Ctx<'_> {
             if cin {
                 s.clipped.push(cur);
             }
+            prev = cur;
         }
         s.screen.clear();
         s.screen
@@ -151,16 +153,21 @@ impl Ctx<'_> {
         if a[2] < NEAR_M && b[2] < NEAR_M {
             return;
         }
-        // The ground strip.
-        let (nx, ny) = (-dy / len * width_m / 2.0, dx / len * width_m / 2.0);
-        s.cam.clear();
-        for (p, side) in [(la, 1.0), (lb, 1.0), (lb, -1.0), (la, -1.0)] {
-            s.cam.push(
-                self.view
-                    .to_camera([p[0] + side * nx, p[1] + side * ny, 0.0]),
-            );
+        // The ground strip, unless it is narrower than the minimum everywhere (its width on screen is at
+        // most f * width / depth).
+        let f = self.view.f;
+        let wide = |z: f64| f * width_m >= min_px * z;
+        if wide(a[2]) || wide(b[2]) {
+            let (nx, ny) = (-dy / len * width_m / 2.0, dx / len * width_m / 2.0);
+            s.cam.clear();
+            for (p, side) in [(la, 1.0), (lb, 1.0), (lb, -1.0), (la, -1.0)] {
+                s.cam.push(
+                    self.view
+                        .to_camera([p[0] + side * nx, p[1] + side * ny, 0.0]),
+                );
+            }
+            self.add_camera_ring(s, true);
         }
-        self.add_camera_ring(s, true);
         // The minimum width on screen.
         let cut = |p: [f64; 3], q: [f64; 3]| {
             let t = (NEAR_M - p[2]) / (q[2] - p[2]);
@@ -176,6 +183,19 @@ impl Ctx<'_> {
         let elen = (ex * ex + ey * ey).sqrt();
         if !(elen > 1e-9 && elen.is_finite()) {
             return;
+        }
+        if a[2] > NEAR_M && b[2] > NEAR_M {
+            // The ground strip's half width on screen at an end point (first order).
+            let n = self.view.rotate([-dy / len, dx / len, 0.0]);
+            let ns = [-ey / elen, ex / elen];
+            let half = |p: [f64; 3]| {
+                let jx = f / p[2] * (n[0] - p[0] / p[2] * n[2]);
+                let jy = f / p[2] * (n[1] - p[1] / p[2] * n[2]);
+                (jx * ns[0] + jy * ns[1]).abs() * width_m / 2.0
+            };
+            if half(a) >= min_px && half(b) >= min_px {
+                return;
+            }
         }
         let h = min_px / 2.0;
         let (hx, hy) = (-ey / elen * h, ex / elen * h);
