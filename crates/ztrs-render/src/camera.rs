@@ -15,8 +15,10 @@
 //! 2. Ground, per view, onto ground pixels only (non-zero fill of the projected, near-clipped shapes):
 //!    the drivable area (polygons of [`ztrs_scene::MapLayer::is_drivable`] layers), the route's lanes (the polygon of
 //!    each `route.lane_ids` id, or one made of the lane's boundaries), lane boundaries (left and right
-//!    boundaries of lanes outside intersections, 0.15 m, at least 1 px), centre-line dashes (every lane
-//!    and connector, 2 m on / 4 m off, 0.12 m, at least 1 px), stop lines (0.4 m, at least 2 px).
+//!    boundaries of lanes outside intersections, 0.15 m) and centre-line dashes (the same lanes, 2 m on
+//!    / 4 m off, 0.12 m), both widened to 1 px at least across the line of sight (so a line seen
+//!    end-on never breaks up, and lines across the view in the distance stay as thin as they look),
+//!    and stop lines (0.4 m, at least 2 px in every direction).
 //! 3. Boxes, with a per-pixel depth buffer (exact ray-box tests, so nearer wins whatever the order):
 //!    every agent present at frame 0 (its box from the ground to a height per class: vehicle 1.6 m,
 //!    pedestrian 1.8 m, bicycle 1.5 m, static objects 1.0 m), faces shaded (top 100 %, front 90 %,
@@ -127,10 +129,11 @@ const SHADES: [f64; 5] = [1.0, 0.9, 0.75, 0.6, 0.5];
 /// Fog at `max_range_m`.
 const FOG_MAX: f64 = 0.5;
 
-/// Line widths (m) and minimum widths on screen (px).
-const BOUNDARY_W: (f64, f64) = (0.15, 1.0);
-const CENTRE_W: (f64, f64) = (0.12, 1.0);
-const STOP_W: (f64, f64) = (0.4, 2.0);
+/// Line widths (m) and minimum widths on screen (px); whether the minimum holds in every direction (else
+/// only across the line of sight).
+const BOUNDARY_W: (f64, f64, bool) = (0.15, 1.0, false);
+const CENTRE_W: (f64, f64, bool) = (0.12, 1.0, false);
+const STOP_W: (f64, f64, bool) = (0.4, 2.0, true);
 
 /// The colour of each material (before fog).
 fn material_colour(m: usize) -> [u8; 3] {
@@ -323,7 +326,7 @@ impl CameraRenderer {
             ctx.polys(&data, &route, &world, &mut scratch);
             ctx.fill(mat::ROUTE, &t.base_mat, &mut mat_buf, t.width, &mut scratch);
             data.query(wide, &mut segs);
-            for (kind, (w, min_px), material) in [
+            for (kind, (w, min_px, screen_min), material) in [
                 (SegKind::Boundary, BOUNDARY_W, mat::BOUNDARY),
                 (SegKind::Centre, CENTRE_W, mat::CENTRE),
                 (SegKind::Stop, STOP_W, mat::STOP),
@@ -341,7 +344,7 @@ impl CameraRenderer {
                     if x0 > wide[2] || x1 < wide[0] || y0 > wide[3] || y1 < wide[1] {
                         continue;
                     }
-                    ctx.line(seg, w, min_px, &mut scratch);
+                    ctx.line(seg, w, min_px, screen_min, t.max_range, &mut scratch);
                 }
                 ctx.fill(material, &t.base_mat, &mut mat_buf, t.width, &mut scratch);
             }

@@ -137,10 +137,21 @@ impl Ctx<'_> {
         }
     }
 
-    /// Adds a painted segment (global end points) `width_m` wide: the projected ground strip, and with
-    /// it a screen-space strip `min_px` wide along its centre line so that no line vanishes in the
-    /// distance.
-    pub(super) fn line(&self, seg: &Seg, width_m: f64, min_px: f64, s: &mut Scratch) {
+    /// Adds a painted segment (global end points) `width_m` wide, at least `min_px` wide on screen:
+    /// - `screen_min` false (lane lines): the ground strip, widened at each end so that its width
+    ///   across the line of sight is `min_px` at least; lines seen end-on stay visible, lines across the
+    ///   view in the distance are as thin as they look (so the horizon does not fill with lines);
+    /// - `screen_min` true (stop lines): the ground strip, and with it, up to `min_depth` metres from the
+    ///   camera, a screen-space strip `min_px` wide along its centre line, whatever its direction.
+    pub(super) fn line(
+        &self,
+        seg: &Seg,
+        width_m: f64,
+        min_px: f64,
+        screen_min: bool,
+        min_depth: f64,
+        s: &mut Scratch,
+    ) {
         let la = self.ego.local(seg.a);
         let lb = self.ego.local(seg.b);
         let (dx, dy) = (lb[0] - la[0], lb[1] - la[1]);
@@ -153,11 +164,23 @@ impl Ctx<'_> {
         if a[2] < NEAR_M && b[2] < NEAR_M {
             return;
         }
-        // The ground strip, unless it is narrower than the minimum everywhere (its width on screen is at
-        // most f * width / depth).
         let f = self.view.f;
+        if !screen_min {
+            let half = |z: f64| (width_m / 2.0).max(min_px / 2.0 * z.max(NEAR_M) / f);
+            let (ha, hb) = (half(a[2]), half(b[2]));
+            let (ux, uy) = (-dy / len, dx / len);
+            s.cam.clear();
+            for (p, h) in [(la, ha), (lb, hb), (lb, -hb), (la, -ha)] {
+                s.cam
+                    .push(self.view.to_camera([p[0] + h * ux, p[1] + h * uy, 0.0]));
+            }
+            self.add_camera_ring(s, true);
+            return;
+        }
+        // The ground strip, unless the screen strip covers it (its width on screen is at most
+        // f * width / depth).
         let wide = |z: f64| f * width_m >= min_px * z;
-        if wide(a[2]) || wide(b[2]) {
+        if wide(a[2]) || wide(b[2]) || a[2] > min_depth || b[2] > min_depth {
             let (nx, ny) = (-dy / len * width_m / 2.0, dx / len * width_m / 2.0);
             s.cam.clear();
             for (p, side) in [(la, 1.0), (lb, 1.0), (lb, -1.0), (la, -1.0)] {
@@ -169,14 +192,22 @@ impl Ctx<'_> {
             self.add_camera_ring(s, true);
         }
         // The minimum width on screen.
-        let cut = |p: [f64; 3], q: [f64; 3]| {
-            let t = (NEAR_M - p[2]) / (q[2] - p[2]);
-            [p[0] + (q[0] - p[0]) * t, p[1] + (q[1] - p[1]) * t, NEAR_M]
+        let cut = |p: [f64; 3], q: [f64; 3], z: f64| {
+            let t = (z - p[2]) / (q[2] - p[2]);
+            [p[0] + (q[0] - p[0]) * t, p[1] + (q[1] - p[1]) * t, z]
         };
         if a[2] < NEAR_M {
-            a = cut(a, b);
+            a = cut(a, b, NEAR_M);
         } else if b[2] < NEAR_M {
-            b = cut(b, a);
+            b = cut(b, a, NEAR_M);
+        }
+        if a[2] > min_depth && b[2] > min_depth {
+            return;
+        }
+        if a[2] > min_depth {
+            a = cut(a, b, min_depth);
+        } else if b[2] > min_depth {
+            b = cut(b, a, min_depth);
         }
         let (pa, pb) = (self.view.project(a), self.view.project(b));
         let (ex, ey) = (pb[0] - pa[0], pb[1] - pa[1]);

@@ -26,7 +26,7 @@ pub(super) struct Poly {
 pub(super) enum SegKind {
     /// A lane's left or right boundary (lanes outside intersections).
     Boundary,
-    /// A dash of a lane's or connector's centre line.
+    /// A dash of a lane's centre line (lanes outside intersections).
     Centre,
     /// A stop line.
     Stop,
@@ -248,14 +248,14 @@ impl MapData {
                         }
                     }
                 }
+                dash.clear();
+                dashes(&simplify(&lane.centerline), &mut dash);
+                segs.extend(dash.iter().map(|&(a, b)| Seg {
+                    a,
+                    b,
+                    kind: SegKind::Centre,
+                }));
             }
-            dash.clear();
-            dashes(&simplify(&lane.centerline), &mut dash);
-            segs.extend(dash.iter().map(|&(a, b)| Seg {
-                a,
-                b,
-                kind: SegKind::Centre,
-            }));
         }
         for stop in &map.stop_lines {
             if finite(&stop.start) && finite(&stop.end) {
