@@ -13,8 +13,9 @@
 //! 1. Background, per configuration: sky where a pixel's ray points at or above the horizon; haze where
 //!    it meets the ground beyond `max_range_m` from the camera; off-road ground elsewhere.
 //! 2. Ground, per view, onto ground pixels only (non-zero fill of the projected, near-clipped shapes):
-//!    the drivable area (polygons of [`ztrs_scene::MapLayer::is_drivable`] layers), the route's lanes (the polygon of
-//!    each `route.lane_ids` id, or one made of the lane's boundaries), lane boundaries (left and right
+//!    the drivable area (polygons of [`ztrs_scene::MapLayer::is_drivable`] layers), the route's lanes
+//!    (the polygon of each `route.lane_ids` id, or one made of the lane's boundaries), lane boundaries
+//!    (left and right
 //!    boundaries of lanes outside intersections, 0.15 m) and centre-line dashes (the same lanes, 2 m on
 //!    / 4 m off, 0.12 m), both widened to 1 px at least across the line of sight (so a line seen
 //!    end-on never breaks up, and lines across the view in the distance stay as thin as they look),
@@ -56,12 +57,24 @@
 //! centre line, light states after frame 0, and lanes' speed limits and graph. The ego itself is not
 //! drawn.
 //!
+//! # Bad input
+//! A non-finite ego pose is an [`crate::Error::Scene`] naming `ego.current.pose`; non-finite map
+//! points are dropped, agents with a non-finite or non-positive box and lights whose connector is not
+//! in the map are skipped; an empty map gives sky, haze and off-road ground. Nothing panics.
+//!
 //! # Speed
 //! The views, rays and background are tables of the configuration ([`CameraRenderer::new`]); what the
-//! camera needs of a map (cleaned polygons with boxes, lane polygons by id, painted lines cut into short
-//! segments in a grid) is prepared once per map and kept by the renderer (keyed by the map's `Arc`,
-//! guarded by a `Weak`, behind a mutex), so a frame touches only what its views can see. The output is
-//! the same with or without that cache, on any thread.
+//! camera needs of a map (cleaned polygons with boxes, lane polygons by id, painted lines simplified and
+//! cut into short segments in a grid) is prepared once per map and kept by the renderer (keyed by the
+//! map's `Arc`, guarded by a `Weak`, behind a mutex), so a frame touches only what its views can see:
+//! it projects the polygons and segments whose boxes meet a view's ground footprint, fills them by
+//! scanline (cost in crossings and covered pixels, not in map size), ray-casts boxes only inside their
+//! projected outlines, and maps materials to RGB through a packed palette. The output is the same with
+//! or without that cache, on any thread. Measured on one shared core (release, 64 x 256): about 100 us
+//! a frame on `synthetic::road_scene`, 120 to 230 us on the SinD, NGSIM and SUMO fixtures; about a
+//! quarter of it boxes, a third the ground (projection, crossings, fills), a quarter the per-pixel
+//! palette pass. The paper's 512 x 2048 layout takes about 5 ms (per-pixel work dominates).
+//! `cargo test -p ztrs-render --release -- --ignored --nocapture camera_speed` prints the figures.
 
 mod boxes;
 mod fill;
