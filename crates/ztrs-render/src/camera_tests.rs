@@ -29,9 +29,18 @@ fn paper_config() -> CameraConfig {
 /// The material drawn at a pixel (identified by its colour in the palette).
 fn material_at(frame: &SensorFrame, row: usize, col: usize) -> usize {
     let rgb = [0, 1, 2].map(|c| frame.get(c, row, col).unwrap());
-    let k = palette().iter().position(|&p| p == rgb);
-    k.unwrap_or_else(|| panic!("colour {rgb:?} at ({row}, {col}) is not in the palette"))
-        / FOG_LEVELS
+    static BY_COLOUR: std::sync::OnceLock<std::collections::HashMap<[u8; 3], usize>> =
+        std::sync::OnceLock::new();
+    let by_colour = BY_COLOUR.get_or_init(|| {
+        let mut map = std::collections::HashMap::new();
+        for (k, c) in palette().into_iter().enumerate() {
+            map.entry(c).or_insert(k / FOG_LEVELS);
+        }
+        map
+    });
+    *by_colour
+        .get(&rgb)
+        .unwrap_or_else(|| panic!("colour {rgb:?} at ({row}, {col}) is not in the palette"))
 }
 
 /// The agent class index (vehicle 0, pedestrian 1, bicycle 2, static 3) drawn at a pixel, if any.
@@ -350,6 +359,81 @@ fn a_map_changed_in_place_is_drawn_anew() {
         after.data,
         render_camera(&scene, &default_config()).unwrap().data
     );
+}
+
+#[test]
+fn a_car_beside_the_ego_is_in_the_left_view_of_the_paper_layout() {
+    let mut scene = road_scene();
+    scene.agents = vec![agent(
+        "beside",
+        AgentClass::Vehicle,
+        0.0,
+        1.75,
+        0.0,
+        (4.5, 1.9),
+    )];
+    let frame = render_camera(&scene, &paper_config()).unwrap();
+    assert!(count(&frame, 0..683, |m| class_of(m) == Some(0)) > 1000);
+    assert_eq!(count(&frame, 683..2048, |m| class_of(m) == Some(0)), 0);
+}
+
+#[test]
+fn odd_rigs_and_boxes_around_the_camera_do_not_panic() {
+    let mut scene = road_scene();
+    // Boxes on, around and behind the camera, huge and tiny.
+    scene.agents.extend([
+        agent("on", AgentClass::Vehicle, 1.6, -1.75, 0.0, (4.5, 1.9)),
+        agent("huge", AgentClass::Barrier, 5.0, -1.75, 0.0, (1.0e4, 1.0e4)),
+        agent(
+            "tiny",
+            AgentClass::Pedestrian,
+            3.0,
+            -1.75,
+            0.0,
+            (1e-6, 1e-6),
+        ),
+        agent("behind", AgentClass::Bicycle, -3.0, -1.75, 0.0, (1.8, 0.7)),
+    ]);
+    let base = default_config();
+    let configs = [
+        CameraConfig {
+            pitch_deg: -30.0,
+            ..base.clone()
+        },
+        CameraConfig {
+            pitch_deg: 60.0,
+            mount_height_m: 20.0,
+            ..base.clone()
+        },
+        CameraConfig {
+            views: vec![CameraView {
+                yaw_deg: 180.0,
+                hfov_deg: 169.0,
+                width_px: 7,
+            }],
+            height_px: 1,
+            ..base.clone()
+        },
+        CameraConfig {
+            max_range_m: 1000.0,
+            mount_x_m: -20.0,
+            mount_y_m: 20.0,
+            ..base.clone()
+        },
+    ];
+    for config in &configs {
+        let frame = render_camera(&scene, config).unwrap();
+        assert_eq!(
+            frame.data.len(),
+            3 * (config.height_px * config.width_px()) as usize
+        );
+        // Every colour comes from the palette.
+        for row in 0..frame.height as usize {
+            for col in 0..frame.width as usize {
+                let _ = material_at(&frame, row, col);
+            }
+        }
+    }
 }
 
 fn speed(name: &str, config: &CameraConfig, scene: &Scene, n: u32) {
