@@ -314,8 +314,23 @@ fn bad_input_is_skipped_or_named() {
     let mut map = (*scene.map).clone();
     map.polygons[0].exterior.push([f64::NAN, 1.0]);
     map.lanes[0].left_boundary.push([f64::INFINITY, 0.0]);
+
     scene.map = Arc::new(map);
     assert_eq!(render_camera(&scene, &config).unwrap().data, clean.data);
+
+    // A point far out (finite): a piece of a billion kilometres (not dashed) still renders, quickly.
+    let mut map = (*scene.map).clone();
+    let mut far = ztrs_scene::synthetic::lane("far", false, 500.0, 600.0, -100.0);
+    far.centerline.push([1.0e12, 1.0e12]);
+    far.left_boundary.push([1.0e12, 1.0e12]);
+    map.lanes.push(far);
+    map.polygons[0].exterior.push([-1.0e12, 3.0e12]);
+    let mut far_scene = scene.clone();
+    far_scene.map = Arc::new(map);
+    assert_eq!(
+        render_camera(&far_scene, &config).unwrap().shape(),
+        clean.shape()
+    );
 
     scene.ego.current.pose.heading = f64::NAN;
     match render_camera(&scene, &config) {
@@ -358,6 +373,29 @@ fn a_map_changed_in_place_is_drawn_anew() {
     assert_eq!(
         after.data,
         render_camera(&scene, &default_config()).unwrap().data
+    );
+}
+
+#[test]
+fn holes_are_not_drivable() {
+    // The ego looks along the car park (s -30..-8, d 12..30) through its hole (s -25..-13, d 17..25).
+    let mut scene = road_scene();
+    scene.ego.current.pose = ztrs_scene::synthetic::pose(-40.0, 21.0);
+    scene.agents.clear();
+    let frame = render_camera(&scene, &default_config()).unwrap();
+    let mut seen = Vec::new();
+    for row in (0..64).rev() {
+        let m = material_at(&frame, row, 128);
+        if seen.last() != Some(&m) {
+            seen.push(m);
+        }
+    }
+    let [off, drv] = [mat::OFFROAD, mat::DRIVABLE].map(usize::from);
+    let at = seen.iter().position(|&m| m == drv).unwrap();
+    assert_eq!(
+        &seen[at - 1..at + 4],
+        &[off, drv, off, drv, off],
+        "{seen:?}"
     );
 }
 

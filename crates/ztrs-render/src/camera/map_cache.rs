@@ -10,6 +10,8 @@ use ztrs_scene::{Map, Point};
 /// Longest centre-line dash, metres, then this gap.
 const DASH_M: f64 = 2.0;
 const GAP_M: f64 = 4.0;
+/// The longest polyline piece that gets dashes, metres.
+const MAX_DASHED_M: f64 = 20_000.0;
 /// Maps kept by one renderer.
 const CACHED_MAPS: usize = 8;
 
@@ -168,7 +170,9 @@ fn dashes(line: &[Point], out: &mut Vec<(Point, Point)>) {
     for w in line.windows(2) {
         let (a, b) = (w[0], w[1]);
         let len = (b[0] - a[0]).hypot(b[1] - a[1]);
-        if !(len > 0.0 && len.is_finite()) {
+        // (A piece longer than any road is bad data: no dashes on it.)
+        if !(len > 0.0 && len <= MAX_DASHED_M) {
+            s += if len.is_finite() { len } else { 0.0 };
             continue;
         }
         let at = |t: f64| {
