@@ -70,10 +70,12 @@
 //! it projects the polygons and segments whose boxes meet a view's ground footprint, fills them by
 //! scanline (cost in crossings and covered pixels, not in map size), ray-casts boxes only inside their
 //! projected outlines, and maps materials to RGB through a packed palette. The output is the same with
-//! or without that cache, on any thread. Measured on one shared core (release, 64 x 256): about 100 us
-//! a frame on `synthetic::road_scene`, 120 to 230 us on the SinD, NGSIM and SUMO fixtures; about a
-//! quarter of it boxes, a third the ground (projection, crossings, fills), a quarter the per-pixel
-//! palette pass. The paper's 512 x 2048 layout takes about 5 ms (per-pixel work dominates).
+//! or without that cache, on any thread. Measured on one core of a busy two-core machine (release,
+//! 64 x 256, wall clock, so the spread is mostly the machine): 86 to 170 us a frame on
+//! `synthetic::road_scene`, 120 to 370 us on the SinD, NGSIM and SUMO fixtures (2,700 to 8,000
+//! frames/s); about a quarter of it boxes, a third the ground (projection, crossings, fills), a
+//! quarter the per-pixel palette pass. The paper's 512 x 2048 layout takes 4 to 9 ms (per-pixel work
+//! dominates).
 //! `cargo test -p ztrs-render --release -- --ignored --nocapture camera_speed` prints the figures.
 
 mod boxes;
