@@ -213,24 +213,43 @@ pub(crate) fn bench(dataset: &Dataset, config_path: &Path, repeats: usize) -> Re
     let past: Vec<Vec<PastAgents>> = (0..dataset.len())
         .map(|i| past_agents(dataset, i))
         .collect();
-    let mut timings = Vec::new();
-    for sensor in ["camera", "bev"] {
-        let mut checksum = 0u64;
-        let mut pass = || -> Result<f64> {
-            let start = Instant::now();
-            for (entry, past) in dataset.entries().iter().zip(&past) {
-                let frame = render(sensor, &entry.scene, past, &config, &camera)?;
-                checksum = checksum.wrapping_add(u64::from(frame.data[frame.data.len() / 2]));
+    // Every scene once, by group, each sensor: best of `repeats` passes after a warm-up.
+    let mut groups: std::collections::BTreeMap<&str, Vec<usize>> =
+        std::collections::BTreeMap::new();
+    for (i, entry) in dataset.entries().iter().enumerate() {
+        groups
+            .entry(entry.scene.source.group.as_str())
+            .or_default()
+            .push(i);
+    }
+    let mut all = [0.0f64; 2];
+    let mut rows = Vec::new();
+    for (group, indices) in &groups {
+        let mut per_sensor = [0.0f64; 2];
+        for (k, sensor) in ["camera", "bev"].into_iter().enumerate() {
+            let pass = || -> Result<f64> {
+                let start = Instant::now();
+                for &i in indices {
+                    let frame = render(
+                        sensor,
+                        &dataset.entries()[i].scene,
+                        &past[i],
+                        &config,
+                        &camera,
+                    )?;
+                    std::hint::black_box(&frame.data);
+                }
+                Ok(start.elapsed().as_secs_f64())
+            };
+            let _ = pass()?;
+            let mut best = f64::INFINITY;
+            for _ in 0..repeats.max(1) {
+                best = best.min(pass()?);
             }
-            Ok(start.elapsed().as_secs_f64())
-        };
-        let _ = pass()?;
-        let mut best = f64::INFINITY;
-        for _ in 0..repeats.max(1) {
-            best = best.min(pass()?);
+            per_sensor[k] = best;
+            all[k] += best;
         }
-        let per_s = dataset.len() as f64 / best;
-        timings.push((sensor, per_s, best * 1e6 / dataset.len() as f64, checksum));
+        rows.push((*group, indices.len(), per_sensor));
     }
     println!(
         "scenes: {}  camera: {} x {} ({} views)  bev: {} channels x {} x {}  config: {}",
@@ -243,8 +262,19 @@ pub(crate) fn bench(dataset: &Dataset, config_path: &Path, repeats: usize) -> Re
         config.bev.width_px,
         config_path.display()
     );
-    for (sensor, per_s, us, _) in &timings {
-        println!("{sensor}_frames_per_s_per_core: {per_s:.0}  ({us:.1} us per frame)");
+    for (group, n, [camera_s, bev_s]) in &rows {
+        println!(
+            "  {group:<12} {n:>6} scenes: camera {:.1} us, bev {:.1} us per frame",
+            camera_s * 1e6 / *n as f64,
+            bev_s * 1e6 / *n as f64
+        );
+    }
+    for (k, sensor) in ["camera", "bev"].into_iter().enumerate() {
+        let per_s = dataset.len() as f64 / all[k];
+        println!(
+            "{sensor}_frames_per_s_per_core: {per_s:.0}  ({:.1} us per frame)",
+            1e6 / per_s
+        );
     }
     Ok(())
 }
