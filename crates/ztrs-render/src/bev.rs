@@ -296,8 +296,6 @@ struct Segment {
     inv_len2: f64,
     cos: f64,
     sin: f64,
-    /// Bounding box in pixels: [u min, v min, u max, v max].
-    bounds: [f64; 4],
 }
 
 impl Segment {
@@ -307,6 +305,163 @@ impl Segment {
         let e = [pa[0] - self.d[0] * t, pa[1] - self.d[1] * t];
         e[0] * e[0] + e[1] * e[1]
     }
+
+    /// `[u min, v min, u max, v max]`.
+    fn bounds(&self) -> [f64; 4] {
+        let b = [self.a[0] + self.d[0], self.a[1] + self.d[1]];
+        [
+            self.a[0].min(b[0]),
+            self.a[1].min(b[1]),
+            self.a[0].max(b[0]),
+            self.a[1].max(b[1]),
+        ]
+    }
+}
+
+/// The first, first-of-smallest-distance segment of `segments` for `p`, and its squared distance.
+fn nearest<'s>(segments: impl Iterator<Item = (u32, &'s Segment)>, p: Px) -> (f64, u32) {
+    let mut best = f64::INFINITY;
+    let mut best_i = u32::MAX;
+    for (i, s) in segments {
+        let d2 = s.distance2(p);
+        if d2 < best {
+            best = d2;
+            best_i = i;
+        }
+    }
+    (best, best_i)
+}
+
+/// Whether direction `cos` of lane `lane` replaces what a cell holds: a larger cos, or the same from a
+/// lane earlier in map order.
+fn beats(cos: f64, lane: u32, held_cos: f64, held_lane: u32) -> bool {
+    cos > held_cos || (cos == held_cos && lane < held_lane)
+}
+
+/// Columns per bucket of the lane-direction search.
+const TILE_COLUMNS: usize = 4;
+
+/// The segments of one lane bucketed by tile (one row × [`TILE_COLUMNS`] columns): each tile lists, in
+/// increasing order, at least every segment whose box grown by `r` pixels reaches a cell centre of the
+/// tile, with the largest cos among them. Only the tiles some segment reaches are stored.
+#[derive(Debug, Default)]
+struct Tiles {
+    /// First row and first block of the stored region, and its size in blocks.
+    row0: usize,
+    rows: usize,
+    block0: usize,
+    blocks: usize,
+    /// Per segment, the rows and blocks it reaches (inclusive), if any.
+    reach: Vec<Option<[usize; 4]>>,
+    start: Vec<usize>,
+    cursor: Vec<usize>,
+    items: Vec<u32>,
+    max_cos: Vec<f64>,
+}
+
+impl Tiles {
+    fn build(&mut self, segments: &[Segment], r: f64, w: usize, h: usize) {
+        let (wf, hf) = (w as f64, h as f64);
+        let tile = TILE_COLUMNS as f64;
+        let last_block = w.div_ceil(TILE_COLUMNS) - 1;
+        // Rows whose centre lies in [v min − r, v max + r]; blocks reaching [u min − r, u max + r].
+        self.reach.clear();
+        let mut region = [usize::MAX, usize::MAX, 0, 0];
+        for s in segments {
+            let b = s.bounds();
+            let reach = if b[2] + r < 0.0 || b[0] - r > wf || b[3] + r < 0.0 || b[1] - r > hf {
+                None
+            } else {
+                let r0 = raster::ceil_clamped(b[1] - r - 0.5, hf);
+                let r1 = raster::floor_nonneg((b[3] + r - 0.5).clamp(0.0, hf)).min(h - 1);
+                let b0 = raster::floor_nonneg(((b[0] - r) / tile).clamp(0.0, wf)).min(last_block);
+                let b1 = raster::floor_nonneg(((b[2] + r) / tile).clamp(0.0, wf)).min(last_block);
+                (r1 >= r0 && r0 < h).then_some([r0, r1, b0, b1])
+            };
+            if let Some([r0, r1, b0, b1]) = reach {
+                region = [
+                    region[0].min(r0),
+                    region[1].min(b0),
+                    region[2].max(r1),
+                    region[3].max(b1),
+                ];
+            }
+            self.reach.push(reach);
+        }
+        if region[0] == usize::MAX {
+            (self.row0, self.rows, self.block0, self.blocks) = (0, 0, 0, 0);
+            self.start.clear();
+            self.start.push(0);
+            self.items.clear();
+            self.max_cos.clear();
+            return;
+        }
+        self.row0 = region[0];
+        self.rows = region[2] - region[0] + 1;
+        self.block0 = region[1];
+        self.blocks = region[3] - region[1] + 1;
+        let n = self.rows * self.blocks;
+        self.start.clear();
+        self.start.resize(n + 1, 0);
+        self.max_cos.clear();
+        self.max_cos.resize(n, f64::NEG_INFINITY);
+        for (s, reach) in segments.iter().zip(&self.reach) {
+            if let Some([r0, r1, b0, b1]) = *reach {
+                for row in r0..=r1 {
+                    let base = (row - self.row0) * self.blocks;
+                    for t in base + b0 - self.block0..=base + b1 - self.block0 {
+                        self.start[t + 1] += 1;
+                        self.max_cos[t] = self.max_cos[t].max(s.cos);
+                    }
+                }
+            }
+        }
+        for t in 0..n {
+            self.start[t + 1] += self.start[t];
+        }
+        self.items.clear();
+        self.items.resize(self.start[n], 0);
+        self.cursor.clear();
+        self.cursor.extend_from_slice(&self.start[..n]);
+        for (i, reach) in self.reach.iter().enumerate() {
+            if let Some([r0, r1, b0, b1]) = *reach {
+                for row in r0..=r1 {
+                    let base = (row - self.row0) * self.blocks;
+                    for slot in &mut self.cursor[base + b0 - self.block0..=base + b1 - self.block0]
+                    {
+                        self.items[*slot] = i as u32;
+                        *slot += 1;
+                    }
+                }
+            }
+        }
+    }
+
+    /// The tile of cell (row, col): its segments and their largest cos.
+    fn of(&self, row: usize, col: usize) -> (&[u32], f64) {
+        let block = col / TILE_COLUMNS;
+        if row < self.row0
+            || row >= self.row0 + self.rows
+            || block < self.block0
+            || block >= self.block0 + self.blocks
+        {
+            return (&[], f64::NEG_INFINITY);
+        }
+        let t = (row - self.row0) * self.blocks + block - self.block0;
+        match (self.start.get(t..t + 2), self.max_cos.get(t)) {
+            (Some(&[a, b]), Some(&c)) => (self.items.get(a..b).unwrap_or(&[]), c),
+            _ => (&[], f64::NEG_INFINITY),
+        }
+    }
+}
+
+/// A lane drawn in the lane-direction channels: its map index, polygon, segments and largest cos.
+#[derive(Clone, Debug)]
+struct LaneWork {
+    lane: u32,
+    polygon: usize,
+    segments: Range<usize>,
+    max_cos: f64,
 }
 
 /// Draws the channels of one scene, with reusable scratch space.
@@ -474,87 +629,115 @@ impl<'a> Painter<'a> {
         }
     }
 
-    /// The cos and sin planes (module doc).
+    /// The cos and sin planes (module doc). Lanes are visited by decreasing largest cos; a cell keeps
+    /// the lane with the largest cos, on a tie the first in map order, whatever the visiting order; a
+    /// lane or tile whose largest cos cannot beat what a cell holds skips the cell's search.
     fn lane_direction(&mut self) -> (Vec<u8>, Vec<u8>) {
         let (w, h) = (self.width, self.height);
         let n = w * h;
         let mut best_cos = vec![f64::NEG_INFINITY; n];
         let mut best_sin = vec![0.0f64; n];
+        let mut best_lane = vec![u32::MAX; n];
         let r = (DIRECTION_SEARCH_M / self.metres_per_px).max(1.5);
         let r2 = r * r;
-        let mut segments: Vec<Segment> = Vec::new();
-        let mut row_start = vec![0usize; h + 1];
-        let mut bucket: Vec<u32> = Vec::new();
         let scene = self.scene;
         let index = self.index;
-        for (lane, polygon) in scene.map.lanes.iter().zip(&index.lane_polygon) {
+        let mut segments: Vec<Segment> = Vec::new();
+        let mut work: Vec<LaneWork> = Vec::new();
+        for (li, (lane, polygon)) in scene.map.lanes.iter().zip(&index.lane_polygon).enumerate() {
             let Some(polygon) = *polygon else {
                 continue;
             };
-            if !self.load_polygon(polygon) {
+            if !index
+                .polygon_boxes
+                .get(polygon)
+                .is_some_and(|b| intersects(b, &self.footprint))
+            {
                 continue;
             }
+            let start = segments.len();
             self.lane_segments(&lane.centerline, &mut segments);
-            if segments.is_empty() {
+            if segments.len() > start {
+                let max_cos = segments[start..]
+                    .iter()
+                    .fold(f64::NEG_INFINITY, |m, s| m.max(s.cos));
+                work.push(LaneWork {
+                    lane: li as u32,
+                    polygon,
+                    segments: start..segments.len(),
+                    max_cos,
+                });
+            }
+        }
+        work.sort_by(|a, b| b.max_cos.total_cmp(&a.max_cos).then(a.lane.cmp(&b.lane)));
+        let mut tiles = Tiles::default();
+        for job in &work {
+            if !self.load_polygon(job.polygon) {
                 continue;
             }
-            bucket_by_row(&segments, r, w, h, &mut row_start, &mut bucket);
+            let segs = &segments[job.segments.clone()];
+            tiles.build(segs, r, w, h);
+            let lane = job.lane;
+            // A segment known to be within `r` of the last cell searched: a witness that the
+            // nearest segment of a nearby cell is among its tile's.
+            let mut witness: Option<u32> = None;
             let points = &self.points;
             self.filler.spans(
                 self.rings.iter().map(|range| &points[range.clone()]),
                 w,
                 h,
                 |row, c0, c1| {
-                    let candidates = bucket
-                        .get(row_start[row]..row_start[row + 1])
-                        .unwrap_or(&[]);
                     let v = row as f64 + 0.5;
                     for col in c0..c1 {
-                        let p = [col as f64 + 0.5, v];
-                        let mut best = f64::INFINITY;
-                        let mut best_i = usize::MAX;
-                        for &si in candidates {
-                            let s = &segments[si as usize];
-                            if p[0] < s.bounds[0] - r || p[0] > s.bounds[2] + r {
-                                continue;
-                            }
-                            let d2 = s.distance2(p);
-                            if d2 < best {
-                                best = d2;
-                                best_i = si as usize;
-                            }
-                        }
-                        if best > r2 {
-                            // Nothing within the local radius: search the whole centre line.
-                            best = f64::INFINITY;
-                            for (si, s) in segments.iter().enumerate() {
-                                let d2 = s.distance2(p);
-                                if d2 < best {
-                                    best = d2;
-                                    best_i = si;
-                                }
-                            }
-                        }
-                        let (Some(s), Some(cell_cos), Some(cell_sin)) = (
-                            segments.get(best_i),
-                            best_cos.get_mut(row * w + col),
-                            best_sin.get_mut(row * w + col),
-                        ) else {
+                        let cell = row * w + col;
+                        let (Some(held_cos), Some(held_lane)) =
+                            (best_cos.get(cell).copied(), best_lane.get(cell).copied())
+                        else {
                             continue;
                         };
-                        if s.cos > *cell_cos {
-                            *cell_cos = s.cos;
-                            *cell_sin = s.sin;
+                        let beats = |cos: f64| beats(cos, lane, held_cos, held_lane);
+                        if !beats(job.max_cos) {
+                            continue;
+                        }
+                        let p = [col as f64 + 0.5, v];
+                        let (candidates, tile_cos) = tiles.of(row, col);
+                        if !beats(tile_cos)
+                            && witness
+                                .and_then(|i| segs.get(i as usize))
+                                .is_some_and(|s| s.distance2(p) <= r2)
+                        {
+                            continue;
+                        }
+                        let (mut d2, mut i) = nearest(
+                            candidates
+                                .iter()
+                                .filter_map(|&i| segs.get(i as usize).map(|s| (i, s))),
+                            p,
+                        );
+                        if d2 <= r2 {
+                            witness = Some(i);
+                        } else {
+                            // Nothing within the local radius: search the whole centre line.
+                            (d2, i) = nearest((0u32..).zip(segs), p);
+                            let _ = d2;
+                        }
+                        if let Some(s) = segs.get(i as usize)
+                            && beats(s.cos)
+                        {
+                            best_cos[cell] = s.cos;
+                            best_sin[cell] = s.sin;
+                            best_lane[cell] = lane;
                         }
                     }
                 },
             );
         }
-        let encode = |v: f64| (128.0 + 127.0 * v).round().clamp(1.0, 255.0) as u8;
+        // Round half up (= round for these positive values) without a libm call.
+        let encode = |v: f64| (128.5 + 127.0 * v).clamp(1.0, 255.0) as u8;
         let mut cos = vec![128u8; n];
         let mut sin = vec![128u8; n];
         for i in 0..n {
-            if best_cos[i] > f64::NEG_INFINITY {
+            if best_lane[i] != u32::MAX {
                 cos[i] = encode(best_cos[i]);
                 sin[i] = encode(best_sin[i]);
             }
@@ -562,10 +745,9 @@ impl<'a> Painter<'a> {
         (cos, sin)
     }
 
-    /// The segments of a centre line in pixel coordinates (non-finite points skipped, zero-length
-    /// segments dropped).
+    /// Appends the segments of a centre line in pixel coordinates to `out` (non-finite points
+    /// skipped, zero-length segments dropped).
     fn lane_segments(&self, centerline: &[Point], out: &mut Vec<Segment>) {
-        out.clear();
         let mut prev: Option<Px> = None;
         for p in centerline {
             let q = self.view.px(p);
@@ -584,59 +766,10 @@ impl<'a> Painter<'a> {
                         inv_len2: 1.0 / len2,
                         cos: -d[1] / len,
                         sin: -d[0] / len,
-                        bounds: [
-                            a[0].min(q[0]),
-                            a[1].min(q[1]),
-                            a[0].max(q[0]),
-                            a[1].max(q[1]),
-                        ],
                     });
                 }
             }
             prev = Some(q);
-        }
-    }
-}
-
-/// For each row, the segments (indices, increasing) whose box grown by `r` pixels reaches the row's
-/// centre line and the grid's columns: `bucket[row_start[row]..row_start[row + 1]]`.
-fn bucket_by_row(
-    segments: &[Segment],
-    r: f64,
-    w: usize,
-    h: usize,
-    row_start: &mut [usize],
-    bucket: &mut Vec<u32>,
-) {
-    let rows = |s: &Segment| -> Option<(usize, usize)> {
-        if s.bounds[2] + r < 0.0 || s.bounds[0] - r > w as f64 {
-            return None;
-        }
-        // Rows whose centre row + 0.5 lies in [v min − r, v max + r].
-        let r0 = (s.bounds[1] - r - 0.5).ceil().max(0.0);
-        let r1 = (s.bounds[3] + r - 0.5).floor().min(h as f64 - 1.0);
-        (r1 >= r0).then_some((r0 as usize, r1 as usize))
-    };
-    row_start.fill(0);
-    for s in segments {
-        if let Some((r0, r1)) = rows(s) {
-            for row in r0..=r1 {
-                row_start[row + 1] += 1;
-            }
-        }
-    }
-    for row in 0..h {
-        row_start[row + 1] += row_start[row];
-    }
-    bucket.clear();
-    bucket.resize(row_start[h], 0);
-    let mut next: Vec<usize> = row_start[..h].to_vec();
-    for (si, s) in segments.iter().enumerate() {
-        if let Some((r0, r1)) = rows(s) {
-            for slot in &mut next[r0..=r1] {
-                bucket[*slot] = si as u32;
-                *slot += 1;
-            }
         }
     }
 }

@@ -484,7 +484,109 @@ fn bad_input_gives_errors_or_well_defined_frames() {
     );
 }
 
-/// A map of many lanes: `n` straight lanes 60 m long with points every metre, with roadblocks and
+/// The lane-direction planes by brute force: every lane in map order, every cell of its polygon, every
+/// segment of its centre line; the largest cos wins, the first lane on a tie.
+fn reference_direction(scene: &Scene, config: &BevConfig) -> (Vec<u8>, Vec<u8>) {
+    let view = View::new(scene.ego.current.pose, config);
+    let (w, h) = (config.width_px as usize, config.height_px as usize);
+    let mut best: Vec<Option<(f64, f64)>> = vec![None; w * h];
+    let mut filler = Filler::default();
+    for lane in &scene.map.lanes {
+        let Some(polygon) = scene.map.polygon(&lane.id) else {
+            continue;
+        };
+        if !matches!(polygon.layer, MapLayer::Lane | MapLayer::LaneConnector) {
+            continue;
+        }
+        let points: Vec<Px> = lane
+            .centerline
+            .iter()
+            .map(|p| view.px(p))
+            .filter(|q| q[0].is_finite() && q[1].is_finite())
+            .collect();
+        let segments: Vec<Segment> = points
+            .windows(2)
+            .filter_map(|ab| {
+                let d = [ab[1][0] - ab[0][0], ab[1][1] - ab[0][1]];
+                let len2 = d[0] * d[0] + d[1] * d[1];
+                (len2 > 0.0).then(|| Segment {
+                    a: ab[0],
+                    d,
+                    inv_len2: 1.0 / len2,
+                    cos: -d[1] / len2.sqrt(),
+                    sin: -d[0] / len2.sqrt(),
+                })
+            })
+            .collect();
+        if segments.is_empty() {
+            continue;
+        }
+        let rings: Vec<Vec<Px>> = std::iter::once(&polygon.exterior)
+            .chain(&polygon.holes)
+            .map(|r| r.iter().map(|p| view.px(p)).collect())
+            .collect();
+        let mut cells = Vec::new();
+        filler.spans(rings.iter().map(Vec::as_slice), w, h, |row, c0, c1| {
+            cells.extend((c0..c1).map(|col| (row, col)));
+        });
+        for (row, col) in cells {
+            let p = [col as f64 + 0.5, row as f64 + 0.5];
+            let mut nearest = (f64::INFINITY, 0);
+            for (i, s) in segments.iter().enumerate() {
+                let d2 = s.distance2(p);
+                if d2 < nearest.0 {
+                    nearest = (d2, i);
+                }
+            }
+            let s = &segments[nearest.1];
+            let cell = &mut best[row * w + col];
+            if cell.is_none_or(|(c, _)| s.cos > c) {
+                *cell = Some((s.cos, s.sin));
+            }
+        }
+    }
+    let encode = |v: f64| (128.0 + 127.0 * v).round() as u8;
+    (
+        best.iter()
+            .map(|b| b.map_or(128, |(c, _)| encode(c)))
+            .collect(),
+        best.iter()
+            .map(|b| b.map_or(128, |(_, s)| encode(s)))
+            .collect(),
+    )
+}
+
+#[test]
+fn lane_direction_matches_a_brute_force_reference() {
+    let mut scenes = vec![road_scene(), big_scene(300, 150.0), big_scene(60, 80.0)];
+    let mut turned = big_scene(200, 120.0);
+    for k in 0..6 {
+        turned.ego.current.pose.heading = 0.3 + 1.1 * f64::from(k);
+        scenes.push(turned.clone());
+    }
+    let mut fine = config();
+    fine.metres_per_px = 0.2;
+    fine.ahead_m = 5.0;
+    for (k, scene) in scenes.iter().enumerate() {
+        for config in [config(), fine.clone()] {
+            let frame = render_bev(scene, &[], &config).unwrap();
+            let (cos, sin) = reference_direction(scene, &config);
+            assert!(cos.iter().any(|&v| v != 128), "scene {k}: no lane drawn");
+            assert_eq!(
+                frame.plane(channel(&config, BevChannel::LaneDirectionCos)),
+                cos,
+                "scene {k}"
+            );
+            assert_eq!(
+                frame.plane(channel(&config, BevChannel::LaneDirectionSin)),
+                sin,
+                "scene {k}"
+            );
+        }
+    }
+}
+
+/// A map of many lanes: `n` lanes 60 m long (every other one curved) with points every metre, with roadblocks and
 /// connectors, spread over a square of `side` metres around the road origin; used to time rendering.
 fn big_scene(n: usize, side: f64) -> Scene {
     let mut scene = road_scene();
@@ -499,9 +601,22 @@ fn big_scene(n: usize, side: f64) -> Scene {
     for i in 0..n {
         let (cx, cy) = ((next() - 0.5) * side, (next() - 0.5) * side);
         let h = next() * std::f64::consts::TAU;
+        // Every other lane curves (radius 20 m or more).
+        let k = if i % 2 == 0 {
+            (next() - 0.5) * 0.1
+        } else {
+            0.0
+        };
         let (s, c) = h.sin_cos();
         let p = |f: f64, l: f64| {
             let o = at(0.0, -1.75);
+            // Along an arc of curvature k: the point f along it and l to its left.
+            let (x, y, th) = if k.abs() < 1e-9 {
+                (f, 0.0, 0.0)
+            } else {
+                ((k * f).sin() / k, (1.0 - (k * f).cos()) / k, k * f)
+            };
+            let (f, l) = (x - th.sin() * l, y + th.cos() * l);
             [o[0] + cx + c * f - s * l, o[1] + cy + s * f + c * l]
         };
         let line = |l: f64| {
@@ -575,5 +690,27 @@ fn timing() {
             "{n} lanes (+{n} roadblocks) over {side} m, 64x64, 10 channels: {us:.1} µs per frame ({:.0} frames/s)",
             1e6 / us
         );
+    }
+}
+
+#[test]
+#[ignore = "timing per channel"]
+fn timing_per_channel() {
+    let scene = road_scene();
+    let big = big_scene(600, 100.0);
+    for ch in config().channels {
+        let mut c = config();
+        c.channels = vec![ch];
+        for (name, s) in [("road", &scene), ("dense", &big)] {
+            let n = 500;
+            let start = std::time::Instant::now();
+            for _ in 0..n {
+                std::hint::black_box(render_bev(s, &[], &c).unwrap());
+            }
+            println!(
+                "{name} {ch:?}: {:.1} µs",
+                start.elapsed().as_secs_f64() * 1e6 / f64::from(n)
+            );
+        }
     }
 }

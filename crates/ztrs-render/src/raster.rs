@@ -15,8 +15,15 @@ const GUARD_PX: f64 = 2.0;
 /// An even-odd scanline filler with reusable scratch space.
 #[derive(Debug, Default)]
 pub(crate) struct Filler {
-    /// Edge crossings of the rows' centre lines: (row, u).
+    /// Edge crossings of the rows' centre lines: (row, u), in the order found.
     crossings: Vec<(u32, f64)>,
+    /// The crossings' u, grouped by row (counting sort), then sorted within each row.
+    sorted: Vec<f64>,
+    /// Per row (from the first row touched), where its crossings start in `sorted`; one more entry
+    /// than rows.
+    row_start: Vec<usize>,
+    /// Per row, the next free slot in `sorted` while scattering.
+    cursor: Vec<usize>,
 }
 
 impl Filler {
@@ -25,7 +32,7 @@ impl Filler {
     /// more rings). Rows come in increasing order, spans in a row from left to right. A cell centre is
     /// inside when it is left-closed / right-open and top-closed / bottom-open with respect to the
     /// edges, so polygons that share an edge never both cover a cell. Rings are closed implicitly
-    /// (last point to first); non-finite points are dropped; rings of fewer than 3 points are ignored.
+    /// (last point to first); non-finite points are dropped; rings of fewer than 3 points add nothing.
     pub(crate) fn spans<'a, I, F>(&mut self, rings: I, width: usize, height: usize, mut span: F)
     where
         I: IntoIterator<Item = &'a [Px]>,
@@ -58,23 +65,42 @@ impl Filler {
         if self.crossings.is_empty() {
             return;
         }
-        self.crossings
-            .sort_unstable_by(|a, b| a.0.cmp(&b.0).then(a.1.total_cmp(&b.1)));
-        let mut i = 0;
-        while i + 1 < self.crossings.len() {
-            let (row, xa) = self.crossings[i];
-            let (row_b, xb) = self.crossings[i + 1];
-            if row_b != row {
-                // Unpaired crossing (cannot happen for closed rings; be safe).
-                i += 1;
-                continue;
+        // Counting sort by row over the rows touched, then sort each row's few crossings by u.
+        let (mut r_lo, mut r_hi) = (u32::MAX, 0u32);
+        for &(r, _) in &self.crossings {
+            r_lo = r_lo.min(r);
+            r_hi = r_hi.max(r);
+        }
+        let rows = (r_hi - r_lo) as usize + 1;
+        self.row_start.clear();
+        self.row_start.resize(rows + 1, 0);
+        for &(r, _) in &self.crossings {
+            self.row_start[(r - r_lo) as usize + 1] += 1;
+        }
+        for i in 0..rows {
+            self.row_start[i + 1] += self.row_start[i];
+        }
+        self.sorted.clear();
+        self.sorted.resize(self.crossings.len(), 0.0);
+        self.cursor.clear();
+        self.cursor.extend_from_slice(&self.row_start[..rows]);
+        for &(r, x) in &self.crossings {
+            let slot = &mut self.cursor[(r - r_lo) as usize];
+            self.sorted[*slot] = x;
+            *slot += 1;
+        }
+        for i in 0..rows {
+            let (a, b) = (self.row_start[i], self.row_start[i + 1]);
+            let xs = &mut self.sorted[a..b];
+            sort_small(xs);
+            let row = r_lo as usize + i;
+            for pair in xs.chunks_exact(2) {
+                let c0 = cell_start(pair[0], w);
+                let c1 = cell_start(pair[1], w);
+                if c1 > c0 {
+                    span(row, c0, c1);
+                }
             }
-            let c0 = cell_start(xa, w);
-            let c1 = cell_start(xb, w);
-            if c1 > c0 {
-                span(row as usize, c0, c1);
-            }
-            i += 2;
         }
     }
 
@@ -103,49 +129,87 @@ impl Filler {
         }
         let (top, bottom) = if a[1] < b[1] { (a, b) } else { (b, a) };
         // Rows whose centre r + 0.5 lies in [top.v, bottom.v).
-        let r0 = (top[1] - 0.5).ceil().clamp(0.0, h);
-        let r1 = (bottom[1] - 0.5).ceil().clamp(0.0, h);
+        let r0 = ceil_clamped(top[1] - 0.5, h);
+        let r1 = ceil_clamped(bottom[1] - 0.5, h);
         if r1 <= r0 {
             return;
         }
         let slope = (bottom[0] - top[0]) / (bottom[1] - top[1]);
         let lo = -GUARD_PX;
         let hi = w + GUARD_PX;
-        let mut r = r0;
-        while r < r1 {
-            let yc = r + 0.5;
+        for r in r0..r1 {
+            let yc = r as f64 + 0.5;
             let x = (top[0] + (yc - top[1]) * slope).clamp(lo, hi);
             self.crossings.push((r as u32, x));
-            r += 1.0;
         }
     }
 }
 
+/// Sorts a row's crossings (usually two) in increasing order.
+fn sort_small(xs: &mut [f64]) {
+    if xs.len() <= 16 {
+        for i in 1..xs.len() {
+            let mut j = i;
+            while j > 0 && xs[j - 1] > xs[j] {
+                xs.swap(j - 1, j);
+                j -= 1;
+            }
+        }
+    } else {
+        xs.sort_unstable_by(f64::total_cmp);
+    }
+}
+
+/// `ceil(x)` clamped to `0..=max` (`max` at most a few grid sides), without a libm call. NaN gives 0.
+pub(crate) fn ceil_clamped(x: f64, max: f64) -> usize {
+    let x = x.clamp(0.0, max);
+    // In range for i32 (grid sides are at most 8192); `as` truncates towards zero, the floor here.
+    let t = x as i32;
+    (if f64::from(t) < x { t + 1 } else { t }) as usize
+}
+
+/// `floor(x)` for `x` already clamped to `[0, a few grid sides]`; NaN gives 0.
+pub(crate) fn floor_nonneg(x: f64) -> usize {
+    (x as i32).max(0) as usize
+}
+
 /// The first column whose centre is at or right of `x`, clamped to `0..=width`.
 fn cell_start(x: f64, w: f64) -> usize {
-    (x - 0.5).ceil().clamp(0.0, w) as usize
+    ceil_clamped(x - 0.5, w)
 }
 
 /// Sets every cell the segment `a`–`b` passes through (sampled at least once per cell along its major
 /// axis: an 8-connected line one cell wide) to `value`. The segment is clipped to the grid first.
 pub(crate) fn line(plane: &mut [u8], width: usize, height: usize, a: Px, b: Px, value: u8) {
-    let Some((a, b)) = clip(a, b, width as f64, height as f64) else {
+    let (w, h) = (width as f64, height as f64);
+    // Both ends beyond the same side: nothing to draw (also the common case for far segments).
+    if (a[0] < 0.0 && b[0] < 0.0)
+        || (a[1] < 0.0 && b[1] < 0.0)
+        || (a[0] > w && b[0] > w)
+        || (a[1] > h && b[1] > h)
+    {
         return;
+    }
+    let inside = |p: Px| p[0] >= 0.0 && p[0] <= w && p[1] >= 0.0 && p[1] <= h;
+    let (a, b) = if inside(a) && inside(b) {
+        (a, b)
+    } else {
+        match clip(a, b, w, h) {
+            Some(ab) => ab,
+            None => return,
+        }
     };
     let du = b[0] - a[0];
     let dv = b[1] - a[1];
-    let n = du.abs().max(dv.abs()).ceil().max(1.0);
-    // `n` is at most the grid's diagonal plus the guard, so the loop is short.
-    let steps = n as usize;
-    for i in 0..=steps {
-        let t = i as f64 / n;
-        let u = (a[0] + du * t).floor();
-        let v = (a[1] + dv * t).floor();
-        if u >= 0.0 && v >= 0.0 && u < width as f64 && v < height as f64 {
-            let idx = v as usize * width + u as usize;
-            if let Some(cell) = plane.get_mut(idx) {
-                *cell = value;
-            }
+    // The clipped segment lies in the grid, so `n` is at most its diagonal and the loop is short.
+    let n = ceil_clamped(du.abs().max(dv.abs()), w + h).max(1);
+    let inv = 1.0 / n as f64;
+    for i in 0..=n {
+        let t = i as f64 * inv;
+        let u = floor_nonneg((a[0] + du * t).clamp(0.0, w));
+        let v = floor_nonneg((a[1] + dv * t).clamp(0.0, h));
+        if u < width && v < height {
+            plane[v * width + u] = value;
         }
     }
 }
