@@ -46,7 +46,10 @@
 //! **Speed.** Polygons and lanes are culled by their bounding boxes against the raster's footprint
 //! before anything is transformed; the boxes of a map, an id index and the lane-to-polygon links are
 //! built once per map and thread ([`std::sync::Weak`]-keyed, a few maps per thread), which changes no
-//! output byte.
+//! output byte. The lane direction visits lanes by decreasing largest cos and skips a cell's
+//! nearest-segment search when the lane (or the segments near the cell) cannot beat what the cell holds;
+//! the search itself looks at the segments bucketed near the cell first and at the whole centre line only
+//! when none is within 2 m. Both are exact: a test compares them with a brute-force reference.
 
 use crate::config::{BevChannel, BevConfig};
 use crate::error::{Error, Result};
@@ -67,9 +70,9 @@ mod tests;
 
 /// How far (s) a [`PastAgents`] entry may be from 0.5 s / 1.0 s and still be taken.
 const PAST_TOLERANCE_S: f64 = 0.05;
-/// The radius (m) of the first, local search for a cell's nearest centre-line segment; cells farther
-/// from every segment search the whole centre line (same result, just slower).
-const DIRECTION_SEARCH_M: f64 = 3.0;
+/// The radius (m) of the first, local search for a cell's nearest centre-line segment (about a lane's
+/// half width); cells farther from every segment search the whole centre line: the same result, slower.
+const DIRECTION_SEARCH_M: f64 = 2.0;
 /// Maps whose index is kept per thread.
 const CACHED_MAPS: usize = 4;
 
@@ -708,7 +711,7 @@ impl<'a> Painter<'a> {
                         {
                             continue;
                         }
-                        let (mut d2, mut i) = nearest(
+                        let (d2, mut i) = nearest(
                             candidates
                                 .iter()
                                 .filter_map(|&i| segs.get(i as usize).map(|s| (i, s))),
@@ -718,8 +721,7 @@ impl<'a> Painter<'a> {
                             witness = Some(i);
                         } else {
                             // Nothing within the local radius: search the whole centre line.
-                            (d2, i) = nearest((0u32..).zip(segs), p);
-                            let _ = d2;
+                            i = nearest((0u32..).zip(segs), p).1;
                         }
                         if let Some(s) = segs.get(i as usize)
                             && beats(s.cos)
