@@ -335,10 +335,11 @@ fn nearest<'s>(segments: impl Iterator<Item = (u32, &'s Segment)>, p: Px) -> (f6
     (best, best_i)
 }
 
-/// Whether direction `cos` of lane `lane` replaces what a cell holds: a larger cos, or the same from a
-/// lane earlier in map order.
-fn beats(cos: f64, lane: u32, held_cos: f64, held_lane: u32) -> bool {
-    cos > held_cos || (cos == held_cos && lane < held_lane)
+/// Whether direction `cos` of a lane whose segments have keys from `key` on replaces what a cell holds
+/// (`held_cos` from the segment with key `held`): a larger cos, or the same from a lane earlier in map
+/// order (smaller keys; the lanes' key ranges do not overlap).
+fn beats(cos: f64, key: u32, held_cos: f64, held: u32) -> bool {
+    cos > held_cos || (cos == held_cos && key < held)
 }
 
 /// Columns per bucket of the lane-direction search.
@@ -638,9 +639,9 @@ impl<'a> Painter<'a> {
     fn lane_direction(&mut self) -> (Vec<u8>, Vec<u8>) {
         let (w, h) = (self.width, self.height);
         let n = w * h;
-        let mut best_cos = vec![f64::NEG_INFINITY; n];
-        let mut best_sin = vec![0.0f64; n];
-        let mut best_lane = vec![u32::MAX; n];
+        // Per cell, the segment it takes (an index into `segments`, which are in map order of their
+        // lanes, so a smaller index is an earlier lane), u32::MAX for none.
+        let mut best = vec![u32::MAX; n];
         let r = (DIRECTION_SEARCH_M / self.metres_per_px).max(1.5);
         let r2 = r * r;
         let scene = self.scene;
@@ -680,7 +681,9 @@ impl<'a> Painter<'a> {
             }
             let segs = &segments[job.segments.clone()];
             tiles.build(segs, r, w, h);
-            let lane = job.lane;
+            // The key of this lane's segments in `best`.
+            let first = job.segments.start as u32;
+            let all = &segments;
             // A segment known to be within `r` of the last cell searched: a witness that the
             // nearest segment of a nearby cell is among its tile's.
             let mut witness: Option<u32> = None;
@@ -693,12 +696,11 @@ impl<'a> Painter<'a> {
                     let v = row as f64 + 0.5;
                     for col in c0..c1 {
                         let cell = row * w + col;
-                        let (Some(held_cos), Some(held_lane)) =
-                            (best_cos.get(cell).copied(), best_lane.get(cell).copied())
-                        else {
+                        let Some(&held) = best.get(cell) else {
                             continue;
                         };
-                        let beats = |cos: f64| beats(cos, lane, held_cos, held_lane);
+                        let held_cos = all.get(held as usize).map_or(f64::NEG_INFINITY, |s| s.cos);
+                        let beats = |cos: f64| beats(cos, first, held_cos, held);
                         if !beats(job.max_cos) {
                             continue;
                         }
@@ -726,9 +728,7 @@ impl<'a> Painter<'a> {
                         if let Some(s) = segs.get(i as usize)
                             && beats(s.cos)
                         {
-                            best_cos[cell] = s.cos;
-                            best_sin[cell] = s.sin;
-                            best_lane[cell] = lane;
+                            best[cell] = first + i;
                         }
                     }
                 },
@@ -738,10 +738,10 @@ impl<'a> Painter<'a> {
         let encode = |v: f64| (128.5 + 127.0 * v).clamp(1.0, 255.0) as u8;
         let mut cos = vec![128u8; n];
         let mut sin = vec![128u8; n];
-        for i in 0..n {
-            if best_lane[i] != u32::MAX {
-                cos[i] = encode(best_cos[i]);
-                sin[i] = encode(best_sin[i]);
+        for ((c, s), &b) in cos.iter_mut().zip(sin.iter_mut()).zip(&best) {
+            if let Some(segment) = segments.get(b as usize) {
+                *c = encode(segment.cos);
+                *s = encode(segment.sin);
             }
         }
         (cos, sin)
