@@ -128,6 +128,10 @@ impl Filler {
             return;
         }
         let (top, bottom) = if a[1] < b[1] { (a, b) } else { (b, a) };
+        // No row centre (0.5 ..= h - 0.5) in [top.v, bottom.v): the common case for far edges.
+        if bottom[1] <= 0.5 || top[1] > h - 0.5 {
+            return;
+        }
         // Rows whose centre r + 0.5 lies in [top.v, bottom.v).
         let r0 = ceil_clamped(top[1] - 0.5, h);
         let r1 = ceil_clamped(bottom[1] - 0.5, h);
