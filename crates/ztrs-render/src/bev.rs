@@ -19,8 +19,8 @@
 //! - [`BevChannel::Centerlines`]: 255 on the centre line of every lane and lane connector of the map.
 //! - [`BevChannel::Route`]: 255 inside the polygon (layer lane or lane connector, same id) of every lane
 //!   in `scene.route.lane_ids`.
-//! - [`BevChannel::Agents`]: 255 inside every agent's box at frame 0 (t0); agents absent at frame 0 are
-//!   not drawn.
+//! - [`BevChannel::Agents`]: 255 inside every agent's box at frame 0 (t0), whatever its class (static
+//!   objects too); agents absent at frame 0 are not drawn.
 //! - [`BevChannel::AgentsMinus05`], [`BevChannel::AgentsMinus10`]: 255 inside the boxes of the first
 //!   entry of `past` whose `seconds_before_t0` is within 0.05 s of 0.5 s (resp. 1.0 s); all 0 when there
 //!   is none.
