@@ -98,6 +98,31 @@ fn the_frame_has_the_configured_shape_and_is_deterministic() {
 }
 
 #[test]
+fn a_map_changed_in_place_is_drawn_as_changed() {
+    // The per-thread map index must not outlive a change made through `Arc::make_mut` (the only way to
+    // change a map this thread has rendered while nobody else holds it).
+    let mut scene = road_scene();
+    let before = render(&scene);
+    assert_eq!(value(&before, BevChannel::Drivable, 0.0, 0.0), 255);
+    let map = Arc::make_mut(&mut scene.map);
+    map.polygons.retain(|p| p.id != "rb");
+    map.polygons.push(polygon(
+        "far",
+        MapLayer::Roadblock,
+        rect(500.0, 600.0, 0.0, 5.0),
+        vec![],
+    ));
+    let after = render(&scene);
+    assert_eq!(value(&after, BevChannel::Drivable, 0.0, 0.0), 0);
+    assert_eq!(value(&after, BevChannel::Route, 0.0, 0.0), 255);
+    // Rendering many maps in turn (more than the cache holds) changes nothing either.
+    let maps: Vec<Scene> = (0..10).map(|_| road_scene()).collect();
+    for s in maps.iter().chain(&maps) {
+        assert_eq!(render(s).data, before.data);
+    }
+}
+
+#[test]
 fn an_agent_straight_ahead_is_in_the_centre_columns_at_its_distance() {
     let mut scene = road_scene();
     // The ego is on the right lane (d = -1.75); a 4 m x 2 m car 10 m ahead of the rear axle.
