@@ -58,6 +58,7 @@ use crate::past::PastAgents;
 use crate::raster::{self, Filler, Px};
 use std::cell::RefCell;
 use std::collections::HashMap;
+use std::hash::{BuildHasherDefault, Hasher};
 use std::ops::Range;
 use std::path::Path;
 use std::rc::Rc;
@@ -162,7 +163,7 @@ struct MapIndex {
     /// The box of each lane's centre line.
     lane_boxes: Vec<Bbox>,
     /// The first polygon with each id (as [`Map::polygon`]).
-    polygon_by_id: HashMap<String, usize>,
+    polygon_by_id: HashMap<String, usize, BuildHasherDefault<Fnv>>,
     /// Per lane, its polygon (same id, layer lane or lane connector), if any.
     lane_polygon: Vec<Option<usize>>,
     /// The polygons of a drivable layer, in map order.
@@ -173,7 +174,8 @@ impl MapIndex {
     fn new(map: &Map) -> Self {
         let polygon_boxes = map.polygons.iter().map(|p| bbox_of(&p.exterior)).collect();
         let lane_boxes = map.lanes.iter().map(|l| bbox_of(&l.centerline)).collect();
-        let mut polygon_by_id = HashMap::with_capacity(map.polygons.len());
+        let mut polygon_by_id =
+            HashMap::with_capacity_and_hasher(map.polygons.len(), BuildHasherDefault::default());
         for (i, p) in map.polygons.iter().enumerate() {
             polygon_by_id.entry(p.id.clone()).or_insert(i);
         }
@@ -202,6 +204,28 @@ impl MapIndex {
             polygon_by_id,
             lane_polygon,
             drivable,
+        }
+    }
+}
+
+/// FNV-1a: a fast, fixed hasher for the id index (lookups only, so its order never shows).
+#[derive(Clone, Copy, Debug)]
+struct Fnv(u64);
+
+impl Default for Fnv {
+    fn default() -> Self {
+        Fnv(0xcbf2_9ce4_8422_2325)
+    }
+}
+
+impl Hasher for Fnv {
+    fn finish(&self) -> u64 {
+        self.0
+    }
+
+    fn write(&mut self, bytes: &[u8]) {
+        for &b in bytes {
+            self.0 = (self.0 ^ u64::from(b)).wrapping_mul(0x0100_0000_01b3);
         }
     }
 }
