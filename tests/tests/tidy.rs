@@ -18,7 +18,7 @@
 //!
 //! Source scans ("does no IO", no environment variables, one error enum) read a crate's `src/**/*.rs`
 //! except its test code, which is: a file declared by `#[cfg(test)] mod name;` (and every file below
-//! `name/`), and an item marked `#[cfg(test)]`, from its attribute to the line that closes it at the
+//! `name/`; with a `#[path = "file.rs"]` attribute, that file), and an item marked `#[cfg(test)]`, from its attribute to the line that closes it at the
 //! attribute's indentation (rustfmt, checked by CI, puts it there). Lines starting with `//` (comments,
 //! docs) are skipped.
 
@@ -440,6 +440,9 @@ fn indent(line: &str) -> usize {
     line.len() - line.trim_start().len()
 }
 
+/// Marks a test module given by a `#[path]` attribute in the list of [`non_test_lines`].
+const PATH_MARK: &str = "path:";
+
 /// The lines of `text` outside `#[cfg(test)]` items, numbered from 1; the modules declared by
 /// `#[cfg(test)] mod name;` go to `test_modules`. An item whose end cannot be found is an error.
 fn non_test_lines<'a>(
@@ -459,7 +462,15 @@ fn non_test_lines<'a>(
         let start = i;
         let depth = indent(line);
         i += 1;
+        let mut path_attribute = None;
         while i < lines.len() && lines[i].trim_start().starts_with("#[") {
+            path_attribute = path_attribute.or_else(|| {
+                lines[i]
+                    .trim()
+                    .strip_prefix("#[path = \"")
+                    .and_then(|p| p.strip_suffix("\"]"))
+                    .map(str::to_owned)
+            });
             i += 1;
         }
         let Some(item) = lines.get(i).map(|l| l.trim()) else {
@@ -471,7 +482,11 @@ fn non_test_lines<'a>(
             .strip_prefix("mod ")
             .and_then(|m| m.strip_suffix(';'))
         {
-            test_modules.push(module.trim().to_owned());
+            // `#[path = "x_tests.rs"]` names the file, relative to the declaring file's folder.
+            test_modules.push(match path_attribute {
+                Some(path) => format!("{PATH_MARK}{path}"),
+                None => module.trim().to_owned(),
+            });
         }
         if item.ends_with(';') || (item.ends_with('}') && item.contains('{')) {
             i += 1;
@@ -526,6 +541,10 @@ fn library_source(dir: &Path, violations: &mut Vec<String>) -> Vec<SourceLine> {
             file.with_extension("")
         };
         for module in modules {
+            if let Some(path) = module.strip_prefix(PATH_MARK) {
+                test_paths.push(file.parent().unwrap().join(path));
+                continue;
+            }
             test_paths.push(module_dir.join(format!("{module}.rs")));
             test_paths.push(module_dir.join(&module));
         }
