@@ -1,0 +1,37 @@
+//! Errors of the model crate.
+
+use std::path::PathBuf;
+
+/// What can go wrong.
+#[derive(Debug, thiserror::Error)]
+pub enum Error {
+    /// A configuration value is out of range or the file cannot be parsed.
+    #[error("{path}: {field}: {reason}")]
+    Config {
+        /// The file (or `model config` when built in code).
+        path: PathBuf,
+        /// The field, e.g. `model.d_model`.
+        field: String,
+        /// What was expected.
+        reason: String,
+    },
+    /// A file cannot be read.
+    #[error("{path}: {source}")]
+    Io {
+        /// The file.
+        path: PathBuf,
+        /// The cause.
+        source: std::io::Error,
+    },
+    /// Inputs of the wrong size or with non-finite values.
+    #[error("{what}: {reason}")]
+    Input {
+        /// The input, e.g. `policy logits`.
+        what: String,
+        /// What was expected.
+        reason: String,
+    },
+}
+
+/// The crate's result type.
+pub type Result<T> = std::result::Result<T, Error>;

@@ -1,0 +1,25 @@
+//! The ZTRS trajectory scorer (../shared/specs/ztrs-model.md sections 1, 3 and 7 are the contract).
+//!
+//! In this crate now:
+//! - [`ModelConfig`]: the network's sizes (TOML, `xtask/configs/model/{paper,cpu,tiny}.toml`), validated;
+//! - [`tokenizer`]: the 280-D per-trajectory features the trajectory tokenizer embeds (spec 1.3,
+//!   the reference's constants);
+//! - [`select`]: the reference's selection of one vocabulary row from the policy and scoring-head logits
+//!   (spec 3), with the top-k candidates and their fused scores.
+//!
+//! The network itself (backbone, tokenizer MLP and encoder, decoder, heads, in candle) and its
+//! checkpoints come next (issue 12).
+//!
+//! What this crate does not do: render sensors (its input is a plain `channels × height × width` tensor,
+//! `ztrs-render` makes it), score trajectories with the metric, or read reward tables.
+
+pub mod config;
+mod error;
+pub mod select;
+pub mod tokenizer;
+
+pub use config::{BackboneConfig, InputConfig, InputKind, ModelConfig};
+pub use error::{Error, Result};
+
+#[cfg(test)]
+mod tests;
