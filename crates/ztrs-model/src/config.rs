@@ -197,12 +197,16 @@ impl ModelConfig {
             self.input.height.div_ceil(stride),
             self.input.width.div_ceil(stride),
         );
-        if b.token_rows > rows || b.token_cols > cols {
+        if b.token_rows > rows
+            || b.token_cols > cols
+            || !rows.is_multiple_of(b.token_rows)
+            || !cols.is_multiple_of(b.token_cols)
+        {
             return Err(fail(
                 path,
                 "backbone.token_rows",
                 &format!(
-                    "the CNN's {rows} x {cols} output (stride {stride}) cannot be pooled to {} x {} tokens",
+                    "the CNN's {rows} x {cols} output (stride {stride}) cannot be average-pooled to {} x {} tokens (whole multiples)",
                     b.token_rows, b.token_cols
                 ),
             ));

@@ -23,6 +23,9 @@ pub enum Error {
         /// The cause.
         source: std::io::Error,
     },
+    /// A tensor operation failed (shapes, devices).
+    #[error("candle: {0}")]
+    Candle(#[from] candle_core::Error),
     /// Inputs of the wrong size or with non-finite values.
     #[error("{what}: {reason}")]
     Input {

@@ -5,21 +5,25 @@
 //! - [`tokenizer`]: the 280-D per-trajectory features the trajectory tokenizer embeds (spec 1.3,
 //!   the reference's constants);
 //! - [`select`]: the reference's selection of one vocabulary row from the policy and scoring-head logits
-//!   (spec 3), with the top-k candidates and their fused scores.
+//!   (spec 3), with the top-k candidates and their fused scores;
+//! - [`net`]: the network in candle ([`Model`]: backbone, trajectory tokens, decoder, policy and the 8
+//!   scoring heads), weights drawn from a seed.
 //!
-//! The network itself (backbone, tokenizer MLP and encoder, decoder, heads, in candle) and its
-//! checkpoints come next (issue 12).
+//! Checkpoints, inference with constant weights and the benchmarks come next (issue 12).
 //!
 //! What this crate does not do: render sensors (its input is a plain `channels × height × width` tensor,
 //! `ztrs-render` makes it), score trajectories with the metric, or read reward tables.
 
 pub mod config;
 mod error;
+pub mod net;
+mod params;
 pub mod select;
 pub mod tokenizer;
 
 pub use config::{BackboneConfig, InputConfig, InputKind, ModelConfig};
 pub use error::{Error, Result};
+pub use net::{Model, Outputs, SCORE_HEADS, STATUS_DIM};
 
 #[cfg(test)]
 mod tests;

@@ -1,0 +1,441 @@
+//! The network (../shared/specs/ztrs-model.md 1, 7) in candle, CPU first.
+//!
+//! - **Backbone**: a stride-2 3 × 3 stem, then stages of residual blocks (3 × 3 conv, ReLU, 3 × 3 conv, a
+//!   1 × 1 projection on the shortcut where the shape changes, ReLU); each stage after the first halves
+//!   the resolution. Average-pooled to the token grid, projected by a 1 × 1 conv to `d_model`, flattened
+//!   row-major into image tokens, plus a learned positional embedding.
+//! - **Trajectory tokens**: the 280 features of [`crate::tokenizer`] → Linear → ReLU → Linear → `d`, then
+//!   `encoder_layers` post-norm self-attention layers over the whole vocabulary (q / k / v / out without
+//!   bias, FFN with ReLU, LayerNorm eps 1e-5), computed once per batch at batch 1 and broadcast.
+//! - **Decoder**: `decoder_layers` post-norm layers as PyTorch's `TransformerDecoderLayer`
+//!   (self-attention over the queries when `decoder_self_attention`, cross-attention to the image tokens,
+//!   FFN), no final norm; the ego status (command one-hot, vx, vy, ax, ay) through Linear(8 → d) is added
+//!   to every output token.
+//! - **Heads**: the policy head (d → h → h → 1) and the 8 scoring heads (d → h → 1 each, in the order of
+//!   [`SCORE_HEADS`]), the latter fused into one d → 8h matmul and one grouped h → 1 reduction.
+//!
+//! Gradients: LayerNorm and softmax are built from primitives (`candle_nn::ops::softmax`, mean, sqrt),
+//! never from candle-nn's fused no-backward kernels (../shared/specs/rust-stack.md 2.2).
+
+use crate::config::ModelConfig;
+use crate::error::{Error, Result};
+use crate::params::ParamStore;
+use crate::tokenizer::{FEATURES, vocabulary_features};
+use candle_core::{D, Device, Module, Tensor, Var};
+use candle_nn::{Conv2d, Linear};
+use std::collections::BTreeMap;
+use ztrs_vocab::Vocabulary;
+
+/// The scoring heads, in output order (the reference's).
+pub const SCORE_HEADS: [&str; 8] = ["nc", "dac", "ttc", "ep", "ddc", "lk", "tlc", "hc"];
+
+/// Width of the ego status vector: driving command one-hot (4), vx, vy, ax, ay.
+pub const STATUS_DIM: usize = 8;
+
+const LN_EPS: f64 = 1e-5;
+
+fn layer_norm(x: &Tensor, (w, b): &(Tensor, Tensor)) -> Result<Tensor> {
+    let mean = x.mean_keepdim(D::Minus1)?;
+    let centred = x.broadcast_sub(&mean)?;
+    let var = centred.sqr()?.mean_keepdim(D::Minus1)?;
+    let normed = centred.broadcast_div(&(var + LN_EPS)?.sqrt()?)?;
+    Ok(normed.broadcast_mul(w)?.broadcast_add(b)?)
+}
+
+#[derive(Debug)]
+struct Attention {
+    q: Linear,
+    k: Linear,
+    v: Linear,
+    o: Linear,
+    heads: usize,
+}
+
+impl Attention {
+    fn new(p: &mut ParamStore, name: &str, d: usize, heads: usize, bias: bool) -> Result<Self> {
+        Ok(Attention {
+            q: p.linear(&format!("{name}.q"), d, d, bias)?,
+            k: p.linear(&format!("{name}.k"), d, d, bias)?,
+            v: p.linear(&format!("{name}.v"), d, d, bias)?,
+            o: p.linear(&format!("{name}.o"), d, d, bias)?,
+            heads,
+        })
+    }
+
+    /// Multi-head attention from `x` (B, Lq, d) to `memory` (B, Lk, d).
+    fn forward(&self, x: &Tensor, memory: &Tensor) -> Result<Tensor> {
+        let (b, lq, d) = x.dims3()?;
+        let lk = memory.dim(1)?;
+        let hd = d / self.heads;
+        let split = |t: Tensor, l: usize| -> Result<Tensor> {
+            Ok(t.reshape((b, l, self.heads, hd))?
+                .transpose(1, 2)?
+                .contiguous()?)
+        };
+        let q = split(self.q.forward(x)?, lq)?;
+        let k = split(self.k.forward(memory)?, lk)?;
+        let v = split(self.v.forward(memory)?, lk)?;
+        let scores = (q.matmul(&k.t()?.contiguous()?)? * (1.0 / (hd as f64).sqrt()))?;
+        let weights = candle_nn::ops::softmax(&scores, D::Minus1)?;
+        let out = weights
+            .matmul(&v)?
+            .transpose(1, 2)?
+            .contiguous()?
+            .reshape((b, lq, d))?;
+        Ok(self.o.forward(&out)?)
+    }
+}
+
+#[derive(Debug)]
+struct FeedForward {
+    up: Linear,
+    down: Linear,
+}
+
+impl FeedForward {
+    fn new(p: &mut ParamStore, name: &str, d: usize, hidden: usize) -> Result<Self> {
+        Ok(FeedForward {
+            up: p.linear(&format!("{name}.up"), d, hidden, true)?,
+            down: p.linear(&format!("{name}.down"), hidden, d, true)?,
+        })
+    }
+
+    fn forward(&self, x: &Tensor) -> Result<Tensor> {
+        Ok(self.down.forward(&self.up.forward(x)?.relu()?)?)
+    }
+}
+
+#[derive(Debug)]
+struct EncoderLayer {
+    attention: Attention,
+    ln1: (Tensor, Tensor),
+    ffn: FeedForward,
+    ln3: (Tensor, Tensor),
+}
+
+impl EncoderLayer {
+    fn forward(&self, x: &Tensor) -> Result<Tensor> {
+        let x = layer_norm(&(x + self.attention.forward(x, x)?)?, &self.ln1)?;
+        layer_norm(&(&x + self.ffn.forward(&x)?)?, &self.ln3)
+    }
+}
+
+#[derive(Debug)]
+struct DecoderLayer {
+    self_attention: Option<(Attention, (Tensor, Tensor))>,
+    cross: Attention,
+    ln2: (Tensor, Tensor),
+    ffn: FeedForward,
+    ln3: (Tensor, Tensor),
+}
+
+impl DecoderLayer {
+    fn forward(&self, x: &Tensor, memory: &Tensor) -> Result<Tensor> {
+        let mut x = x.clone();
+        if let Some((attention, ln1)) = &self.self_attention {
+            x = layer_norm(&(&x + attention.forward(&x, &x)?)?, ln1)?;
+        }
+        let x = layer_norm(&(&x + self.cross.forward(&x, memory)?)?, &self.ln2)?;
+        layer_norm(&(&x + self.ffn.forward(&x)?)?, &self.ln3)
+    }
+}
+
+#[derive(Debug)]
+struct Block {
+    c1: Conv2d,
+    c2: Conv2d,
+    shortcut: Option<Conv2d>,
+}
+
+impl Block {
+    fn forward(&self, x: &Tensor) -> Result<Tensor> {
+        let y = self.c2.forward(&self.c1.forward(x)?.relu()?)?;
+        let s = match &self.shortcut {
+            Some(c) => c.forward(x)?,
+            None => x.clone(),
+        };
+        Ok((y + s)?.relu()?)
+    }
+}
+
+#[derive(Debug)]
+struct Backbone {
+    stem: Conv2d,
+    blocks: Vec<Block>,
+    pool: (usize, usize),
+    project: Conv2d,
+    position: Tensor,
+}
+
+impl Backbone {
+    fn forward(&self, image: &Tensor) -> Result<Tensor> {
+        let mut x = self.stem.forward(image)?.relu()?;
+        for block in &self.blocks {
+            x = block.forward(&x)?;
+        }
+        let x = self.project.forward(&x.avg_pool2d(self.pool)?)?;
+        // (B, d, rows, cols) → (B, rows·cols, d), plus the positional embedding.
+        let tokens = x.flatten_from(2)?.transpose(1, 2)?.contiguous()?;
+        Ok(tokens.broadcast_add(&self.position)?)
+    }
+}
+
+/// The policy logits and the scoring-head logits of a batch.
+#[derive(Debug)]
+pub struct Outputs {
+    /// (B, N): one logit per vocabulary entry; π = softmax over N.
+    pub policy: Tensor,
+    /// (B, N, 8): the scoring heads' logits in [`SCORE_HEADS`] order.
+    pub scores: Tensor,
+}
+
+/// The ZTRS scorer with trainable weights.
+#[derive(Debug)]
+pub struct Model {
+    config: ModelConfig,
+    device: Device,
+    vars: BTreeMap<String, Var>,
+    features: Tensor,
+    backbone: Backbone,
+    tokenizer: (Linear, Linear),
+    encoder: Vec<EncoderLayer>,
+    decoder: Vec<DecoderLayer>,
+    status: Linear,
+    policy: (Linear, Linear, Linear),
+    score_hidden: Linear,
+    score_out: (Tensor, Tensor),
+}
+
+impl Model {
+    /// A model of `config` scoring `vocabulary` (whose length must be `config.vocab_size`), with weights
+    /// drawn from `seed`.
+    ///
+    /// # Errors
+    /// [`Error::Config`] for an invalid config or a vocabulary of another size; candle errors.
+    pub fn new(
+        config: &ModelConfig,
+        vocabulary: &Vocabulary,
+        seed: u64,
+        device: &Device,
+    ) -> Result<Self> {
+        config.validate(std::path::Path::new("model config"))?;
+        if vocabulary.len() != config.vocab_size {
+            return Err(Error::Config {
+                path: "model config".into(),
+                field: "model.vocab_size".into(),
+                reason: format!(
+                    "{} but the vocabulary has {} entries",
+                    config.vocab_size,
+                    vocabulary.len()
+                ),
+            });
+        }
+        let c = config;
+        let d = c.d_model;
+        let mut p = ParamStore::new(seed, device);
+        // Backbone.
+        let b = &c.backbone;
+        let stem = p.conv("backbone.stem", c.input.channels, b.stem_channels, 3, 2, 1)?;
+        let mut blocks = Vec::new();
+        let mut channels = b.stem_channels;
+        for (s, (&out, &n)) in b.stage_channels.iter().zip(&b.blocks_per_stage).enumerate() {
+            for k in 0..n {
+                let stride = if s > 0 && k == 0 { 2 } else { 1 };
+                let name = format!("backbone.stage{s}.block{k}");
+                let shortcut = if stride != 1 || channels != out {
+                    Some(p.conv(&format!("{name}.shortcut"), channels, out, 1, stride, 0)?)
+                } else {
+                    None
+                };
+                blocks.push(Block {
+                    c1: p.conv(&format!("{name}.conv1"), channels, out, 3, stride, 1)?,
+                    c2: p.conv(&format!("{name}.conv2"), out, out, 3, 1, 1)?,
+                    shortcut,
+                });
+                channels = out;
+            }
+        }
+        let stride = b.stride();
+        let pool = (
+            c.input.height.div_ceil(stride) / b.token_rows,
+            c.input.width.div_ceil(stride) / b.token_cols,
+        );
+        let project = p.conv("backbone.project", channels, d, 1, 1, 0)?;
+        let position = p.embedding("backbone.position", c.image_tokens(), d)?;
+        let backbone = Backbone {
+            stem,
+            blocks,
+            pool,
+            project,
+            position,
+        };
+        // Trajectory tokens.
+        let tokenizer = (
+            p.linear("tokenizer.up", FEATURES, c.tokenizer_hidden, true)?,
+            p.linear("tokenizer.down", c.tokenizer_hidden, d, true)?,
+        );
+        let mut encoder = Vec::new();
+        for i in 0..c.encoder_layers {
+            let name = format!("encoder{i}");
+            encoder.push(EncoderLayer {
+                attention: Attention::new(&mut p, &format!("{name}.attention"), d, c.heads, false)?,
+                ln1: p.layer_norm(&format!("{name}.ln1"), d)?,
+                ffn: FeedForward::new(&mut p, &format!("{name}.ffn"), d, c.ffn_dim)?,
+                ln3: p.layer_norm(&format!("{name}.ln3"), d)?,
+            });
+        }
+        let mut decoder = Vec::new();
+        for i in 0..c.decoder_layers {
+            let name = format!("decoder{i}");
+            let self_attention = if c.decoder_self_attention {
+                Some((
+                    Attention::new(&mut p, &format!("{name}.self_attention"), d, c.heads, true)?,
+                    p.layer_norm(&format!("{name}.ln1"), d)?,
+                ))
+            } else {
+                None
+            };
+            decoder.push(DecoderLayer {
+                self_attention,
+                cross: Attention::new(
+                    &mut p,
+                    &format!("{name}.cross_attention"),
+                    d,
+                    c.heads,
+                    true,
+                )?,
+                ln2: p.layer_norm(&format!("{name}.ln2"), d)?,
+                ffn: FeedForward::new(&mut p, &format!("{name}.ffn"), d, c.ffn_dim)?,
+                ln3: p.layer_norm(&format!("{name}.ln3"), d)?,
+            });
+        }
+        let status = p.linear("status", STATUS_DIM, d, true)?;
+        let h = c.head_hidden;
+        let policy = (
+            p.linear("policy.0", d, h, true)?,
+            p.linear("policy.1", h, h, true)?,
+            p.linear("policy.2", h, 1, true)?,
+        );
+        let score_hidden = p.linear("scores.hidden", d, SCORE_HEADS.len() * h, true)?;
+        let bound = 1.0 / (h as f64).sqrt();
+        let score_out = (
+            p.uniform("scores.out.weight", &[SCORE_HEADS.len(), h], bound)?,
+            p.uniform("scores.out.bias", &[SCORE_HEADS.len()], bound)?,
+        );
+        let features = Tensor::from_vec(
+            vocabulary_features(vocabulary),
+            (vocabulary.len(), FEATURES),
+            device,
+        )?;
+        Ok(Model {
+            config: c.clone(),
+            device: device.clone(),
+            vars: p.into_vars(),
+            features,
+            backbone,
+            tokenizer,
+            encoder,
+            decoder,
+            status,
+            policy,
+            score_hidden,
+            score_out,
+        })
+    }
+
+    /// The configuration.
+    pub fn config(&self) -> &ModelConfig {
+        &self.config
+    }
+
+    /// The device.
+    pub fn device(&self) -> &Device {
+        &self.device
+    }
+
+    /// Every trainable tensor, by name.
+    pub fn vars(&self) -> &BTreeMap<String, Var> {
+        &self.vars
+    }
+
+    /// The vocabulary's tokens (1, N, d): they depend on the weights only, so compute them once per
+    /// batch (or once at inference) and pass them to [`Model::forward_with_tokens`].
+    ///
+    /// # Errors
+    /// candle errors.
+    pub fn vocabulary_tokens(&self) -> Result<Tensor> {
+        let (up, down) = &self.tokenizer;
+        let mut x = down
+            .forward(&up.forward(&self.features)?.relu()?)?
+            .unsqueeze(0)?;
+        for layer in &self.encoder {
+            x = layer.forward(&x)?;
+        }
+        Ok(x)
+    }
+
+    /// The logits for a batch: `image` (B, C, H, W) in [0, 1], `status` (B, 8).
+    ///
+    /// # Errors
+    /// [`Error::Input`] for tensors of the wrong shape; candle errors.
+    pub fn forward(&self, image: &Tensor, status: &Tensor) -> Result<Outputs> {
+        self.forward_with_tokens(&self.vocabulary_tokens()?, image, status)
+    }
+
+    /// [`Model::forward`] with the vocabulary tokens of [`Model::vocabulary_tokens`].
+    ///
+    /// # Errors
+    /// As [`Model::forward`].
+    pub fn forward_with_tokens(
+        &self,
+        tokens: &Tensor,
+        image: &Tensor,
+        status: &Tensor,
+    ) -> Result<Outputs> {
+        let c = &self.config;
+        let (b, ch, hh, ww) = image.dims4()?;
+        if (ch, hh, ww) != (c.input.channels, c.input.height, c.input.width) {
+            return Err(Error::Input {
+                what: "image".into(),
+                reason: format!(
+                    "({b}, {ch}, {hh}, {ww}); the config takes (B, {}, {}, {})",
+                    c.input.channels, c.input.height, c.input.width
+                ),
+            });
+        }
+        if status.dims() != [b, STATUS_DIM] {
+            return Err(Error::Input {
+                what: "status".into(),
+                reason: format!("{:?}; expected ({b}, {STATUS_DIM})", status.dims()),
+            });
+        }
+        let n = c.vocab_size;
+        let d = c.d_model;
+        let memory = self.backbone.forward(image)?;
+        let mut x = tokens.broadcast_as((b, n, d))?.contiguous()?;
+        for layer in &self.decoder {
+            x = layer.forward(&x, &memory)?;
+        }
+        let x = x.broadcast_add(&self.status.forward(status)?.unsqueeze(1)?)?;
+        let (p0, p1, p2) = &self.policy;
+        let policy = p2
+            .forward(&p1.forward(&p0.forward(&x)?.relu()?)?.relu()?)?
+            .squeeze(D::Minus1)?;
+        let heads = SCORE_HEADS.len();
+        let hidden =
+            self.score_hidden
+                .forward(&x)?
+                .relu()?
+                .reshape((b, n, heads, c.head_hidden))?;
+        let (w, bias) = &self.score_out;
+        let scores = hidden
+            .broadcast_mul(w)?
+            .sum(D::Minus1)?
+            .broadcast_add(bias)?;
+        Ok(Outputs { policy, scores })
+    }
+}
+
+#[cfg(test)]
+#[path = "net_tests.rs"]
+mod tests;

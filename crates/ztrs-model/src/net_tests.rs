@@ -1,0 +1,152 @@
+//! Tests of the network on the tiny config.
+
+#![allow(clippy::unwrap_used)]
+
+use super::*;
+use candle_core::{DType, Device, Tensor};
+use std::path::Path;
+
+fn repo(rel: &str) -> std::path::PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("../..")
+        .join(rel)
+}
+
+fn tiny() -> (ModelConfig, Vocabulary) {
+    let config = ModelConfig::from_toml_file(&repo("xtask/configs/model/tiny.toml")).unwrap();
+    let full = Vocabulary::load_npy(&repo("data-fixtures/vocab/navsim_8192.npy")).unwrap();
+    let rows = full.trajectories()[..config.vocab_size].to_vec();
+    (config, Vocabulary::new(rows).unwrap())
+}
+
+/// A batch of `b` deterministic inputs.
+fn batch(config: &ModelConfig, b: usize) -> (Tensor, Tensor) {
+    let c = &config.input;
+    let n = b * c.channels * c.height * c.width;
+    let image: Vec<f32> = (0..n).map(|i| ((i * 7919) % 251) as f32 / 250.0).collect();
+    let image = Tensor::from_vec(image, (b, c.channels, c.height, c.width), &Device::Cpu).unwrap();
+    let status: Vec<f32> = (0..b * STATUS_DIM)
+        .map(|i| {
+            if i % STATUS_DIM == 1 {
+                1.0
+            } else {
+                0.1 * (i % 5) as f32
+            }
+        })
+        .collect();
+    let status = Tensor::from_vec(status, (b, STATUS_DIM), &Device::Cpu).unwrap();
+    (image, status)
+}
+
+#[test]
+fn outputs_have_the_documented_shapes() {
+    let (config, vocab) = tiny();
+    let model = Model::new(&config, &vocab, 0, &Device::Cpu).unwrap();
+    let (image, status) = batch(&config, 2);
+    let out = model.forward(&image, &status).unwrap();
+    assert_eq!(out.policy.dims(), [2, config.vocab_size]);
+    assert_eq!(out.scores.dims(), [2, config.vocab_size, SCORE_HEADS.len()]);
+    assert_eq!(out.policy.dtype(), DType::F32);
+    let tokens = model.vocabulary_tokens().unwrap();
+    assert_eq!(tokens.dims(), [1, config.vocab_size, config.d_model]);
+    let values: Vec<f32> = out.scores.flatten_all().unwrap().to_vec1().unwrap();
+    assert!(values.iter().all(|v| v.is_finite()));
+}
+
+#[test]
+fn every_trainable_tensor_receives_a_gradient() {
+    let (config, vocab) = tiny();
+    let model = Model::new(&config, &vocab, 1, &Device::Cpu).unwrap();
+    let (image, status) = batch(&config, 2);
+    let out = model.forward(&image, &status).unwrap();
+    let loss = (out.policy.sqr().unwrap().sum_all().unwrap()
+        + out.scores.sqr().unwrap().sum_all().unwrap())
+    .unwrap();
+    let grads = loss.backward().unwrap();
+    let mut missing = Vec::new();
+    for (name, var) in model.vars() {
+        let Some(g) = grads.get(var.as_tensor()) else {
+            missing.push(format!("{name}: no gradient"));
+            continue;
+        };
+        let max = g
+            .abs()
+            .unwrap()
+            .flatten_all()
+            .unwrap()
+            .max(0)
+            .unwrap()
+            .to_scalar::<f32>()
+            .unwrap();
+        if !(max > 0.0 && max.is_finite()) {
+            missing.push(format!("{name}: gradient max |g| = {max}"));
+        }
+    }
+    assert!(missing.is_empty(), "{missing:#?}");
+    assert!(model.vars().len() > 50, "{} tensors", model.vars().len());
+}
+
+#[test]
+fn a_seed_gives_the_same_model_and_another_seed_another() {
+    let (config, vocab) = tiny();
+    let (image, status) = batch(&config, 1);
+    let run = |seed: u64| -> Vec<u32> {
+        let model = Model::new(&config, &vocab, seed, &Device::Cpu).unwrap();
+        let out = model.forward(&image, &status).unwrap();
+        let v: Vec<f32> = out.policy.flatten_all().unwrap().to_vec1().unwrap();
+        v.into_iter().map(f32::to_bits).collect()
+    };
+    assert_eq!(run(7), run(7));
+    assert_ne!(run(7), run(8));
+}
+
+#[test]
+fn wrong_inputs_are_errors_naming_them() {
+    let (config, vocab) = tiny();
+    let model = Model::new(&config, &vocab, 0, &Device::Cpu).unwrap();
+    let (image, status) = batch(&config, 2);
+    let small = Tensor::zeros((2, 3, 8, 8), DType::F32, &Device::Cpu).unwrap();
+    assert!(
+        matches!(model.forward(&small, &status), Err(Error::Input { what, .. }) if what == "image")
+    );
+    let short = Tensor::zeros((2, 4), DType::F32, &Device::Cpu).unwrap();
+    assert!(
+        matches!(model.forward(&image, &short), Err(Error::Input { what, .. }) if what == "status")
+    );
+    let mut other = config.clone();
+    other.vocab_size = 10;
+    assert!(matches!(
+        Model::new(&other, &vocab, 0, &Device::Cpu),
+        Err(Error::Config { field, .. }) if field == "model.vocab_size"
+    ));
+}
+
+/// Rough timing of the cpu config (not an assertion): `cargo test -p ztrs-model -- --ignored --nocapture
+/// cpu_config_timing`. The benchmark proper is `cargo xtask bench model` (to come).
+#[test]
+#[ignore = "timing, run by hand"]
+fn cpu_config_timing() {
+    let config = ModelConfig::from_toml_file(&repo("xtask/configs/model/cpu.toml")).unwrap();
+    let full = Vocabulary::load_npy(&repo("data-fixtures/vocab/navsim_8192.npy")).unwrap();
+    let vocab = Vocabulary::new(full.trajectories()[..config.vocab_size].to_vec()).unwrap();
+    let model = Model::new(&config, &vocab, 0, &Device::Cpu).unwrap();
+    for b in [1usize, 16] {
+        let (image, status) = batch(&config, b);
+        for _ in 0..2 {
+            let start = std::time::Instant::now();
+            let out = model.forward(&image, &status).unwrap();
+            let forward = start.elapsed().as_secs_f64();
+            let loss = (out.policy.sqr().unwrap().sum_all().unwrap()
+                + out.scores.sqr().unwrap().sum_all().unwrap())
+            .unwrap();
+            let _ = loss.backward().unwrap();
+            let total = start.elapsed().as_secs_f64();
+            println!(
+                "cpu config, batch {b}, N {}: forward {:.1} ms, forward + backward {:.1} ms",
+                config.vocab_size,
+                forward * 1e3,
+                total * 1e3
+            );
+        }
+    }
+}

@@ -1,0 +1,151 @@
+//! The trainable tensors of a model, initialised from a seeded generator (so a seed gives the same
+//! weights on every machine), as candle `Var`s by name.
+
+use crate::error::Result;
+use candle_core::{Device, Tensor, Var};
+use candle_nn::{Conv2d, Conv2dConfig, Linear};
+use std::collections::BTreeMap;
+
+/// SplitMix64: a small, fast, well-mixed generator; its stream is the weights' only source of chance.
+#[derive(Clone, Debug)]
+pub(crate) struct SplitMix64(u64);
+
+impl SplitMix64 {
+    pub(crate) fn new(seed: u64) -> Self {
+        SplitMix64(seed)
+    }
+
+    fn next_u64(&mut self) -> u64 {
+        self.0 = self.0.wrapping_add(0x9e37_79b9_7f4a_7c15);
+        let mut z = self.0;
+        z = (z ^ (z >> 30)).wrapping_mul(0xbf58_476d_1ce4_e5b9);
+        z = (z ^ (z >> 27)).wrapping_mul(0x94d0_49bb_1331_11eb);
+        z ^ (z >> 31)
+    }
+
+    /// Uniform in [0, 1).
+    fn uniform(&mut self) -> f64 {
+        (self.next_u64() >> 11) as f64 / (1u64 << 53) as f64
+    }
+}
+
+/// Named trainable tensors.
+#[derive(Debug)]
+pub(crate) struct ParamStore {
+    vars: BTreeMap<String, Var>,
+    rng: SplitMix64,
+    device: Device,
+}
+
+impl ParamStore {
+    pub(crate) fn new(seed: u64, device: &Device) -> Self {
+        ParamStore {
+            vars: BTreeMap::new(),
+            rng: SplitMix64::new(seed),
+            device: device.clone(),
+        }
+    }
+
+    /// A new variable of `shape` with values from `init`, under `name`.
+    fn var(&mut self, name: &str, shape: &[usize], init: Init) -> Result<Tensor> {
+        let n: usize = shape.iter().product();
+        let values: Vec<f32> = match init {
+            Init::Uniform(bound) => (0..n)
+                .map(|_| ((2.0 * self.rng.uniform() - 1.0) * bound) as f32)
+                .collect(),
+            Init::Normal(std) => (0..n)
+                .map(|_| {
+                    // Box-Muller.
+                    let u1 = self.rng.uniform().max(1e-300);
+                    let u2 = self.rng.uniform();
+                    ((-2.0 * u1.ln()).sqrt() * (std::f64::consts::TAU * u2).cos() * std) as f32
+                })
+                .collect(),
+            Init::Constant(v) => vec![v as f32; n],
+        };
+        let var = Var::from_tensor(&Tensor::from_vec(values, shape, &self.device)?)?;
+        let tensor = var.as_tensor().clone();
+        let _ = self.vars.insert(name.to_string(), var);
+        Ok(tensor)
+    }
+
+    /// A linear layer `inputs → outputs` initialised as PyTorch's (weight and bias uniform in
+    /// ±1/sqrt(inputs)).
+    pub(crate) fn linear(
+        &mut self,
+        name: &str,
+        inputs: usize,
+        outputs: usize,
+        bias: bool,
+    ) -> Result<Linear> {
+        let bound = 1.0 / (inputs as f64).sqrt();
+        let w = self.var(
+            &format!("{name}.weight"),
+            &[outputs, inputs],
+            Init::Uniform(bound),
+        )?;
+        let b = if bias {
+            Some(self.var(&format!("{name}.bias"), &[outputs], Init::Uniform(bound))?)
+        } else {
+            None
+        };
+        Ok(Linear::new(w, b))
+    }
+
+    /// A `k × k` convolution with bias, initialised as PyTorch's (±1/sqrt(fan in)).
+    pub(crate) fn conv(
+        &mut self,
+        name: &str,
+        inputs: usize,
+        outputs: usize,
+        k: usize,
+        stride: usize,
+        padding: usize,
+    ) -> Result<Conv2d> {
+        let bound = 1.0 / ((inputs * k * k) as f64).sqrt();
+        let w = self.var(
+            &format!("{name}.weight"),
+            &[outputs, inputs, k, k],
+            Init::Uniform(bound),
+        )?;
+        let b = self.var(&format!("{name}.bias"), &[outputs], Init::Uniform(bound))?;
+        Ok(Conv2d::new(
+            w,
+            Some(b),
+            Conv2dConfig {
+                padding,
+                stride,
+                ..Default::default()
+            },
+        ))
+    }
+
+    /// A layer norm's weight (ones) and bias (zeros).
+    pub(crate) fn layer_norm(&mut self, name: &str, width: usize) -> Result<(Tensor, Tensor)> {
+        Ok((
+            self.var(&format!("{name}.weight"), &[width], Init::Constant(1.0))?,
+            self.var(&format!("{name}.bias"), &[width], Init::Constant(0.0))?,
+        ))
+    }
+
+    /// An embedding table `rows × width`, normal(0, 1) as PyTorch's.
+    pub(crate) fn embedding(&mut self, name: &str, rows: usize, width: usize) -> Result<Tensor> {
+        self.var(&format!("{name}.weight"), &[rows, width], Init::Normal(1.0))
+    }
+
+    /// A tensor of `shape`, uniform in ±`bound`.
+    pub(crate) fn uniform(&mut self, name: &str, shape: &[usize], bound: f64) -> Result<Tensor> {
+        self.var(name, shape, Init::Uniform(bound))
+    }
+
+    pub(crate) fn into_vars(self) -> BTreeMap<String, Var> {
+        self.vars
+    }
+}
+
+#[derive(Clone, Copy, Debug)]
+enum Init {
+    Uniform(f64),
+    Normal(f64),
+    Constant(f64),
+}
