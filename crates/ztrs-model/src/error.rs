@@ -23,6 +23,14 @@ pub enum Error {
         /// The cause.
         source: std::io::Error,
     },
+    /// A checkpoint cannot be read, or does not fit the model (the tensor and both shapes).
+    #[error("{path}: {reason}")]
+    Checkpoint {
+        /// The file.
+        path: PathBuf,
+        /// What is wrong.
+        reason: String,
+    },
     /// A tensor operation failed (shapes, devices).
     #[error("candle: {0}")]
     Candle(#[from] candle_core::Error),

@@ -9,11 +9,16 @@
 //! - [`net`]: the network in candle ([`Model`]: backbone, trajectory tokens, decoder, policy and the 8
 //!   scoring heads), weights drawn from a seed.
 //!
-//! Checkpoints, inference with constant weights and the benchmarks come next (issue 12).
+//! - checkpoints ([`Model::save`], [`Model::load`]): safetensors files that carry the config (TOML), the
+//!   vocabulary and its content hash, so that a checkpoint is self-contained; loaded with
+//!   [`Weights::Constant`] a model builds no autograd graph and computes the vocabulary tokens once.
+//!
+//! The benchmarks (`cargo xtask bench model`) and the speed work come next (issue 12).
 //!
 //! What this crate does not do: render sensors (its input is a plain `channels × height × width` tensor,
 //! `ztrs-render` makes it), score trajectories with the metric, or read reward tables.
 
+mod checkpoint;
 pub mod config;
 mod error;
 pub mod net;
@@ -21,9 +26,10 @@ mod params;
 pub mod select;
 pub mod tokenizer;
 
+pub use checkpoint::FORMAT as CHECKPOINT_FORMAT;
 pub use config::{BackboneConfig, InputConfig, InputKind, ModelConfig};
 pub use error::{Error, Result};
-pub use net::{Model, Outputs, SCORE_HEADS, STATUS_DIM};
+pub use net::{Model, Outputs, Plan, PlanCandidate, SCORE_HEADS, STATUS_DIM, Weights};
 
 #[cfg(test)]
 mod tests;

@@ -189,12 +189,49 @@ pub struct Outputs {
     pub scores: Tensor,
 }
 
-/// The ZTRS scorer with trainable weights.
+/// Whether a model's weights are trained (candle `Var`s, gradients tracked) or constant (inference: no
+/// autograd graph, the vocabulary tokens computed once).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Weights {
+    /// Trainable.
+    Trainable,
+    /// Constant.
+    Constant,
+}
+
+/// One of the best candidates of a plan.
+#[derive(Clone, Debug, PartialEq)]
+pub struct PlanCandidate {
+    /// The vocabulary row.
+    pub index: usize,
+    /// Its fused selection score ([`crate::select`]).
+    pub score: f64,
+    /// π(a | s): its policy probability.
+    pub policy_probability: f64,
+    /// σ of each scoring head's logit, in [`SCORE_HEADS`] order.
+    pub probabilities: [f64; 8],
+}
+
+/// What the model chooses for one sample.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Plan {
+    /// The chosen vocabulary row (the best fused score).
+    pub index: usize,
+    /// Its 40 poses (x, y, heading) in the rear-axle frame at t0.
+    pub trajectory: [[f32; 3]; 40],
+    /// The `k` best candidates, best first (the chosen one first).
+    pub top: Vec<PlanCandidate>,
+}
+
+/// The ZTRS scorer.
 #[derive(Debug)]
 pub struct Model {
     config: ModelConfig,
     device: Device,
+    vocabulary: Vocabulary,
     vars: BTreeMap<String, Var>,
+    tensors: BTreeMap<String, Tensor>,
+    tokens: std::sync::OnceLock<Tensor>,
     features: Tensor,
     backbone: Backbone,
     tokenizer: (Linear, Linear),
@@ -218,6 +255,28 @@ impl Model {
         seed: u64,
         device: &Device,
     ) -> Result<Self> {
+        Self::build(config, vocabulary, ParamStore::new(seed, device), device)
+    }
+
+    /// A model of `config` with the tensors of `loaded` (checkpoint order does not matter; every tensor
+    /// must be there, of the shape the config gives, and none more).
+    pub(crate) fn from_tensors(
+        config: &ModelConfig,
+        vocabulary: &Vocabulary,
+        loaded: BTreeMap<String, Tensor>,
+        weights: Weights,
+        device: &Device,
+    ) -> Result<Self> {
+        let store = ParamStore::from_loaded(loaded, weights == Weights::Trainable, device);
+        Self::build(config, vocabulary, store, device)
+    }
+
+    fn build(
+        config: &ModelConfig,
+        vocabulary: &Vocabulary,
+        mut p: ParamStore,
+        device: &Device,
+    ) -> Result<Self> {
         config.validate(std::path::Path::new("model config"))?;
         if vocabulary.len() != config.vocab_size {
             return Err(Error::Config {
@@ -232,7 +291,6 @@ impl Model {
         }
         let c = config;
         let d = c.d_model;
-        let mut p = ParamStore::new(seed, device);
         // Backbone.
         let b = &c.backbone;
         let stem = p.conv("backbone.stem", c.input.channels, b.stem_channels, 3, 2, 1)?;
@@ -327,10 +385,14 @@ impl Model {
             (vocabulary.len(), FEATURES),
             device,
         )?;
+        let (vars, tensors) = p.finish()?;
         Ok(Model {
             config: c.clone(),
             device: device.clone(),
-            vars: p.into_vars(),
+            vocabulary: vocabulary.clone(),
+            vars,
+            tensors,
+            tokens: std::sync::OnceLock::new(),
             features,
             backbone,
             tokenizer,
@@ -353,9 +415,28 @@ impl Model {
         &self.device
     }
 
-    /// Every trainable tensor, by name.
+    /// Every trainable tensor, by name (empty for constant weights).
     pub fn vars(&self) -> &BTreeMap<String, Var> {
         &self.vars
+    }
+
+    /// Every weight, by name (trainable or constant).
+    pub fn tensors(&self) -> &BTreeMap<String, Tensor> {
+        &self.tensors
+    }
+
+    /// The vocabulary it scores.
+    pub fn vocabulary(&self) -> &Vocabulary {
+        &self.vocabulary
+    }
+
+    /// Whether the weights are trainable.
+    pub fn weights(&self) -> Weights {
+        if self.vars.is_empty() {
+            Weights::Constant
+        } else {
+            Weights::Trainable
+        }
     }
 
     /// The vocabulary's tokens (1, N, d): they depend on the weights only, so compute them once per
@@ -378,8 +459,69 @@ impl Model {
     ///
     /// # Errors
     /// [`Error::Input`] for tensors of the wrong shape; candle errors.
+    /// With constant weights the vocabulary tokens are computed once and kept.
     pub fn forward(&self, image: &Tensor, status: &Tensor) -> Result<Outputs> {
+        if self.weights() == Weights::Constant {
+            if self.tokens.get().is_none() {
+                let _ = self.tokens.set(self.vocabulary_tokens()?);
+            }
+            if let Some(tokens) = self.tokens.get() {
+                return self.forward_with_tokens(tokens, image, status);
+            }
+        }
         self.forward_with_tokens(&self.vocabulary_tokens()?, image, status)
+    }
+
+    /// The plan for one sample (`image` (1, C, H, W), `status` (1, 8)): the reference's selection over
+    /// the vocabulary ([`crate::select`]) and its `k` best candidates.
+    ///
+    /// # Errors
+    /// [`Error::Input`] for a batch other than 1 or non-finite logits; as [`Model::forward`].
+    pub fn plan(&self, image: &Tensor, status: &Tensor, k: usize) -> Result<Plan> {
+        if image.dims().first() != Some(&1) {
+            return Err(Error::Input {
+                what: "image".into(),
+                reason: format!("{:?}: plan takes a batch of 1", image.dims()),
+            });
+        }
+        let out = self.forward(image, status)?;
+        let policy: Vec<f32> = out.policy.flatten_all()?.to_vec1()?;
+        // (1, N, 8) → 8 rows of N.
+        let scores: Vec<Vec<f32>> = out.scores.squeeze(0)?.t()?.contiguous()?.to_vec2()?;
+        let head = |name: &str| -> &[f32] {
+            let i = SCORE_HEADS.iter().position(|h| *h == name).unwrap_or(0);
+            &scores[i]
+        };
+        let logits = crate::select::HeadLogits {
+            policy: &policy,
+            nc: head("nc"),
+            dac: head("dac"),
+            ddc: head("ddc"),
+            tlc: head("tlc"),
+            ttc: head("ttc"),
+            ep: head("ep"),
+            lk: head("lk"),
+        };
+        let best = crate::select::select(&logits, k)?;
+        let max = policy.iter().copied().fold(f32::NEG_INFINITY, f32::max);
+        let z: f64 = policy.iter().map(|&v| f64::from(v - max).exp()).sum();
+        let sigmoid = |x: f32| 1.0 / (1.0 + (-f64::from(x)).exp());
+        let top: Vec<PlanCandidate> = best
+            .iter()
+            .map(|c| PlanCandidate {
+                index: c.index,
+                score: c.score,
+                policy_probability: f64::from(policy[c.index] - max).exp() / z,
+                probabilities: std::array::from_fn(|h| sigmoid(scores[h][c.index])),
+            })
+            .collect();
+        let index = top.first().map_or(0, |c| c.index);
+        let trajectory = self.vocabulary.trajectories()[index];
+        Ok(Plan {
+            index,
+            trajectory,
+            top,
+        })
     }
 
     /// [`Model::forward`] with the vocabulary tokens of [`Model::vocabulary_tokens`].

@@ -150,3 +150,143 @@ fn cpu_config_timing() {
         }
     }
 }
+
+fn outputs_bits(model: &Model, image: &Tensor, status: &Tensor) -> Vec<u32> {
+    let out = model.forward(image, status).unwrap();
+    let mut v: Vec<f32> = out.policy.flatten_all().unwrap().to_vec1().unwrap();
+    v.extend(out.scores.flatten_all().unwrap().to_vec1::<f32>().unwrap());
+    v.into_iter().map(f32::to_bits).collect()
+}
+
+fn temp(name: &str) -> std::path::PathBuf {
+    let dir = std::env::temp_dir();
+    dir.join(format!("ztrs-model-{}-{name}", std::process::id()))
+}
+
+#[test]
+fn a_checkpoint_round_trips_bit_for_bit_and_carries_its_config_and_vocabulary() {
+    let (config, vocab) = tiny();
+    let model = Model::new(&config, &vocab, 3, &Device::Cpu).unwrap();
+    let path = temp("round-trip.safetensors");
+    model.save(&path).unwrap();
+    let (image, status) = batch(&config, 2);
+    let expected = outputs_bits(&model, &image, &status);
+    for weights in [Weights::Trainable, Weights::Constant] {
+        let loaded = Model::load(&path, weights, &Device::Cpu).unwrap();
+        assert_eq!(loaded.config(), &config);
+        assert_eq!(loaded.vocabulary().content_hash(), vocab.content_hash());
+        assert_eq!(loaded.weights(), weights);
+        assert_eq!(
+            outputs_bits(&loaded, &image, &status),
+            expected,
+            "{weights:?}"
+        );
+        // Twice: the constant model's cached vocabulary tokens give the same bytes.
+        assert_eq!(
+            outputs_bits(&loaded, &image, &status),
+            expected,
+            "{weights:?}"
+        );
+    }
+    let constant = Model::load(&path, Weights::Constant, &Device::Cpu).unwrap();
+    assert!(constant.vars().is_empty());
+    assert_eq!(constant.tensors().len(), model.vars().len());
+    let _ = std::fs::remove_file(&path);
+}
+
+#[test]
+fn mismatched_truncated_and_foreign_checkpoints_are_refused() {
+    let (config, vocab) = tiny();
+    let model = Model::new(&config, &vocab, 3, &Device::Cpu).unwrap();
+    let path = temp("refused.safetensors");
+    model.save(&path).unwrap();
+    let reason = |r: Result<Model>| match r {
+        Err(Error::Checkpoint { reason, path: p }) => {
+            assert_eq!(p, path);
+            reason
+        }
+        other => panic!("expected a checkpoint error, got {other:?}"),
+    };
+    // Another width: the first tensor that differs is named with both shapes.
+    let mut wider = config.clone();
+    wider.head_hidden = 96;
+    let r = reason(Model::load_with_config(
+        &path,
+        &wider,
+        Weights::Constant,
+        &Device::Cpu,
+    ));
+    assert!(
+        r.contains("policy.0.") && r.contains("[64, 32]") && r.contains("[96, 32]"),
+        "{r}"
+    );
+    // Fewer decoder layers: a tensor the config does not have.
+    let mut shallow = config.clone();
+    shallow.decoder_layers = 2;
+    let r = reason(Model::load_with_config(
+        &path,
+        &shallow,
+        Weights::Constant,
+        &Device::Cpu,
+    ));
+    assert!(r.contains("decoder2") && r.contains("not part"), "{r}");
+    // Truncated.
+    let bytes = std::fs::read(&path).unwrap();
+    std::fs::write(&path, &bytes[..bytes.len() / 2]).unwrap();
+    let r = reason(Model::load(&path, Weights::Constant, &Device::Cpu));
+    assert!(r.contains("truncated"), "{r}");
+    // Not a checkpoint at all.
+    std::fs::write(&path, b"hello").unwrap();
+    let _ = reason(Model::load(&path, Weights::Constant, &Device::Cpu));
+    let _ = std::fs::remove_file(&path);
+    assert!(matches!(
+        Model::load(&path, Weights::Constant, &Device::Cpu),
+        Err(Error::Io { .. })
+    ));
+}
+
+#[test]
+fn a_plan_is_the_best_fused_score_with_its_trajectory() {
+    let (config, vocab) = tiny();
+    let model = Model::new(&config, &vocab, 5, &Device::Cpu).unwrap();
+    let (image, status) = batch(&config, 1);
+    let plan = model.plan(&image, &status, 5).unwrap();
+    assert_eq!(plan.top.len(), 5);
+    assert_eq!(plan.top[0].index, plan.index);
+    assert_eq!(plan.trajectory, vocab.trajectories()[plan.index]);
+    assert!(plan.top.windows(2).all(|w| w[0].score >= w[1].score));
+    for c in &plan.top {
+        assert!(c.policy_probability > 0.0 && c.policy_probability < 1.0);
+        assert!(c.probabilities.iter().all(|p| *p > 0.0 && *p < 1.0));
+    }
+    // The same as the selection over the raw logits.
+    let out = model.forward(&image, &status).unwrap();
+    let policy: Vec<f32> = out.policy.flatten_all().unwrap().to_vec1().unwrap();
+    let s: Vec<Vec<f32>> = out
+        .scores
+        .squeeze(0)
+        .unwrap()
+        .t()
+        .unwrap()
+        .to_vec2()
+        .unwrap();
+    let logits = crate::select::HeadLogits {
+        policy: &policy,
+        nc: &s[0],
+        dac: &s[1],
+        ttc: &s[2],
+        ep: &s[3],
+        ddc: &s[4],
+        lk: &s[5],
+        tlc: &s[6],
+    };
+    assert_eq!(
+        crate::select::select(&logits, 1).unwrap()[0].index,
+        plan.index
+    );
+    let (image2, status2) = batch(&config, 2);
+    assert!(matches!(
+        model.plan(&image2, &status2, 1),
+        Err(Error::Input { .. })
+    ));
+}

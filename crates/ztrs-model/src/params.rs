@@ -1,7 +1,7 @@
 //! The trainable tensors of a model, initialised from a seeded generator (so a seed gives the same
 //! weights on every machine), as candle `Var`s by name.
 
-use crate::error::Result;
+use crate::error::{Error, Result};
 use candle_core::{Device, Tensor, Var};
 use candle_nn::{Conv2d, Conv2dConfig, Linear};
 use std::collections::BTreeMap;
@@ -29,43 +29,87 @@ impl SplitMix64 {
     }
 }
 
-/// Named trainable tensors.
+/// Where the values of the tensors come from.
+#[derive(Debug)]
+pub(crate) enum Source {
+    /// Drawn from a seeded generator.
+    Seed(SplitMix64),
+    /// Loaded (a checkpoint), by name; each is taken once.
+    Loaded(BTreeMap<String, Tensor>),
+}
+
+/// The named tensors of a model: trainable `Var`s, or constants (inference: no autograd graph).
 #[derive(Debug)]
 pub(crate) struct ParamStore {
     vars: BTreeMap<String, Var>,
-    rng: SplitMix64,
+    tensors: BTreeMap<String, Tensor>,
+    source: Source,
+    trainable: bool,
     device: Device,
 }
 
 impl ParamStore {
+    /// Trainable tensors drawn from `seed`.
     pub(crate) fn new(seed: u64, device: &Device) -> Self {
         ParamStore {
             vars: BTreeMap::new(),
-            rng: SplitMix64::new(seed),
+            tensors: BTreeMap::new(),
+            source: Source::Seed(SplitMix64::new(seed)),
+            trainable: true,
             device: device.clone(),
         }
     }
 
-    /// A new variable of `shape` with values from `init`, under `name`.
+    /// Tensors taken from `loaded` (by name, each of the shape the model asks for), trainable or
+    /// constant.
+    pub(crate) fn from_loaded(
+        loaded: BTreeMap<String, Tensor>,
+        trainable: bool,
+        device: &Device,
+    ) -> Self {
+        ParamStore {
+            vars: BTreeMap::new(),
+            tensors: BTreeMap::new(),
+            source: Source::Loaded(loaded),
+            trainable,
+            device: device.clone(),
+        }
+    }
+
+    /// The tensor `name` of `shape`: drawn from `init` or taken from the loaded ones.
     fn var(&mut self, name: &str, shape: &[usize], init: Init) -> Result<Tensor> {
-        let n: usize = shape.iter().product();
-        let values: Vec<f32> = match init {
-            Init::Uniform(bound) => (0..n)
-                .map(|_| ((2.0 * self.rng.uniform() - 1.0) * bound) as f32)
-                .collect(),
-            Init::Normal(std) => (0..n)
-                .map(|_| {
-                    // Box-Muller.
-                    let u1 = self.rng.uniform().max(1e-300);
-                    let u2 = self.rng.uniform();
-                    ((-2.0 * u1.ln()).sqrt() * (std::f64::consts::TAU * u2).cos() * std) as f32
-                })
-                .collect(),
-            Init::Constant(v) => vec![v as f32; n],
+        let tensor = match &mut self.source {
+            Source::Seed(rng) => {
+                Tensor::from_vec(draw(rng, shape.iter().product(), init), shape, &self.device)?
+            }
+            Source::Loaded(loaded) => {
+                let Some(t) = loaded.remove(name) else {
+                    return Err(Error::Checkpoint {
+                        path: "checkpoint".into(),
+                        reason: format!("tensor {name} {shape:?} is missing"),
+                    });
+                };
+                if t.dims() != shape {
+                    return Err(Error::Checkpoint {
+                        path: "checkpoint".into(),
+                        reason: format!(
+                            "tensor {name}: the checkpoint has shape {:?}, the config wants {shape:?}",
+                            t.dims()
+                        ),
+                    });
+                }
+                t.to_device(&self.device)?
+            }
         };
-        let var = Var::from_tensor(&Tensor::from_vec(values, shape, &self.device)?)?;
-        let tensor = var.as_tensor().clone();
-        let _ = self.vars.insert(name.to_string(), var);
+        let tensor = if self.trainable {
+            let var = Var::from_tensor(&tensor)?;
+            let t = var.as_tensor().clone();
+            let _ = self.vars.insert(name.to_string(), var);
+            t
+        } else {
+            tensor
+        };
+        let _ = self.tensors.insert(name.to_string(), tensor.clone());
         Ok(tensor)
     }
 
@@ -138,8 +182,18 @@ impl ParamStore {
         self.var(name, shape, Init::Uniform(bound))
     }
 
-    pub(crate) fn into_vars(self) -> BTreeMap<String, Var> {
-        self.vars
+    /// The trainable variables (empty for constants) and every tensor, by name; loaded tensors the
+    /// model did not ask for are an error.
+    pub(crate) fn finish(self) -> Result<(BTreeMap<String, Var>, BTreeMap<String, Tensor>)> {
+        if let Source::Loaded(left) = &self.source
+            && let Some(name) = left.keys().next()
+        {
+            return Err(Error::Checkpoint {
+                path: "checkpoint".into(),
+                reason: format!("tensor {name} is not part of this model's config"),
+            });
+        }
+        Ok((self.vars, self.tensors))
     }
 }
 
@@ -148,4 +202,21 @@ enum Init {
     Uniform(f64),
     Normal(f64),
     Constant(f64),
+}
+
+fn draw(rng: &mut SplitMix64, n: usize, init: Init) -> Vec<f32> {
+    match init {
+        Init::Uniform(bound) => (0..n)
+            .map(|_| ((2.0 * rng.uniform() - 1.0) * bound) as f32)
+            .collect(),
+        Init::Normal(std) => (0..n)
+            .map(|_| {
+                // Box-Muller.
+                let u1 = rng.uniform().max(1e-300);
+                let u2 = rng.uniform();
+                ((-2.0 * u1.ln()).sqrt() * (std::f64::consts::TAU * u2).cos() * std) as f32
+            })
+            .collect(),
+        Init::Constant(v) => vec![v as f32; n],
+    }
 }

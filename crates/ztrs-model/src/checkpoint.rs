@@ -1,0 +1,169 @@
+//! Checkpoints: one safetensors file with every weight (f32), the vocabulary as tensor `vocabulary`
+//! (N × 40 × 3), and in its metadata the format (`ztrs.format` = `ztrs-checkpoint-v1`), the model config as
+//! TOML (`ztrs.config`) and the vocabulary's content hash (`ztrs.vocabulary_hash`, checked on load).
+//! Written to a temporary file beside the target, then renamed.
+
+use crate::config::ModelConfig;
+use crate::error::{Error, Result};
+use crate::net::{Model, Weights};
+use candle_core::{DType, Device, Tensor};
+use safetensors::{Dtype, SafeTensors, tensor::TensorView};
+use std::collections::{BTreeMap, HashMap};
+use std::path::Path;
+use ztrs_vocab::Vocabulary;
+
+/// The format tag of a checkpoint.
+pub const FORMAT: &str = "ztrs-checkpoint-v1";
+const VOCABULARY: &str = "vocabulary";
+
+fn fail(path: &Path, reason: impl Into<String>) -> Error {
+    Error::Checkpoint {
+        path: path.to_path_buf(),
+        reason: reason.into(),
+    }
+}
+
+/// The little-endian bytes of an f32 tensor.
+fn f32_bytes(t: &Tensor) -> Result<Vec<u8>> {
+    let values: Vec<f32> = t.to_dtype(DType::F32)?.flatten_all()?.to_vec1()?;
+    Ok(values.iter().flat_map(|v| v.to_le_bytes()).collect())
+}
+
+impl Model {
+    /// Writes the checkpoint (module doc of `checkpoint`).
+    ///
+    /// # Errors
+    /// [`Error::Checkpoint`] or [`Error::Io`] naming the path.
+    pub fn save(&self, path: &Path) -> Result<()> {
+        let mut owned: Vec<(String, Vec<usize>, Vec<u8>)> = Vec::new();
+        for (name, tensor) in self.tensors() {
+            owned.push((name.clone(), tensor.dims().to_vec(), f32_bytes(tensor)?));
+        }
+        let vocabulary = self.vocabulary();
+        let flat: Vec<u8> = vocabulary
+            .flattened()
+            .iter()
+            .flat_map(|v| v.to_le_bytes())
+            .collect();
+        owned.push((VOCABULARY.into(), vec![vocabulary.len(), 40, 3], flat));
+        let views = owned
+            .iter()
+            .map(|(name, shape, bytes)| {
+                TensorView::new(Dtype::F32, shape.clone(), bytes)
+                    .map(|v| (name.clone(), v))
+                    .map_err(|e| fail(path, format!("tensor {name}: {e}")))
+            })
+            .collect::<Result<Vec<_>>>()?;
+        let metadata = HashMap::from([
+            ("ztrs.format".to_string(), FORMAT.to_string()),
+            ("ztrs.config".to_string(), self.config().to_toml_string()?),
+            (
+                "ztrs.vocabulary_hash".to_string(),
+                vocabulary.content_hash().to_string(),
+            ),
+        ]);
+        let bytes = safetensors::serialize(views, Some(metadata))
+            .map_err(|e| fail(path, format!("cannot encode: {e}")))?;
+        let tmp = path.with_extension("safetensors.tmp");
+        let io = |source| Error::Io {
+            path: path.to_path_buf(),
+            source,
+        };
+        std::fs::write(&tmp, &bytes).map_err(io)?;
+        std::fs::rename(&tmp, path).map_err(io)
+    }
+
+    /// Reads a checkpoint with the config it carries.
+    ///
+    /// # Errors
+    /// [`Error::Io`], [`Error::Checkpoint`] (truncated or foreign file, missing metadata, a vocabulary
+    /// whose hash does not match, a tensor missing or of the wrong shape).
+    pub fn load(path: &Path, weights: Weights, device: &Device) -> Result<Model> {
+        let (config, vocabulary, tensors) = read(path, device)?;
+        Model::from_tensors(&config, &vocabulary, tensors, weights, device)
+            .map_err(|e| with_path(e, path))
+    }
+
+    /// Reads a checkpoint's weights into a model of `config` (which may differ from the one the file
+    /// carries): a tensor of another shape is an error naming it and both shapes.
+    ///
+    /// # Errors
+    /// As [`Model::load`].
+    pub fn load_with_config(
+        path: &Path,
+        config: &ModelConfig,
+        weights: Weights,
+        device: &Device,
+    ) -> Result<Model> {
+        let (_, vocabulary, tensors) = read(path, device)?;
+        Model::from_tensors(config, &vocabulary, tensors, weights, device)
+            .map_err(|e| with_path(e, path))
+    }
+}
+
+fn with_path(e: Error, path: &Path) -> Error {
+    match e {
+        Error::Checkpoint { reason, .. } => fail(path, reason),
+        other => other,
+    }
+}
+
+type Contents = (ModelConfig, Vocabulary, BTreeMap<String, Tensor>);
+
+fn read(path: &Path, device: &Device) -> Result<Contents> {
+    let bytes = std::fs::read(path).map_err(|source| Error::Io {
+        path: path.to_path_buf(),
+        source,
+    })?;
+    let (_, header) = SafeTensors::read_metadata(&bytes)
+        .map_err(|e| fail(path, format!("not a safetensors file (truncated?): {e}")))?;
+    let file = SafeTensors::deserialize(&bytes)
+        .map_err(|e| fail(path, format!("not a safetensors file (truncated?): {e}")))?;
+    let meta = header
+        .metadata()
+        .clone()
+        .ok_or_else(|| fail(path, "no metadata: not a ztrs checkpoint"))?;
+    let get = |key: &str| {
+        meta.get(key)
+            .ok_or_else(|| fail(path, format!("metadata {key} is missing")))
+    };
+    if get("ztrs.format")? != FORMAT {
+        return Err(fail(
+            path,
+            format!("format {:?}, expected {FORMAT}", get("ztrs.format")?),
+        ));
+    }
+    let config = ModelConfig::from_toml_str(get("ztrs.config")?, path)?;
+    let mut tensors = BTreeMap::new();
+    for (name, view) in file.tensors() {
+        if view.dtype() != Dtype::F32 {
+            return Err(fail(
+                path,
+                format!("tensor {name}: {:?}, expected F32", view.dtype()),
+            ));
+        }
+        let values: Vec<f32> = view
+            .data()
+            .chunks_exact(4)
+            .map(|b| f32::from_le_bytes([b[0], b[1], b[2], b[3]]))
+            .collect();
+        let _ = tensors.insert(name, Tensor::from_vec(values, view.shape(), device)?);
+    }
+    let vocab = tensors
+        .remove(VOCABULARY)
+        .ok_or_else(|| fail(path, "tensor vocabulary is missing"))?;
+    let flat: Vec<f32> = vocab.flatten_all()?.to_vec1()?;
+    let vocabulary =
+        Vocabulary::from_flat(&flat).map_err(|e| fail(path, format!("tensor vocabulary: {e}")))?;
+    let hash = get("ztrs.vocabulary_hash")?;
+    if vocabulary.content_hash() != hash {
+        return Err(fail(
+            path,
+            format!(
+                "the vocabulary's hash is {}, the metadata says {hash}",
+                vocabulary.content_hash()
+            ),
+        ));
+    }
+    Ok((config, vocabulary, tensors))
+}
