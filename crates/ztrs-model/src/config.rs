@@ -218,4 +218,52 @@ impl ModelConfig {
     pub fn image_tokens(&self) -> usize {
         self.backbone.token_rows * self.backbone.token_cols
     }
+
+    /// The number of weights of each part of the network ([`crate::net`]): `backbone` (convolutions),
+    /// `image_tokens` (1 × 1 projection and positional embedding), `tokenizer` (the 280 → h → d MLP),
+    /// `encoder`, `decoder`, `status`, `scoring_heads`, `policy_head`.
+    pub fn parameter_counts(&self) -> Vec<(&'static str, usize)> {
+        let d = self.d_model;
+        let linear = |i: usize, o: usize, bias: bool| i * o + if bias { o } else { 0 };
+        let conv = |i: usize, o: usize, k: usize| i * o * k * k + o;
+        let ffn = linear(d, self.ffn_dim, true) + linear(self.ffn_dim, d, true);
+        let ln = 2 * d;
+        let b = &self.backbone;
+        let mut backbone = conv(self.input.channels, b.stem_channels, 3);
+        let mut channels = b.stem_channels;
+        for (s, (&out, &n)) in b.stage_channels.iter().zip(&b.blocks_per_stage).enumerate() {
+            for k in 0..n {
+                let stride = if s > 0 && k == 0 { 2 } else { 1 };
+                if stride != 1 || channels != out {
+                    backbone += conv(channels, out, 1);
+                }
+                backbone += conv(channels, out, 3) + conv(out, out, 3);
+                channels = out;
+            }
+        }
+        let image_tokens = conv(channels, d, 1) + self.image_tokens() * d;
+        let tokenizer = linear(crate::tokenizer::FEATURES, self.tokenizer_hidden, true)
+            + linear(self.tokenizer_hidden, d, true);
+        let encoder = self.encoder_layers * (4 * linear(d, d, false) + ffn + 2 * ln);
+        let self_attention = if self.decoder_self_attention {
+            4 * linear(d, d, true) + ln
+        } else {
+            0
+        };
+        let decoder =
+            self.decoder_layers * (self_attention + 4 * linear(d, d, true) + ffn + 2 * ln);
+        let h = self.head_hidden;
+        let heads = 8 * (linear(d, h, true) + linear(h, 1, true));
+        let policy = linear(d, h, true) + linear(h, h, true) + linear(h, 1, true);
+        vec![
+            ("backbone", backbone),
+            ("image_tokens", image_tokens),
+            ("tokenizer", tokenizer),
+            ("encoder", encoder),
+            ("decoder", decoder),
+            ("status", linear(8, d, true)),
+            ("scoring_heads", heads),
+            ("policy_head", policy),
+        ]
+    }
 }

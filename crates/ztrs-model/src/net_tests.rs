@@ -290,3 +290,96 @@ fn a_plan_is_the_best_fused_score_with_its_trajectory() {
         Err(Error::Input { .. })
     ));
 }
+
+#[test]
+fn parameter_counts_match_the_model_and_the_reference() {
+    let (config, vocab) = tiny();
+    let model = Model::new(&config, &vocab, 0, &Device::Cpu).unwrap();
+    let actual: usize = model.tensors().values().map(|t| t.elem_count()).sum();
+    let counted: usize = config.parameter_counts().iter().map(|(_, n)| n).sum();
+    assert_eq!(actual, counted);
+    // ../shared/specs/ztrs-model.md 1.5: the used non-backbone weights of the reference, 8,453,385
+    // (pos_embed 550,144; encoder 788,736; decoder 3,160,320; heads 2,113,544; rl 1,313,793; status
+    // 2,304; 1x1 conv 262,400; positional embedding 262,144).
+    let paper = ModelConfig::from_toml_file(&repo("xtask/configs/model/paper.toml")).unwrap();
+    let counts: std::collections::BTreeMap<&str, usize> =
+        paper.parameter_counts().into_iter().collect();
+    assert_eq!(counts["tokenizer"], 550_144);
+    assert_eq!(counts["encoder"], 788_736);
+    assert_eq!(counts["decoder"], 3_160_320);
+    assert_eq!(counts["scoring_heads"], 2_113_544);
+    assert_eq!(counts["policy_head"], 1_313_793);
+    assert_eq!(counts["status"], 2_304);
+    assert_eq!(counts["image_tokens"], 262_400 + 262_144);
+    let non_backbone: usize = counts
+        .iter()
+        .filter(|(k, _)| **k != "backbone")
+        .map(|(_, n)| n)
+        .sum();
+    assert_eq!(non_backbone, 8_453_385);
+    // The cpu config: built and run at batch 1 (shapes).
+    let cpu = ModelConfig::from_toml_file(&repo("xtask/configs/model/cpu.toml")).unwrap();
+    let full = Vocabulary::load_npy(&repo("data-fixtures/vocab/navsim_8192.npy")).unwrap();
+    let cpu_vocab = Vocabulary::new(full.trajectories()[..cpu.vocab_size].to_vec()).unwrap();
+    let model = Model::new(&cpu, &cpu_vocab, 0, &Device::Cpu).unwrap();
+    let (image, status) = batch(&cpu, 1);
+    let out = model.forward(&image, &status).unwrap();
+    assert_eq!(out.policy.dims(), [1, cpu.vocab_size]);
+    assert_eq!(out.scores.dims(), [1, cpu.vocab_size, 8]);
+}
+
+#[test]
+fn gradients_match_finite_differences() {
+    let (config, vocab) = tiny();
+    let model = Model::new(&config, &vocab, 11, &Device::Cpu).unwrap();
+    let (image, status) = batch(&config, 2);
+    // A smooth scalar of every output: sum of tanh, so no unit saturates the check.
+    let loss = |m: &Model| -> Tensor {
+        let out = m.forward(&image, &status).unwrap();
+        (out.policy.tanh().unwrap().sum_all().unwrap()
+            + out.scores.tanh().unwrap().sum_all().unwrap())
+        .unwrap()
+    };
+    let grads = loss(&model).backward().unwrap();
+    for name in [
+        "policy.2.bias",
+        "scores.out.weight",
+        "decoder1.ln2.weight",
+        "encoder0.attention.q.weight",
+        "tokenizer.up.weight",
+        "backbone.position.weight",
+    ] {
+        let var = &model.vars()[name];
+        let analytic: Vec<f32> = grads
+            .get(var.as_tensor())
+            .unwrap()
+            .flatten_all()
+            .unwrap()
+            .to_vec1()
+            .unwrap();
+        let original = var.as_tensor().copy().unwrap();
+        let values: Vec<f32> = original.flatten_all().unwrap().to_vec1().unwrap();
+        // The element with the largest gradient, perturbed both ways in f64-sized steps of f32.
+        let (i, g) = analytic
+            .iter()
+            .copied()
+            .enumerate()
+            .max_by(|a, b| a.1.abs().total_cmp(&b.1.abs()))
+            .unwrap();
+        let eps = 1e-2f32;
+        let at = |delta: f32| -> f64 {
+            let mut v = values.clone();
+            v[i] += delta;
+            var.set(&Tensor::from_vec(v, original.dims(), &Device::Cpu).unwrap())
+                .unwrap();
+            f64::from(loss(&model).to_scalar::<f32>().unwrap())
+        };
+        let numeric = (at(eps) - at(-eps)) / (2.0 * f64::from(eps));
+        var.set(&original).unwrap();
+        let g = f64::from(g);
+        assert!(
+            (numeric - g).abs() <= 0.05 * g.abs().max(1e-2),
+            "{name}[{i}]: analytic {g}, numeric {numeric}"
+        );
+    }
+}
