@@ -13,6 +13,9 @@
 //!   vocabulary and its content hash, so that a checkpoint is self-contained; loaded with
 //!   [`Weights::Constant`] a model builds no autograd graph and computes the vocabulary tokens once.
 //!
+//! - [`loss`]: the ZTRS objective (EPO over the whole vocabulary with the clamped per-sample advantage,
+//!   plus the weighted stable BCE of the 8 scoring heads).
+//!
 //! The benchmarks (`cargo xtask bench model`) and the speed work come next (issue 12).
 //!
 //! What this crate does not do: render sensors (its input is a plain `channels × height × width` tensor,
@@ -21,6 +24,7 @@
 mod checkpoint;
 pub mod config;
 mod error;
+pub mod loss;
 pub mod net;
 mod params;
 pub mod select;

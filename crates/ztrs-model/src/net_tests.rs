@@ -136,15 +136,35 @@ fn cpu_config_timing() {
             let start = std::time::Instant::now();
             let out = model.forward(&image, &status).unwrap();
             let forward = start.elapsed().as_secs_f64();
-            let loss = (out.policy.sqr().unwrap().sum_all().unwrap()
-                + out.scores.sqr().unwrap().sum_all().unwrap())
+            let n = config.vocab_size;
+            let targets = crate::loss::Targets {
+                sub_scores: Tensor::full(1.0f32, (b, n, 8), &Device::Cpu).unwrap(),
+                psi: Tensor::arange(0u32, (b * n) as u32, &Device::Cpu)
+                    .unwrap()
+                    .to_dtype(DType::F32)
+                    .unwrap()
+                    .reshape((b, n))
+                    .unwrap(),
+            };
+            let loss = crate::loss::ztrs_loss(&out, &targets).unwrap();
+            let grads = loss.total.backward().unwrap();
+            let backward = start.elapsed().as_secs_f64();
+            use candle_nn::Optimizer;
+            let mut adam = candle_nn::AdamW::new(
+                model.vars().values().cloned().collect(),
+                candle_nn::ParamsAdamW {
+                    lr: 2e-4,
+                    weight_decay: 0.0,
+                    ..Default::default()
+                },
+            )
             .unwrap();
-            let _ = loss.backward().unwrap();
+            adam.step(&grads).unwrap();
             let total = start.elapsed().as_secs_f64();
             println!(
-                "cpu config, batch {b}, N {}: forward {:.1} ms, forward + backward {:.1} ms",
-                config.vocab_size,
+                "cpu config, batch {b}, N {n}: forward {:.1} ms, + ZTRS loss backward {:.1} ms, + Adam step {:.1} ms",
                 forward * 1e3,
+                backward * 1e3,
                 total * 1e3
             );
         }
