@@ -6,6 +6,8 @@
 //!   ids), per 1000 scenes.
 //! - `viz`: milliseconds per bird's-eye-view picture of a conformance scene, bare and with 2048 vocabulary
 //!   trajectories drawn over it.
+//! - `model`: the scorer's inference frames per second at 8192 candidates and a batch-16 training step
+//!   (`bench_model`).
 //! - `render`: camera and BEV sensor frames per second on one core (`ztrs-render`, `--config`) over the
 //!   scenes of `--dataset`, or of the CommonRoad files `--commonroad` imported on the fly (default: the
 //!   real SinD / NGSIM / SUMO recordings in data-fixtures/).
@@ -23,7 +25,7 @@ use ztrs_vocab::Vocabulary;
 pub(crate) struct Args {
     /// What to measure: `epdms` (scorer throughput), `load` (dataset loading), `viz` (pictures),
     /// `render` (sensor frames).
-    #[arg(value_parser = ["epdms", "load", "viz", "render"])]
+    #[arg(value_parser = ["epdms", "load", "viz", "render", "model"])]
     target: String,
     /// The conformance case to score (`epdms`) or draw (`viz`).
     #[arg(
@@ -46,9 +48,9 @@ pub(crate) struct Args {
     /// Scenes in the `load` dataset (at least).
     #[arg(long, default_value_t = 1000)]
     scenes: usize,
-    /// `render`: sensor settings.
-    #[arg(long, default_value = crate::sensor::DEFAULT_CONFIG)]
-    config: PathBuf,
+    /// `render`: sensor settings; `model`: the model config (default `xtask/configs/model/cpu.toml`).
+    #[arg(long)]
+    config: Option<PathBuf>,
     /// `render`: a dataset file to render (instead of `--commonroad`).
     #[arg(long)]
     dataset: Option<PathBuf>,
@@ -65,6 +67,13 @@ pub(crate) fn run(args: Args) -> Result<()> {
         "load" => load(&args),
         "viz" => viz(&args),
         "render" => render(&args),
+        "model" => crate::bench_model::run(
+            args.config
+                .as_deref()
+                .unwrap_or(Path::new("xtask/configs/model/cpu.toml")),
+            &args.vocab,
+            args.repeats,
+        ),
         _ => epdms(&args),
     }
 }
@@ -256,7 +265,11 @@ fn render(args: &Args) -> Result<()> {
     } else {
         dataset
     };
-    crate::sensor::bench(&dataset, &args.config, args.repeats)
+    let config = args
+        .config
+        .clone()
+        .unwrap_or_else(|| PathBuf::from(crate::sensor::DEFAULT_CONFIG));
+    crate::sensor::bench(&dataset, &config, args.repeats)
 }
 
 /// `n` scenes spread evenly over `dataset`, with their recordings (so past agents stay available).
