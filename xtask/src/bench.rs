@@ -247,17 +247,7 @@ fn render(args: &Args) -> Result<()> {
             let config = ztrs_import::commonroad::CommonRoadConfig::from_toml_file(Path::new(
                 "xtask/configs/import.toml",
             ))?;
-            let is_scene_xml = |name: &str| {
-                (name.ends_with(".xml") || name.ends_with(".xml.gz"))
-                    && !name.contains(".solution.")
-            };
-            let mut dataset = Dataset::new();
-            for file in crate::util::collect_files(&args.commonroad, &is_scene_xml)? {
-                let import = ztrs_import::commonroad::import_file(&file, &config)
-                    .with_context(|| file.display().to_string())?;
-                dataset.push_cut(import.cut)?;
-            }
-            dataset
+            crate::import::import(&args.commonroad, &[], &config, false)?.0
         }
     };
     let dataset = if dataset.len() > args.max_scenes {

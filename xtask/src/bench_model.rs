@@ -11,7 +11,7 @@
 //! Run it with `GLIBC_TUNABLES=glibc.malloc.mmap_max=0:glibc.malloc.trim_threshold=17179869184` (candle
 //! allocates per op; ../shared/specs/rust-stack.md 2.3); the gemm `x86-v4` kernels are built in.
 
-use anyhow::{Context, Result, ensure};
+use anyhow::{Result, ensure};
 use candle_core::{DType, Device, Tensor};
 use candle_nn::Optimizer;
 use std::path::Path;
@@ -19,7 +19,7 @@ use std::time::Instant;
 use ztrs_model::loss::{Targets, ztrs_loss};
 use ztrs_model::{Model, ModelConfig, STATUS_DIM, Weights};
 use ztrs_render::{CameraRenderer, SensorConfig};
-use ztrs_scene::{Dataset, Scene};
+use ztrs_scene::Scene;
 use ztrs_vocab::Vocabulary;
 
 fn status_of(scene: &Scene) -> [f32; STATUS_DIM] {
@@ -86,16 +86,12 @@ pub(crate) fn run(config_path: &Path, vocab_path: &Path, repeats: usize) -> Resu
     let import = ztrs_import::commonroad::CommonRoadConfig::from_toml_file(Path::new(
         "xtask/configs/import.toml",
     ))?;
-    let is_scene_xml = |name: &str| name.ends_with(".xml") || name.ends_with(".xml.gz");
-    let mut dataset = Dataset::new();
-    for file in crate::util::collect_files(
+    let (dataset, _) = crate::import::import(
         &[Path::new("data-fixtures/commonroad").into()],
-        &is_scene_xml,
-    )? {
-        let imported = ztrs_import::commonroad::import_file(&file, &import)
-            .with_context(|| file.display().to_string())?;
-        dataset.push_cut(imported.cut)?;
-    }
+        &[],
+        &import,
+        false,
+    )?;
     ensure!(dataset.len() >= 16, "fewer than 16 fixture scenes");
     let scenes: Vec<&Scene> = dataset.scenes().collect();
 

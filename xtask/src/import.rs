@@ -1,6 +1,6 @@
 //! `cargo xtask import`: CommonRoad files and conformance cases into one dataset file.
 
-use crate::util::{collect_files, progress, write_json};
+use crate::util::{commonroad_files, progress, write_json};
 use anyhow::{Context, Result};
 use rayon::prelude::*;
 use serde::Serialize;
@@ -93,10 +93,7 @@ pub(crate) fn import(
     skip_bad_files: bool,
 ) -> Result<(Dataset, Summary)> {
     let start = Instant::now();
-    let is_scene_xml = |name: &str| {
-        (name.ends_with(".xml") || name.ends_with(".xml.gz")) && !name.contains(".solution.")
-    };
-    let files = collect_files(commonroad_inputs, &is_scene_xml)?;
+    let files = commonroad_files(commonroad_inputs)?;
     let bar = progress(files.len() as u64, "import");
     let results: Vec<_> = files
         .par_iter()

@@ -3,7 +3,7 @@
 //! shift per approach lane of each map. Writes the table (atomically) or, with `--check`, fails when the
 //! checked-in one differs from what the data gives.
 
-use crate::util::{collect_files, progress};
+use crate::util::{commonroad_files, progress};
 use anyhow::{Context, Result, bail};
 use rayon::prelude::*;
 use std::fmt::Write as _;
@@ -44,10 +44,7 @@ pub(crate) fn run(args: Args) -> Result<()> {
         .rule;
     rule.validate(&args.rule)?;
     let config = CommonRoadConfig::from_toml_file_without_stop_lines(&args.config)?;
-    let is_scene_xml = |name: &str| {
-        (name.ends_with(".xml") || name.ends_with(".xml.gz")) && !name.contains(".solution.")
-    };
-    let files = collect_files(&args.commonroad, &is_scene_xml)?;
+    let files = commonroad_files(&args.commonroad)?;
     if files.is_empty() {
         bail!("no CommonRoad files under {:?}", args.commonroad);
     }

@@ -5,7 +5,7 @@
 //! starts); `--unshifted` measures against the starts the files give.
 
 use crate::import::with_suffix;
-use crate::util::{collect_files, progress, write_json};
+use crate::util::{commonroad_files, progress, write_json};
 use anyhow::{Context, Result};
 use rayon::prelude::*;
 use serde::Serialize;
@@ -341,10 +341,7 @@ pub(crate) fn run(args: Args) -> Result<()> {
         ..StopSettings::sind_evidence()
     };
     settings.validate()?;
-    let is_scene_xml = |name: &str| {
-        (name.ends_with(".xml") || name.ends_with(".xml.gz")) && !name.contains(".solution.")
-    };
-    let files = collect_files(&args.commonroad, &is_scene_xml)?;
+    let files = commonroad_files(&args.commonroad)?;
     let bar = progress(files.len() as u64, "stop positions");
     let results: Vec<FileResult> = files
         .par_iter()
@@ -368,11 +365,8 @@ pub(crate) fn run(args: Args) -> Result<()> {
     }
     // A vehicle stopped over its whole track shows no stopping behaviour (module doc of
     // `ztrs_import::stop_positions`): counted, then left out.
-    let stationary = events
-        .iter()
-        .filter(|e| !e.arrived && e.move_off_tick.is_none())
-        .count();
-    events.retain(|e| e.arrived || e.move_off_tick.is_some());
+    let stationary = events.iter().filter(|e| e.stationary_whole_track()).count();
+    events.retain(|e| !e.stationary_whole_track());
     let mut stops: BTreeMap<String, usize> = BTreeMap::new();
     let mut inside_connector: BTreeMap<String, usize> = BTreeMap::new();
     for e in &events {

@@ -36,6 +36,14 @@ pub(crate) fn collect_files(
     Ok(out)
 }
 
+/// The CommonRoad scenario files under `inputs` (`*.xml`, `*.xml.gz`; `*.solution.*` files are left
+/// out).
+pub(crate) fn commonroad_files(inputs: &[PathBuf]) -> Result<Vec<PathBuf>> {
+    collect_files(inputs, &|name: &str| {
+        (name.ends_with(".xml") || name.ends_with(".xml.gz")) && !name.contains(".solution.")
+    })
+}
+
 fn walk(dir: &Path, keep: &dyn Fn(&str) -> bool, out: &mut Vec<PathBuf>) -> Result<()> {
     let mut entries: Vec<PathBuf> = std::fs::read_dir(dir)
         .with_context(|| format!("{}: cannot list folder", dir.display()))?

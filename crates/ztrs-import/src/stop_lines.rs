@@ -198,7 +198,7 @@ pub fn file_evidence(recording: &Recording, rule: &StopLineRule) -> Result<FileE
     }
     evidence.red_stops = stop_events(recording, &rule.stops)?
         .into_iter()
-        .filter(|e| (e.arrived || e.move_off_tick.is_some()) && e.at_red && !e.inside_connector)
+        .filter(|e| !e.stationary_whole_track() && e.at_red && !e.inside_connector)
         .map(|e| (e.approach_lane_id, e.position_m))
         .collect();
     Ok(evidence)

@@ -153,6 +153,14 @@ pub struct StopEvent {
     pub light_at_entry: Option<LightState>,
 }
 
+impl StopEvent {
+    /// `true` when the vehicle is stopped over its whole track (it neither arrives nor leaves in view):
+    /// such a stop shows no stopping behaviour, and the evidence leaves it out.
+    pub fn stationary_whole_track(&self) -> bool {
+        !self.arrived && self.move_off_tick.is_none()
+    }
+}
+
 /// An approach lane followed by one governed connector.
 struct Path {
     approach: usize,

@@ -121,56 +121,6 @@ fn wrong_inputs_are_errors_naming_them() {
     ));
 }
 
-/// Rough timing of the cpu config (not an assertion): `cargo test -p ztrs-model -- --ignored --nocapture
-/// cpu_config_timing`. The benchmark proper is `cargo xtask bench model` (to come).
-#[test]
-#[ignore = "timing, run by hand"]
-fn cpu_config_timing() {
-    let config = ModelConfig::from_toml_file(&repo("xtask/configs/model/cpu.toml")).unwrap();
-    let full = Vocabulary::load_npy(&repo("data-fixtures/vocab/navsim_8192.npy")).unwrap();
-    let vocab = Vocabulary::new(full.trajectories()[..config.vocab_size].to_vec()).unwrap();
-    let model = Model::new(&config, &vocab, 0, &Device::Cpu).unwrap();
-    for b in [1usize, 16] {
-        let (image, status) = batch(&config, b);
-        for _ in 0..2 {
-            let start = std::time::Instant::now();
-            let out = model.forward(&image, &status).unwrap();
-            let forward = start.elapsed().as_secs_f64();
-            let n = config.vocab_size;
-            let targets = crate::loss::Targets {
-                sub_scores: Tensor::full(1.0f32, (b, n, 8), &Device::Cpu).unwrap(),
-                psi: Tensor::arange(0u32, (b * n) as u32, &Device::Cpu)
-                    .unwrap()
-                    .to_dtype(DType::F32)
-                    .unwrap()
-                    .reshape((b, n))
-                    .unwrap(),
-            };
-            let loss = crate::loss::ztrs_loss(&out, &targets).unwrap();
-            let grads = loss.total.backward().unwrap();
-            let backward = start.elapsed().as_secs_f64();
-            use candle_nn::Optimizer;
-            let mut adam = candle_nn::AdamW::new(
-                model.vars().values().cloned().collect(),
-                candle_nn::ParamsAdamW {
-                    lr: 2e-4,
-                    weight_decay: 0.0,
-                    ..Default::default()
-                },
-            )
-            .unwrap();
-            adam.step(&grads).unwrap();
-            let total = start.elapsed().as_secs_f64();
-            println!(
-                "cpu config, batch {b}, N {n}: forward {:.1} ms, + ZTRS loss backward {:.1} ms, + Adam step {:.1} ms",
-                forward * 1e3,
-                backward * 1e3,
-                total * 1e3
-            );
-        }
-    }
-}
-
 fn outputs_bits(model: &Model, image: &Tensor, status: &Tensor) -> Vec<u32> {
     let out = model.forward(image, status).unwrap();
     let mut v: Vec<f32> = out.policy.flatten_all().unwrap().to_vec1().unwrap();
