@@ -16,7 +16,7 @@
 //! - [`loss`]: the ZTRS objective (EPO over the whole vocabulary with the clamped per-sample advantage,
 //!   plus the weighted stable BCE of the 8 scoring heads).
 //!
-//! The benchmarks (`cargo xtask bench model`) and the speed work come next (issue 12).
+//! Measured by `cargo xtask bench model`; the speed work and the PyTorch comparison come next (issue 12).
 //!
 //! What this crate does not do: render sensors (its input is a plain `channels × height × width` tensor,
 //! `ztrs-render` makes it), score trajectories with the metric, or read reward tables.
