@@ -26,6 +26,7 @@ pub mod config;
 mod error;
 pub mod loss;
 pub mod net;
+pub mod ops;
 mod params;
 pub mod select;
 pub mod tokenizer;

@@ -91,7 +91,7 @@ pub fn ztrs_loss(outputs: &Outputs, targets: &Targets) -> Result<Loss> {
         });
     }
     let a = advantage(&targets.psi)?;
-    let pi = candle_nn::ops::softmax(&outputs.policy, D::Minus1)?;
+    let pi = crate::ops::softmax_last(&outputs.policy)?;
     let policy = ((a * pi)?.sum_all()? * (-1.0 / b as f64))?;
     let mut total = policy.clone();
     let mut heads = Vec::with_capacity(SCORE_HEADS.len());

@@ -19,9 +19,10 @@
 
 use crate::config::ModelConfig;
 use crate::error::{Error, Result};
+use crate::ops;
 use crate::params::ParamStore;
 use crate::tokenizer::{FEATURES, vocabulary_features};
-use candle_core::{D, Device, Module, Tensor, Var};
+use candle_core::{D, Device, Tensor, Var};
 use candle_nn::{Conv2d, Linear};
 use std::collections::BTreeMap;
 use ztrs_vocab::Vocabulary;
@@ -35,11 +36,19 @@ pub const STATUS_DIM: usize = 8;
 const LN_EPS: f64 = 1e-5;
 
 fn layer_norm(x: &Tensor, (w, b): &(Tensor, Tensor)) -> Result<Tensor> {
-    let mean = x.mean_keepdim(D::Minus1)?;
-    let centred = x.broadcast_sub(&mean)?;
-    let var = centred.sqr()?.mean_keepdim(D::Minus1)?;
-    let normed = centred.broadcast_div(&(var + LN_EPS)?.sqrt()?)?;
-    Ok(normed.broadcast_mul(w)?.broadcast_add(b)?)
+    Ok(ops::layer_norm(x, w, b, LN_EPS)?)
+}
+
+fn linear(x: &Tensor, l: &Linear) -> Result<Tensor> {
+    Ok(ops::linear(x, l.weight(), l.bias())?)
+}
+
+/// `relu(linear(x))`; every ReLU layer here has a bias.
+fn linear_relu(x: &Tensor, l: &Linear) -> Result<Tensor> {
+    match l.bias() {
+        Some(b) => Ok(ops::linear_relu(x, l.weight(), b)?),
+        None => Ok(linear(x, l)?.relu()?),
+    }
 }
 
 #[derive(Debug)]
@@ -64,25 +73,10 @@ impl Attention {
 
     /// Multi-head attention from `x` (B, Lq, d) to `memory` (B, Lk, d).
     fn forward(&self, x: &Tensor, memory: &Tensor) -> Result<Tensor> {
-        let (b, lq, d) = x.dims3()?;
-        let lk = memory.dim(1)?;
-        let hd = d / self.heads;
-        let split = |t: Tensor, l: usize| -> Result<Tensor> {
-            Ok(t.reshape((b, l, self.heads, hd))?
-                .transpose(1, 2)?
-                .contiguous()?)
-        };
-        let q = split(self.q.forward(x)?, lq)?;
-        let k = split(self.k.forward(memory)?, lk)?;
-        let v = split(self.v.forward(memory)?, lk)?;
-        let scores = (q.matmul(&k.t()?.contiguous()?)? * (1.0 / (hd as f64).sqrt()))?;
-        let weights = candle_nn::ops::softmax(&scores, D::Minus1)?;
-        let out = weights
-            .matmul(&v)?
-            .transpose(1, 2)?
-            .contiguous()?
-            .reshape((b, lq, d))?;
-        Ok(self.o.forward(&out)?)
+        let q = linear(x, &self.q)?;
+        let k = linear(memory, &self.k)?;
+        let v = linear(memory, &self.v)?;
+        linear(&ops::attention(&q, &k, &v, self.heads)?, &self.o)
     }
 }
 
@@ -101,7 +95,7 @@ impl FeedForward {
     }
 
     fn forward(&self, x: &Tensor) -> Result<Tensor> {
-        Ok(self.down.forward(&self.up.forward(x)?.relu()?)?)
+        linear(&linear_relu(x, &self.up)?, &self.down)
     }
 }
 
@@ -140,18 +134,54 @@ impl DecoderLayer {
     }
 }
 
+/// A convolution's weights and geometry; run channels last ([`ops::conv2d_nhwc`]).
+#[derive(Debug)]
+struct Conv {
+    weight: Tensor,
+    bias: Tensor,
+    stride: usize,
+    padding: usize,
+}
+
+impl Conv {
+    fn new(c: Conv2d) -> Result<Self> {
+        let bias = c.bias().cloned().ok_or_else(|| Error::Config {
+            path: "model".into(),
+            field: "backbone".into(),
+            reason: "a convolution without a bias".into(),
+        })?;
+        Ok(Conv {
+            weight: c.weight().clone(),
+            bias,
+            stride: c.config().stride,
+            padding: c.config().padding,
+        })
+    }
+
+    fn forward(&self, x: &Tensor, relu: bool) -> Result<Tensor> {
+        Ok(ops::conv2d_nhwc(
+            x,
+            &self.weight,
+            &self.bias,
+            self.stride,
+            self.padding,
+            relu,
+        )?)
+    }
+}
+
 #[derive(Debug)]
 struct Block {
-    c1: Conv2d,
-    c2: Conv2d,
-    shortcut: Option<Conv2d>,
+    c1: Conv,
+    c2: Conv,
+    shortcut: Option<Conv>,
 }
 
 impl Block {
     fn forward(&self, x: &Tensor) -> Result<Tensor> {
-        let y = self.c2.forward(&self.c1.forward(x)?.relu()?)?;
+        let y = self.c2.forward(&self.c1.forward(x, true)?, false)?;
         let s = match &self.shortcut {
-            Some(c) => c.forward(x)?,
+            Some(c) => c.forward(x, false)?,
             None => x.clone(),
         };
         Ok((y + s)?.relu()?)
@@ -160,22 +190,37 @@ impl Block {
 
 #[derive(Debug)]
 struct Backbone {
-    stem: Conv2d,
+    stem: Conv,
     blocks: Vec<Block>,
     pool: (usize, usize),
-    project: Conv2d,
+    tokens: (usize, usize),
+    project: Conv,
     position: Tensor,
 }
 
 impl Backbone {
+    /// (B, C, H, W) → (B, rows·cols, d) image tokens; the CNN runs channels last.
     fn forward(&self, image: &Tensor) -> Result<Tensor> {
-        let mut x = self.stem.forward(image)?.relu()?;
+        let mut x = self
+            .stem
+            .forward(&image.permute((0, 2, 3, 1))?.contiguous()?, true)?;
         for block in &self.blocks {
             x = block.forward(&x)?;
         }
-        let x = self.project.forward(&x.avg_pool2d(self.pool)?)?;
-        // (B, d, rows, cols) → (B, rows·cols, d), plus the positional embedding.
-        let tokens = x.flatten_from(2)?.transpose(1, 2)?.contiguous()?;
+        // Average pooling over whole (ph × pw) cells: (B, H, W, C) → (B, rows, cols, C).
+        let (b, _, _, c) = x.dims4()?;
+        let ((ph, pw), (rows, cols)) = (self.pool, self.tokens);
+        let pooled = x
+            .narrow(1, 0, rows * ph)?
+            .narrow(2, 0, cols * pw)?
+            .reshape((b, rows, ph, cols, pw, c))?
+            .sum(4)?
+            .sum(2)?;
+        let pooled = (pooled * (1.0 / (ph * pw) as f64))?;
+        let tokens = self
+            .project
+            .forward(&pooled, false)?
+            .reshape((b, rows * cols, ()))?;
         Ok(tokens.broadcast_add(&self.position)?)
     }
 }
@@ -241,6 +286,8 @@ pub struct Model {
     policy: (Linear, Linear, Linear),
     score_hidden: Linear,
     score_out: (Tensor, Tensor),
+    /// (8, 8h): 1 where column k belongs to head row j (k / h = j).
+    score_mask: Tensor,
 }
 
 impl Model {
@@ -293,7 +340,8 @@ impl Model {
         let d = c.d_model;
         // Backbone.
         let b = &c.backbone;
-        let stem = p.conv("backbone.stem", c.input.channels, b.stem_channels, 3, 2, 1)?;
+        let stem =
+            Conv::new(p.conv("backbone.stem", c.input.channels, b.stem_channels, 3, 2, 1)?)?;
         let mut blocks = Vec::new();
         let mut channels = b.stem_channels;
         for (s, (&out, &n)) in b.stage_channels.iter().zip(&b.blocks_per_stage).enumerate() {
@@ -301,13 +349,27 @@ impl Model {
                 let stride = if s > 0 && k == 0 { 2 } else { 1 };
                 let name = format!("backbone.stage{s}.block{k}");
                 let shortcut = if stride != 1 || channels != out {
-                    Some(p.conv(&format!("{name}.shortcut"), channels, out, 1, stride, 0)?)
+                    Some(Conv::new(p.conv(
+                        &format!("{name}.shortcut"),
+                        channels,
+                        out,
+                        1,
+                        stride,
+                        0,
+                    )?)?)
                 } else {
                     None
                 };
                 blocks.push(Block {
-                    c1: p.conv(&format!("{name}.conv1"), channels, out, 3, stride, 1)?,
-                    c2: p.conv(&format!("{name}.conv2"), out, out, 3, 1, 1)?,
+                    c1: Conv::new(p.conv(
+                        &format!("{name}.conv1"),
+                        channels,
+                        out,
+                        3,
+                        stride,
+                        1,
+                    )?)?,
+                    c2: Conv::new(p.conv(&format!("{name}.conv2"), out, out, 3, 1, 1)?)?,
                     shortcut,
                 });
                 channels = out;
@@ -318,12 +380,13 @@ impl Model {
             c.input.height.div_ceil(stride) / b.token_rows,
             c.input.width.div_ceil(stride) / b.token_cols,
         );
-        let project = p.conv("backbone.project", channels, d, 1, 1, 0)?;
+        let project = Conv::new(p.conv("backbone.project", channels, d, 1, 1, 0)?)?;
         let position = p.embedding("backbone.position", c.image_tokens(), d)?;
         let backbone = Backbone {
             stem,
             blocks,
             pool,
+            tokens: (b.token_rows, b.token_cols),
             project,
             position,
         };
@@ -385,6 +448,11 @@ impl Model {
             (vocabulary.len(), FEATURES),
             device,
         )?;
+        let heads = SCORE_HEADS.len();
+        let mask: Vec<f32> = (0..heads * heads * h)
+            .map(|i| f32::from(u8::from((i % (heads * h)) / h == i / (heads * h))))
+            .collect();
+        let score_mask = Tensor::from_vec(mask, (heads, heads * h), device)?;
         let (vars, tensors) = p.finish()?;
         Ok(Model {
             config: c.clone(),
@@ -402,6 +470,7 @@ impl Model {
             policy,
             score_hidden,
             score_out,
+            score_mask,
         })
     }
 
@@ -446,9 +515,7 @@ impl Model {
     /// candle errors.
     pub fn vocabulary_tokens(&self) -> Result<Tensor> {
         let (up, down) = &self.tokenizer;
-        let mut x = down
-            .forward(&up.forward(&self.features)?.relu()?)?
-            .unsqueeze(0)?;
+        let mut x = linear(&linear_relu(&self.features, up)?, down)?.unsqueeze(0)?;
         for layer in &self.encoder {
             x = layer.forward(&x)?;
         }
@@ -558,22 +625,17 @@ impl Model {
         for layer in &self.decoder {
             x = layer.forward(&x, &memory)?;
         }
-        let x = x.broadcast_add(&self.status.forward(status)?.unsqueeze(1)?)?;
+        let x = x.broadcast_add(&linear(status, &self.status)?.unsqueeze(1)?)?;
         let (p0, p1, p2) = &self.policy;
-        let policy = p2
-            .forward(&p1.forward(&p0.forward(&x)?.relu()?)?.relu()?)?
-            .squeeze(D::Minus1)?;
-        let heads = SCORE_HEADS.len();
-        let hidden =
-            self.score_hidden
-                .forward(&x)?
-                .relu()?
-                .reshape((b, n, heads, c.head_hidden))?;
+        let policy = linear(&linear_relu(&linear_relu(&x, p0)?, p1)?, p2)?.squeeze(D::Minus1)?;
+        // The 8 heads' second layers as one matmul with a block-diagonal (8, 8h) weight: row j holds
+        // head j's weights in its own h columns.
+        let hidden = linear_relu(&x, &self.score_hidden)?;
         let (w, bias) = &self.score_out;
-        let scores = hidden
-            .broadcast_mul(w)?
-            .sum(D::Minus1)?
-            .broadcast_add(bias)?;
+        let block_diagonal = self
+            .score_mask
+            .broadcast_mul(&w.flatten_all()?.unsqueeze(0)?)?;
+        let scores = ops::linear(&hidden, &block_diagonal, Some(bias))?;
         Ok(Outputs { policy, scores })
     }
 }

@@ -1,0 +1,886 @@
+//! Fused CPU kernels with hand-written backward passes for the ops that dominate a training step.
+//!
+//! candle's CPU autograd spends most of a step outside matmul: every primitive allocates its output, and
+//! every gradient contribution allocates a zeroed accumulator and adds into it. LayerNorm built from
+//! primitives is ~9 ops forward and ~25 backward; softmax ~5 and ~15; `relu(x + b)` 2 and ~8. Here each
+//! is one candle custom op forward and one backward:
+//! - [`layer_norm`]: `(x − mean) / sqrt(var + eps) · w + b` over the last dimension (population
+//!   variance, as PyTorch's), backward recomputing the row statistics;
+//! - [`softmax_last`]: softmax over the last dimension, backward `y · (g − Σ g·y)`;
+//! - [`bias_relu`]: `relu(z + b)` for a `(rows, width)` matmul output and a `width` bias, backward
+//!   from the output alone.
+//!
+//! Column sums (the gradients of `w`, `b`) are taken over fixed blocks of rows and added in block order,
+//! so results do not depend on the number of threads. On any device other than the CPU (the `cuda`
+//! feature) the same functions fall back to compositions of candle primitives, which are also the
+//! reference the tests compare the kernels with.
+//!
+//! What this module does not do: matmuls (candle's gemm), convolutions, or anything with dtypes other
+//! than f32.
+
+use candle_core::{CpuStorage, CustomOp1, CustomOp2, CustomOp3, D, Layout, Shape, Tensor};
+use rayon::prelude::*;
+
+/// Rows per parallel task (and per partial column sum: fixed, so sums are thread-count independent).
+const BLOCK_ROWS: usize = 64;
+
+type CResult<T> = candle_core::Result<T>;
+
+fn contiguous<'a>(s: &'a CpuStorage, l: &Layout, op: &'static str) -> CResult<&'a [f32]> {
+    let data = s.as_slice::<f32>()?;
+    match l.contiguous_offsets() {
+        Some((start, end)) => Ok(&data[start..end]),
+        None => Err(candle_core::Error::RequiresContiguous { op }),
+    }
+}
+
+fn last_dim(shape: &Shape) -> CResult<usize> {
+    shape.dims().last().copied().ok_or_else(|| {
+        candle_core::Error::Msg("a fused op needs at least one dimension".into()).bt()
+    })
+}
+
+/// Sums `partials` (each `width` long, in block order) into one row.
+fn sum_partials(partials: &[Vec<f32>], width: usize) -> Vec<f32> {
+    let mut total = vec![0.0f32; width];
+    for p in partials {
+        for (t, v) in total.iter_mut().zip(p) {
+            *t += v;
+        }
+    }
+    total
+}
+
+// ---------------------------------------------------------------------------------------------------
+// LayerNorm.
+
+/// Mean and 1 / sqrt(var + eps) of one row.
+fn row_stats(row: &[f32], eps: f32) -> (f32, f32) {
+    let n = row.len() as f32;
+    let mean = row.iter().sum::<f32>() / n;
+    let var = row.iter().map(|v| (v - mean) * (v - mean)).sum::<f32>() / n;
+    (mean, 1.0 / (var + eps).sqrt())
+}
+
+struct LayerNorm {
+    eps: f32,
+}
+
+impl CustomOp3 for LayerNorm {
+    fn name(&self) -> &'static str {
+        "ztrs-layer-norm"
+    }
+
+    fn cpu_fwd(
+        &self,
+        sx: &CpuStorage,
+        lx: &Layout,
+        sw: &CpuStorage,
+        lw: &Layout,
+        sb: &CpuStorage,
+        lb: &Layout,
+    ) -> CResult<(CpuStorage, Shape)> {
+        let x = contiguous(sx, lx, self.name())?;
+        let w = contiguous(sw, lw, self.name())?;
+        let b = contiguous(sb, lb, self.name())?;
+        let d = last_dim(lx.shape())?;
+        let mut y = vec![0.0f32; x.len()];
+        y.par_chunks_mut(BLOCK_ROWS * d)
+            .zip(x.par_chunks(BLOCK_ROWS * d))
+            .for_each(|(yb, xb)| {
+                for (yr, xr) in yb.chunks_mut(d).zip(xb.chunks(d)) {
+                    let (mean, rstd) = row_stats(xr, self.eps);
+                    for k in 0..d {
+                        yr[k] = (xr[k] - mean) * rstd * w[k] + b[k];
+                    }
+                }
+            });
+        Ok((CpuStorage::F32(y), lx.shape().clone()))
+    }
+
+    fn bwd(
+        &self,
+        x: &Tensor,
+        w: &Tensor,
+        _b: &Tensor,
+        _y: &Tensor,
+        g: &Tensor,
+    ) -> CResult<(Option<Tensor>, Option<Tensor>, Option<Tensor>)> {
+        let rows = x.elem_count() / last_dim(x.shape())?;
+        let all = x.apply_op3_no_bwd(w, &g.contiguous()?, &LayerNormBackward { eps: self.eps })?;
+        let dx = all.narrow(0, 0, rows)?.reshape(x.shape())?;
+        Ok((Some(dx), Some(all.get(rows)?), Some(all.get(rows + 1)?)))
+    }
+}
+
+/// (x, w, g) → (rows + 2, d): dx by row, then dw, then db.
+struct LayerNormBackward {
+    eps: f32,
+}
+
+impl CustomOp3 for LayerNormBackward {
+    fn name(&self) -> &'static str {
+        "ztrs-layer-norm-backward"
+    }
+
+    fn cpu_fwd(
+        &self,
+        sx: &CpuStorage,
+        lx: &Layout,
+        sw: &CpuStorage,
+        lw: &Layout,
+        sg: &CpuStorage,
+        lg: &Layout,
+    ) -> CResult<(CpuStorage, Shape)> {
+        let x = contiguous(sx, lx, self.name())?;
+        let w = contiguous(sw, lw, self.name())?;
+        let g = contiguous(sg, lg, self.name())?;
+        let d = last_dim(lx.shape())?;
+        let rows = x.len() / d;
+        let mut out = vec![0.0f32; (rows + 2) * d];
+        let (dx, _) = out.split_at_mut(rows * d);
+        let partials: Vec<Vec<f32>> = dx
+            .par_chunks_mut(BLOCK_ROWS * d)
+            .zip(
+                x.par_chunks(BLOCK_ROWS * d)
+                    .zip(g.par_chunks(BLOCK_ROWS * d)),
+            )
+            .map(|(dxb, (xb, gb))| {
+                // dw in [..d], db in [d..].
+                let mut partial = vec![0.0f32; 2 * d];
+                let mut xhat = vec![0.0f32; d];
+                for ((dxr, xr), gr) in dxb.chunks_mut(d).zip(xb.chunks(d)).zip(gb.chunks(d)) {
+                    let (mean, rstd) = row_stats(xr, self.eps);
+                    let mut mean_dxhat = 0.0f32;
+                    let mut mean_dxhat_xhat = 0.0f32;
+                    for k in 0..d {
+                        xhat[k] = (xr[k] - mean) * rstd;
+                        let dxhat = gr[k] * w[k];
+                        mean_dxhat += dxhat;
+                        mean_dxhat_xhat += dxhat * xhat[k];
+                        partial[k] += gr[k] * xhat[k];
+                        partial[d + k] += gr[k];
+                    }
+                    mean_dxhat /= d as f32;
+                    mean_dxhat_xhat /= d as f32;
+                    for k in 0..d {
+                        dxr[k] = rstd * (gr[k] * w[k] - mean_dxhat - xhat[k] * mean_dxhat_xhat);
+                    }
+                }
+                partial
+            })
+            .collect();
+        let total = sum_partials(&partials, 2 * d);
+        out[rows * d..].copy_from_slice(&total);
+        Ok((CpuStorage::F32(out), Shape::from((rows + 2, d))))
+    }
+}
+
+/// LayerNorm over the last dimension with weight `w` and bias `b` (each `d`).
+///
+/// # Errors
+/// candle errors (shapes, dtypes).
+pub fn layer_norm(x: &Tensor, w: &Tensor, b: &Tensor, eps: f64) -> CResult<Tensor> {
+    if !x.device().is_cpu() {
+        return layer_norm_reference(x, w, b, eps);
+    }
+    x.contiguous()?
+        .apply_op3(w, b, LayerNorm { eps: eps as f32 })
+}
+
+/// [`layer_norm`] from candle primitives.
+///
+/// # Errors
+/// candle errors.
+pub fn layer_norm_reference(x: &Tensor, w: &Tensor, b: &Tensor, eps: f64) -> CResult<Tensor> {
+    let mean = x.mean_keepdim(D::Minus1)?;
+    let centred = x.broadcast_sub(&mean)?;
+    let var = centred.sqr()?.mean_keepdim(D::Minus1)?;
+    let normed = centred.broadcast_div(&(var + eps)?.sqrt()?)?;
+    normed.broadcast_mul(w)?.broadcast_add(b)
+}
+
+// ---------------------------------------------------------------------------------------------------
+// Softmax.
+
+struct Softmax;
+
+impl CustomOp1 for Softmax {
+    fn name(&self) -> &'static str {
+        "ztrs-softmax"
+    }
+
+    fn cpu_fwd(&self, s: &CpuStorage, l: &Layout) -> CResult<(CpuStorage, Shape)> {
+        let x = contiguous(s, l, self.name())?;
+        let d = last_dim(l.shape())?;
+        let mut y = vec![0.0f32; x.len()];
+        let block = BLOCK_ROWS * d.max(1);
+        y.par_chunks_mut(block)
+            .zip(x.par_chunks(block))
+            .for_each(|(yb, xb)| {
+                for (yr, xr) in yb.chunks_mut(d).zip(xb.chunks(d)) {
+                    let max = xr.iter().copied().fold(f32::NEG_INFINITY, f32::max);
+                    let mut sum = 0.0f32;
+                    for (o, &v) in yr.iter_mut().zip(xr) {
+                        *o = (v - max).exp();
+                        sum += *o;
+                    }
+                    let inv = 1.0 / sum;
+                    for o in yr.iter_mut() {
+                        *o *= inv;
+                    }
+                }
+            });
+        Ok((CpuStorage::F32(y), l.shape().clone()))
+    }
+
+    fn bwd(&self, _x: &Tensor, y: &Tensor, g: &Tensor) -> CResult<Option<Tensor>> {
+        Ok(Some(
+            y.apply_op2_no_bwd(&g.contiguous()?, &SoftmaxBackward)?,
+        ))
+    }
+}
+
+/// (y, g) → y · (g − Σ g·y) by row.
+struct SoftmaxBackward;
+
+impl CustomOp2 for SoftmaxBackward {
+    fn name(&self) -> &'static str {
+        "ztrs-softmax-backward"
+    }
+
+    fn cpu_fwd(
+        &self,
+        sy: &CpuStorage,
+        ly: &Layout,
+        sg: &CpuStorage,
+        lg: &Layout,
+    ) -> CResult<(CpuStorage, Shape)> {
+        let y = contiguous(sy, ly, self.name())?;
+        let g = contiguous(sg, lg, self.name())?;
+        let d = last_dim(ly.shape())?;
+        let mut dx = vec![0.0f32; y.len()];
+        let block = BLOCK_ROWS * d.max(1);
+        dx.par_chunks_mut(block)
+            .zip(y.par_chunks(block).zip(g.par_chunks(block)))
+            .for_each(|(db, (yb, gb))| {
+                for ((dr, yr), gr) in db.chunks_mut(d).zip(yb.chunks(d)).zip(gb.chunks(d)) {
+                    let dot: f32 = yr.iter().zip(gr).map(|(a, b)| a * b).sum();
+                    for k in 0..d {
+                        dr[k] = yr[k] * (gr[k] - dot);
+                    }
+                }
+            });
+        Ok((CpuStorage::F32(dx), ly.shape().clone()))
+    }
+}
+
+/// Softmax over the last dimension.
+///
+/// # Errors
+/// candle errors.
+pub fn softmax_last(x: &Tensor) -> CResult<Tensor> {
+    if !x.device().is_cpu() {
+        return candle_nn::ops::softmax(x, D::Minus1);
+    }
+    x.contiguous()?.apply_op1(Softmax)
+}
+
+// ---------------------------------------------------------------------------------------------------
+// relu(z + b).
+
+struct BiasRelu;
+
+impl CustomOp2 for BiasRelu {
+    fn name(&self) -> &'static str {
+        "ztrs-bias-relu"
+    }
+
+    fn cpu_fwd(
+        &self,
+        sz: &CpuStorage,
+        lz: &Layout,
+        sb: &CpuStorage,
+        lb: &Layout,
+    ) -> CResult<(CpuStorage, Shape)> {
+        let z = contiguous(sz, lz, self.name())?;
+        let b = contiguous(sb, lb, self.name())?;
+        let d = last_dim(lz.shape())?;
+        let mut y = vec![0.0f32; z.len()];
+        y.par_chunks_mut(BLOCK_ROWS * d)
+            .zip(z.par_chunks(BLOCK_ROWS * d))
+            .for_each(|(yb, zb)| {
+                for (yr, zr) in yb.chunks_mut(d).zip(zb.chunks(d)) {
+                    for k in 0..d {
+                        yr[k] = (zr[k] + b[k]).max(0.0);
+                    }
+                }
+            });
+        Ok((CpuStorage::F32(y), lz.shape().clone()))
+    }
+
+    fn bwd(
+        &self,
+        z: &Tensor,
+        _b: &Tensor,
+        y: &Tensor,
+        g: &Tensor,
+    ) -> CResult<(Option<Tensor>, Option<Tensor>)> {
+        let rows = z.elem_count() / last_dim(z.shape())?;
+        let all = y.apply_op2_no_bwd(&g.contiguous()?, &BiasReluBackward)?;
+        let dz = all.narrow(0, 0, rows)?.reshape(z.shape())?;
+        Ok((Some(dz), Some(all.get(rows)?)))
+    }
+}
+
+/// (y, g) → (rows + 1, d): g · 1[y > 0] by row, then its column sum.
+struct BiasReluBackward;
+
+impl CustomOp2 for BiasReluBackward {
+    fn name(&self) -> &'static str {
+        "ztrs-bias-relu-backward"
+    }
+
+    fn cpu_fwd(
+        &self,
+        sy: &CpuStorage,
+        ly: &Layout,
+        sg: &CpuStorage,
+        lg: &Layout,
+    ) -> CResult<(CpuStorage, Shape)> {
+        let y = contiguous(sy, ly, self.name())?;
+        let g = contiguous(sg, lg, self.name())?;
+        let d = last_dim(ly.shape())?;
+        let rows = y.len() / d;
+        let mut out = vec![0.0f32; (rows + 1) * d];
+        let (dz, _) = out.split_at_mut(rows * d);
+        let partials: Vec<Vec<f32>> = dz
+            .par_chunks_mut(BLOCK_ROWS * d)
+            .zip(
+                y.par_chunks(BLOCK_ROWS * d)
+                    .zip(g.par_chunks(BLOCK_ROWS * d)),
+            )
+            .map(|(db, (yb, gb))| {
+                let mut partial = vec![0.0f32; d];
+                for ((dr, yr), gr) in db.chunks_mut(d).zip(yb.chunks(d)).zip(gb.chunks(d)) {
+                    for k in 0..d {
+                        let v = if yr[k] > 0.0 { gr[k] } else { 0.0 };
+                        dr[k] = v;
+                        partial[k] += v;
+                    }
+                }
+                partial
+            })
+            .collect();
+        let total = sum_partials(&partials, d);
+        out[rows * d..].copy_from_slice(&total);
+        Ok((CpuStorage::F32(out), Shape::from((rows + 1, d))))
+    }
+}
+
+/// `relu(z + b)`: `z` (…, d), `b` (d).
+///
+/// # Errors
+/// candle errors.
+pub fn bias_relu(z: &Tensor, b: &Tensor) -> CResult<Tensor> {
+    if !z.device().is_cpu() {
+        return z.broadcast_add(b)?.relu();
+    }
+    z.contiguous()?.apply_op2(b, BiasRelu)
+}
+
+// ---------------------------------------------------------------------------------------------------
+// Multi-head attention.
+
+/// (B, L, d) → (B, H, hd, L): each head's keys (or values) with the key index last, so that a query's
+/// scores (and a gradient's dot products with the values) are contiguous axpys over L.
+fn heads_last(x: &[f32], l: usize, heads: usize, hd: usize) -> Vec<f32> {
+    let d = heads * hd;
+    let mut t = vec![0.0f32; x.len()];
+    t.par_chunks_mut(d * l).enumerate().for_each(|(bi, tb)| {
+        let xb = &x[bi * l * d..(bi + 1) * l * d];
+        for li in 0..l {
+            for h in 0..heads {
+                for j in 0..hd {
+                    tb[(h * hd + j) * l + li] = xb[li * d + h * hd + j];
+                }
+            }
+        }
+    });
+    t
+}
+
+/// The attention of one query row `q` (d) of head `h` into `p` (L): softmax of scale · q·k.
+fn attention_weights(qh: &[f32], kt_h: &[f32], scale: f32, p: &mut [f32]) {
+    let l = p.len();
+    p.fill(0.0);
+    for (j, &qj) in qh.iter().enumerate() {
+        let qj = qj * scale;
+        for (pl, &kl) in p.iter_mut().zip(&kt_h[j * l..(j + 1) * l]) {
+            *pl += qj * kl;
+        }
+    }
+    let max = p.iter().copied().fold(f32::NEG_INFINITY, f32::max);
+    let mut sum = 0.0f32;
+    for pl in p.iter_mut() {
+        *pl = (*pl - max).exp();
+        sum += *pl;
+    }
+    let inv = 1.0 / sum;
+    for pl in p.iter_mut() {
+        *pl *= inv;
+    }
+}
+
+/// The blocks of query rows the attention kernels split a batch into: at most 8 per sample and at least
+/// 64 rows each, from the shape alone (so that partial sums are thread-count independent).
+fn query_blocks(b: usize, n: usize) -> Vec<(usize, usize, usize)> {
+    let rows = n.div_ceil(8).max(64);
+    let mut blocks = Vec::new();
+    for bi in 0..b {
+        let mut n0 = 0;
+        while n0 < n {
+            blocks.push((bi, n0, (n0 + rows).min(n)));
+            n0 += rows;
+        }
+    }
+    blocks
+}
+
+/// Shapes of an attention call: (B, N, L, d).
+fn attention_shapes(
+    lq: &Layout,
+    lk: &Layout,
+    lv: &Layout,
+) -> CResult<(usize, usize, usize, usize)> {
+    let (b, n, d) = lq.shape().dims3()?;
+    let (bk, l, dk) = lk.shape().dims3()?;
+    if (bk, dk) != (b, d) || lv.shape().dims() != [b, l, d] || l == 0 {
+        return Err(candle_core::Error::Msg(format!(
+            "attention: q {:?}, k {:?}, v {:?}",
+            lq.shape(),
+            lk.shape(),
+            lv.shape()
+        ))
+        .bt());
+    }
+    Ok((b, n, l, d))
+}
+
+struct Attention {
+    heads: usize,
+}
+
+impl Attention {
+    fn scale(&self, d: usize) -> f32 {
+        1.0 / ((d / self.heads) as f32).sqrt()
+    }
+}
+
+impl CustomOp3 for Attention {
+    fn name(&self) -> &'static str {
+        "ztrs-attention"
+    }
+
+    fn cpu_fwd(
+        &self,
+        sq: &CpuStorage,
+        lq: &Layout,
+        sk: &CpuStorage,
+        lk: &Layout,
+        sv: &CpuStorage,
+        lv: &Layout,
+    ) -> CResult<(CpuStorage, Shape)> {
+        let (b, n, l, d) = attention_shapes(lq, lk, lv)?;
+        let q = contiguous(sq, lq, self.name())?;
+        let k = contiguous(sk, lk, self.name())?;
+        let v = contiguous(sv, lv, self.name())?;
+        let (heads, hd, scale) = (self.heads, d / self.heads, self.scale(d));
+        let kt = heads_last(k, l, heads, hd);
+        let blocks: Vec<Vec<f32>> = query_blocks(b, n)
+            .into_par_iter()
+            .map(|(bi, n0, n1)| {
+                let mut out = vec![0.0f32; (n1 - n0) * d];
+                let mut p = vec![0.0f32; l];
+                let vb = &v[bi * l * d..(bi + 1) * l * d];
+                for (r, ni) in (n0..n1).enumerate() {
+                    let qr = &q[(bi * n + ni) * d..][..d];
+                    let or = &mut out[r * d..(r + 1) * d];
+                    for h in 0..heads {
+                        let kt_h = &kt[(bi * heads + h) * hd * l..][..hd * l];
+                        attention_weights(&qr[h * hd..(h + 1) * hd], kt_h, scale, &mut p);
+                        let oh = &mut or[h * hd..(h + 1) * hd];
+                        for (li, &pl) in p.iter().enumerate() {
+                            for (o, &vv) in oh.iter_mut().zip(&vb[li * d + h * hd..][..hd]) {
+                                *o += pl * vv;
+                            }
+                        }
+                    }
+                }
+                out
+            })
+            .collect();
+        Ok((CpuStorage::F32(blocks.concat()), Shape::from((b, n, d))))
+    }
+
+    fn bwd(
+        &self,
+        q: &Tensor,
+        k: &Tensor,
+        v: &Tensor,
+        _out: &Tensor,
+        g: &Tensor,
+    ) -> CResult<(Option<Tensor>, Option<Tensor>, Option<Tensor>)> {
+        let (qn, kn) = (q.elem_count(), k.elem_count());
+        let g = g.contiguous()?;
+        // (q, k, v) → one flat tensor: dq, then dk, then dv; g rides along as the op's state.
+        let all = q.apply_op3_no_bwd(
+            k,
+            v,
+            &AttentionBackward {
+                heads: self.heads,
+                g,
+            },
+        )?;
+        Ok((
+            Some(all.narrow(0, 0, qn)?.reshape(q.shape())?),
+            Some(all.narrow(0, qn, kn)?.reshape(k.shape())?),
+            Some(all.narrow(0, qn + kn, kn)?.reshape(v.shape())?),
+        ))
+    }
+}
+
+/// The gradients of [`Attention`] for the upstream gradient `g`, recomputing the attention weights.
+struct AttentionBackward {
+    heads: usize,
+    g: Tensor,
+}
+
+impl CustomOp3 for AttentionBackward {
+    fn name(&self) -> &'static str {
+        "ztrs-attention-backward"
+    }
+
+    fn cpu_fwd(
+        &self,
+        sq: &CpuStorage,
+        lq: &Layout,
+        sk: &CpuStorage,
+        lk: &Layout,
+        sv: &CpuStorage,
+        lv: &Layout,
+    ) -> CResult<(CpuStorage, Shape)> {
+        let (b, n, l, d) = attention_shapes(lq, lk, lv)?;
+        let q = contiguous(sq, lq, self.name())?;
+        let k = contiguous(sk, lk, self.name())?;
+        let v = contiguous(sv, lv, self.name())?;
+        let (gs, gl) = self.g.storage_and_layout();
+        let candle_core::Storage::Cpu(gs) = &*gs else {
+            return Err(candle_core::Error::Msg("attention backward: g off the CPU".into()).bt());
+        };
+        let g = contiguous(gs, gl, self.name())?;
+        if g.len() != q.len() {
+            return Err(
+                candle_core::Error::Msg("attention backward: g of another shape".into()).bt(),
+            );
+        }
+        let heads = self.heads;
+        let (hd, scale) = (d / heads, Attention { heads }.scale(d));
+        let kt = heads_last(k, l, heads, hd);
+        let vt = heads_last(v, l, heads, hd);
+        let blocks = query_blocks(b, n);
+        let parts: Vec<(Vec<f32>, Vec<f32>, Vec<f32>)> = blocks
+            .par_iter()
+            .map(|&(bi, n0, n1)| {
+                let mut dq = vec![0.0f32; (n1 - n0) * d];
+                let mut dk = vec![0.0f32; l * d];
+                let mut dv = vec![0.0f32; l * d];
+                let (mut p, mut dp) = (vec![0.0f32; l], vec![0.0f32; l]);
+                let kb = &k[bi * l * d..(bi + 1) * l * d];
+                for (r, ni) in (n0..n1).enumerate() {
+                    let row = (bi * n + ni) * d;
+                    for h in 0..heads {
+                        let (qh, gh) = (&q[row + h * hd..][..hd], &g[row + h * hd..][..hd]);
+                        let kt_h = &kt[(bi * heads + h) * hd * l..][..hd * l];
+                        let vt_h = &vt[(bi * heads + h) * hd * l..][..hd * l];
+                        attention_weights(qh, kt_h, scale, &mut p);
+                        dp.fill(0.0);
+                        for (j, &gj) in gh.iter().enumerate() {
+                            for (x, &vv) in dp.iter_mut().zip(&vt_h[j * l..(j + 1) * l]) {
+                                *x += gj * vv;
+                            }
+                        }
+                        let dot: f32 = p.iter().zip(&dp).map(|(a, b)| a * b).sum();
+                        let dqh = &mut dq[r * d + h * hd..][..hd];
+                        for li in 0..l {
+                            let ds = p[li] * (dp[li] - dot) * scale;
+                            let off = li * d + h * hd;
+                            for j in 0..hd {
+                                dqh[j] += ds * kb[off + j];
+                                dk[off + j] += ds * qh[j];
+                                dv[off + j] += p[li] * gh[j];
+                            }
+                        }
+                    }
+                }
+                (dq, dk, dv)
+            })
+            .collect();
+        let mut out = vec![0.0f32; q.len() + 2 * k.len()];
+        let (dq_all, rest) = out.split_at_mut(q.len());
+        let (dk_all, dv_all) = rest.split_at_mut(k.len());
+        for (&(bi, n0, n1), (dq, dk, dv)) in blocks.iter().zip(&parts) {
+            dq_all[(bi * n + n0) * d..(bi * n + n1) * d].copy_from_slice(dq);
+            for (t, x) in dk_all[bi * l * d..(bi + 1) * l * d].iter_mut().zip(dk) {
+                *t += x;
+            }
+            for (t, x) in dv_all[bi * l * d..(bi + 1) * l * d].iter_mut().zip(dv) {
+                *t += x;
+            }
+        }
+        Ok((CpuStorage::F32(out), Shape::from(q.len() + 2 * k.len())))
+    }
+}
+
+/// Multi-head scaled dot-product attention of queries `q` (B, N, d) over keys `k` and values `v`
+/// (B, L, d), `heads` heads of d / heads, no mask: the projections are the caller's.
+///
+/// # Errors
+/// candle errors (shapes).
+pub fn attention(q: &Tensor, k: &Tensor, v: &Tensor, heads: usize) -> CResult<Tensor> {
+    if !q.device().is_cpu() {
+        return attention_reference(q, k, v, heads);
+    }
+    q.contiguous()?
+        .apply_op3(&k.contiguous()?, &v.contiguous()?, Attention { heads })
+}
+
+/// [`attention`] from candle primitives.
+///
+/// # Errors
+/// candle errors.
+pub fn attention_reference(q: &Tensor, k: &Tensor, v: &Tensor, heads: usize) -> CResult<Tensor> {
+    let (b, lq, d) = q.dims3()?;
+    let lk = k.dim(1)?;
+    let hd = d / heads;
+    let split = |t: &Tensor, l: usize| -> CResult<Tensor> {
+        t.reshape((b, l, heads, hd))?.transpose(1, 2)?.contiguous()
+    };
+    let (q, k, v) = (split(q, lq)?, split(k, lk)?, split(v, lk)?);
+    let scores = (q.matmul(&k.t()?.contiguous()?)? * (1.0 / (hd as f64).sqrt()))?;
+    candle_nn::ops::softmax(&scores, D::Minus1)?
+        .matmul(&v)?
+        .transpose(1, 2)?
+        .contiguous()?
+        .reshape((b, lq, d))
+}
+
+// ---------------------------------------------------------------------------------------------------
+// Convolution as patches × matmul, channels last.
+
+/// Output side of a convolution.
+fn conv_out(size: usize, k: usize, stride: usize, pad: usize) -> usize {
+    (size + 2 * pad - k) / stride + 1
+}
+
+/// (B, H, W, C) → (B, Ho, Wo, k·k·C): every output pixel's k × k input patch (zero outside the image),
+/// in (ky, kx, c) order.
+#[derive(Clone, Copy)]
+struct Im2col {
+    k: usize,
+    stride: usize,
+    pad: usize,
+}
+
+impl Im2col {
+    /// Copies between an image (H, W, C) and its patches (Ho, Wo, k·k·C): `to_patches` or back (adding).
+    fn walk(
+        &self,
+        (h, w, c): (usize, usize, usize),
+        image: &mut [f32],
+        patches: &mut [f32],
+        to_patches: bool,
+    ) {
+        let (ho, wo) = (
+            conv_out(h, self.k, self.stride, self.pad),
+            conv_out(w, self.k, self.stride, self.pad),
+        );
+        let kkc = self.k * self.k * c;
+        for oy in 0..ho {
+            for ox in 0..wo {
+                let patch = &mut patches[(oy * wo + ox) * kkc..][..kkc];
+                for ky in 0..self.k {
+                    let iy = (oy * self.stride + ky).wrapping_sub(self.pad);
+                    if iy >= h {
+                        continue;
+                    }
+                    for kx in 0..self.k {
+                        let ix = (ox * self.stride + kx).wrapping_sub(self.pad);
+                        if ix >= w {
+                            continue;
+                        }
+                        let src = &mut image[(iy * w + ix) * c..][..c];
+                        let dst = &mut patch[(ky * self.k + kx) * c..][..c];
+                        if to_patches {
+                            dst.copy_from_slice(src);
+                        } else {
+                            for (s, d) in src.iter_mut().zip(dst.iter()) {
+                                *s += d;
+                            }
+                        }
+                    }
+                }
+            }
+        }
+    }
+}
+
+impl CustomOp1 for Im2col {
+    fn name(&self) -> &'static str {
+        "ztrs-im2col"
+    }
+
+    fn cpu_fwd(&self, s: &CpuStorage, l: &Layout) -> CResult<(CpuStorage, Shape)> {
+        let x = contiguous(s, l, self.name())?;
+        let (b, h, w, c) = l.shape().dims4()?;
+        let (ho, wo) = (
+            conv_out(h, self.k, self.stride, self.pad),
+            conv_out(w, self.k, self.stride, self.pad),
+        );
+        let kkc = self.k * self.k * c;
+        let mut out = vec![0.0f32; b * ho * wo * kkc];
+        out.par_chunks_mut(ho * wo * kkc)
+            .zip(x.par_chunks(h * w * c))
+            .for_each(|(patches, image)| {
+                let mut image = image.to_vec();
+                self.walk((h, w, c), &mut image, patches, true);
+            });
+        Ok((CpuStorage::F32(out), Shape::from((b, ho, wo, kkc))))
+    }
+
+    fn bwd(&self, x: &Tensor, _res: &Tensor, g: &Tensor) -> CResult<Option<Tensor>> {
+        let (_, h, w, c) = x.dims4()?;
+        Ok(Some(g.contiguous()?.apply_op1_no_bwd(&Col2im {
+            geometry: *self,
+            size: (h, w, c),
+        })?))
+    }
+}
+
+/// The adjoint of [`Im2col`]: patch gradients summed back onto the image.
+struct Col2im {
+    geometry: Im2col,
+    size: (usize, usize, usize),
+}
+
+impl CustomOp1 for Col2im {
+    fn name(&self) -> &'static str {
+        "ztrs-col2im"
+    }
+
+    fn cpu_fwd(&self, s: &CpuStorage, l: &Layout) -> CResult<(CpuStorage, Shape)> {
+        let g = contiguous(s, l, self.name())?;
+        let (b, ho, wo, kkc) = l.shape().dims4()?;
+        let (h, w, c) = self.size;
+        let mut out = vec![0.0f32; b * h * w * c];
+        out.par_chunks_mut(h * w * c)
+            .zip(g.par_chunks(ho * wo * kkc))
+            .for_each(|(image, patches)| {
+                let mut patches = patches.to_vec();
+                self.geometry.walk(self.size, image, &mut patches, false);
+            });
+        Ok((CpuStorage::F32(out), Shape::from((b, h, w, c))))
+    }
+}
+
+/// A 2-D convolution of a channels-last image `x` (B, H, W, Cin) with a PyTorch-layout kernel `w`
+/// (Cout, Cin, k, k) and bias `b` (Cout), zero padding `pad`: (B, Ho, Wo, Cout); `relu` fuses a ReLU.
+///
+/// The image is cut into patches ([`Im2col`]) and multiplied with the kernel in one gemm, so the
+/// backward is two gemms and a scatter of the patch gradient (candle's own conv backward goes through
+/// a direct transposed convolution, several times slower here).
+///
+/// # Errors
+/// candle errors (shapes).
+pub fn conv2d_nhwc(
+    x: &Tensor,
+    w: &Tensor,
+    b: &Tensor,
+    stride: usize,
+    pad: usize,
+    relu: bool,
+) -> CResult<Tensor> {
+    let (cout, cin, k, _) = w.dims4()?;
+    let kernel = w.permute((0, 2, 3, 1))?.reshape((cout, k * k * cin))?;
+    let patches = if (k, stride, pad) == (1, 1, 0) {
+        x.clone()
+    } else if x.device().is_cpu() {
+        x.contiguous()?.apply_op1(Im2col { k, stride, pad })?
+    } else {
+        return conv2d_nhwc_reference(x, w, b, stride, pad, relu);
+    };
+    if relu {
+        linear_relu(&patches, &kernel, b)
+    } else {
+        linear(&patches, &kernel, Some(b))
+    }
+}
+
+/// [`conv2d_nhwc`] through candle's `conv2d` (channels first).
+///
+/// # Errors
+/// candle errors.
+pub fn conv2d_nhwc_reference(
+    x: &Tensor,
+    w: &Tensor,
+    b: &Tensor,
+    stride: usize,
+    pad: usize,
+    relu: bool,
+) -> CResult<Tensor> {
+    let y = x
+        .permute((0, 3, 1, 2))?
+        .contiguous()?
+        .conv2d(w, pad, stride, 1, 1)?
+        .broadcast_add(&b.reshape((1, b.dim(0)?, 1, 1))?)?
+        .permute((0, 2, 3, 1))?;
+    if relu { y.relu() } else { Ok(y) }
+}
+
+/// `x · wᵀ (+ b)` for `x` (…, in), `w` (out, in), as one 2-D matmul over every leading row (one gemm and
+/// a plain weight gradient, where candle-nn's `Linear` broadcasts the weight over the batch).
+///
+/// # Errors
+/// candle errors.
+pub fn linear(x: &Tensor, w: &Tensor, b: Option<&Tensor>) -> CResult<Tensor> {
+    let y = matmul_rows(x, w)?;
+    match b {
+        Some(b) => y.broadcast_add(b),
+        None => Ok(y),
+    }
+}
+
+/// `relu(x · wᵀ + b)`, the bias and ReLU fused ([`bias_relu`]).
+///
+/// # Errors
+/// candle errors.
+pub fn linear_relu(x: &Tensor, w: &Tensor, b: &Tensor) -> CResult<Tensor> {
+    bias_relu(&matmul_rows(x, w)?, b)
+}
+
+fn matmul_rows(x: &Tensor, w: &Tensor) -> CResult<Tensor> {
+    let dims = x.dims();
+    let (inputs, lead) = match dims.split_last() {
+        Some((&i, lead)) => (i, lead.to_vec()),
+        None => return Err(candle_core::Error::Msg("linear of a scalar".into()).bt()),
+    };
+    let rows: usize = lead.iter().product();
+    let y = x.reshape((rows, inputs))?.matmul(&w.t()?)?;
+    let mut shape = lead;
+    shape.push(w.dim(0)?);
+    y.reshape(shape)
+}
+
+#[cfg(test)]
+#[path = "ops_tests.rs"]
+mod tests;
