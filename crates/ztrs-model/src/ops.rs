@@ -51,15 +51,168 @@ fn sum_partials(partials: &[Vec<f32>], width: usize) -> Vec<f32> {
     total
 }
 
+/// `kernel! { fn name(args) -> R { body } }`: `name` runs `body` compiled for AVX2 and FMA where the CPU
+/// has them (detected at run time), so that its loops use 8-lane vectors, and as plain code elsewhere.
+/// Results are the same either way: only the vector width changes, not the order of any operation.
+macro_rules! kernel {
+    ($(#[$meta:meta])* fn $name:ident($($arg:ident: $ty:ty),* $(,)?) $(-> $ret:ty)? $body:block) => {
+        $(#[$meta])*
+        #[allow(clippy::too_many_arguments)]
+        fn $name($($arg: $ty),*) $(-> $ret)? {
+            #[inline(always)]
+            #[allow(clippy::too_many_arguments)]
+            fn body($($arg: $ty),*) $(-> $ret)? $body
+            #[cfg(target_arch = "x86_64")]
+            {
+                #[target_feature(enable = "avx2,fma")]
+                #[allow(clippy::too_many_arguments)]
+                fn avx2($($arg: $ty),*) $(-> $ret)? {
+                    body($($arg),*)
+                }
+                if std::arch::is_x86_feature_detected!("avx2")
+                    && std::arch::is_x86_feature_detected!("fma")
+                {
+                    // SAFETY: `avx2` needs only the CPU features detected just above.
+                    #[allow(unsafe_code)]
+                    return unsafe { avx2($($arg),*) };
+                }
+            }
+            body($($arg),*)
+        }
+    };
+}
+
+/// e^x for the softmaxes, in plain arithmetic that vectorises (libm's `expf` is one call per element):
+/// x = n·ln 2 + r with |r| ≤ ln 2 / 2, e^r by its Taylor polynomial to degree 7 (relative error below
+/// 2e−8, under an f32 ulp), 2^n from the exponent bits. Inputs are clamped to [−87, 88], where e^x is
+/// a normal f32.
+#[inline(always)]
+fn exp(x: f32) -> f32 {
+    const LN2_HI: f32 = 0.693_359_4;
+    const LN2_LO: f32 = -2.121_944_4e-4;
+    let x = x.clamp(-87.0, 88.0);
+    let n = (x * std::f32::consts::LOG2_E + 0.5).floor();
+    let r = x - n * LN2_HI - n * LN2_LO;
+    let mut p = 1.0 / 5040.0;
+    for c in [
+        1.0 / 720.0,
+        1.0 / 120.0,
+        1.0 / 24.0,
+        1.0 / 6.0,
+        0.5,
+        1.0,
+        1.0,
+    ] {
+        p = p * r + c;
+    }
+    p * f32::from_bits(((n as i32 + 127) as u32) << 23)
+}
+
+/// Σ a·b in 8 interleaved partial sums (so that it vectorises; a fixed order all the same).
+#[inline(always)]
+fn dot(a: &[f32], b: &[f32]) -> f32 {
+    let n = a.len().min(b.len());
+    let whole = n / 8 * 8;
+    let mut acc = [0.0f32; 8];
+    for (ca, cb) in a[..whole].chunks_exact(8).zip(b[..whole].chunks_exact(8)) {
+        for i in 0..8 {
+            acc[i] += ca[i] * cb[i];
+        }
+    }
+    let mut tail = 0.0f32;
+    for i in whole..n {
+        tail += a[i] * b[i];
+    }
+    acc.iter().sum::<f32>() + tail
+}
+
+/// Σ a in 8 interleaved partial sums.
+#[inline(always)]
+fn sum(a: &[f32]) -> f32 {
+    let whole = a.len() / 8 * 8;
+    let mut acc = [0.0f32; 8];
+    for c in a[..whole].chunks_exact(8) {
+        for i in 0..8 {
+            acc[i] += c[i];
+        }
+    }
+    acc.iter().sum::<f32>() + a[whole..].iter().sum::<f32>()
+}
+
+/// max of a in 8 interleaved partial maxima.
+#[inline(always)]
+fn max(a: &[f32]) -> f32 {
+    let whole = a.len() / 8 * 8;
+    let mut acc = [f32::NEG_INFINITY; 8];
+    for c in a[..whole].chunks_exact(8) {
+        for i in 0..8 {
+            acc[i] = acc[i].max(c[i]);
+        }
+    }
+    a[whole..]
+        .iter()
+        .chain(&acc)
+        .copied()
+        .fold(f32::NEG_INFINITY, f32::max)
+}
+
 // ---------------------------------------------------------------------------------------------------
 // LayerNorm.
 
 /// Mean and 1 / sqrt(var + eps) of one row.
+#[inline(always)]
 fn row_stats(row: &[f32], eps: f32) -> (f32, f32) {
     let n = row.len() as f32;
-    let mean = row.iter().sum::<f32>() / n;
-    let var = row.iter().map(|v| (v - mean) * (v - mean)).sum::<f32>() / n;
+    let mean = sum(row) / n;
+    let whole = row.len() / 8 * 8;
+    let mut acc = [0.0f32; 8];
+    for c in row[..whole].chunks_exact(8) {
+        for i in 0..8 {
+            acc[i] += (c[i] - mean) * (c[i] - mean);
+        }
+    }
+    let tail: f32 = row[whole..].iter().map(|v| (v - mean) * (v - mean)).sum();
+    let var = (acc.iter().sum::<f32>() + tail) / n;
     (mean, 1.0 / (var + eps).sqrt())
+}
+
+kernel! {
+    /// LayerNorm of whole rows of `x` into `y`.
+    fn layer_norm_rows(y: &mut [f32], x: &[f32], w: &[f32], b: &[f32], eps: f32) {
+        let d = w.len();
+        for (yr, xr) in y.chunks_mut(d).zip(x.chunks(d)) {
+            let (mean, rstd) = row_stats(xr, eps);
+            for k in 0..d {
+                yr[k] = (xr[k] - mean) * rstd * w[k] + b[k];
+            }
+        }
+    }
+}
+
+kernel! {
+    /// The LayerNorm gradient of whole rows into `dx`; returns this block's (Σ g·x̂, Σ g).
+    fn layer_norm_backward_rows(dx: &mut [f32], x: &[f32], g: &[f32], w: &[f32], eps: f32) -> Vec<f32> {
+        let d = w.len();
+        // dw in [..d], db in [d..].
+        let mut partial = vec![0.0f32; 2 * d];
+        let mut xhat = vec![0.0f32; d];
+        let mut dxhat = vec![0.0f32; d];
+        for ((dxr, xr), gr) in dx.chunks_mut(d).zip(x.chunks(d)).zip(g.chunks(d)) {
+            let (mean, rstd) = row_stats(xr, eps);
+            for k in 0..d {
+                xhat[k] = (xr[k] - mean) * rstd;
+                dxhat[k] = gr[k] * w[k];
+                partial[k] += gr[k] * xhat[k];
+                partial[d + k] += gr[k];
+            }
+            let mean_dxhat = sum(&dxhat) / d as f32;
+            let mean_dxhat_xhat = dot(&dxhat, &xhat) / d as f32;
+            for k in 0..d {
+                dxr[k] = rstd * (dxhat[k] - mean_dxhat - xhat[k] * mean_dxhat_xhat);
+            }
+        }
+        partial
+    }
 }
 
 struct LayerNorm {
@@ -87,14 +240,7 @@ impl CustomOp3 for LayerNorm {
         let mut y = vec![0.0f32; x.len()];
         y.par_chunks_mut(BLOCK_ROWS * d)
             .zip(x.par_chunks(BLOCK_ROWS * d))
-            .for_each(|(yb, xb)| {
-                for (yr, xr) in yb.chunks_mut(d).zip(xb.chunks(d)) {
-                    let (mean, rstd) = row_stats(xr, self.eps);
-                    for k in 0..d {
-                        yr[k] = (xr[k] - mean) * rstd * w[k] + b[k];
-                    }
-                }
-            });
+            .for_each(|(yb, xb)| layer_norm_rows(yb, xb, w, b, self.eps));
         Ok((CpuStorage::F32(y), lx.shape().clone()))
     }
 
@@ -145,30 +291,7 @@ impl CustomOp3 for LayerNormBackward {
                 x.par_chunks(BLOCK_ROWS * d)
                     .zip(g.par_chunks(BLOCK_ROWS * d)),
             )
-            .map(|(dxb, (xb, gb))| {
-                // dw in [..d], db in [d..].
-                let mut partial = vec![0.0f32; 2 * d];
-                let mut xhat = vec![0.0f32; d];
-                for ((dxr, xr), gr) in dxb.chunks_mut(d).zip(xb.chunks(d)).zip(gb.chunks(d)) {
-                    let (mean, rstd) = row_stats(xr, self.eps);
-                    let mut mean_dxhat = 0.0f32;
-                    let mut mean_dxhat_xhat = 0.0f32;
-                    for k in 0..d {
-                        xhat[k] = (xr[k] - mean) * rstd;
-                        let dxhat = gr[k] * w[k];
-                        mean_dxhat += dxhat;
-                        mean_dxhat_xhat += dxhat * xhat[k];
-                        partial[k] += gr[k] * xhat[k];
-                        partial[d + k] += gr[k];
-                    }
-                    mean_dxhat /= d as f32;
-                    mean_dxhat_xhat /= d as f32;
-                    for k in 0..d {
-                        dxr[k] = rstd * (gr[k] * w[k] - mean_dxhat - xhat[k] * mean_dxhat_xhat);
-                    }
-                }
-                partial
-            })
+            .map(|(dxb, (xb, gb))| layer_norm_backward_rows(dxb, xb, gb, w, self.eps))
             .collect();
         let total = sum_partials(&partials, 2 * d);
         out[rows * d..].copy_from_slice(&total);
@@ -203,6 +326,40 @@ pub fn layer_norm_reference(x: &Tensor, w: &Tensor, b: &Tensor, eps: f64) -> CRe
 // ---------------------------------------------------------------------------------------------------
 // Softmax.
 
+kernel! {
+    /// Softmax of whole rows (of `d`) of `x` into `y`.
+    fn softmax_rows(y: &mut [f32], x: &[f32], d: usize) {
+        for (yr, xr) in y.chunks_mut(d).zip(x.chunks(d)) {
+            softmax_row(yr, xr);
+        }
+    }
+}
+
+/// Softmax of one row.
+#[inline(always)]
+fn softmax_row(y: &mut [f32], x: &[f32]) {
+    let m = max(x);
+    for (o, &v) in y.iter_mut().zip(x) {
+        *o = exp(v - m);
+    }
+    let inv = 1.0 / sum(y);
+    for o in y.iter_mut() {
+        *o *= inv;
+    }
+}
+
+kernel! {
+    /// The softmax gradient y · (g − Σ g·y) of whole rows into `dx`.
+    fn softmax_backward_rows(dx: &mut [f32], y: &[f32], g: &[f32], d: usize) {
+        for ((dr, yr), gr) in dx.chunks_mut(d).zip(y.chunks(d)).zip(g.chunks(d)) {
+            let yg = dot(yr, gr);
+            for k in 0..d {
+                dr[k] = yr[k] * (gr[k] - yg);
+            }
+        }
+    }
+}
+
 struct Softmax;
 
 impl CustomOp1 for Softmax {
@@ -217,20 +374,7 @@ impl CustomOp1 for Softmax {
         let block = BLOCK_ROWS * d.max(1);
         y.par_chunks_mut(block)
             .zip(x.par_chunks(block))
-            .for_each(|(yb, xb)| {
-                for (yr, xr) in yb.chunks_mut(d).zip(xb.chunks(d)) {
-                    let max = xr.iter().copied().fold(f32::NEG_INFINITY, f32::max);
-                    let mut sum = 0.0f32;
-                    for (o, &v) in yr.iter_mut().zip(xr) {
-                        *o = (v - max).exp();
-                        sum += *o;
-                    }
-                    let inv = 1.0 / sum;
-                    for o in yr.iter_mut() {
-                        *o *= inv;
-                    }
-                }
-            });
+            .for_each(|(yb, xb)| softmax_rows(yb, xb, d));
         Ok((CpuStorage::F32(y), l.shape().clone()))
     }
 
@@ -263,14 +407,7 @@ impl CustomOp2 for SoftmaxBackward {
         let block = BLOCK_ROWS * d.max(1);
         dx.par_chunks_mut(block)
             .zip(y.par_chunks(block).zip(g.par_chunks(block)))
-            .for_each(|(db, (yb, gb))| {
-                for ((dr, yr), gr) in db.chunks_mut(d).zip(yb.chunks(d)).zip(gb.chunks(d)) {
-                    let dot: f32 = yr.iter().zip(gr).map(|(a, b)| a * b).sum();
-                    for k in 0..d {
-                        dr[k] = yr[k] * (gr[k] - dot);
-                    }
-                }
-            });
+            .for_each(|(db, (yb, gb))| softmax_backward_rows(db, yb, gb, d));
         Ok((CpuStorage::F32(dx), ly.shape().clone()))
     }
 }
@@ -288,6 +425,33 @@ pub fn softmax_last(x: &Tensor) -> CResult<Tensor> {
 
 // ---------------------------------------------------------------------------------------------------
 // relu(z + b).
+
+kernel! {
+    /// relu(z + b) of whole rows into `y`.
+    fn bias_relu_rows(y: &mut [f32], z: &[f32], b: &[f32]) {
+        let d = b.len();
+        for (yr, zr) in y.chunks_mut(d).zip(z.chunks(d)) {
+            for k in 0..d {
+                yr[k] = (zr[k] + b[k]).max(0.0);
+            }
+        }
+    }
+}
+
+kernel! {
+    /// g · 1[y > 0] of whole rows (of `d`) into `dz`; returns this block's column sum.
+    fn bias_relu_backward_rows(dz: &mut [f32], y: &[f32], g: &[f32], d: usize) -> Vec<f32> {
+        let mut partial = vec![0.0f32; d];
+        for ((dr, yr), gr) in dz.chunks_mut(d).zip(y.chunks(d)).zip(g.chunks(d)) {
+            for k in 0..d {
+                let v = if yr[k] > 0.0 { gr[k] } else { 0.0 };
+                dr[k] = v;
+                partial[k] += v;
+            }
+        }
+        partial
+    }
+}
 
 struct BiasRelu;
 
@@ -309,13 +473,7 @@ impl CustomOp2 for BiasRelu {
         let mut y = vec![0.0f32; z.len()];
         y.par_chunks_mut(BLOCK_ROWS * d)
             .zip(z.par_chunks(BLOCK_ROWS * d))
-            .for_each(|(yb, zb)| {
-                for (yr, zr) in yb.chunks_mut(d).zip(zb.chunks(d)) {
-                    for k in 0..d {
-                        yr[k] = (zr[k] + b[k]).max(0.0);
-                    }
-                }
-            });
+            .for_each(|(yb, zb)| bias_relu_rows(yb, zb, b));
         Ok((CpuStorage::F32(y), lz.shape().clone()))
     }
 
@@ -360,17 +518,7 @@ impl CustomOp2 for BiasReluBackward {
                 y.par_chunks(BLOCK_ROWS * d)
                     .zip(g.par_chunks(BLOCK_ROWS * d)),
             )
-            .map(|(db, (yb, gb))| {
-                let mut partial = vec![0.0f32; d];
-                for ((dr, yr), gr) in db.chunks_mut(d).zip(yb.chunks(d)).zip(gb.chunks(d)) {
-                    for k in 0..d {
-                        let v = if yr[k] > 0.0 { gr[k] } else { 0.0 };
-                        dr[k] = v;
-                        partial[k] += v;
-                    }
-                }
-                partial
-            })
+            .map(|(db, (yb, gb))| bias_relu_backward_rows(db, yb, gb, d))
             .collect();
         let total = sum_partials(&partials, d);
         out[rows * d..].copy_from_slice(&total);
@@ -410,7 +558,9 @@ fn heads_last(x: &[f32], l: usize, heads: usize, hd: usize) -> Vec<f32> {
     t
 }
 
-/// The attention of one query row `q` (d) of head `h` into `p` (L): softmax of scale · q·k.
+/// The attention of one query head `qh` (hd) into `p` (L): softmax of scale · q·k, with `kt_h` the
+/// head's keys as (hd, L).
+#[inline(always)]
 fn attention_weights(qh: &[f32], kt_h: &[f32], scale: f32, p: &mut [f32]) {
     let l = p.len();
     p.fill(0.0);
@@ -420,15 +570,81 @@ fn attention_weights(qh: &[f32], kt_h: &[f32], scale: f32, p: &mut [f32]) {
             *pl += qj * kl;
         }
     }
-    let max = p.iter().copied().fold(f32::NEG_INFINITY, f32::max);
-    let mut sum = 0.0f32;
+    let m = max(p);
     for pl in p.iter_mut() {
-        *pl = (*pl - max).exp();
-        sum += *pl;
+        *pl = exp(*pl - m);
     }
-    let inv = 1.0 / sum;
+    let inv = 1.0 / sum(p);
     for pl in p.iter_mut() {
         *pl *= inv;
+    }
+}
+
+kernel! {
+    /// The attention output of a block of query rows `q` (rows × d) of one sample into `out`: `kt` its
+    /// keys as (H, hd, L), `v` its values (L, d).
+    fn attention_rows(out: &mut [f32], q: &[f32], kt: &[f32], v: &[f32], heads: usize, l: usize, scale: f32) {
+        let d = v.len() / l;
+        let hd = d / heads;
+        let mut p = vec![0.0f32; l];
+        for (or, qr) in out.chunks_mut(d).zip(q.chunks(d)) {
+            for h in 0..heads {
+                attention_weights(&qr[h * hd..(h + 1) * hd], &kt[h * hd * l..][..hd * l], scale, &mut p);
+                let oh = &mut or[h * hd..(h + 1) * hd];
+                for (li, &pl) in p.iter().enumerate() {
+                    for (o, &vv) in oh.iter_mut().zip(&v[li * d + h * hd..][..hd]) {
+                        *o += pl * vv;
+                    }
+                }
+            }
+        }
+    }
+}
+
+kernel! {
+    /// The attention gradients of a block of query rows of one sample: `dq` for its rows, and its
+    /// contributions to the sample's `dk`, `dv` (L × d); `kt`, `vt` are the keys and values as (H, hd, L).
+    fn attention_backward_rows(
+        dq: &mut [f32],
+        dk: &mut [f32],
+        dv: &mut [f32],
+        q: &[f32],
+        g: &[f32],
+        k: &[f32],
+        kt: &[f32],
+        vt: &[f32],
+        heads: usize,
+        l: usize,
+        scale: f32,
+    ) {
+        let d = k.len() / l;
+        let hd = d / heads;
+        let (mut p, mut dp) = (vec![0.0f32; l], vec![0.0f32; l]);
+        for ((dqr, qr), gr) in dq.chunks_mut(d).zip(q.chunks(d)).zip(g.chunks(d)) {
+            for h in 0..heads {
+                let (qh, gh) = (&qr[h * hd..][..hd], &gr[h * hd..][..hd]);
+                let (kt_h, vt_h) = (&kt[h * hd * l..][..hd * l], &vt[h * hd * l..][..hd * l]);
+                attention_weights(qh, kt_h, scale, &mut p);
+                dp.fill(0.0);
+                for (j, &gj) in gh.iter().enumerate() {
+                    for (x, &vv) in dp.iter_mut().zip(&vt_h[j * l..(j + 1) * l]) {
+                        *x += gj * vv;
+                    }
+                }
+                let pdp = dot(&p, &dp);
+                let dqh = &mut dqr[h * hd..][..hd];
+                for li in 0..l {
+                    let ds = p[li] * (dp[li] - pdp) * scale;
+                    let off = li * d + h * hd;
+                    let (kh, dkh, dvh) = (&k[off..][..hd], &mut dk[off..][..hd], &mut dv[off..][..hd]);
+                    for j in 0..hd {
+                        dqh[j] += ds * kh[j];
+                        dkh[j] += ds * qh[j];
+                        dvh[j] += p[li] * gh[j];
+                    }
+                }
+            }
+        }
     }
 }
 
@@ -501,22 +717,15 @@ impl CustomOp3 for Attention {
             .into_par_iter()
             .map(|(bi, n0, n1)| {
                 let mut out = vec![0.0f32; (n1 - n0) * d];
-                let mut p = vec![0.0f32; l];
-                let vb = &v[bi * l * d..(bi + 1) * l * d];
-                for (r, ni) in (n0..n1).enumerate() {
-                    let qr = &q[(bi * n + ni) * d..][..d];
-                    let or = &mut out[r * d..(r + 1) * d];
-                    for h in 0..heads {
-                        let kt_h = &kt[(bi * heads + h) * hd * l..][..hd * l];
-                        attention_weights(&qr[h * hd..(h + 1) * hd], kt_h, scale, &mut p);
-                        let oh = &mut or[h * hd..(h + 1) * hd];
-                        for (li, &pl) in p.iter().enumerate() {
-                            for (o, &vv) in oh.iter_mut().zip(&vb[li * d + h * hd..][..hd]) {
-                                *o += pl * vv;
-                            }
-                        }
-                    }
-                }
+                attention_rows(
+                    &mut out,
+                    &q[(bi * n + n0) * d..(bi * n + n1) * d],
+                    &kt[bi * heads * hd * l..][..heads * hd * l],
+                    &v[bi * l * d..(bi + 1) * l * d],
+                    heads,
+                    l,
+                    scale,
+                );
                 out
             })
             .collect();
@@ -595,34 +804,23 @@ impl CustomOp3 for AttentionBackward {
                 let mut dq = vec![0.0f32; (n1 - n0) * d];
                 let mut dk = vec![0.0f32; l * d];
                 let mut dv = vec![0.0f32; l * d];
-                let (mut p, mut dp) = (vec![0.0f32; l], vec![0.0f32; l]);
-                let kb = &k[bi * l * d..(bi + 1) * l * d];
-                for (r, ni) in (n0..n1).enumerate() {
-                    let row = (bi * n + ni) * d;
-                    for h in 0..heads {
-                        let (qh, gh) = (&q[row + h * hd..][..hd], &g[row + h * hd..][..hd]);
-                        let kt_h = &kt[(bi * heads + h) * hd * l..][..hd * l];
-                        let vt_h = &vt[(bi * heads + h) * hd * l..][..hd * l];
-                        attention_weights(qh, kt_h, scale, &mut p);
-                        dp.fill(0.0);
-                        for (j, &gj) in gh.iter().enumerate() {
-                            for (x, &vv) in dp.iter_mut().zip(&vt_h[j * l..(j + 1) * l]) {
-                                *x += gj * vv;
-                            }
-                        }
-                        let dot: f32 = p.iter().zip(&dp).map(|(a, b)| a * b).sum();
-                        let dqh = &mut dq[r * d + h * hd..][..hd];
-                        for li in 0..l {
-                            let ds = p[li] * (dp[li] - dot) * scale;
-                            let off = li * d + h * hd;
-                            for j in 0..hd {
-                                dqh[j] += ds * kb[off + j];
-                                dk[off + j] += ds * qh[j];
-                                dv[off + j] += p[li] * gh[j];
-                            }
-                        }
-                    }
-                }
+                let (rows, sample) = (
+                    (bi * n + n0) * d..(bi * n + n1) * d,
+                    bi * l * d..(bi + 1) * l * d,
+                );
+                attention_backward_rows(
+                    &mut dq,
+                    &mut dk,
+                    &mut dv,
+                    &q[rows.clone()],
+                    &g[rows],
+                    &k[sample.clone()],
+                    &kt[sample.clone()],
+                    &vt[sample],
+                    heads,
+                    l,
+                    scale,
+                );
                 (dq, dk, dv)
             })
             .collect();

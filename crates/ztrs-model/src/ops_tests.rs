@@ -205,3 +205,16 @@ fn convolution_matches_candle_conv2d() {
         );
     }
 }
+
+#[test]
+fn the_vectorised_exp_is_within_an_ulp_or_two_of_libm() {
+    let mut worst = 0.0f64;
+    for i in 0..=200_000 {
+        let x = -87.0 + 175.0 * i as f32 / 200_000.0;
+        let (ours, libm) = (f64::from(exp(x)), f64::from(x.exp()));
+        worst = worst.max((ours - libm).abs() / libm);
+    }
+    assert!(worst < 3e-7, "worst relative error {worst}");
+    assert_eq!(exp(0.0), 1.0);
+    assert!(exp(-1000.0) > 0.0 && exp(-1000.0) < 1e-37);
+}
