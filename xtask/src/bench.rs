@@ -7,7 +7,7 @@
 //! - `viz`: milliseconds per bird's-eye-view picture of a conformance scene, bare and with 2048 vocabulary
 //!   trajectories drawn over it.
 //! - `model`: the scorer's inference frames per second at 8192 candidates and a batch-16 training step
-//!   (`bench_model`).
+//!   (`bench_model`); with `--torch` also the same step in PyTorch (`bench_torch`).
 //! - `render`: camera and BEV sensor frames per second on one core (`ztrs-render`, `--config`) over the
 //!   scenes of `--dataset`, or of the CommonRoad files `--commonroad` imported on the fly (default: the
 //!   real SinD / NGSIM / SUMO recordings in data-fixtures/).
@@ -24,7 +24,7 @@ use ztrs_vocab::Vocabulary;
 #[derive(clap::Args)]
 pub(crate) struct Args {
     /// What to measure: `epdms` (scorer throughput), `load` (dataset loading), `viz` (pictures),
-    /// `render` (sensor frames).
+    /// `render` (sensor frames), `model` (the scorer).
     #[arg(value_parser = ["epdms", "load", "viz", "render", "model"])]
     target: String,
     /// The conformance case to score (`epdms`) or draw (`viz`).
@@ -60,6 +60,10 @@ pub(crate) struct Args {
     /// `render`: render at most this many scenes (spread evenly over the dataset).
     #[arg(long, default_value_t = 2000)]
     max_scenes: usize,
+    /// `model`: also the same network and loss in PyTorch (`bench_torch`): a check against candle's
+    /// outputs, `torch_train_step_ms_b16` and `candle_over_torch`.
+    #[arg(long)]
+    torch: bool,
 }
 
 pub(crate) fn run(args: Args) -> Result<()> {
@@ -67,13 +71,17 @@ pub(crate) fn run(args: Args) -> Result<()> {
         "load" => load(&args),
         "viz" => viz(&args),
         "render" => render(&args),
-        "model" => crate::bench_model::run(
-            args.config
+        "model" => {
+            let config = args
+                .config
                 .as_deref()
-                .unwrap_or(Path::new("xtask/configs/model/cpu.toml")),
-            &args.vocab,
-            args.repeats,
-        ),
+                .unwrap_or(Path::new("xtask/configs/model/cpu.toml"));
+            let candle_ms = crate::bench_model::run(config, &args.vocab, args.repeats)?;
+            if args.torch {
+                crate::bench_torch::run(config, &args.vocab, args.repeats, candle_ms)?;
+            }
+            Ok(())
+        }
         _ => epdms(&args),
     }
 }

@@ -1,12 +1,17 @@
 //! `cargo xtask bench model`: the ZTRS scorer on this machine (`ztrs-model`).
 //!
 //! - `inference_fps_8192`: batch 1, the full 8192-entry vocabulary, constant weights: a camera frame of a
-//!   real fixture scene rendered (`ztrs-render`, `xtask/configs/sensor.toml`), turned into a tensor and
-//!   planned (`Model::plan`), per second.
+//!   real fixture scene rendered (`ztrs-render`, `xtask/configs/sensor.toml`, its views resized to the
+//!   model's input when that differs), turned into a tensor and planned (`Model::plan`), per second.
 //! - `train_step_ms_b16`: batch 16 at the config's N (the first N vocabulary rows): forward on the current
 //!   frames, a forward on the previous frames whose result is only read (as the trainer's no-gradient
 //!   pass for a_{t−1}), the ZTRS loss (`ztrs_model::loss`) with synthetic targets of the real shapes,
 //!   backward and an Adam step (lr 2e-4, no weight decay).
+//!
+//! - With `--torch` ([`crate::bench_torch`]): the same network and loss in PyTorch
+//!   (`crates/ztrs-bench/scripts/model_vs_torch.sh`, its own venv with torch from PyPI) checked against
+//!   candle's outputs on our checkpoint (`torch_vs_candle_max_abs_policy`, `..._scores`, `torch_loss`),
+//!   its `torch_train_step_ms_b16` at the same config, batch and threads, and `candle_over_torch`.
 //!
 //! Run it with `GLIBC_TUNABLES=glibc.malloc.mmap_max=0:glibc.malloc.trim_threshold=17179869184` (candle
 //! allocates per op; ../shared/specs/rust-stack.md 2.3); the gemm `x86-v4` kernels are built in.
@@ -57,10 +62,19 @@ fn batch(camera: &CameraRenderer, scenes: &[&Scene], device: &Device) -> Result<
     ))
 }
 
-pub(crate) fn run(config_path: &Path, vocab_path: &Path, repeats: usize) -> Result<()> {
+/// Prints the figures; returns `train_step_ms_b16`.
+pub(crate) fn run(config_path: &Path, vocab_path: &Path, repeats: usize) -> Result<f64> {
     let device = Device::Cpu;
     let config = ModelConfig::from_toml_file(config_path)?;
-    let sensor = SensorConfig::from_toml_file(Path::new(crate::sensor::DEFAULT_CONFIG))?;
+    let mut sensor = SensorConfig::from_toml_file(Path::new(crate::sensor::DEFAULT_CONFIG))?;
+    // A model of another input size (tiny.toml) sees the same views rendered at its size.
+    let width = sensor.camera.width_px() as usize;
+    if (sensor.camera.height_px as usize, width) != (config.input.height, config.input.width) {
+        sensor.camera.height_px = config.input.height as u32;
+        for view in &mut sensor.camera.views {
+            view.width_px = (view.width_px as usize * config.input.width / width) as u32;
+        }
+    }
     let camera = CameraRenderer::new(&sensor.camera)?;
     ensure!(
         (
@@ -72,7 +86,7 @@ pub(crate) fn run(config_path: &Path, vocab_path: &Path, repeats: usize) -> Resu
             config.input.height,
             config.input.width
         ),
-        "{}: the model takes {} x {} x {}, the camera of {} renders 3 x {} x {}",
+        "{}: the model takes {} x {} x {}, the camera of {} resized renders 3 x {} x {}",
         config_path.display(),
         config.input.channels,
         config.input.height,
@@ -177,5 +191,5 @@ pub(crate) fn run(config_path: &Path, vocab_path: &Path, repeats: usize) -> Resu
         parts.1 * 1e3,
         parts.2 * 1e3
     );
-    Ok(())
+    Ok(best * 1e3)
 }

@@ -3,6 +3,7 @@
 
 mod bench;
 mod bench_model;
+mod bench_torch;
 mod conformance;
 mod import;
 mod pipeline;
