@@ -153,6 +153,10 @@ pub(crate) fn run(
     repeats: usize,
     candle_ms: f64,
 ) -> Result<()> {
+    ensure!(
+        Path::new(SCRIPT).is_file(),
+        "{SCRIPT} is missing (run from the repository root)"
+    );
     let config = ModelConfig::from_toml_file(config_path)?;
     let full = Vocabulary::load_npy(vocab_path)?;
     ensure!(
