@@ -66,6 +66,13 @@ pub(crate) struct Args {
     torch: bool,
 }
 
+impl Args {
+    /// Whether this bench runs the candle model (and so wants the malloc setting of `main`).
+    pub(crate) fn runs_model(&self) -> bool {
+        self.target == "model"
+    }
+}
+
 pub(crate) fn run(args: Args) -> Result<()> {
     match args.target.as_str() {
         "load" => load(&args),

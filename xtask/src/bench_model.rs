@@ -177,6 +177,10 @@ pub(crate) fn run(config_path: &Path, vocab_path: &Path, repeats: usize) -> Resu
         }
     }
     println!(
+        "malloc: GLIBC_TUNABLES={}",
+        std::env::var("GLIBC_TUNABLES").unwrap_or_else(|_| "(unset)".into())
+    );
+    println!(
         "config: {}  d {}  N {} (inference 8192)  decoder self-attention {}",
         config_path.display(),
         config.d_model,

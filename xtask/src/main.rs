@@ -61,8 +61,41 @@ enum Command {
     Pipeline(pipeline::Args),
 }
 
+/// The glibc malloc setting under which candle's CPU backend runs at full speed: no `mmap` per large
+/// tensor and no returning of freed memory to the kernel, so that its per-op allocations reuse warm
+/// pages instead of page-faulting fresh ones (~2x on a training step here; ../shared/specs/rust-stack.md
+/// 2.3). It changes speed only, never a result.
+const MALLOC_TUNABLES: &str = "glibc.malloc.mmap_max=0:glibc.malloc.trim_threshold=17179869184";
+
+/// Commands that run the candle model re-execute themselves once with [`MALLOC_TUNABLES`] (glibc reads
+/// it at start-up only), unless `GLIBC_TUNABLES` is already set, which is then taken as the user's.
+/// Returns the child's exit code when it re-executed.
+fn with_malloc_tunables(cli: &Cli) -> Option<std::process::ExitCode> {
+    let runs_model = matches!(&cli.command, Command::Bench(args) if args.runs_model());
+    if !runs_model || !cfg!(all(target_os = "linux", target_env = "gnu")) {
+        return None;
+    }
+    if std::env::var_os("GLIBC_TUNABLES").is_some() {
+        return None;
+    }
+    let exe = std::env::current_exe().ok()?;
+    let status = std::process::Command::new(exe)
+        .args(std::env::args_os().skip(1))
+        .env("GLIBC_TUNABLES", MALLOC_TUNABLES)
+        .status()
+        .ok()?;
+    Some(match status.code() {
+        Some(0) => std::process::ExitCode::SUCCESS,
+        Some(code) => std::process::ExitCode::from(u8::try_from(code).unwrap_or(1)),
+        None => std::process::ExitCode::FAILURE,
+    })
+}
+
 fn main() -> std::process::ExitCode {
     let cli = Cli::parse();
+    if let Some(code) = with_malloc_tunables(&cli) {
+        return code;
+    }
     let result = match cli.command {
         Command::Import(args) => import::run(args),
         Command::BuildVocab(args) => vocab::build(args),

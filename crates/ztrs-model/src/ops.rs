@@ -108,6 +108,9 @@ fn exp(x: f32) -> f32 {
     p * f32::from_bits(((n as i32 + 127) as u32) << 23)
 }
 
+/// Keys per block of attention scores: four 8-wide vectors, so that the adds overlap.
+const LANES: usize = 32;
+
 /// Σ a·b in 8 interleaved partial sums (so that it vectorises; a fixed order all the same).
 #[inline(always)]
 fn dot(a: &[f32], b: &[f32]) -> f32 {
@@ -558,18 +561,70 @@ fn heads_last(x: &[f32], l: usize, heads: usize, hd: usize) -> Vec<f32> {
     t
 }
 
+/// out[c] = scale · Σ_j x[j] · m[j, c] for `m` (len(x), len(out)) row-major: [`LANES`] columns at a
+/// time, their sums in registers across the rows.
+#[inline(always)]
+fn project_columns(x: &[f32], m: &[f32], scale: f32, out: &mut [f32]) {
+    let l = out.len();
+    let whole = l / LANES * LANES;
+    for c in (0..whole).step_by(LANES) {
+        let mut acc = [0.0f32; LANES];
+        for (j, &xj) in x.iter().enumerate() {
+            let row = &m[j * l + c..][..LANES];
+            for i in 0..LANES {
+                acc[i] += xj * row[i];
+            }
+        }
+        for i in 0..LANES {
+            out[c + i] = acc[i] * scale;
+        }
+    }
+    for (c, oc) in out.iter_mut().enumerate().skip(whole) {
+        let mut acc = 0.0f32;
+        for (j, &xj) in x.iter().enumerate() {
+            acc += xj * m[j * l + c];
+        }
+        *oc = acc * scale;
+    }
+}
+
+/// out[j] = Σ_l w[l] · m[l·stride + j] for j < len(out) (a weighted sum of rows of `m`): 8 output
+/// columns at a time, four rows interleaved so that the adds overlap.
+#[inline(always)]
+fn weighted_rows(w: &[f32], m: &[f32], stride: usize, out: &mut [f32]) {
+    let width = out.len();
+    let rows = w.len();
+    let whole_rows = rows / 4 * 4;
+    let mut j0 = 0;
+    while j0 + 8 <= width {
+        let mut acc = [[0.0f32; 8]; 4];
+        for r in (0..whole_rows).step_by(4) {
+            for u in 0..4 {
+                let row = &m[(r + u) * stride + j0..][..8];
+                for i in 0..8 {
+                    acc[u][i] += w[r + u] * row[i];
+                }
+            }
+        }
+        for i in 0..8 {
+            let mut t = acc[0][i] + acc[1][i] + acc[2][i] + acc[3][i];
+            for r in whole_rows..rows {
+                t += w[r] * m[r * stride + j0 + i];
+            }
+            out[j0 + i] = t;
+        }
+        j0 += 8;
+    }
+    for j in j0..width {
+        out[j] = (0..rows).map(|r| w[r] * m[r * stride + j]).sum();
+    }
+}
+
 /// The attention of one query head `qh` (hd) into `p` (L): softmax of scale · q·k, with `kt_h` the
 /// head's keys as (hd, L).
 #[inline(always)]
 fn attention_weights(qh: &[f32], kt_h: &[f32], scale: f32, p: &mut [f32]) {
-    let l = p.len();
-    p.fill(0.0);
-    for (j, &qj) in qh.iter().enumerate() {
-        let qj = qj * scale;
-        for (pl, &kl) in p.iter_mut().zip(&kt_h[j * l..(j + 1) * l]) {
-            *pl += qj * kl;
-        }
-    }
+    project_columns(qh, kt_h, scale, p);
     let m = max(p);
     for pl in p.iter_mut() {
         *pl = exp(*pl - m);
@@ -590,12 +645,7 @@ kernel! {
         for (or, qr) in out.chunks_mut(d).zip(q.chunks(d)) {
             for h in 0..heads {
                 attention_weights(&qr[h * hd..(h + 1) * hd], &kt[h * hd * l..][..hd * l], scale, &mut p);
-                let oh = &mut or[h * hd..(h + 1) * hd];
-                for (li, &pl) in p.iter().enumerate() {
-                    for (o, &vv) in oh.iter_mut().zip(&v[li * d + h * hd..][..hd]) {
-                        *o += pl * vv;
-                    }
-                }
+                weighted_rows(&p, &v[h * hd..], d, &mut or[h * hd..(h + 1) * hd]);
             }
         }
     }
@@ -625,22 +675,19 @@ kernel! {
                 let (qh, gh) = (&qr[h * hd..][..hd], &gr[h * hd..][..hd]);
                 let (kt_h, vt_h) = (&kt[h * hd * l..][..hd * l], &vt[h * hd * l..][..hd * l]);
                 attention_weights(qh, kt_h, scale, &mut p);
-                dp.fill(0.0);
-                for (j, &gj) in gh.iter().enumerate() {
-                    for (x, &vv) in dp.iter_mut().zip(&vt_h[j * l..(j + 1) * l]) {
-                        *x += gj * vv;
-                    }
-                }
+                project_columns(gh, vt_h, 1.0, &mut dp);
+                // ds = p · (dp − p·dp) · scale, kept in dp.
                 let pdp = dot(&p, &dp);
-                let dqh = &mut dqr[h * hd..][..hd];
+                for (x, &pl) in dp.iter_mut().zip(&p) {
+                    *x = pl * (*x - pdp) * scale;
+                }
+                weighted_rows(&dp, &k[h * hd..], d, &mut dqr[h * hd..][..hd]);
                 for li in 0..l {
-                    let ds = p[li] * (dp[li] - pdp) * scale;
-                    let off = li * d + h * hd;
-                    let (kh, dkh, dvh) = (&k[off..][..hd], &mut dk[off..][..hd], &mut dv[off..][..hd]);
+                    let (ds, pl, off) = (dp[li], p[li], li * d + h * hd);
+                    let (dkh, dvh) = (&mut dk[off..][..hd], &mut dv[off..][..hd]);
                     for j in 0..hd {
-                        dqh[j] += ds * kh[j];
                         dkh[j] += ds * qh[j];
-                        dvh[j] += p[li] * gh[j];
+                        dvh[j] += pl * gh[j];
                     }
                 }
             }
