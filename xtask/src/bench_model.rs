@@ -13,8 +13,9 @@
 //!   candle's outputs on our checkpoint (`torch_vs_candle_max_abs_policy`, `..._scores`, `torch_loss`),
 //!   its `torch_train_step_ms_b16` at the same config, batch and threads, and `candle_over_torch`.
 //!
-//! Run it with `GLIBC_TUNABLES=glibc.malloc.mmap_max=0:glibc.malloc.trim_threshold=17179869184` (candle
-//! allocates per op; ../shared/specs/rust-stack.md 2.3); the gemm `x86-v4` kernels are built in.
+//! `main` runs it under the glibc malloc setting `MALLOC_TUNABLES` (candle allocates per op;
+//! ../shared/specs/rust-stack.md 2.3), and the bench prints the `GLIBC_TUNABLES` in force; the gemm
+//! `x86-v4` kernels are built in (AVX-512, used only where the CPU has it). Figures: docs/model.md.
 
 use anyhow::{Result, ensure};
 use candle_core::{DType, Device, Tensor};

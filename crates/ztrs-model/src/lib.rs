@@ -16,7 +16,13 @@
 //! - [`loss`]: the ZTRS objective (EPO over the whole vocabulary with the clamped per-sample advantage,
 //!   plus the weighted stable BCE of the 8 scoring heads).
 //!
-//! Measured by `cargo xtask bench model`; the speed work and the PyTorch comparison come next (issue 12).
+//! - [`ops`]: the fused CPU kernels the network runs on (LayerNorm, softmax, bias + ReLU, multi-head
+//!   attention, channels-last convolution as patches × gemm), each with a hand-written backward, AVX2
+//!   chosen at run time, and the candle-primitive composition as the non-CPU path and the tests'
+//!   reference.
+//!
+//! Measured by `cargo xtask bench model` (with `--torch`, against the same network in PyTorch);
+//! docs/model.md has the figures, how the `cpu` config was sized, and the profile.
 //!
 //! What this crate does not do: render sensors (its input is a plain `channels × height × width` tensor,
 //! `ztrs-render` makes it), score trajectories with the metric, or read reward tables.

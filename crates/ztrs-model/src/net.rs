@@ -12,10 +12,12 @@
 //!   FFN), no final norm; the ego status (command one-hot, vx, vy, ax, ay) through Linear(8 → d) is added
 //!   to every output token.
 //! - **Heads**: the policy head (d → h → h → 1) and the 8 scoring heads (d → h → 1 each, in the order of
-//!   [`SCORE_HEADS`]), the latter fused into one d → 8h matmul and one grouped h → 1 reduction.
+//!   [`SCORE_HEADS`]), the latter fused into one d → 8h matmul and one (8h → 8) matmul with a
+//!   block-diagonal weight.
 //!
-//! Gradients: LayerNorm and softmax are built from primitives (`candle_nn::ops::softmax`, mean, sqrt),
-//! never from candle-nn's fused no-backward kernels (../shared/specs/rust-stack.md 2.2).
+//! It runs on [`crate::ops`]: fused kernels with hand-written backward passes (the CNN channels last as
+//! patches × gemm), never candle-nn's LayerNorm or fast softmax, which pass no gradient
+//! (../shared/specs/rust-stack.md 2.2).
 
 use crate::config::ModelConfig;
 use crate::error::{Error, Result};

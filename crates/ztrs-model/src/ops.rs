@@ -51,6 +51,37 @@ fn sum_partials(partials: &[Vec<f32>], width: usize) -> Vec<f32> {
     total
 }
 
+/// `f(out_block, x_block)` over blocks of [`BLOCK_ROWS`] rows of width `d`, in parallel: the output.
+fn map_rows(x: &[f32], d: usize, f: impl Fn(&mut [f32], &[f32]) + Sync) -> Vec<f32> {
+    let block = BLOCK_ROWS * d.max(1);
+    let mut out = vec![0.0f32; x.len()];
+    out.par_chunks_mut(block)
+        .zip(x.par_chunks(block))
+        .for_each(|(o, xb)| f(o, xb));
+    out
+}
+
+/// [`map_rows`] over two inputs of the same shape, where `f` also returns its block's column sums
+/// (`sums` wide): the output rows, then the sums over all blocks added in block order.
+fn map_rows_with_sums(
+    a: &[f32],
+    b: &[f32],
+    d: usize,
+    sums: usize,
+    f: impl Fn(&mut [f32], &[f32], &[f32]) -> Vec<f32> + Sync,
+) -> Vec<f32> {
+    let block = BLOCK_ROWS * d.max(1);
+    let mut out = vec![0.0f32; a.len() + sums];
+    let (rows, tail) = out.split_at_mut(a.len());
+    let partials: Vec<Vec<f32>> = rows
+        .par_chunks_mut(block)
+        .zip(a.par_chunks(block).zip(b.par_chunks(block)))
+        .map(|(o, (ab, bb))| f(o, ab, bb))
+        .collect();
+    tail.copy_from_slice(&sum_partials(&partials, sums));
+    out
+}
+
 /// `kernel! { fn name(args) -> R { body } }`: `name` runs `body` compiled for AVX2 and FMA where the CPU
 /// has them (detected at run time), so that its loops use 8-lane vectors, and as plain code elsewhere.
 /// Results are the same either way: only the vector width changes, not the order of any operation.
@@ -240,10 +271,7 @@ impl CustomOp3 for LayerNorm {
         let w = contiguous(sw, lw, self.name())?;
         let b = contiguous(sb, lb, self.name())?;
         let d = last_dim(lx.shape())?;
-        let mut y = vec![0.0f32; x.len()];
-        y.par_chunks_mut(BLOCK_ROWS * d)
-            .zip(x.par_chunks(BLOCK_ROWS * d))
-            .for_each(|(yb, xb)| layer_norm_rows(yb, xb, w, b, self.eps));
+        let y = map_rows(x, d, |yb, xb| layer_norm_rows(yb, xb, w, b, self.eps));
         Ok((CpuStorage::F32(y), lx.shape().clone()))
     }
 
@@ -286,18 +314,9 @@ impl CustomOp3 for LayerNormBackward {
         let g = contiguous(sg, lg, self.name())?;
         let d = last_dim(lx.shape())?;
         let rows = x.len() / d;
-        let mut out = vec![0.0f32; (rows + 2) * d];
-        let (dx, _) = out.split_at_mut(rows * d);
-        let partials: Vec<Vec<f32>> = dx
-            .par_chunks_mut(BLOCK_ROWS * d)
-            .zip(
-                x.par_chunks(BLOCK_ROWS * d)
-                    .zip(g.par_chunks(BLOCK_ROWS * d)),
-            )
-            .map(|(dxb, (xb, gb))| layer_norm_backward_rows(dxb, xb, gb, w, self.eps))
-            .collect();
-        let total = sum_partials(&partials, 2 * d);
-        out[rows * d..].copy_from_slice(&total);
+        let out = map_rows_with_sums(x, g, d, 2 * d, |dxb, xb, gb| {
+            layer_norm_backward_rows(dxb, xb, gb, w, self.eps)
+        });
         Ok((CpuStorage::F32(out), Shape::from((rows + 2, d))))
     }
 }
@@ -373,11 +392,7 @@ impl CustomOp1 for Softmax {
     fn cpu_fwd(&self, s: &CpuStorage, l: &Layout) -> CResult<(CpuStorage, Shape)> {
         let x = contiguous(s, l, self.name())?;
         let d = last_dim(l.shape())?;
-        let mut y = vec![0.0f32; x.len()];
-        let block = BLOCK_ROWS * d.max(1);
-        y.par_chunks_mut(block)
-            .zip(x.par_chunks(block))
-            .for_each(|(yb, xb)| softmax_rows(yb, xb, d));
+        let y = map_rows(x, d, |yb, xb| softmax_rows(yb, xb, d));
         Ok((CpuStorage::F32(y), l.shape().clone()))
     }
 
@@ -473,10 +488,7 @@ impl CustomOp2 for BiasRelu {
         let z = contiguous(sz, lz, self.name())?;
         let b = contiguous(sb, lb, self.name())?;
         let d = last_dim(lz.shape())?;
-        let mut y = vec![0.0f32; z.len()];
-        y.par_chunks_mut(BLOCK_ROWS * d)
-            .zip(z.par_chunks(BLOCK_ROWS * d))
-            .for_each(|(yb, zb)| bias_relu_rows(yb, zb, b));
+        let y = map_rows(z, d, |yb, zb| bias_relu_rows(yb, zb, b));
         Ok((CpuStorage::F32(y), lz.shape().clone()))
     }
 
@@ -513,18 +525,9 @@ impl CustomOp2 for BiasReluBackward {
         let g = contiguous(sg, lg, self.name())?;
         let d = last_dim(ly.shape())?;
         let rows = y.len() / d;
-        let mut out = vec![0.0f32; (rows + 1) * d];
-        let (dz, _) = out.split_at_mut(rows * d);
-        let partials: Vec<Vec<f32>> = dz
-            .par_chunks_mut(BLOCK_ROWS * d)
-            .zip(
-                y.par_chunks(BLOCK_ROWS * d)
-                    .zip(g.par_chunks(BLOCK_ROWS * d)),
-            )
-            .map(|(db, (yb, gb))| bias_relu_backward_rows(db, yb, gb, d))
-            .collect();
-        let total = sum_partials(&partials, d);
-        out[rows * d..].copy_from_slice(&total);
+        let out = map_rows_with_sums(y, g, d, d, |db, yb, gb| {
+            bias_relu_backward_rows(db, yb, gb, d)
+        });
         Ok((CpuStorage::F32(out), Shape::from((rows + 1, d))))
     }
 }
@@ -1041,7 +1044,7 @@ impl CustomOp1 for Col2im {
 /// A 2-D convolution of a channels-last image `x` (B, H, W, Cin) with a PyTorch-layout kernel `w`
 /// (Cout, Cin, k, k) and bias `b` (Cout), zero padding `pad`: (B, Ho, Wo, Cout); `relu` fuses a ReLU.
 ///
-/// The image is cut into patches ([`Im2col`]) and multiplied with the kernel in one gemm, so the
+/// The image is cut into patches (im2col) and multiplied with the kernel in one gemm, so the
 /// backward is two gemms and a scatter of the patch gradient (candle's own conv backward goes through
 /// a direct transposed convolution, several times slower here).
 ///

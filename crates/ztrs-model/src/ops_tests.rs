@@ -1,3 +1,6 @@
+//! Each fused op against the same computation in candle primitives: values and the gradient of every
+//! input, a strided input, several row blocks, and thread-count independence of the column sums.
+
 use super::*;
 use candle_core::{Device, Module, Var};
 
