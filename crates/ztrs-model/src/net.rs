@@ -181,12 +181,19 @@ struct Block {
 
 impl Block {
     fn forward(&self, x: &Tensor) -> Result<Tensor> {
-        let y = self.c2.forward(&self.c1.forward(x, true)?, false)?;
         let s = match &self.shortcut {
             Some(c) => c.forward(x, false)?,
             None => x.clone(),
         };
-        Ok((y + s)?.relu()?)
+        let c2 = &self.c2;
+        Ok(ops::conv2d_nhwc_residual(
+            &self.c1.forward(x, true)?,
+            &c2.weight,
+            &c2.bias,
+            c2.stride,
+            c2.padding,
+            &s,
+        )?)
     }
 }
 

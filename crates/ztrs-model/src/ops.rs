@@ -941,14 +941,10 @@ struct Im2col {
 }
 
 impl Im2col {
-    /// Copies between an image (H, W, C) and its patches (Ho, Wo, k·k·C): `to_patches` or back (adding).
-    fn walk(
-        &self,
-        (h, w, c): (usize, usize, usize),
-        image: &mut [f32],
-        patches: &mut [f32],
-        to_patches: bool,
-    ) {
+    /// Calls `f(image offset, patch offset)` for every run of `c` values shared by an image (H, W, C)
+    /// and its patches (Ho, Wo, k·k·C); runs that fall in the zero padding are skipped.
+    #[inline(always)]
+    fn walk(&self, (h, w, c): (usize, usize, usize), mut f: impl FnMut(usize, usize)) {
         let (ho, wo) = (
             conv_out(h, self.k, self.stride, self.pad),
             conv_out(w, self.k, self.stride, self.pad),
@@ -956,7 +952,7 @@ impl Im2col {
         let kkc = self.k * self.k * c;
         for oy in 0..ho {
             for ox in 0..wo {
-                let patch = &mut patches[(oy * wo + ox) * kkc..][..kkc];
+                let patch = (oy * wo + ox) * kkc;
                 for ky in 0..self.k {
                     let iy = (oy * self.stride + ky).wrapping_sub(self.pad);
                     if iy >= h {
@@ -964,17 +960,8 @@ impl Im2col {
                     }
                     for kx in 0..self.k {
                         let ix = (ox * self.stride + kx).wrapping_sub(self.pad);
-                        if ix >= w {
-                            continue;
-                        }
-                        let src = &mut image[(iy * w + ix) * c..][..c];
-                        let dst = &mut patch[(ky * self.k + kx) * c..][..c];
-                        if to_patches {
-                            dst.copy_from_slice(src);
-                        } else {
-                            for (s, d) in src.iter_mut().zip(dst.iter()) {
-                                *s += d;
-                            }
+                        if ix < w {
+                            f((iy * w + ix) * c, patch + (ky * self.k + kx) * c);
                         }
                     }
                 }
@@ -1000,8 +987,9 @@ impl CustomOp1 for Im2col {
         out.par_chunks_mut(ho * wo * kkc)
             .zip(x.par_chunks(h * w * c))
             .for_each(|(patches, image)| {
-                let mut image = image.to_vec();
-                self.walk((h, w, c), &mut image, patches, true);
+                self.walk((h, w, c), |i, p| {
+                    patches[p..p + c].copy_from_slice(&image[i..i + c]);
+                });
             });
         Ok((CpuStorage::F32(out), Shape::from((b, ho, wo, kkc))))
     }
@@ -1034,8 +1022,11 @@ impl CustomOp1 for Col2im {
         out.par_chunks_mut(h * w * c)
             .zip(g.par_chunks(ho * wo * kkc))
             .for_each(|(image, patches)| {
-                let mut patches = patches.to_vec();
-                self.geometry.walk(self.size, image, &mut patches, false);
+                self.geometry.walk(self.size, |i, p| {
+                    for (x, g) in image[i..i + c].iter_mut().zip(&patches[p..p + c]) {
+                        *x += g;
+                    }
+                });
             });
         Ok((CpuStorage::F32(out), Shape::from((b, h, w, c))))
     }
@@ -1058,19 +1049,117 @@ pub fn conv2d_nhwc(
     pad: usize,
     relu: bool,
 ) -> CResult<Tensor> {
-    let (cout, cin, k, _) = w.dims4()?;
-    let kernel = w.permute((0, 2, 3, 1))?.reshape((cout, k * k * cin))?;
-    let patches = if (k, stride, pad) == (1, 1, 0) {
-        x.clone()
-    } else if x.device().is_cpu() {
-        x.contiguous()?.apply_op1(Im2col { k, stride, pad })?
-    } else {
+    if !x.device().is_cpu() {
         return conv2d_nhwc_reference(x, w, b, stride, pad, relu);
-    };
+    }
+    let (patches, kernel) = patches_and_kernel(x, w, stride, pad)?;
     if relu {
         linear_relu(&patches, &kernel, b)
     } else {
         linear(&patches, &kernel, Some(b))
+    }
+}
+
+/// A residual block's end: `relu(conv(x) + b + shortcut)`, the convolution as in [`conv2d_nhwc`] and the
+/// bias, the shortcut and the ReLU one fused op.
+///
+/// # Errors
+/// candle errors (shapes).
+pub fn conv2d_nhwc_residual(
+    x: &Tensor,
+    w: &Tensor,
+    b: &Tensor,
+    stride: usize,
+    pad: usize,
+    shortcut: &Tensor,
+) -> CResult<Tensor> {
+    if !x.device().is_cpu() {
+        return (conv2d_nhwc_reference(x, w, b, stride, pad, false)? + shortcut)?.relu();
+    }
+    let (patches, kernel) = patches_and_kernel(x, w, stride, pad)?;
+    let y = matmul_rows(&patches, &kernel)?;
+    y.apply_op3(&shortcut.contiguous()?, b, ResidualBiasRelu)
+}
+
+/// The im2col patches of `x` and the kernel as a (Cout, k·k·Cin) matrix in the patches' order.
+fn patches_and_kernel(
+    x: &Tensor,
+    w: &Tensor,
+    stride: usize,
+    pad: usize,
+) -> CResult<(Tensor, Tensor)> {
+    let (cout, cin, k, _) = w.dims4()?;
+    let kernel = w.permute((0, 2, 3, 1))?.reshape((cout, k * k * cin))?;
+    let patches = if (k, stride, pad) == (1, 1, 0) {
+        x.clone()
+    } else {
+        x.contiguous()?.apply_op1(Im2col { k, stride, pad })?
+    };
+    Ok((patches, kernel))
+}
+
+kernel! {
+    /// relu(y + s + b) of whole rows into `out`.
+    fn residual_bias_relu_rows(out: &mut [f32], y: &[f32], s: &[f32], b: &[f32]) {
+        let d = b.len();
+        for ((or, yr), sr) in out.chunks_mut(d).zip(y.chunks(d)).zip(s.chunks(d)) {
+            for k in 0..d {
+                or[k] = (yr[k] + sr[k] + b[k]).max(0.0);
+            }
+        }
+    }
+}
+
+/// (y, s, b) → relu(y + s + b); the backward is [`BiasReluBackward`]'s, for y and s alike.
+struct ResidualBiasRelu;
+
+impl CustomOp3 for ResidualBiasRelu {
+    fn name(&self) -> &'static str {
+        "ztrs-residual-bias-relu"
+    }
+
+    fn cpu_fwd(
+        &self,
+        sy: &CpuStorage,
+        ly: &Layout,
+        ss: &CpuStorage,
+        ls: &Layout,
+        sb: &CpuStorage,
+        lb: &Layout,
+    ) -> CResult<(CpuStorage, Shape)> {
+        let y = contiguous(sy, ly, self.name())?;
+        let s = contiguous(ss, ls, self.name())?;
+        let b = contiguous(sb, lb, self.name())?;
+        let d = last_dim(ly.shape())?;
+        if s.len() != y.len() || b.len() != d {
+            return Err(candle_core::Error::Msg(format!(
+                "residual: y {:?}, shortcut {:?}, bias {:?}",
+                ly.shape(),
+                ls.shape(),
+                lb.shape()
+            ))
+            .bt());
+        }
+        let block = BLOCK_ROWS * d;
+        let mut out = vec![0.0f32; y.len()];
+        out.par_chunks_mut(block)
+            .zip(y.par_chunks(block).zip(s.par_chunks(block)))
+            .for_each(|(o, (yb, sb))| residual_bias_relu_rows(o, yb, sb, b));
+        Ok((CpuStorage::F32(out), ly.shape().clone()))
+    }
+
+    fn bwd(
+        &self,
+        y: &Tensor,
+        _s: &Tensor,
+        _b: &Tensor,
+        out: &Tensor,
+        g: &Tensor,
+    ) -> CResult<(Option<Tensor>, Option<Tensor>, Option<Tensor>)> {
+        let rows = y.elem_count() / last_dim(y.shape())?;
+        let all = out.apply_op2_no_bwd(&g.contiguous()?, &BiasReluBackward)?;
+        let dy = all.narrow(0, 0, rows)?.reshape(y.shape())?;
+        Ok((Some(dy.clone()), Some(dy), Some(all.get(rows)?)))
     }
 }
 

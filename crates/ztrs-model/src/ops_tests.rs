@@ -188,6 +188,26 @@ fn attention_matches_primitives() {
 }
 
 #[test]
+fn the_residual_convolution_matches_candle_conv2d() {
+    let (x, w, b) = (
+        var(&[2, 8, 10, 3], 20),
+        var(&[3, 3, 3, 3], 21),
+        var(&[3], 22),
+    );
+    let shortcut = var(&[2, 8, 10, 3], 23);
+    agree(
+        &[x, w, b, shortcut],
+        |t| conv2d_nhwc_residual(&t[0], &t[1], &t[2], 1, 1, &t[3]).unwrap(),
+        |t| {
+            (conv2d_nhwc_reference(&t[0], &t[1], &t[2], 1, 1, false).unwrap() + &t[3])
+                .unwrap()
+                .relu()
+                .unwrap()
+        },
+    );
+}
+
+#[test]
 fn convolution_matches_candle_conv2d() {
     for (k, stride, pad, relu) in [
         (3, 1, 1, true),
