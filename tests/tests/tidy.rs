@@ -46,6 +46,10 @@ const ALLOWED: &[(&str, Option<&[&str]>)] = &[
         "ztrs-eval",
         Some(&["ztrs-scene", "ztrs-epdms", "ztrs-planner"]),
     ),
+    (
+        "ztrs-epo",
+        Some(&["ztrs-scene", "ztrs-vocab", "ztrs-model", "ztrs-epdms"]),
+    ),
     ("ztrs-bench", None),
 ];
 
@@ -101,6 +105,7 @@ const FORBIDDEN: &[(&str, &[&Family])] = &[
     ("ztrs-planner", &[&CANDLE, &PARRY2D, &TINY_SKIA, &XML]),
     ("ztrs-rewards", &[&CANDLE, &PARRY2D, &TINY_SKIA, &XML]),
     ("ztrs-eval", &[&CANDLE, &PARRY2D]),
+    ("ztrs-epo", &[&TINY_SKIA, &XML]),
     ("ztrs-bench", &[]),
 ];
 

@@ -1,0 +1,29 @@
+//! Exhaustive Policy Optimization (../shared/specs/ztrs-model.md section 2) and the baselines the paper
+//! compares it with, as policy losses over the scorer's logits.
+//!
+//! In this crate now:
+//! - [`Method`]: `epo` (the whole vocabulary at once, the clamped per-sample advantage of Ψ),
+//!   `reinforce` (one sampled action per scene, the reward normalised over the batch), `grpo` (k sampled
+//!   actions per scene, group-normalised advantage, clipped ratio), `il` (cross-entropy to the entry
+//!   nearest the recorded human future) and `il-argmax` (cross-entropy to argmax Ψ);
+//! - [`policy_loss`]: a method's loss on a batch of policy logits, sampling with an explicit seeded
+//!   [`Rng`];
+//! - [`psi`]: Ψ = reward − λ·1[EC violated against a_{t−1}] from the reward table's comfort series
+//!   ([`ec_violations`], the ZTRS variant of EC in `ztrs-epdms`).
+//!
+//! The scoring heads' BCE and the EPO term in the full objective are `ztrs_model::loss`; this crate
+//! adds the other methods and Ψ. What it does not do: read reward tables or datasets, render, simulate
+//! a_{t−1} (the caller hands in its comfort series), or run the training loop.
+
+mod error;
+mod method;
+mod psi;
+mod rng;
+
+pub use error::{Error, Result};
+pub use method::{Method, PolicyLoss, PolicyTargets, policy_loss};
+pub use psi::{ec_violations, psi};
+pub use rng::Rng;
+
+#[cfg(test)]
+mod tests;

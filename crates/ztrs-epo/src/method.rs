@@ -1,0 +1,272 @@
+//! The policy-learning methods (a `method` table in the training TOML) and their losses on a batch of
+//! policy logits (B, N).
+//!
+//! - `epo`: L = −(1/B) Σ_b Σ_a A_{b,a} · π_{b,a}, A the per-sample clamped z-score of Ψ over the
+//!   vocabulary (`ztrs_model::loss::advantage`); probabilities, not log-probabilities.
+//! - `reinforce`: one action a_b ~ π(·|s_b) per scene; A_b = (Ψ_{b,a_b} − mean_b) / (std_b + 1e−7) over the
+//!   batch (population std); L = −(1/B) Σ_b A_b · log π(a_b|s_b).
+//! - `grpo`: k actions per scene (with replacement); A = (Ψ − group mean) / (group std + 1e−7); with the
+//!   ratio r = π / π_old against the detached current policy (one update per batch, so r = 1 and only
+//!   its gradient counts), L = −mean min(r·A, clip(r, 1 − ε, 1 + ε)·A). No KL term.
+//! - `il`: cross-entropy to the entry nearest the recorded human future (the caller's index).
+//! - `il-argmax`: cross-entropy to argmax_a Ψ (ties: the lowest index).
+
+use crate::error::{Error, Result};
+use crate::rng::Rng;
+use candle_core::{D, DType, Tensor};
+use serde::Deserialize;
+use ztrs_model::loss::advantage;
+use ztrs_model::ops::softmax_last;
+
+/// Added to a standard deviation before dividing by it.
+const STD_EPS: f64 = 1e-7;
+
+/// A policy-learning method and its settings.
+#[derive(Clone, Debug, PartialEq, Deserialize)]
+#[serde(tag = "name", rename_all = "kebab-case", deny_unknown_fields)]
+pub enum Method {
+    /// Exhaustive Policy Optimization.
+    Epo {
+        /// The EC penalty λ in Ψ (0 is the paper's ablation).
+        #[serde(default = "default_lambda")]
+        lambda: f64,
+    },
+    /// REINFORCE with a batch-normalised reward.
+    Reinforce,
+    /// GRPO: sampled groups, group-normalised advantage, clipped ratio.
+    Grpo {
+        /// Actions sampled per scene (8 by default; up to 32).
+        #[serde(default = "default_samples")]
+        samples: usize,
+        /// The ratio's clip ε.
+        #[serde(default = "default_clip")]
+        clip: f64,
+    },
+    /// Imitation: cross-entropy to the entry nearest the human future.
+    Il,
+    /// Cross-entropy to argmax Ψ (the paper's Ê row).
+    IlArgmax,
+}
+
+fn default_lambda() -> f64 {
+    0.2
+}
+
+fn default_samples() -> usize {
+    8
+}
+
+fn default_clip() -> f64 {
+    0.2
+}
+
+impl Method {
+    /// The name as written in the config.
+    pub fn name(&self) -> &'static str {
+        match self {
+            Method::Epo { .. } => "epo",
+            Method::Reinforce => "reinforce",
+            Method::Grpo { .. } => "grpo",
+            Method::Il => "il",
+            Method::IlArgmax => "il-argmax",
+        }
+    }
+
+    /// The EC penalty Ψ is built with (λ for `epo`, 0 for the others, which learn from the table's
+    /// reward as it is).
+    pub fn lambda(&self) -> f64 {
+        match self {
+            Method::Epo { lambda } => *lambda,
+            _ => 0.0,
+        }
+    }
+
+    /// Checks the settings.
+    ///
+    /// # Errors
+    /// [`Error::Method`] naming the field.
+    pub fn validate(&self) -> Result<()> {
+        let fail = |field: &str, reason: String| {
+            Err(Error::Method {
+                field: field.into(),
+                reason,
+            })
+        };
+        match self {
+            Method::Epo { lambda } if !(lambda.is_finite() && *lambda >= 0.0) => fail(
+                "epo.lambda",
+                format!("{lambda}; expected a finite value >= 0"),
+            ),
+            Method::Grpo { samples, .. } if !(1..=32).contains(samples) => {
+                fail("grpo.samples", format!("{samples}; expected 1 to 32"))
+            }
+            Method::Grpo { clip, .. } if !(clip.is_finite() && *clip > 0.0 && *clip < 1.0) => {
+                fail("grpo.clip", format!("{clip}; expected a value in (0, 1)"))
+            }
+            _ => Ok(()),
+        }
+    }
+}
+
+/// What a batch's policy loss is computed against.
+#[derive(Clone, Copy, Debug)]
+pub struct PolicyTargets<'a> {
+    /// (B, N): Ψ of every entry ([`crate::psi`]); no gradient flows through it.
+    pub psi: &'a Tensor,
+    /// For `il`: each sample's vocabulary entry nearest the recorded human future.
+    pub human: Option<&'a [usize]>,
+}
+
+/// A method's loss on one batch.
+#[derive(Clone, Debug)]
+pub struct PolicyLoss {
+    /// The scalar loss.
+    pub loss: Tensor,
+    /// The actions the loss was taken on, per sample: the sampled ones (`reinforce`, `grpo`), the
+    /// target (`il`, `il-argmax`), none for `epo` (every entry).
+    pub actions: Vec<Vec<usize>>,
+}
+
+/// The loss of `method` on policy logits (B, N) (module doc), sampling from `rng`.
+///
+/// # Errors
+/// [`Error::Input`] for targets that do not fit the logits, a missing or out-of-range human index, or
+/// non-finite Ψ; [`Error::Method`] for invalid settings; candle errors.
+pub fn policy_loss(
+    method: &Method,
+    logits: &Tensor,
+    targets: &PolicyTargets<'_>,
+    rng: &mut Rng,
+) -> Result<PolicyLoss> {
+    method.validate()?;
+    let (b, n) = logits.dims2()?;
+    if targets.psi.dims() != [b, n] {
+        return Err(Error::Input {
+            what: "psi".into(),
+            reason: format!("{:?} for logits of ({b}, {n})", targets.psi.dims()),
+        });
+    }
+    let psi: Vec<Vec<f32>> = targets.psi.to_dtype(DType::F32)?.to_vec2()?;
+    if let Some((i, _)) = psi
+        .iter()
+        .enumerate()
+        .find(|(_, row)| row.iter().any(|v| !v.is_finite()))
+    {
+        return Err(Error::Input {
+            what: "psi".into(),
+            reason: format!("sample {i} has a non-finite value"),
+        });
+    }
+    match method {
+        Method::Epo { .. } => {
+            let a = advantage(targets.psi)?;
+            let pi = softmax_last(logits)?;
+            let loss = ((a * pi)?.sum_all()? * (-1.0 / b as f64))?;
+            Ok(PolicyLoss {
+                loss,
+                actions: vec![Vec::new(); b],
+            })
+        }
+        Method::Il | Method::IlArgmax => {
+            let target: Vec<usize> = match (method, targets.human) {
+                (Method::Il, Some(human)) => {
+                    if human.len() != b {
+                        return Err(Error::Input {
+                            what: "human".into(),
+                            reason: format!("{} indices for a batch of {b}", human.len()),
+                        });
+                    }
+                    if let Some(&i) = human.iter().find(|&&i| i >= n) {
+                        return Err(Error::Input {
+                            what: "human".into(),
+                            reason: format!("index {i} outside the vocabulary of {n}"),
+                        });
+                    }
+                    human.to_vec()
+                }
+                (Method::Il, None) => {
+                    return Err(Error::Input {
+                        what: "human".into(),
+                        reason: "the il method needs each sample's nearest-to-human entry".into(),
+                    });
+                }
+                _ => psi.iter().map(|row| argmax(row)).collect(),
+            };
+            let actions: Vec<Vec<usize>> = target.iter().map(|&i| vec![i]).collect();
+            let logp = log_probabilities(logits, &actions)?;
+            Ok(PolicyLoss {
+                loss: (logp.mean_all()? * -1.0)?,
+                actions,
+            })
+        }
+        Method::Reinforce | Method::Grpo { .. } => {
+            let k = match method {
+                Method::Grpo { samples, .. } => *samples,
+                _ => 1,
+            };
+            let pi: Vec<Vec<f32>> = softmax_last(&logits.detach())?.to_vec2()?;
+            let actions: Vec<Vec<usize>> = pi
+                .iter()
+                .map(|p| (0..k).map(|_| rng.categorical(p)).collect())
+                .collect();
+            let rewards: Vec<Vec<f64>> = actions
+                .iter()
+                .zip(&psi)
+                .map(|(acts, row)| acts.iter().map(|&a| f64::from(row[a])).collect())
+                .collect();
+            let adv: Vec<f32> = match method {
+                Method::Grpo { .. } => rewards.iter().flat_map(|g| normalised(g)).collect(),
+                _ => normalised(&rewards.iter().map(|g| g[0]).collect::<Vec<_>>()),
+            };
+            let adv = Tensor::from_vec(adv, (b, k), logits.device())?;
+            let logp = log_probabilities(logits, &actions)?;
+            let loss = match method {
+                Method::Grpo { clip, .. } => {
+                    let ratio = (&logp - logp.detach())?.exp()?;
+                    let clipped = ratio.clamp(1.0 - clip, 1.0 + clip)?;
+                    (ratio * &adv)?.minimum(&(clipped * &adv)?)?.mean_all()?
+                }
+                _ => (logp * adv)?.mean_all()?,
+            };
+            Ok(PolicyLoss {
+                loss: (loss * -1.0)?,
+                actions,
+            })
+        }
+    }
+}
+
+/// log π(a | s) of each sample's `actions` (B, k), with gradient.
+fn log_probabilities(logits: &Tensor, actions: &[Vec<usize>]) -> Result<Tensor> {
+    let k = actions.first().map_or(0, Vec::len);
+    let index: Vec<u32> = actions
+        .iter()
+        .flat_map(|a| a.iter().map(|&i| i as u32))
+        .collect();
+    let index = Tensor::from_vec(index, (actions.len(), k), logits.device())?;
+    let logp = candle_nn::ops::log_softmax(logits, D::Minus1)?;
+    Ok(logp.gather(&index, 1)?)
+}
+
+/// (x − mean) / (population std + 1e−7); all zeros for fewer than 2 values.
+fn normalised(x: &[f64]) -> Vec<f32> {
+    if x.len() < 2 {
+        return vec![0.0; x.len()];
+    }
+    let mean = x.iter().sum::<f64>() / x.len() as f64;
+    let std = (x.iter().map(|v| (v - mean).powi(2)).sum::<f64>() / x.len() as f64).sqrt();
+    x.iter()
+        .map(|v| ((v - mean) / (std + STD_EPS)) as f32)
+        .collect()
+}
+
+/// The first index of the largest value.
+fn argmax(row: &[f32]) -> usize {
+    let mut best = 0;
+    for (i, &v) in row.iter().enumerate() {
+        if v > row[best] {
+            best = i;
+        }
+    }
+    best
+}

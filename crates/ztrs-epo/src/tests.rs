@@ -1,0 +1,266 @@
+//! The methods on toy problems where the answer is known, the closed-form EPO gradient, Ψ with a
+//! hand-made EC pair, sampling determinism and the settings' checks.
+
+#![allow(clippy::unwrap_used)]
+
+use crate::{Method, PolicyTargets, Rng, ec_violations, policy_loss, psi};
+use candle_core::{Device, Tensor, Var};
+use candle_nn::Optimizer;
+use ztrs_epdms::NUM_STATES;
+use ztrs_epdms::comfort::ComfortSeries;
+
+const ALL: [&str; 5] = ["epo", "reinforce", "grpo", "il", "il-argmax"];
+
+fn method(name: &str) -> Method {
+    toml::from_str(&format!("name = \"{name}\"")).unwrap()
+}
+
+/// B samples over N entries: Ψ a fixed pseudo-random value in [0, 0.6) per entry, and 1.0 at one best
+/// entry per sample.
+fn toy(b: usize, n: usize) -> (Tensor, Vec<usize>) {
+    let mut rng = Rng::new(7);
+    let best: Vec<usize> = (0..b).map(|i| (3 * i + 5) % n).collect();
+    let mut v = Vec::new();
+    for &k in &best {
+        for a in 0..n {
+            v.push(if a == k {
+                1.0
+            } else {
+                0.6 * rng.uniform() as f32
+            });
+        }
+    }
+    (Tensor::from_vec(v, (b, n), &Device::Cpu).unwrap(), best)
+}
+
+fn probabilities(logits: &Var) -> Vec<Vec<f32>> {
+    candle_nn::ops::softmax(logits.as_tensor(), 1)
+        .unwrap()
+        .to_vec2()
+        .unwrap()
+}
+
+/// E_π[Ψ], the objective every method climbs.
+fn expected_psi(logits: &Var, psi: &Tensor) -> f64 {
+    let p = probabilities(logits);
+    let psi: Vec<Vec<f32>> = psi.to_vec2().unwrap();
+    let per: Vec<f64> = p
+        .iter()
+        .zip(&psi)
+        .map(|(p, s)| p.iter().zip(s).map(|(a, b)| f64::from(a * b)).sum())
+        .collect();
+    per.iter().sum::<f64>() / per.len() as f64
+}
+
+#[test]
+fn the_epo_gradient_is_the_closed_form() {
+    let (psi_t, _) = toy(3, 9);
+    let logits = Var::from_tensor(
+        &Tensor::from_vec(
+            (0..27)
+                .map(|i| ((i * 37) % 11) as f32 * 0.1 - 0.5)
+                .collect::<Vec<_>>(),
+            (3, 9),
+            &Device::Cpu,
+        )
+        .unwrap(),
+    )
+    .unwrap();
+    let targets = PolicyTargets {
+        psi: &psi_t,
+        human: None,
+    };
+    let out = policy_loss(
+        &method("epo"),
+        logits.as_tensor(),
+        &targets,
+        &mut Rng::new(0),
+    )
+    .unwrap();
+    let grad: Vec<Vec<f32>> = out
+        .loss
+        .backward()
+        .unwrap()
+        .get(&logits)
+        .unwrap()
+        .to_vec2()
+        .unwrap();
+    let a: Vec<Vec<f32>> = ztrs_model::loss::advantage(&psi_t)
+        .unwrap()
+        .to_vec2()
+        .unwrap();
+    for (b, p) in probabilities(&logits).iter().enumerate() {
+        let pa: f32 = p.iter().zip(&a[b]).map(|(x, y)| x * y).sum();
+        for j in 0..9 {
+            let expected = -(1.0 / 3.0) * p[j] * (a[b][j] - pa);
+            assert!(
+                (grad[b][j] - expected).abs() < 1e-6,
+                "({b}, {j}): {} vs {expected}",
+                grad[b][j]
+            );
+        }
+    }
+}
+
+#[test]
+fn every_method_learns_the_best_entry_of_a_toy_problem() {
+    let (b, n) = (4, 12);
+    let (psi_t, best) = toy(b, n);
+    for name in ALL {
+        let logits = Var::from_tensor(
+            &Tensor::zeros((b, n), candle_core::DType::F32, &Device::Cpu).unwrap(),
+        )
+        .unwrap();
+        let mut adam = candle_nn::AdamW::new(
+            vec![logits.clone()],
+            candle_nn::ParamsAdamW {
+                lr: 0.05,
+                weight_decay: 0.0,
+                ..Default::default()
+            },
+        )
+        .unwrap();
+        let targets = PolicyTargets {
+            psi: &psi_t,
+            human: Some(&best),
+        };
+        let mut rng = Rng::new(11);
+        let m = method(name);
+        let start = expected_psi(&logits, &psi_t);
+        let first = policy_loss(&m, logits.as_tensor(), &targets, &mut rng.clone()).unwrap();
+        let first = first.loss.to_scalar::<f32>().unwrap();
+        for _ in 0..300 {
+            let out = policy_loss(&m, logits.as_tensor(), &targets, &mut rng).unwrap();
+            adam.backward_step(&out.loss).unwrap();
+        }
+        let end = expected_psi(&logits, &psi_t);
+        assert!(end > start + 0.2, "{name}: E[Ψ] {start:.3} -> {end:.3}");
+        let p = probabilities(&logits);
+        for (s, &k) in best.iter().enumerate() {
+            let chosen = (0..n).fold(0, |m, a| if p[s][a] > p[s][m] { a } else { m });
+            assert_eq!(
+                chosen, k,
+                "{name}: sample {s} prefers {chosen}, not the best {k}"
+            );
+        }
+        // The exhaustive and supervised losses are deterministic: they must have fallen.
+        if matches!(name, "epo" | "il" | "il-argmax") {
+            let last = policy_loss(&m, logits.as_tensor(), &targets, &mut rng).unwrap();
+            let last = last.loss.to_scalar::<f32>().unwrap();
+            assert!(last < first, "{name}: loss {first} -> {last}");
+        }
+    }
+}
+
+#[test]
+fn sampling_is_seeded() {
+    let (psi_t, best) = toy(3, 20);
+    let logits = Tensor::zeros((3, 20), candle_core::DType::F32, &Device::Cpu).unwrap();
+    let targets = PolicyTargets {
+        psi: &psi_t,
+        human: Some(&best),
+    };
+    let draw = |seed| {
+        policy_loss(&method("grpo"), &logits, &targets, &mut Rng::new(seed))
+            .unwrap()
+            .actions
+    };
+    assert_eq!(draw(5), draw(5));
+    assert_ne!(draw(5), draw(6));
+    assert_eq!(draw(5)[0].len(), 8);
+}
+
+fn series(acceleration: f64) -> ComfortSeries {
+    ComfortSeries {
+        acceleration: [acceleration; NUM_STATES],
+        jerk: [0.0; NUM_STATES],
+        yaw_rate: [0.0; NUM_STATES],
+        yaw_accel: [0.0; NUM_STATES],
+    }
+}
+
+#[test]
+fn the_ec_penalty_falls_on_the_entries_that_break_comfort() {
+    // a_{t−1} accelerated at 1 m/s²: an entry at 1.5 stays within 0.7 RMS, one at 2.0 does not.
+    let previous = series(1.0);
+    let violations = ec_violations(&previous, &[series(1.0), series(1.5), series(2.0)]);
+    assert_eq!(violations, [false, false, true]);
+    let p = psi(&[0.9, 0.8, 0.95], &violations, 0.2).unwrap();
+    assert!((p[2] - 0.75).abs() < 1e-6 && p[0] == 0.9 && p[1] == 0.8);
+    // λ = 0: Ψ is the table's reward.
+    assert_eq!(
+        psi(&[0.9, 0.8, 0.95], &violations, 0.0).unwrap(),
+        [0.9, 0.8, 0.95]
+    );
+    assert!(psi(&[0.9], &violations, 0.2).is_err());
+    assert!(psi(&[0.9, f32::NAN, 0.1], &violations, 0.2).is_err());
+    assert!(psi(&[0.9, 0.8, 0.95], &violations, -1.0).is_err());
+}
+
+#[test]
+fn settings_are_read_and_checked() {
+    let grpo: Method = toml::from_str("name = \"grpo\"\nsamples = 16").unwrap();
+    assert_eq!(
+        grpo,
+        Method::Grpo {
+            samples: 16,
+            clip: 0.2
+        }
+    );
+    assert_eq!(method("epo"), Method::Epo { lambda: 0.2 });
+    assert_eq!(method("epo").lambda(), 0.2);
+    assert_eq!(method("il").lambda(), 0.0);
+    for (text, what) in [
+        ("name = \"epo\"\nlamda = 0.1", "lamda"),
+        ("name = \"ppo\"", "ppo"),
+    ] {
+        let e = toml::from_str::<Method>(text).unwrap_err().to_string();
+        assert!(e.contains(what), "{e}");
+    }
+    let e = Method::Grpo {
+        samples: 64,
+        clip: 0.2,
+    }
+    .validate()
+    .unwrap_err()
+    .to_string();
+    assert!(e.contains("grpo.samples"), "{e}");
+    let e = Method::Epo { lambda: -0.1 }
+        .validate()
+        .unwrap_err()
+        .to_string();
+    assert!(e.contains("epo.lambda"), "{e}");
+}
+
+#[test]
+fn bad_targets_are_errors_naming_them() {
+    let (psi_t, best) = toy(2, 6);
+    let logits = Tensor::zeros((2, 6), candle_core::DType::F32, &Device::Cpu).unwrap();
+    let mut rng = Rng::new(0);
+    let no_human = PolicyTargets {
+        psi: &psi_t,
+        human: None,
+    };
+    let e = policy_loss(&method("il"), &logits, &no_human, &mut rng)
+        .unwrap_err()
+        .to_string();
+    assert!(e.contains("human"), "{e}");
+    let far = [0, 6];
+    let outside = PolicyTargets {
+        psi: &psi_t,
+        human: Some(&far),
+    };
+    let e = policy_loss(&method("il"), &logits, &outside, &mut rng)
+        .unwrap_err()
+        .to_string();
+    assert!(e.contains("outside"), "{e}");
+    let other = Tensor::zeros((2, 5), candle_core::DType::F32, &Device::Cpu).unwrap();
+    let wrong = PolicyTargets {
+        psi: &other,
+        human: Some(&best),
+    };
+    let e = policy_loss(&method("epo"), &logits, &wrong, &mut rng)
+        .unwrap_err()
+        .to_string();
+    assert!(e.contains("psi"), "{e}");
+}
