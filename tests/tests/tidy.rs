@@ -48,7 +48,13 @@ const ALLOWED: &[(&str, Option<&[&str]>)] = &[
     ),
     (
         "ztrs-epo",
-        Some(&["ztrs-scene", "ztrs-vocab", "ztrs-model", "ztrs-epdms"]),
+        Some(&[
+            "ztrs-scene",
+            "ztrs-vocab",
+            "ztrs-model",
+            "ztrs-epdms",
+            "ztrs-rewards",
+        ]),
     ),
     ("ztrs-bench", None),
 ];

@@ -22,6 +22,9 @@ pub enum Error {
     /// A tensor operation failed.
     #[error("candle: {0}")]
     Candle(#[from] candle_core::Error),
+    /// The reward table cannot be read.
+    #[error(transparent)]
+    Rewards(#[from] ztrs_rewards::Error),
     /// The model crate's loss pieces failed.
     #[error(transparent)]
     Model(#[from] ztrs_model::Error),

@@ -9,17 +9,21 @@
 //! - [`policy_loss`]: a method's loss on a batch of policy logits, sampling with an explicit seeded
 //!   [`Rng`];
 //! - [`psi`]: Ψ = reward − λ·1[EC violated against a_{t−1}] from the reward table's comfort series
-//!   ([`ec_violations`], the ZTRS variant of EC in `ztrs-epdms`).
+//!   ([`ec_violations`], the ZTRS variant of EC in `ztrs-epdms`);
+//! - [`table_targets`]: a batch's targets read from the reward table (the 8 sub-scores in the model's
+//!   head order and Ψ), as the model's `loss::Targets`.
 //!
 //! The scoring heads' BCE and the EPO term in the full objective are `ztrs_model::loss`; this crate
-//! adds the other methods and Ψ. What it does not do: read reward tables or datasets, render, simulate
+//! adds the other methods and Ψ. What it does not do: open reward tables or read datasets, render, simulate
 //! a_{t−1} (the caller hands in its comfort series), or run the training loop.
 
+mod batch;
 mod error;
 mod method;
 mod psi;
 mod rng;
 
+pub use batch::table_targets;
 pub use error::{Error, Result};
 pub use method::{Method, PolicyLoss, PolicyTargets, policy_loss};
 pub use psi::{ec_violations, psi};

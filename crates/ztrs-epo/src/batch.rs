@@ -1,0 +1,89 @@
+//! A batch's targets read from the reward table, in the model's order: the 8 sub-scores per entry in
+//! `ztrs_model::SCORE_HEADS` order (as stored: NC and DDC keep their 0.5) and Ψ per entry, the table's
+//! reward less λ where the entry breaks extended comfort against a_{t−1}.
+
+use crate::error::{Error, Result};
+use crate::psi::psi;
+use candle_core::{Device, Tensor};
+use ztrs_epdms::comfort::ComfortSeries;
+use ztrs_model::SCORE_HEADS;
+use ztrs_model::loss::Targets;
+use ztrs_rewards::{METRICS, Metric, RewardTable};
+
+/// The table column of a scoring head (by its `SCORE_HEADS` name).
+fn head_metric(head: &str) -> Option<Metric> {
+    Some(match head {
+        "nc" => Metric::Nc,
+        "dac" => Metric::Dac,
+        "ttc" => Metric::Ttc,
+        "ep" => Metric::Ep,
+        "ddc" => Metric::Ddc,
+        "lk" => Metric::Lk,
+        "tlc" => Metric::Tlc,
+        "hc" => Metric::Hc,
+        _ => return None,
+    })
+}
+
+/// The targets of the table's scenes `blocks`; `previous[b]` is the comfort series of a_{t−1} for
+/// scene b, or `None` where the scene has no previous frame (then Ψ is the reward).
+///
+/// # Errors
+/// [`Error::Input`] when `previous` and `blocks` differ in length; the table's errors (a block out of
+/// range or corrupt); candle errors.
+pub fn table_targets(
+    table: &RewardTable,
+    blocks: &[usize],
+    previous: &[Option<ComfortSeries>],
+    lambda: f32,
+    device: &Device,
+) -> Result<Targets> {
+    if previous.len() != blocks.len() {
+        return Err(Error::Input {
+            what: "previous".into(),
+            reason: format!(
+                "{} a_(t-1) series for {} scenes",
+                previous.len(),
+                blocks.len()
+            ),
+        });
+    }
+    let (b, n) = (blocks.len(), table.vocabulary_len());
+    let mut decoded = vec![0.0f32; b * METRICS.len() * n];
+    table.decode_batch(blocks, &mut decoded)?;
+    let column = |metric: Metric| METRICS.iter().position(|&m| m == metric).unwrap_or(0);
+    let heads: Vec<usize> = SCORE_HEADS
+        .iter()
+        .map(|h| head_metric(h).map_or(0, column))
+        .collect();
+    let reward_column = column(Metric::Reward);
+    let mut sub_scores = vec![0.0f32; b * n * heads.len()];
+    let mut all_psi = Vec::with_capacity(b * n);
+    for (s, (&block, prev)) in blocks.iter().zip(previous).enumerate() {
+        let scene = &decoded[s * METRICS.len() * n..][..METRICS.len() * n];
+        for k in 0..n {
+            for (h, &c) in heads.iter().enumerate() {
+                sub_scores[(s * n + k) * heads.len() + h] = scene[c * n + k];
+            }
+        }
+        let reward = &scene[reward_column * n..][..n];
+        let violations: Vec<bool> = match prev {
+            Some(series) => {
+                let rewards = table.scene(block)?;
+                (0..n)
+                    .map(|k| {
+                        rewards
+                            .extended_comfort(series, k)
+                            .is_some_and(|ec| !ec.comfortable)
+                    })
+                    .collect()
+            }
+            None => vec![false; n],
+        };
+        all_psi.extend(psi(reward, &violations, lambda)?);
+    }
+    Ok(Targets {
+        sub_scores: Tensor::from_vec(sub_scores, (b, n, heads.len()), device)?,
+        psi: Tensor::from_vec(all_psi, (b, n), device)?,
+    })
+}

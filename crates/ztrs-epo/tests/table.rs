@@ -1,0 +1,122 @@
+//! `table_targets` on a reward table precomputed from conformance scenes and a slice of the 8192
+//! vocabulary: the sub-scores in the model's head order equal the table's own reads, and Ψ is the reward
+//! less λ exactly where the table's EC against a_{t−1} fails.
+
+#![allow(clippy::unwrap_used)]
+
+use candle_core::Device;
+use std::path::{Path, PathBuf};
+use ztrs_epdms::NUM_STATES;
+use ztrs_epdms::comfort::ComfortSeries;
+use ztrs_model::SCORE_HEADS;
+use ztrs_rewards::{
+    ComfortEncoding, Inputs, Metric, Options, RewardTable, Shard, Verify, precompute,
+};
+use ztrs_scene::{Dataset, DatasetEntry};
+use ztrs_vocab::Vocabulary;
+
+fn fixtures() -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).join("../../data-fixtures")
+}
+
+fn table(dir: &Path) -> RewardTable {
+    let files: Vec<PathBuf> = ztrs_conformance::list_cases(&[fixtures().join("conformance/epdms")])
+        .unwrap()
+        .into_iter()
+        .filter(|p| !p.to_string_lossy().contains("fullvocab"))
+        .take(3)
+        .collect();
+    let mut dataset = Dataset::new();
+    for path in &files {
+        let scene = ztrs_conformance::read_case_scene(path).unwrap();
+        dataset
+            .push(DatasetEntry {
+                scene,
+                previous: None,
+            })
+            .unwrap();
+    }
+    let full = Vocabulary::load_npy(&fixtures().join("vocab/navsim_8192.npy")).unwrap();
+    let vocab = Vocabulary::new(full.trajectories().iter().step_by(97).copied().collect()).unwrap();
+    let hash = dataset.content_hash().unwrap();
+    let inputs = Inputs {
+        dataset: &dataset,
+        dataset_hash: &hash,
+        vocabulary: &vocab,
+    };
+    let out = dir.join("rewards.ztrt");
+    let options = Options {
+        shard: Shard::ALL,
+        threads: 2,
+        chunk_scenes: 2,
+        comfort_encoding: ComfortEncoding::FixedI32,
+    };
+    let _ = precompute(&inputs, &out, &options, &|_| {}).unwrap();
+    RewardTable::open(&out, Verify::Full).unwrap()
+}
+
+fn metric(head: &str) -> Metric {
+    match head {
+        "nc" => Metric::Nc,
+        "dac" => Metric::Dac,
+        "ttc" => Metric::Ttc,
+        "ep" => Metric::Ep,
+        "ddc" => Metric::Ddc,
+        "lk" => Metric::Lk,
+        "tlc" => Metric::Tlc,
+        _ => Metric::Hc,
+    }
+}
+
+#[test]
+fn targets_follow_the_table_in_the_models_order() {
+    let dir = std::env::temp_dir().join(format!("ztrs-epo-table-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(&dir).unwrap();
+    let table = table(&dir);
+    let n = table.vocabulary_len();
+    // a_{t−1} held a steady 1 m/s² with no turning: entries that brake or turn hard break EC against it.
+    let previous = ComfortSeries {
+        acceleration: [1.0; NUM_STATES],
+        jerk: [0.0; NUM_STATES],
+        yaw_rate: [0.0; NUM_STATES],
+        yaw_accel: [0.0; NUM_STATES],
+    };
+    let blocks = [2, 0];
+    let lambda = 0.2f32;
+    let targets = ztrs_epo::table_targets(
+        &table,
+        &blocks,
+        &[Some(previous), None],
+        lambda,
+        &Device::Cpu,
+    )
+    .unwrap();
+    assert_eq!(targets.sub_scores.dims(), [2, n, 8]);
+    let sub: Vec<Vec<Vec<f32>>> = targets.sub_scores.to_vec3().unwrap();
+    let psi: Vec<Vec<f32>> = targets.psi.to_vec2().unwrap();
+    let mut penalised = 0;
+    for (s, &block) in blocks.iter().enumerate() {
+        let scene = table.scene(block).unwrap();
+        for k in 0..n {
+            for (h, head) in SCORE_HEADS.iter().enumerate() {
+                let expected = scene.value(metric(head), k).unwrap() as f32;
+                assert_eq!(sub[s][k][h], expected, "scene {s}, entry {k}, head {head}");
+            }
+            let reward = scene.value(Metric::Reward, k).unwrap() as f32;
+            let broken = s == 0 && !scene.extended_comfort(&previous, k).unwrap().comfortable;
+            penalised += usize::from(broken);
+            let expected = if broken { reward - lambda } else { reward };
+            assert_eq!(psi[s][k], expected, "scene {s}, entry {k}");
+        }
+    }
+    assert!(
+        penalised > 0 && penalised < n,
+        "{penalised} of {n} entries penalised"
+    );
+    let err = ztrs_epo::table_targets(&table, &blocks, &[None], lambda, &Device::Cpu)
+        .unwrap_err()
+        .to_string();
+    assert!(err.contains("previous"), "{err}");
+    let _ = std::fs::remove_dir_all(&dir);
+}
