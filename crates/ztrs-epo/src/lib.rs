@@ -10,22 +10,25 @@
 //!   [`Rng`];
 //! - [`psi`]: Ψ = reward − λ·1[EC violated against a_{t−1}] from the reward table's comfort series
 //!   ([`ec_violations`], the ZTRS variant of EC in `ztrs-epdms`);
+//! - [`objective`]: a method's whole objective, its policy loss plus the scoring heads' weighted BCE
+//!   (`ztrs_model::loss`), the same for every method;
 //! - [`table_targets`]: a batch's targets read from the reward table (the 8 sub-scores in the model's
 //!   head order and Ψ), as the model's `loss::Targets`.
 //!
-//! The scoring heads' BCE and the EPO term in the full objective are `ztrs_model::loss`; this crate
-//! adds the other methods and Ψ. What it does not do: open reward tables or read datasets, render, simulate
+//! The scoring heads' BCE is `ztrs_model::loss`; for `epo` [`objective`] equals its `ztrs_loss`. What it does not do: open reward tables or read datasets, render, simulate
 //! a_{t−1} (the caller hands in its comfort series), or run the training loop.
 
 mod batch;
 mod error;
 mod method;
+mod objective;
 mod psi;
 mod rng;
 
 pub use batch::table_targets;
 pub use error::{Error, Result};
 pub use method::{Method, PolicyLoss, PolicyTargets, policy_loss};
+pub use objective::{Objective, objective};
 pub use psi::{ec_violations, psi};
 pub use rng::Rng;
 

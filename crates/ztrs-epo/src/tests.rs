@@ -264,3 +264,119 @@ fn bad_targets_are_errors_naming_them() {
         .to_string();
     assert!(e.contains("psi"), "{e}");
 }
+
+fn tiny_model(seed: u64) -> ztrs_model::Model {
+    let root = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../..");
+    let config =
+        ztrs_model::ModelConfig::from_toml_file(&root.join("xtask/configs/model/tiny.toml"))
+            .unwrap();
+    let full = ztrs_vocab::Vocabulary::load_npy(&root.join("data-fixtures/vocab/navsim_8192.npy"))
+        .unwrap();
+    let vocab =
+        ztrs_vocab::Vocabulary::new(full.trajectories()[..config.vocab_size].to_vec()).unwrap();
+    ztrs_model::Model::new(&config, &vocab, seed, &Device::Cpu).unwrap()
+}
+
+/// A batch of 2 for the tiny model: deterministic images and statuses, Ψ with one best entry per sample,
+/// sub-scores that say the best entry is the only safe one.
+fn tiny_batch(
+    model: &ztrs_model::Model,
+) -> (Tensor, Tensor, ztrs_model::loss::Targets, Vec<usize>) {
+    let c = &model.config().input;
+    let (b, n) = (2, model.config().vocab_size);
+    let pixels: Vec<f32> = (0..b * c.channels * c.height * c.width)
+        .map(|i| ((i * 7919) % 251) as f32 / 250.0)
+        .collect();
+    let image = Tensor::from_vec(pixels, (b, c.channels, c.height, c.width), &Device::Cpu).unwrap();
+    let status = Tensor::from_vec(
+        vec![
+            0.0, 1.0, 0.0, 0.0, 5.0, 0.0, 0.2, 0.0, 1.0, 0.0, 0.0, 0.0, 8.0, 0.1, -0.3, 0.0f32,
+        ],
+        (b, 8),
+        &Device::Cpu,
+    )
+    .unwrap();
+    let (psi_t, best) = toy(b, n);
+    let mut sub = vec![0.0f32; b * n * 8];
+    for (s, &k) in best.iter().enumerate() {
+        for h in 0..8 {
+            sub[(s * n + k) * 8 + h] = 1.0;
+        }
+    }
+    let targets = ztrs_model::loss::Targets {
+        sub_scores: Tensor::from_vec(sub, (b, n, 8), &Device::Cpu).unwrap(),
+        psi: psi_t,
+    };
+    (image, status, targets, best)
+}
+
+#[test]
+fn for_epo_the_objective_is_the_models_ztrs_loss() {
+    let model = tiny_model(3);
+    let (image, status, targets, _) = tiny_batch(&model);
+    let out = model.forward(&image, &status).unwrap();
+    let ours = crate::objective(&method("epo"), &out, &targets, None, &mut Rng::new(0)).unwrap();
+    let theirs = ztrs_model::loss::ztrs_loss(&out, &targets).unwrap();
+    assert_eq!(
+        ours.total.to_scalar::<f32>().unwrap().to_bits(),
+        theirs.total.to_scalar::<f32>().unwrap().to_bits()
+    );
+}
+
+/// `steps` Adam steps of `name` on the tiny model from seed 0; the objective before and after, and the
+/// final weights' bits.
+fn train_tiny(name: &str, steps: usize) -> (f32, f32, Vec<u32>) {
+    let model = tiny_model(0);
+    let (image, status, targets, best) = tiny_batch(&model);
+    let mut adam = candle_nn::AdamW::new(
+        model.vars().values().cloned().collect(),
+        candle_nn::ParamsAdamW {
+            lr: 1e-3,
+            weight_decay: 0.0,
+            ..Default::default()
+        },
+    )
+    .unwrap();
+    let m = method(name);
+    let mut rng = Rng::new(1);
+    let eval = |rng: &mut Rng| {
+        let out = model.forward(&image, &status).unwrap();
+        crate::objective(&m, &out, &targets, Some(&best), rng)
+            .unwrap()
+            .total
+            .to_scalar::<f32>()
+            .unwrap()
+    };
+    let first = eval(&mut rng.clone());
+    for _ in 0..steps {
+        let out = model.forward(&image, &status).unwrap();
+        let obj = crate::objective(&m, &out, &targets, Some(&best), &mut rng).unwrap();
+        adam.backward_step(&obj.total).unwrap();
+    }
+    let last = eval(&mut rng.clone());
+    let bits = model
+        .vars()
+        .values()
+        .flat_map(|v| {
+            v.as_tensor()
+                .flatten_all()
+                .unwrap()
+                .to_vec1::<f32>()
+                .unwrap()
+        })
+        .map(f32::to_bits)
+        .collect();
+    (first, last, bits)
+}
+
+#[test]
+fn every_method_trains_the_tiny_model_and_a_seed_repeats_it_bit_for_bit() {
+    for name in ALL {
+        let (first, last, bits) = train_tiny(name, 6);
+        assert!(last < first, "{name}: objective {first} -> {last}");
+        assert!(first.is_finite() && last.is_finite(), "{name}");
+        if name == "grpo" {
+            assert_eq!(bits, train_tiny(name, 6).2, "{name}: a second run differs");
+        }
+    }
+}

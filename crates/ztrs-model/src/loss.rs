@@ -79,23 +79,31 @@ pub fn bce_with_logits(logits: &Tensor, targets: &Tensor) -> Result<Tensor> {
 /// # Errors
 /// [`Error::Input`] for shapes that do not fit the outputs; candle errors.
 pub fn ztrs_loss(outputs: &Outputs, targets: &Targets) -> Result<Loss> {
-    let (b, n) = outputs.policy.dims2()?;
-    if targets.psi.dims() != [b, n] || targets.sub_scores.dims() != [b, n, SCORE_HEADS.len()] {
-        return Err(Error::Input {
-            what: "targets".into(),
-            reason: format!(
-                "psi {:?} and sub_scores {:?} for outputs of (B, N) = ({b}, {n})",
-                targets.psi.dims(),
-                targets.sub_scores.dims()
-            ),
-        });
-    }
+    let b = check_targets(outputs, targets)?;
     let a = advantage(&targets.psi)?;
     let pi = crate::ops::softmax_last(&outputs.policy)?;
     let policy = ((a * pi)?.sum_all()? * (-1.0 / b as f64))?;
     let mut total = policy.clone();
+    let heads = head_losses(outputs, targets)?;
+    for (bce, &w) in heads.iter().zip(&HEAD_WEIGHTS) {
+        total = (total + (bce * w)?)?;
+    }
+    Ok(Loss {
+        total,
+        policy,
+        heads,
+    })
+}
+
+/// The unweighted BCE of each scoring head, in [`SCORE_HEADS`] order (weights: [`HEAD_WEIGHTS`]);
+/// the part of the objective every policy-learning method shares.
+///
+/// # Errors
+/// As [`ztrs_loss`].
+pub fn head_losses(outputs: &Outputs, targets: &Targets) -> Result<Vec<Tensor>> {
+    check_targets(outputs, targets)?;
     let mut heads = Vec::with_capacity(SCORE_HEADS.len());
-    for (h, (&name, &w)) in SCORE_HEADS.iter().zip(&HEAD_WEIGHTS).enumerate() {
+    for (h, &name) in SCORE_HEADS.iter().enumerate() {
         let logits = outputs.scores.narrow(D::Minus1, h, 1)?.squeeze(D::Minus1)?;
         let t = targets
             .sub_scores
@@ -108,15 +116,25 @@ pub fn ztrs_loss(outputs: &Outputs, targets: &Targets) -> Result<Loss> {
         } else {
             t
         };
-        let bce = bce_with_logits(&logits, &t)?;
-        total = (total + (&bce * w)?)?;
-        heads.push(bce);
+        heads.push(bce_with_logits(&logits, &t)?);
     }
-    Ok(Loss {
-        total,
-        policy,
-        heads,
-    })
+    Ok(heads)
+}
+
+/// The batch size, once the targets are found to fit the outputs.
+fn check_targets(outputs: &Outputs, targets: &Targets) -> Result<usize> {
+    let (b, n) = outputs.policy.dims2()?;
+    if targets.psi.dims() != [b, n] || targets.sub_scores.dims() != [b, n, SCORE_HEADS.len()] {
+        return Err(Error::Input {
+            what: "targets".into(),
+            reason: format!(
+                "psi {:?} and sub_scores {:?} for outputs of (B, N) = ({b}, {n})",
+                targets.psi.dims(),
+                targets.sub_scores.dims()
+            ),
+        });
+    }
+    Ok(b)
 }
 
 #[cfg(test)]
