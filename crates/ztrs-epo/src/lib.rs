@@ -1,5 +1,5 @@
 //! Exhaustive Policy Optimization (../shared/specs/ztrs-model.md section 2) and the baselines the paper
-//! compares it with, as policy losses over the scorer's logits.
+//! compares it with, as losses over the scorer's outputs.
 //!
 //! In this crate now:
 //! - [`Method`]: `epo` (the whole vocabulary at once, the clamped per-sample advantage of Ψ),
@@ -8,20 +8,23 @@
 //!   nearest the recorded human future) and `il-argmax` (cross-entropy to argmax Ψ);
 //! - [`policy_loss`]: a method's loss on a batch of policy logits, sampling with an explicit seeded
 //!   [`Rng`];
-//! - [`psi`]: Ψ = reward − λ·1[EC violated against a_{t−1}] from the reward table's comfort series
-//!   ([`ec_violations`], the ZTRS variant of EC in `ztrs-epdms`);
 //! - [`objective`]: a method's whole objective, its policy loss plus the scoring heads' weighted BCE
-//!   (`ztrs_model::loss`), the same for every method;
-//! - [`table_targets`]: a batch's targets read from the reward table (the 8 sub-scores in the model's
-//!   head order and Ψ), as the model's `loss::Targets`.
+//!   (`ztrs_model::loss`, the same for every method; for `epo` it equals `ztrs_loss`);
+//! - [`psi`]: Ψ = reward − λ·1[EC violated against a_{t−1}] ([`ec_violations`], the ZTRS variant of EC
+//!   in `ztrs-epdms`);
+//! - [`chosen_series`]: a_{t−1}'s comfort series, the chosen entry tracked in the previous frame as the
+//!   reward table tracks every entry;
+//! - [`table_targets`]: a batch's targets read from an open reward table (the 8 sub-scores in the
+//!   model's head order and Ψ), as the model's `loss::Targets`.
 //!
-//! The scoring heads' BCE is `ztrs_model::loss`; for `epo` [`objective`] equals its `ztrs_loss`. What it does not do: open reward tables or read datasets, render, simulate
-//! a_{t−1} (the caller hands in its comfort series), or run the training loop.
+//! What it does not do: open reward tables or read datasets, render sensors, or run the training loop
+//! (`cargo xtask train`).
 
 mod batch;
 mod error;
 mod method;
 mod objective;
+mod previous;
 mod psi;
 mod rng;
 
@@ -29,6 +32,7 @@ pub use batch::table_targets;
 pub use error::{Error, Result};
 pub use method::{Method, PolicyLoss, PolicyTargets, policy_loss};
 pub use objective::{Objective, objective};
+pub use previous::chosen_series;
 pub use psi::{ec_violations, psi};
 pub use rng::Rng;
 

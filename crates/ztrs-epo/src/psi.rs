@@ -15,7 +15,7 @@ pub fn ec_violations(previous: &ComfortSeries, candidates: &[ComfortSeries]) -> 
         .collect()
 }
 
-/// Ψ = reward − λ · 1[violation], entry by entry.
+/// Ψ = reward − λ · 1{violation}, entry by entry.
 ///
 /// # Errors
 /// [`Error::Input`] when the lengths differ, λ is negative or not finite, or a reward is not finite.

@@ -19,7 +19,7 @@ fn fixtures() -> PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR")).join("../../data-fixtures")
 }
 
-fn table(dir: &Path) -> RewardTable {
+fn table(dir: &Path) -> (RewardTable, Dataset, Vocabulary) {
     let files: Vec<PathBuf> = ztrs_conformance::list_cases(&[fixtures().join("conformance/epdms")])
         .unwrap()
         .into_iter()
@@ -52,7 +52,11 @@ fn table(dir: &Path) -> RewardTable {
         comfort_encoding: ComfortEncoding::FixedI32,
     };
     let _ = precompute(&inputs, &out, &options, &|_| {}).unwrap();
-    RewardTable::open(&out, Verify::Full).unwrap()
+    (
+        RewardTable::open(&out, Verify::Full).unwrap(),
+        dataset,
+        vocab,
+    )
 }
 
 fn metric(head: &str) -> Metric {
@@ -73,7 +77,7 @@ fn targets_follow_the_table_in_the_models_order() {
     let dir = std::env::temp_dir().join(format!("ztrs-epo-table-{}", std::process::id()));
     let _ = std::fs::remove_dir_all(&dir);
     std::fs::create_dir_all(&dir).unwrap();
-    let table = table(&dir);
+    let (table, dataset, vocab) = table(&dir);
     let n = table.vocabulary_len();
     // a_{t−1} held a steady 1 m/s² with no turning: entries that brake or turn hard break EC against it.
     let previous = ComfortSeries {
@@ -118,5 +122,25 @@ fn targets_follow_the_table_in_the_models_order() {
         .unwrap_err()
         .to_string();
     assert!(err.contains("previous"), "{err}");
+
+    // a_{t−1} tracked by `chosen_series` is what the table stored for the same entry in the same scene.
+    let scene = &dataset.scenes().next().unwrap();
+    let stored = table.scene(0).unwrap();
+    for k in [0, n / 2, n - 1] {
+        let local = vocab.poses(k).unwrap();
+        let ours = ztrs_epo::chosen_series(scene, &local).unwrap();
+        let theirs = stored.comfort_series(k).unwrap();
+        for t in 0..36 {
+            for (a, b) in [
+                (ours.acceleration[t], theirs.acceleration[t]),
+                (ours.jerk[t], theirs.jerk[t]),
+                (ours.yaw_rate[t], theirs.yaw_rate[t]),
+                (ours.yaw_accel[t], theirs.yaw_accel[t]),
+            ] {
+                assert!((a - b).abs() <= 1e-7, "entry {k}, step {t}: {a} vs {b}");
+            }
+        }
+    }
+    assert!(ztrs_epo::chosen_series(scene, &[]).is_err());
     let _ = std::fs::remove_dir_all(&dir);
 }

@@ -1,0 +1,36 @@
+//! a_{t−1}'s comfort series: the trajectory the network chose on the frame 0.5 s earlier, tracked from
+//! that frame's ego state exactly as the reward table tracks every vocabulary entry (LQR + kinematic
+//! bicycle of `ztrs-epdms`, the ZTRS comfort features on all 41 simulated states), so that EC compares
+//! like with like.
+
+use crate::error::{Error, Result};
+use ztrs_epdms::State;
+use ztrs_epdms::comfort::{ComfortSeries, comfort_series};
+use ztrs_epdms::simulation::{compose_plan, simulate};
+use ztrs_scene::{Pose, Scene};
+
+/// The comfort series of `local` (poses at 0.1 s steps in `previous`'s rear-axle frame at its t0, as a
+/// vocabulary entry) driven in the scene `previous`.
+///
+/// # Errors
+/// [`Error::Input`] for an empty plan or a non-finite pose.
+pub fn chosen_series(previous: &Scene, local: &[Pose]) -> Result<ComfortSeries> {
+    if local.is_empty() {
+        return Err(Error::Input {
+            what: "a_(t-1)".into(),
+            reason: format!("an empty plan for scene {}", previous.id),
+        });
+    }
+    if let Some(i) = local
+        .iter()
+        .position(|p| !(p.x.is_finite() && p.y.is_finite() && p.heading.is_finite()))
+    {
+        return Err(Error::Input {
+            what: "a_(t-1)".into(),
+            reason: format!("pose {i} is not finite (scene {})", previous.id),
+        });
+    }
+    let initial = State::from_ego(&previous.ego.current);
+    let states = simulate(&initial, &compose_plan(&initial.pose(), local, 0.1));
+    Ok(comfort_series(&states))
+}
