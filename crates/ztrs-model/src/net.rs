@@ -561,24 +561,8 @@ impl Model {
             });
         }
         let out = self.forward(image, status)?;
-        let policy: Vec<f32> = out.policy.flatten_all()?.to_vec1()?;
-        // (1, N, 8) → 8 rows of N.
-        let scores: Vec<Vec<f32>> = out.scores.squeeze(0)?.t()?.contiguous()?.to_vec2()?;
-        let head = |name: &str| -> &[f32] {
-            let i = SCORE_HEADS.iter().position(|h| *h == name).unwrap_or(0);
-            &scores[i]
-        };
-        let logits = crate::select::HeadLogits {
-            policy: &policy,
-            nc: head("nc"),
-            dac: head("dac"),
-            ddc: head("ddc"),
-            tlc: head("tlc"),
-            ttc: head("ttc"),
-            ep: head("ep"),
-            lk: head("lk"),
-        };
-        let best = crate::select::select(&logits, k)?;
+        let (policy, scores) = sample_logits(&out, 0)?;
+        let best = crate::select::select(&head_logits(&policy, &scores), k)?;
         let max = policy.iter().copied().fold(f32::NEG_INFINITY, f32::max);
         let z: f64 = policy.iter().map(|&v| f64::from(v - max).exp()).sum();
         let sigmoid = |x: f32| 1.0 / (1.0 + (-f64::from(x)).exp());
@@ -598,6 +582,22 @@ impl Model {
             trajectory,
             top,
         })
+    }
+
+    /// The reference's choice (the best fused score, [`crate::select`]) for every sample of a batch's
+    /// outputs: what the trainer takes as a_{t−1} from its no-gradient pass on the previous frames.
+    ///
+    /// # Errors
+    /// [`Error::Input`] for non-finite logits; candle errors.
+    pub fn choose(outputs: &Outputs) -> Result<Vec<usize>> {
+        let b = outputs.policy.dim(0)?;
+        (0..b)
+            .map(|i| {
+                let (policy, scores) = sample_logits(outputs, i)?;
+                let best = crate::select::select(&head_logits(&policy, &scores), 1)?;
+                Ok(best.first().map_or(0, |c| c.index))
+            })
+            .collect()
     }
 
     /// [`Model::forward`] with the vocabulary tokens of [`Model::vocabulary_tokens`].
@@ -646,6 +646,31 @@ impl Model {
             .broadcast_mul(&w.flatten_all()?.unsqueeze(0)?)?;
         let scores = ops::linear(&hidden, &block_diagonal, Some(bias))?;
         Ok(Outputs { policy, scores })
+    }
+}
+
+/// Sample `b`'s policy logits (N) and its 8 heads' logits as rows of N ([`SCORE_HEADS`] order).
+fn sample_logits(outputs: &Outputs, b: usize) -> Result<(Vec<f32>, Vec<Vec<f32>>)> {
+    let policy: Vec<f32> = outputs.policy.get(b)?.to_vec1()?;
+    let scores: Vec<Vec<f32>> = outputs.scores.get(b)?.t()?.contiguous()?.to_vec2()?;
+    Ok((policy, scores))
+}
+
+/// The selection's view of one sample's logits.
+fn head_logits<'a>(policy: &'a [f32], scores: &'a [Vec<f32>]) -> crate::select::HeadLogits<'a> {
+    let head = |name: &str| -> &'a [f32] {
+        let i = SCORE_HEADS.iter().position(|h| *h == name).unwrap_or(0);
+        &scores[i]
+    };
+    crate::select::HeadLogits {
+        policy,
+        nc: head("nc"),
+        dac: head("dac"),
+        ddc: head("ddc"),
+        tlc: head("tlc"),
+        ttc: head("ttc"),
+        ep: head("ep"),
+        lk: head("lk"),
     }
 }
 

@@ -259,6 +259,17 @@ fn a_plan_is_the_best_fused_score_with_its_trajectory() {
         model.plan(&image2, &status2, 1),
         Err(Error::Input { .. })
     ));
+    // A batch's choices are each sample's plan.
+    let (image3, status3) = batch(&config, 3);
+    let chosen = Model::choose(&model.forward(&image3, &status3).unwrap()).unwrap();
+    for (i, &c) in chosen.iter().enumerate() {
+        let one = |t: &Tensor| t.narrow(0, i, 1).unwrap();
+        assert_eq!(
+            c,
+            model.plan(&one(&image3), &one(&status3), 1).unwrap().index,
+            "sample {i}"
+        );
+    }
 }
 
 #[test]
