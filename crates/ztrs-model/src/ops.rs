@@ -595,6 +595,13 @@ fn project_columns(x: &[f32], m: &[f32], scale: f32, out: &mut [f32]) {
 /// columns at a time, four rows interleaved so that the adds overlap.
 #[inline(always)]
 fn weighted_rows(w: &[f32], m: &[f32], stride: usize, out: &mut [f32]) {
+    // Head widths of 8, 16 and 32 (every config here) keep all the sums in registers.
+    match out.len() {
+        8 => return weighted_rows_fixed::<8>(w, m, stride, out),
+        16 => return weighted_rows_fixed::<16>(w, m, stride, out),
+        32 => return weighted_rows_fixed::<32>(w, m, stride, out),
+        _ => {}
+    }
     let width = out.len();
     let rows = w.len();
     let whole_rows = rows / 4 * 4;
@@ -620,6 +627,37 @@ fn weighted_rows(w: &[f32], m: &[f32], stride: usize, out: &mut [f32]) {
     }
     for j in j0..width {
         out[j] = (0..rows).map(|r| w[r] * m[r * stride + j]).sum();
+    }
+}
+
+/// [`weighted_rows`] for a width known at compile time: four rows interleaved, `W` sums each.
+#[inline(always)]
+fn weighted_rows_fixed<const W: usize>(w: &[f32], m: &[f32], stride: usize, out: &mut [f32]) {
+    let rows = w.len();
+    let row = |r: usize| -> &[f32; W] {
+        // In range: m holds `rows` rows of `stride` ≥ W values from the head's offset.
+        m[r * stride..r * stride + W]
+            .try_into()
+            .unwrap_or(&[0.0; W])
+    };
+    let mut acc = [[0.0f32; W]; 4];
+    let whole = rows / 4 * 4;
+    for r in (0..whole).step_by(4) {
+        for u in 0..4 {
+            let (x, wu) = (row(r + u), w[r + u]);
+            for i in 0..W {
+                acc[u][i] += wu * x[i];
+            }
+        }
+    }
+    for (r, &wr) in w.iter().enumerate().skip(whole) {
+        let x = row(r);
+        for i in 0..W {
+            acc[0][i] += wr * x[i];
+        }
+    }
+    for (i, o) in out.iter_mut().enumerate().take(W) {
+        *o = acc[0][i] + acc[1][i] + acc[2][i] + acc[3][i];
     }
 }
 
