@@ -28,23 +28,6 @@ use ztrs_render::{CameraRenderer, SensorConfig};
 use ztrs_scene::Scene;
 use ztrs_vocab::Vocabulary;
 
-fn status_of(scene: &Scene) -> [f32; STATUS_DIM] {
-    let e = &scene.ego;
-    let mut s = [0.0f32; STATUS_DIM];
-    let command = match e.command {
-        ztrs_scene::DrivingCommand::Left => 0,
-        ztrs_scene::DrivingCommand::Straight => 1,
-        ztrs_scene::DrivingCommand::Right => 2,
-        ztrs_scene::DrivingCommand::Unknown => 3,
-    };
-    s[command] = 1.0;
-    s[4] = e.current.vx as f32;
-    s[5] = e.current.vy as f32;
-    s[6] = e.current.ax as f32;
-    s[7] = e.current.ay as f32;
-    s
-}
-
 /// The camera frames and statuses of `scenes` as a batch.
 fn batch(camera: &CameraRenderer, scenes: &[&Scene], device: &Device) -> Result<(Tensor, Tensor)> {
     let mut pixels = Vec::new();
@@ -54,7 +37,7 @@ fn batch(camera: &CameraRenderer, scenes: &[&Scene], device: &Device) -> Result<
         let frame = camera.render(scene)?;
         shape = frame.shape();
         pixels.extend(frame.to_f32());
-        status.extend(status_of(scene));
+        status.extend(ztrs_model::ego_status(scene));
     }
     let b = scenes.len();
     Ok((

@@ -13,6 +13,8 @@
 //!   vocabulary and its content hash, so that a checkpoint is self-contained; loaded with
 //!   [`Weights::Constant`] a model builds no autograd graph and computes the vocabulary tokens once.
 //!
+//! - [`ego_status`]: a scene's ego-status input vector (command one-hot, vx, vy, ax, ay).
+//!
 //! - [`loss`]: the ZTRS objective (EPO over the whole vocabulary with the clamped per-sample advantage,
 //!   plus the weighted stable BCE of the 8 scoring heads).
 //!
@@ -35,12 +37,14 @@ pub mod net;
 pub mod ops;
 mod params;
 pub mod select;
+mod status;
 pub mod tokenizer;
 
 pub use checkpoint::FORMAT as CHECKPOINT_FORMAT;
 pub use config::{BackboneConfig, InputConfig, InputKind, ModelConfig};
 pub use error::{Error, Result};
 pub use net::{Model, Outputs, Plan, PlanCandidate, SCORE_HEADS, STATUS_DIM, Weights};
+pub use status::ego_status;
 
 #[cfg(test)]
 mod tests;

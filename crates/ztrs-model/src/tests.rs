@@ -176,3 +176,19 @@ fn selection_is_stable_and_refuses_bad_input() {
     let bad = HeadLogits { ep: &nan, ..logits };
     assert!(matches!(fused_scores(&bad), Err(Error::Input { .. })));
 }
+
+#[test]
+fn the_status_vector_is_the_command_one_hot_then_the_ego_motion() {
+    let mut scene = ztrs_scene::synthetic::road_scene();
+    scene.ego.command = ztrs_scene::DrivingCommand::Right;
+    scene.ego.current.vx = 7.5;
+    scene.ego.current.vy = -0.25;
+    scene.ego.current.ax = 1.0;
+    scene.ego.current.ay = 0.5;
+    assert_eq!(
+        crate::ego_status(&scene),
+        [0.0, 0.0, 1.0, 0.0, 7.5, -0.25, 1.0, 0.5]
+    );
+    scene.ego.command = ztrs_scene::DrivingCommand::Unknown;
+    assert_eq!(crate::ego_status(&scene)[..4], [0.0, 0.0, 0.0, 1.0]);
+}
