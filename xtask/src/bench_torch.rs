@@ -29,17 +29,11 @@ const CHECK_BATCH: usize = 2;
 /// gradient for the latter).
 const TOLERANCE: f64 = 1e-3;
 
-/// `n` values uniform in [0, 1) from `seed` (SplitMix64; the check's inputs, reproducible).
+/// `n` values uniform in [0, 1) from `seed`, 24 bits each (the check's inputs, reproducible).
 fn uniform(n: usize, seed: u64) -> Vec<f32> {
-    let mut state = seed;
+    let mut rng = ztrs_vocab::rng::SplitMix64::new(seed);
     (0..n)
-        .map(|_| {
-            state = state.wrapping_add(0x9e37_79b9_7f4a_7c15);
-            let mut z = state;
-            z = (z ^ (z >> 30)).wrapping_mul(0xbf58_476d_1ce4_e5b9);
-            z = (z ^ (z >> 27)).wrapping_mul(0x94d0_49bb_1331_11eb);
-            ((z ^ (z >> 31)) >> 40) as f32 / (1u64 << 24) as f32
-        })
+        .map(|_| (rng.next_u64() >> 40) as f32 / (1u64 << 24) as f32)
         .collect()
 }
 

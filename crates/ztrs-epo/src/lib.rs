@@ -7,7 +7,7 @@
 //!   actions per scene, group-normalised advantage, clipped ratio), `il` (cross-entropy to the entry
 //!   nearest the recorded human future) and `il-argmax` (cross-entropy to argmax Ψ);
 //! - [`policy_loss`]: a method's loss on a batch of policy logits, sampling with an explicit seeded
-//!   [`Rng`];
+//!   [`SplitMix64`] (the workspace's one generator, from `ztrs-vocab`);
 //! - [`objective`]: a method's whole objective, its policy loss plus the scoring heads' weighted BCE
 //!   (`ztrs_model::loss`, the same for every method; for `epo` it equals `ztrs_loss`);
 //! - [`psi`]: Ψ = reward − λ·1[EC violated against a_{t−1}] ([`ec_violations`], the ZTRS variant of EC
@@ -26,7 +26,6 @@ mod method;
 mod objective;
 mod previous;
 mod psi;
-mod rng;
 
 pub use batch::table_targets;
 pub use error::{Error, Result};
@@ -34,7 +33,7 @@ pub use method::{Method, PolicyLoss, PolicyTargets, policy_loss};
 pub use objective::{Objective, objective};
 pub use previous::chosen_series;
 pub use psi::{ec_violations, psi};
-pub use rng::Rng;
+pub use ztrs_vocab::rng::SplitMix64;
 
 #[cfg(test)]
 mod tests;

@@ -12,11 +12,11 @@
 //! - `il-argmax`: cross-entropy to argmax_a Ψ (ties: the lowest index).
 
 use crate::error::{Error, Result};
-use crate::rng::Rng;
 use candle_core::{D, DType, Tensor};
 use serde::Deserialize;
 use ztrs_model::loss::advantage;
 use ztrs_model::ops::softmax_last;
+use ztrs_vocab::rng::SplitMix64;
 
 /// Added to a standard deviation before dividing by it.
 const STD_EPS: f64 = 1e-7;
@@ -136,7 +136,7 @@ pub fn policy_loss(
     method: &Method,
     logits: &Tensor,
     targets: &PolicyTargets<'_>,
-    rng: &mut Rng,
+    rng: &mut SplitMix64,
 ) -> Result<PolicyLoss> {
     method.validate()?;
     let (b, n) = logits.dims2()?;
@@ -207,7 +207,7 @@ pub fn policy_loss(
             let pi: Vec<Vec<f32>> = softmax_last(&logits.detach())?.to_vec2()?;
             let actions: Vec<Vec<usize>> = pi
                 .iter()
-                .map(|p| (0..k).map(|_| rng.categorical(p)).collect())
+                .map(|p| (0..k).map(|_| categorical(rng, p)).collect())
                 .collect();
             let rewards: Vec<Vec<f64>> = actions
                 .iter()
@@ -258,6 +258,25 @@ fn normalised(x: &[f64]) -> Vec<f32> {
     x.iter()
         .map(|v| ((v - mean) / (std + STD_EPS)) as f32)
         .collect()
+}
+
+/// An index drawn with probability proportional to `weights` (non-negative, not all zero); the last
+/// positive index when rounding leaves the draw past the total.
+fn categorical(rng: &mut SplitMix64, weights: &[f32]) -> usize {
+    let total: f64 = weights.iter().map(|&w| f64::from(w.max(0.0))).sum();
+    let mut u = rng.next_f64() * total;
+    let mut last = 0;
+    for (i, &w) in weights.iter().enumerate() {
+        let w = f64::from(w.max(0.0));
+        if w > 0.0 {
+            last = i;
+            if u < w {
+                return i;
+            }
+            u -= w;
+        }
+    }
+    last
 }
 
 /// The first index of the largest value.

@@ -3,10 +3,10 @@
 
 use crate::error::Result;
 use crate::method::{Method, PolicyTargets, policy_loss};
-use crate::rng::Rng;
 use candle_core::Tensor;
 use ztrs_model::Outputs;
 use ztrs_model::loss::{HEAD_WEIGHTS, Targets, head_losses};
+use ztrs_vocab::rng::SplitMix64;
 
 /// The objective of one batch and its parts (scalar tensors).
 #[derive(Clone, Debug)]
@@ -32,7 +32,7 @@ pub fn objective(
     outputs: &Outputs,
     targets: &Targets,
     human: Option<&[usize]>,
-    rng: &mut Rng,
+    rng: &mut SplitMix64,
 ) -> Result<Objective> {
     let policy = policy_loss(
         method,

@@ -3,7 +3,7 @@
 
 #![allow(clippy::unwrap_used)]
 
-use crate::{Method, PolicyTargets, Rng, ec_violations, policy_loss, psi};
+use crate::{Method, PolicyTargets, SplitMix64, ec_violations, policy_loss, psi};
 use candle_core::{Device, Tensor, Var};
 use candle_nn::Optimizer;
 use ztrs_epdms::NUM_STATES;
@@ -18,7 +18,7 @@ fn method(name: &str) -> Method {
 /// B samples over N entries: Ψ a fixed pseudo-random value in [0, 0.6) per entry, and 1.0 at one best
 /// entry per sample.
 fn toy(b: usize, n: usize) -> (Tensor, Vec<usize>) {
-    let mut rng = Rng::new(7);
+    let mut rng = SplitMix64::new(7);
     let best: Vec<usize> = (0..b).map(|i| (3 * i + 5) % n).collect();
     let mut v = Vec::new();
     for &k in &best {
@@ -26,7 +26,7 @@ fn toy(b: usize, n: usize) -> (Tensor, Vec<usize>) {
             v.push(if a == k {
                 1.0
             } else {
-                0.6 * rng.uniform() as f32
+                0.6 * rng.next_f64() as f32
             });
         }
     }
@@ -74,7 +74,7 @@ fn the_epo_gradient_is_the_closed_form() {
         &method("epo"),
         logits.as_tensor(),
         &targets,
-        &mut Rng::new(0),
+        &mut SplitMix64::new(0),
     )
     .unwrap();
     let grad: Vec<Vec<f32>> = out
@@ -124,7 +124,7 @@ fn every_method_learns_the_best_entry_of_a_toy_problem() {
             psi: &psi_t,
             human: Some(&best),
         };
-        let mut rng = Rng::new(11);
+        let mut rng = SplitMix64::new(11);
         let m = method(name);
         let start = expected_psi(&logits, &psi_t);
         let first = policy_loss(&m, logits.as_tensor(), &targets, &mut rng.clone()).unwrap();
@@ -161,9 +161,14 @@ fn sampling_is_seeded() {
         human: Some(&best),
     };
     let draw = |seed| {
-        policy_loss(&method("grpo"), &logits, &targets, &mut Rng::new(seed))
-            .unwrap()
-            .actions
+        policy_loss(
+            &method("grpo"),
+            &logits,
+            &targets,
+            &mut SplitMix64::new(seed),
+        )
+        .unwrap()
+        .actions
     };
     assert_eq!(draw(5), draw(5));
     assert_ne!(draw(5), draw(6));
@@ -236,7 +241,7 @@ fn settings_are_read_and_checked() {
 fn bad_targets_are_errors_naming_them() {
     let (psi_t, best) = toy(2, 6);
     let logits = Tensor::zeros((2, 6), candle_core::DType::F32, &Device::Cpu).unwrap();
-    let mut rng = Rng::new(0);
+    let mut rng = SplitMix64::new(0);
     let no_human = PolicyTargets {
         psi: &psi_t,
         human: None,
@@ -315,7 +320,14 @@ fn for_epo_the_objective_is_the_models_ztrs_loss() {
     let model = tiny_model(3);
     let (image, status, targets, _) = tiny_batch(&model);
     let out = model.forward(&image, &status).unwrap();
-    let ours = crate::objective(&method("epo"), &out, &targets, None, &mut Rng::new(0)).unwrap();
+    let ours = crate::objective(
+        &method("epo"),
+        &out,
+        &targets,
+        None,
+        &mut SplitMix64::new(0),
+    )
+    .unwrap();
     let theirs = ztrs_model::loss::ztrs_loss(&out, &targets).unwrap();
     assert_eq!(
         ours.total.to_scalar::<f32>().unwrap().to_bits(),
@@ -338,8 +350,8 @@ fn train_tiny(name: &str, steps: usize) -> (f32, f32, Vec<u32>) {
     )
     .unwrap();
     let m = method(name);
-    let mut rng = Rng::new(1);
-    let eval = |rng: &mut Rng| {
+    let mut rng = SplitMix64::new(1);
+    let eval = |rng: &mut SplitMix64| {
         let out = model.forward(&image, &status).unwrap();
         crate::objective(&m, &out, &targets, Some(&best), rng)
             .unwrap()

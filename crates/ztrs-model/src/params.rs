@@ -5,29 +5,7 @@ use crate::error::{Error, Result};
 use candle_core::{Device, Tensor, Var};
 use candle_nn::{Conv2d, Conv2dConfig, Linear};
 use std::collections::BTreeMap;
-
-/// SplitMix64: a small, fast, well-mixed generator; its stream is the weights' only source of chance.
-#[derive(Clone, Debug)]
-pub(crate) struct SplitMix64(u64);
-
-impl SplitMix64 {
-    pub(crate) fn new(seed: u64) -> Self {
-        SplitMix64(seed)
-    }
-
-    fn next_u64(&mut self) -> u64 {
-        self.0 = self.0.wrapping_add(0x9e37_79b9_7f4a_7c15);
-        let mut z = self.0;
-        z = (z ^ (z >> 30)).wrapping_mul(0xbf58_476d_1ce4_e5b9);
-        z = (z ^ (z >> 27)).wrapping_mul(0x94d0_49bb_1331_11eb);
-        z ^ (z >> 31)
-    }
-
-    /// Uniform in [0, 1).
-    fn uniform(&mut self) -> f64 {
-        (self.next_u64() >> 11) as f64 / (1u64 << 53) as f64
-    }
-}
+use ztrs_vocab::rng::SplitMix64;
 
 /// Where the values of the tensors come from.
 #[derive(Debug)]
@@ -207,13 +185,13 @@ enum Init {
 fn draw(rng: &mut SplitMix64, n: usize, init: Init) -> Vec<f32> {
     match init {
         Init::Uniform(bound) => (0..n)
-            .map(|_| ((2.0 * rng.uniform() - 1.0) * bound) as f32)
+            .map(|_| ((2.0 * rng.next_f64() - 1.0) * bound) as f32)
             .collect(),
         Init::Normal(std) => (0..n)
             .map(|_| {
                 // Box-Muller.
-                let u1 = rng.uniform().max(1e-300);
-                let u2 = rng.uniform();
+                let u1 = rng.next_f64().max(1e-300);
+                let u2 = rng.next_f64();
                 ((-2.0 * u1.ln()).sqrt() * (std::f64::consts::TAU * u2).cos() * std) as f32
             })
             .collect(),
