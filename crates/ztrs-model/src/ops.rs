@@ -499,11 +499,20 @@ impl CustomOp2 for BiasRelu {
         y: &Tensor,
         g: &Tensor,
     ) -> CResult<(Option<Tensor>, Option<Tensor>)> {
-        let rows = z.elem_count() / last_dim(z.shape())?;
-        let all = y.apply_op2_no_bwd(&g.contiguous()?, &BiasReluBackward)?;
-        let dz = all.narrow(0, 0, rows)?.reshape(z.shape())?;
-        Ok((Some(dz), Some(all.get(rows)?)))
+        let (dz, db) = relu_backward(y, g, z)?;
+        Ok((Some(dz), Some(db)))
     }
+}
+
+/// The gradient through a ReLU output `y` for `g`: g · 1[y > 0] in the shape of `input` (what was added
+/// before the ReLU), and its column sum (the bias gradient).
+fn relu_backward(y: &Tensor, g: &Tensor, input: &Tensor) -> CResult<(Tensor, Tensor)> {
+    let rows = input.elem_count() / last_dim(input.shape())?;
+    let all = y.apply_op2_no_bwd(&g.contiguous()?, &BiasReluBackward)?;
+    Ok((
+        all.narrow(0, 0, rows)?.reshape(input.shape())?,
+        all.get(rows)?,
+    ))
 }
 
 /// (y, g) → (rows + 1, d): g · 1[y > 0] by row, then its column sum.
@@ -751,6 +760,28 @@ fn query_blocks(b: usize, n: usize) -> Vec<(usize, usize, usize)> {
     blocks
 }
 
+/// The three inputs of an attention kernel as contiguous slices, with (B, N, L, d).
+#[allow(clippy::type_complexity)]
+fn attention_inputs<'a>(
+    op: &'static str,
+    (sq, lq): (&'a CpuStorage, &Layout),
+    (sk, lk): (&'a CpuStorage, &Layout),
+    (sv, lv): (&'a CpuStorage, &Layout),
+) -> CResult<(
+    (usize, usize, usize, usize),
+    &'a [f32],
+    &'a [f32],
+    &'a [f32],
+)> {
+    let shapes = attention_shapes(lq, lk, lv)?;
+    Ok((
+        shapes,
+        contiguous(sq, lq, op)?,
+        contiguous(sk, lk, op)?,
+        contiguous(sv, lv, op)?,
+    ))
+}
+
 /// Shapes of an attention call: (B, N, L, d).
 fn attention_shapes(
     lq: &Layout,
@@ -795,10 +826,7 @@ impl CustomOp3 for Attention {
         sv: &CpuStorage,
         lv: &Layout,
     ) -> CResult<(CpuStorage, Shape)> {
-        let (b, n, l, d) = attention_shapes(lq, lk, lv)?;
-        let q = contiguous(sq, lq, self.name())?;
-        let k = contiguous(sk, lk, self.name())?;
-        let v = contiguous(sv, lv, self.name())?;
+        let ((b, n, l, d), q, k, v) = attention_inputs(self.name(), (sq, lq), (sk, lk), (sv, lv))?;
         let (heads, hd, scale) = (self.heads, d / self.heads, self.scale(d));
         let kt = heads_last(k, l, heads, hd);
         let blocks: Vec<Vec<f32>> = query_blocks(b, n)
@@ -867,10 +895,7 @@ impl CustomOp3 for AttentionBackward {
         sv: &CpuStorage,
         lv: &Layout,
     ) -> CResult<(CpuStorage, Shape)> {
-        let (b, n, l, d) = attention_shapes(lq, lk, lv)?;
-        let q = contiguous(sq, lq, self.name())?;
-        let k = contiguous(sk, lk, self.name())?;
-        let v = contiguous(sv, lv, self.name())?;
+        let ((b, n, l, d), q, k, v) = attention_inputs(self.name(), (sq, lq), (sk, lk), (sv, lv))?;
         let (gs, gl) = self.g.storage_and_layout();
         let candle_core::Storage::Cpu(gs) = &*gs else {
             return Err(candle_core::Error::Msg("attention backward: g off the CPU".into()).bt());
@@ -1194,10 +1219,8 @@ impl CustomOp3 for ResidualBiasRelu {
         out: &Tensor,
         g: &Tensor,
     ) -> CResult<(Option<Tensor>, Option<Tensor>, Option<Tensor>)> {
-        let rows = y.elem_count() / last_dim(y.shape())?;
-        let all = out.apply_op2_no_bwd(&g.contiguous()?, &BiasReluBackward)?;
-        let dy = all.narrow(0, 0, rows)?.reshape(y.shape())?;
-        Ok((Some(dy.clone()), Some(dy), Some(all.get(rows)?)))
+        let (dy, db) = relu_backward(out, g, y)?;
+        Ok((Some(dy.clone()), Some(dy), Some(db)))
     }
 }
 

@@ -22,11 +22,8 @@ fn var(shape: &[usize], seed: u64) -> Var {
     Var::from_tensor(&Tensor::from_vec(values(n, seed), shape, &Device::Cpu).unwrap()).unwrap()
 }
 
-fn max_diff(a: &Tensor, b: &Tensor) -> f32 {
-    assert_eq!(a.dims(), b.dims());
-    (a - b)
-        .unwrap()
-        .abs()
+fn max_abs(t: &Tensor) -> f32 {
+    t.abs()
         .unwrap()
         .flatten_all()
         .unwrap()
@@ -34,6 +31,11 @@ fn max_diff(a: &Tensor, b: &Tensor) -> f32 {
         .unwrap()
         .to_scalar::<f32>()
         .unwrap()
+}
+
+fn max_diff(a: &Tensor, b: &Tensor) -> f32 {
+    assert_eq!(a.dims(), b.dims());
+    max_abs(&(a - b).unwrap())
 }
 
 /// The fused op and its primitive reference agree on the value and on the gradient of every input under
@@ -65,15 +67,7 @@ fn agree(
         .unwrap();
     for (i, v) in inputs.iter().enumerate() {
         let (a, b) = (gf.get(v).unwrap(), gr.get(v).unwrap());
-        let scale = b
-            .abs()
-            .unwrap()
-            .flatten_all()
-            .unwrap()
-            .max(0)
-            .unwrap()
-            .to_scalar::<f32>()
-            .unwrap();
+        let scale = max_abs(b);
         let diff = max_diff(a, b);
         assert!(
             diff <= 1e-4 * scale.max(1.0),
