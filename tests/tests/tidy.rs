@@ -54,6 +54,8 @@ const ALLOWED: &[(&str, Option<&[&str]>)] = &[
             "ztrs-model",
             "ztrs-epdms",
             "ztrs-rewards",
+            "ztrs-eval",
+            "ztrs-planner",
         ]),
     ),
     ("ztrs-bench", None),

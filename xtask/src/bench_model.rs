@@ -24,7 +24,7 @@ use std::path::Path;
 use std::time::Instant;
 use ztrs_model::loss::{Targets, ztrs_loss};
 use ztrs_model::{Model, ModelConfig, STATUS_DIM, Weights};
-use ztrs_render::{CameraRenderer, SensorConfig};
+use ztrs_render::CameraRenderer;
 use ztrs_scene::Scene;
 use ztrs_vocab::Vocabulary;
 
@@ -50,35 +50,8 @@ fn batch(camera: &CameraRenderer, scenes: &[&Scene], device: &Device) -> Result<
 pub(crate) fn run(config_path: &Path, vocab_path: &Path, repeats: usize) -> Result<f64> {
     let device = Device::Cpu;
     let config = ModelConfig::from_toml_file(config_path)?;
-    let mut sensor = SensorConfig::from_toml_file(Path::new(crate::sensor::DEFAULT_CONFIG))?;
-    // A model of another input size (tiny.toml) sees the same views rendered at its size.
-    let width = sensor.camera.width_px() as usize;
-    if (sensor.camera.height_px as usize, width) != (config.input.height, config.input.width) {
-        sensor.camera.height_px = config.input.height as u32;
-        for view in &mut sensor.camera.views {
-            view.width_px = (view.width_px as usize * config.input.width / width) as u32;
-        }
-    }
-    let camera = CameraRenderer::new(&sensor.camera)?;
-    ensure!(
-        (
-            3,
-            sensor.camera.height_px as usize,
-            sensor.camera.width_px() as usize
-        ) == (
-            config.input.channels,
-            config.input.height,
-            config.input.width
-        ),
-        "{}: the model takes {} x {} x {}, the camera of {} resized renders 3 x {} x {}",
-        config_path.display(),
-        config.input.channels,
-        config.input.height,
-        config.input.width,
-        crate::sensor::DEFAULT_CONFIG,
-        sensor.camera.height_px,
-        sensor.camera.width_px()
-    );
+    let camera =
+        crate::sensor::camera_for_model(Path::new(crate::sensor::DEFAULT_CONFIG), &config)?;
     let full = Vocabulary::load_npy(vocab_path)?;
     // Real scenes: the fixtures.
     let import = ztrs_import::commonroad::CommonRoadConfig::from_toml_file(Path::new(

@@ -13,6 +13,7 @@ mod sensor;
 mod show_scene;
 mod stop_lines;
 mod stops;
+mod train;
 mod util;
 mod vocab;
 
@@ -57,6 +58,8 @@ enum Command {
     StopPositions(stops::Args),
     /// Compute the stop-line table (per-approach shifts of the connector starts) from the recordings.
     StopLines(stop_lines::Args),
+    /// Train the scorer (EPO or a baseline) from a reward table: `--config xtask/configs/train/tiny.toml`.
+    Train(train::Args),
     /// Run the whole pipeline on the embedded default data (data-fixtures/) and write a summary.
     Pipeline(pipeline::Args),
 }
@@ -71,7 +74,8 @@ const MALLOC_TUNABLES: &str = "glibc.malloc.mmap_max=0:glibc.malloc.trim_thresho
 /// it at start-up only), unless `GLIBC_TUNABLES` is already set, which is then taken as the user's.
 /// Returns the child's exit code when it re-executed.
 fn with_malloc_tunables(cli: &Cli) -> Option<std::process::ExitCode> {
-    let runs_model = matches!(&cli.command, Command::Bench(args) if args.runs_model());
+    let runs_model = matches!(&cli.command, Command::Bench(args) if args.runs_model())
+        || matches!(&cli.command, Command::Train(_) | Command::Pipeline(_));
     if !runs_model || !cfg!(all(target_os = "linux", target_env = "gnu")) {
         return None;
     }
@@ -104,6 +108,7 @@ fn main() -> std::process::ExitCode {
         Command::EvalPlanner(args) => planner::eval_planner(args),
         Command::ShowScene(args) => show_scene::run(args),
         Command::Pipeline(args) => pipeline::run(args),
+        Command::Train(args) => train::run(args),
         Command::StopPositions(args) => stops::run(args),
         Command::ShowSensor(args) => sensor::show(args),
         Command::StopLines(args) => stop_lines::run(args),

@@ -1,8 +1,9 @@
 //! `cargo xtask pipeline`: the main job on the embedded default data (data-fixtures/), as far as the
 //! pipeline exists: import -> reference plans (PDM-Closed) -> planner evaluation (PDM-Closed, the
 //! recorded human, constant velocity) -> vocabulary (k-means over the fixtures' vehicle windows, and its
-//! quality next to the reference vocabulary) -> reward table -> pictures -> summary. Later stages
-//! (training, evaluation of learned planners) join here as their issues land.
+//! quality next to the reference vocabulary) -> reward table -> training (EPO and IL on
+//! `xtask/configs/train/tiny.toml`, run folders `<out>/checkpoints/{epo,il}/`) -> pictures -> summary.
+//! Later stages (evaluation of learned planners) join here as their issues land.
 //!
 //! Every stage works on the dataset in memory (saved once, after the reference plans): the vocabulary
 //! stage calls `vocab::build_vocabulary` and `vocab::measure_quality`, the reward stage
@@ -27,26 +28,36 @@ use ztrs_import::commonroad::CommonRoadConfig;
 use ztrs_scene::Scene;
 use ztrs_vocab::Vocabulary;
 
+/// The embedded CommonRoad recordings.
+pub(crate) const FIXTURE_COMMONROAD: &str = "data-fixtures/commonroad";
+/// The embedded conformance cases.
+pub(crate) const FIXTURE_CONFORMANCE: &str = "data-fixtures/conformance";
+/// The import settings.
+pub(crate) const IMPORT_CONFIG: &str = "xtask/configs/import.toml";
+
 #[derive(clap::Args)]
 pub(crate) struct Args {
     /// Output folder.
     #[arg(long, default_value = "out/pipeline")]
     out: PathBuf,
     /// CommonRoad input (files or folders).
-    #[arg(long, default_value = "data-fixtures/commonroad")]
+    #[arg(long, default_value = FIXTURE_COMMONROAD)]
     commonroad: Vec<PathBuf>,
     /// Conformance cases.
-    #[arg(long, default_value = "data-fixtures/conformance")]
+    #[arg(long, default_value = FIXTURE_CONFORMANCE)]
     conformance: Vec<PathBuf>,
     /// Import settings.
-    #[arg(long, default_value = "xtask/configs/import.toml")]
+    #[arg(long, default_value = IMPORT_CONFIG)]
     config: PathBuf,
     /// PDM-Closed settings.
     #[arg(long, default_value = "xtask/configs/pdm-closed.toml")]
     planner_config: PathBuf,
     /// Vocabulary size of the k-means stage (the fixtures are small: the default is a toy size).
-    #[arg(long, default_value_t = 256)]
+    #[arg(long, default_value_t = crate::train::FIXTURE_VOCAB_K)]
     vocab_k: usize,
+    /// The training config of the training stage (EPO as written, then the same with `il`).
+    #[arg(long, default_value = "xtask/configs/train/tiny.toml")]
+    train_config: PathBuf,
     /// The reference vocabulary the k-means one is compared with.
     #[arg(long, default_value = "data-fixtures/vocab/navsim_8192.npy")]
     reference_vocab: PathBuf,
@@ -68,7 +79,20 @@ struct PipelineSummary {
     planners: Vec<Report>,
     scene_stats: SceneStats,
     pictures: Vec<String>,
+    /// The training runs (method, run folder, first and best validation EPDMS).
+    training: Vec<TrainingRun>,
     stages: Vec<StageReport>,
+}
+
+#[derive(Serialize)]
+struct TrainingRun {
+    method: String,
+    folder: String,
+    steps: usize,
+    seconds: f64,
+    val_epdms_start: Option<f64>,
+    val_epdms_last: Option<f64>,
+    best: Option<(usize, f64)>,
 }
 
 #[derive(Serialize, Default)]
@@ -100,19 +124,19 @@ pub(crate) fn run(args: Args) -> Result<()> {
         .with_context(|| format!("{}: cannot create folder", args.out.display()))?;
     let config = CommonRoadConfig::from_toml_file(&args.config)?;
     let planner_config = load_config(&args.planner_config)?;
-    println!("[1/7] import");
+    println!("[1/8] import");
     let (mut dataset, import_summary) =
         import(&args.commonroad, &args.conformance, &config, false)?;
     print_summary(&import_summary);
 
-    println!("[2/7] reference plans (PDM-Closed)");
+    println!("[2/8] reference plans (PDM-Closed)");
     // The conformance cases carry the reference's own PDM-Closed plans; they are kept.
     let (plan_summary, first_failure) = plan_dataset(&mut dataset, &planner_config, false)?;
     print_plan_summary(&plan_summary, first_failure.as_deref());
     let dataset_path = args.out.join("dataset.ztrs");
     dataset.save(&dataset_path)?;
 
-    println!("[3/7] planners");
+    println!("[3/8] planners");
     let mut planners = Vec::new();
     let options = EvalOptions {
         reference_config: &planner_config,
@@ -134,7 +158,7 @@ pub(crate) fn run(args: Args) -> Result<()> {
         planners.push(report);
     }
 
-    println!("[4/7] vocabulary");
+    println!("[4/8] vocabulary");
     let vocab_path = args.out.join("vocab.npy");
     let build_settings = BuildSettings {
         k: args.vocab_k,
@@ -155,7 +179,7 @@ pub(crate) fn run(args: Args) -> Result<()> {
         Some(&quality_path),
     )?;
 
-    println!("[5/7] rewards");
+    println!("[5/8] rewards");
     let reward_settings = PrecomputeSettings::default();
     let table_path = args.out.join("rewards.rwd");
     write_table(
@@ -165,7 +189,56 @@ pub(crate) fn run(args: Args) -> Result<()> {
         &table_path,
     )?;
 
-    println!("[6/7] pictures");
+    println!(
+        "[6/8] training (EPO and IL, {})",
+        args.train_config.display()
+    );
+    let mut training = Vec::new();
+    let mut train_config = ztrs_epo::TrainConfig::from_toml_file(&args.train_config)?;
+    train_config.data.dataset = dataset_path.clone();
+    train_config.data.vocabulary = vocab_path.clone();
+    train_config.data.rewards = table_path.clone();
+    train_config.data.prepare = None;
+    for method in [train_config.method.clone(), ztrs_epo::Method::Il] {
+        let mut config = train_config.clone();
+        config.method = method;
+        let folder = args.out.join("checkpoints").join(config.method.name());
+        if folder.exists() {
+            std::fs::remove_dir_all(&folder)
+                .with_context(|| format!("{}: cannot clear the old run", folder.display()))?;
+        }
+        let outcome = crate::train::train_with(&args.train_config, &config, &folder, false)?;
+        let validations: Vec<f64> = outcome
+            .rows
+            .iter()
+            .filter_map(|r| match r {
+                ztrs_epo::LogRow::Validation(v) => Some(v.val_epdms),
+                ztrs_epo::LogRow::Train(_) => None,
+            })
+            .collect();
+        println!(
+            "  {:<10} val_epdms {} -> {} ({} steps, {:.1} s) in {}",
+            config.method.name(),
+            validations
+                .first()
+                .map_or("-".into(), |v| format!("{v:.4}")),
+            validations.last().map_or("-".into(), |v| format!("{v:.4}")),
+            outcome.total_steps,
+            outcome.seconds,
+            folder.display()
+        );
+        training.push(TrainingRun {
+            method: config.method.name().to_string(),
+            folder: folder.display().to_string(),
+            steps: outcome.total_steps,
+            seconds: outcome.seconds,
+            val_epdms_start: validations.first().copied(),
+            val_epdms_last: validations.last().copied(),
+            best: outcome.best,
+        });
+    }
+
+    println!("[7/8] pictures");
     let mut pictures = Vec::new();
     let mut seen_groups = Vec::new();
     for scene in dataset.scenes() {
@@ -184,7 +257,7 @@ pub(crate) fn run(args: Args) -> Result<()> {
         pictures.push(path.display().to_string());
     }
 
-    println!("[7/7] summary");
+    println!("[8/8] summary");
     let stages = vec![
         StageReport {
             stage: "import",
@@ -231,6 +304,25 @@ pub(crate) fn run(args: Args) -> Result<()> {
                 reward_settings.command_line(&dataset_path, &vocab_path, &table_path)
             ),
         },
+        StageReport {
+            stage: "training",
+            status: "done",
+            detail: training
+                .iter()
+                .map(|t| {
+                    format!(
+                        "{}: val_epdms {} -> {} in {} steps (train --config {} --out {})",
+                        t.method,
+                        t.val_epdms_start.map_or("-".into(), |v| format!("{v:.4}")),
+                        t.val_epdms_last.map_or("-".into(), |v| format!("{v:.4}")),
+                        t.steps,
+                        args.train_config.display(),
+                        t.folder
+                    )
+                })
+                .collect::<Vec<_>>()
+                .join("; "),
+        },
     ];
     let summary = PipelineSummary {
         dataset: dataset_path.display().to_string(),
@@ -239,6 +331,7 @@ pub(crate) fn run(args: Args) -> Result<()> {
         reference_plans: plan_summary,
         planners,
         pictures,
+        training,
         stages,
     };
     write_json(&args.out.join("summary.json"), &summary)?;

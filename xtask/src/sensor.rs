@@ -56,6 +56,41 @@ pub(crate) fn past_agents(dataset: &Dataset, index: usize) -> Vec<PastAgents> {
         .collect()
 }
 
+/// The camera of the sensor config at `path` drawing frames of the model's input size: a model of
+/// another size (tiny.toml) sees the same views rendered at its height, each view's width scaled with it.
+pub(crate) fn camera_for_model(
+    path: &Path,
+    config: &ztrs_model::ModelConfig,
+) -> Result<CameraRenderer> {
+    let mut sensor = SensorConfig::from_toml_file(path)?;
+    let width = sensor.camera.width_px() as usize;
+    if (sensor.camera.height_px as usize, width) != (config.input.height, config.input.width) {
+        sensor.camera.height_px = config.input.height as u32;
+        for view in &mut sensor.camera.views {
+            view.width_px = (view.width_px as usize * config.input.width / width) as u32;
+        }
+    }
+    anyhow::ensure!(
+        (
+            3,
+            sensor.camera.height_px as usize,
+            sensor.camera.width_px() as usize
+        ) == (
+            config.input.channels,
+            config.input.height,
+            config.input.width
+        ),
+        "{}: the model takes {} x {} x {}, the camera resized renders 3 x {} x {}",
+        path.display(),
+        config.input.channels,
+        config.input.height,
+        config.input.width,
+        sensor.camera.height_px,
+        sensor.camera.width_px()
+    );
+    Ok(CameraRenderer::new(&sensor.camera)?)
+}
+
 /// Renders one sensor of a scene.
 pub(crate) fn render(
     sensor: &str,

@@ -15,24 +15,41 @@
 //! - [`chosen_series`]: a_{t−1}'s comfort series, the chosen entry tracked in the previous frame as the
 //!   reward table tracks every entry;
 //! - [`table_targets`]: a batch's targets read from an open reward table (the 8 sub-scores in the
-//!   model's head order and Ψ), as the model's `loss::Targets`.
+//!   model's head order and Ψ), as the model's `loss::Targets`;
+//! - the trainer: [`Adam`] (its state saved and restored), [`config`] (the training TOML,
+//!   [`TrainConfig`]), [`data`] (the validation split, each step's batch from the seed and the step
+//!   alone, the `il` target), [`frames`] (the [`Frames`] trait a renderer implements; [`LearnedPlanner`],
+//!   a model as a `ztrs_eval::Planner`), [`step`] (one update) and [`mod@train`] (the run: inputs checked
+//!   against the table's hashes, a loader thread, `log.jsonl`, validations through the evaluation
+//!   protocol, checkpoints with the optimiser state, `--resume` bit for bit, the stop on a non-finite
+//!   loss). docs/training.md has the design and the measurements.
 //!
-//! What it does not do: open reward tables or read datasets, render sensors, or run the training loop
-//! (`cargo xtask train`).
+//! What it does not do: render sensors (the caller's [`Frames`]), draw curves or write the run's
+//! summaries (`cargo xtask train` does), or build datasets, vocabularies and reward tables.
 
+mod adam;
 mod batch;
+pub mod config;
+pub mod data;
 mod error;
+pub mod frames;
 mod method;
 mod objective;
 mod previous;
 mod psi;
+pub mod step;
+pub mod train;
 
+pub use adam::{Adam, AdamConfig, grad_norm};
 pub use batch::table_targets;
-pub use error::{Error, Result};
+pub use config::TrainConfig;
+pub use error::{Error, Mismatch, Result};
+pub use frames::{Frames, LearnedPlanner};
 pub use method::{Method, PolicyLoss, PolicyTargets, policy_loss};
 pub use objective::{Objective, objective};
 pub use previous::chosen_series;
 pub use psi::{ec_violations, psi};
+pub use train::{Inputs, LogRow, Observer, Outcome, train};
 pub use ztrs_vocab::rng::SplitMix64;
 
 #[cfg(test)]

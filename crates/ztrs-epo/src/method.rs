@@ -8,12 +8,13 @@
 //! - `grpo`: k actions per scene (with replacement); A = (Ψ − group mean) / (group std + 1e−7); with the
 //!   ratio r = π / π_old against the detached current policy (one update per batch, so r = 1 and only
 //!   its gradient counts), L = −mean min(r·A, clip(r, 1 − ε, 1 + ε)·A). No KL term.
-//! - `il`: cross-entropy to the entry nearest the recorded human future (the caller's index).
+//! - `il`: cross-entropy to the entry nearest the recorded human future (the caller's index; samples
+//!   without a recorded future are left out of the mean).
 //! - `il-argmax`: cross-entropy to argmax_a Ψ (ties: the lowest index).
 
 use crate::error::{Error, Result};
 use candle_core::{D, DType, Tensor};
-use serde::Deserialize;
+use serde::{Deserialize, Serialize};
 use ztrs_model::loss::advantage;
 use ztrs_model::ops::softmax_last;
 use ztrs_vocab::rng::SplitMix64;
@@ -22,7 +23,7 @@ use ztrs_vocab::rng::SplitMix64;
 const STD_EPS: f64 = 1e-7;
 
 /// A policy-learning method and its settings.
-#[derive(Clone, Debug, PartialEq, Deserialize)]
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(tag = "name", rename_all = "kebab-case", deny_unknown_fields)]
 pub enum Method {
     /// Exhaustive Policy Optimization.
@@ -113,8 +114,9 @@ impl Method {
 pub struct PolicyTargets<'a> {
     /// (B, N): Ψ of every entry ([`crate::psi`]); no gradient flows through it.
     pub psi: &'a Tensor,
-    /// For `il`: each sample's vocabulary entry nearest the recorded human future.
-    pub human: Option<&'a [usize]>,
+    /// For `il`: each sample's vocabulary entry nearest the recorded human future (`None` for a sample
+    /// without one: it takes no part in the cross-entropy).
+    pub human: Option<&'a [Option<usize>]>,
 }
 
 /// A method's loss on one batch.
@@ -123,7 +125,7 @@ pub struct PolicyLoss {
     /// The scalar loss.
     pub loss: Tensor,
     /// The actions the loss was taken on, per sample: the sampled ones (`reinforce`, `grpo`), the
-    /// target (`il`, `il-argmax`), none for `epo` (every entry).
+    /// target (`il`, `il-argmax`; none for a sample without a human future), none for `epo` (every entry).
     pub actions: Vec<Vec<usize>>,
 }
 
@@ -168,7 +170,7 @@ pub fn policy_loss(
             })
         }
         Method::Il | Method::IlArgmax => {
-            let target: Vec<usize> = match (method, targets.human) {
+            let target: Vec<Option<usize>> = match (method, targets.human) {
                 (Method::Il, Some(human)) => {
                     if human.len() != b {
                         return Err(Error::Input {
@@ -176,7 +178,7 @@ pub fn policy_loss(
                             reason: format!("{} indices for a batch of {b}", human.len()),
                         });
                     }
-                    if let Some(&i) = human.iter().find(|&&i| i >= n) {
+                    if let Some(i) = human.iter().flatten().find(|&&i| i >= n) {
                         return Err(Error::Input {
                             what: "human".into(),
                             reason: format!("index {i} outside the vocabulary of {n}"),
@@ -190,14 +192,24 @@ pub fn policy_loss(
                         reason: "the il method needs each sample's nearest-to-human entry".into(),
                     });
                 }
-                _ => psi.iter().map(|row| argmax(row)).collect(),
+                _ => psi.iter().map(|row| Some(argmax(row))).collect(),
             };
-            let actions: Vec<Vec<usize>> = target.iter().map(|&i| vec![i]).collect();
-            let logp = log_probabilities(logits, &actions)?;
-            Ok(PolicyLoss {
-                loss: (logp.mean_all()? * -1.0)?,
-                actions,
-            })
+            let actions: Vec<Vec<usize>> =
+                target.iter().map(|t| t.iter().copied().collect()).collect();
+            // Samples without a recorded human future take no part (their rows are left out).
+            let rows: Vec<u32> = (0..b as u32)
+                .filter(|&i| target[i as usize].is_some())
+                .collect();
+            let loss = if rows.is_empty() {
+                (logits.sum_all()? * 0.0)?
+            } else {
+                let kept: Vec<Vec<usize>> =
+                    rows.iter().map(|&i| actions[i as usize].clone()).collect();
+                let index = Tensor::from_vec(rows.clone(), rows.len(), logits.device())?;
+                let logp = log_probabilities(&logits.index_select(&index, 0)?, &kept)?;
+                (logp.mean_all()? * -1.0)?
+            };
+            Ok(PolicyLoss { loss, actions })
         }
         Method::Reinforce | Method::Grpo { .. } => {
             let k = match method {

@@ -22,7 +22,7 @@ pub struct Objective {
 }
 
 /// The objective of `method` on a batch's `outputs` against `targets` (Ψ in `targets.psi`); `human` is
-/// each sample's entry nearest the recorded human future, needed by `il` only. For `epo` it is
+/// each sample's entry nearest the recorded human future (if it has one), needed by `il` only. For `epo` it is
 /// `ztrs_model::loss::ztrs_loss`, term for term.
 ///
 /// # Errors
@@ -31,7 +31,7 @@ pub fn objective(
     method: &Method,
     outputs: &Outputs,
     targets: &Targets,
-    human: Option<&[usize]>,
+    human: Option<&[Option<usize>]>,
     rng: &mut SplitMix64,
 ) -> Result<Objective> {
     let policy = policy_loss(

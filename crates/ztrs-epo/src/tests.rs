@@ -33,6 +33,11 @@ fn toy(b: usize, n: usize) -> (Tensor, Vec<usize>) {
     (Tensor::from_vec(v, (b, n), &Device::Cpu).unwrap(), best)
 }
 
+/// Every sample has a human entry.
+fn some(best: &[usize]) -> Vec<Option<usize>> {
+    best.iter().map(|&i| Some(i)).collect()
+}
+
 fn probabilities(logits: &Var) -> Vec<Vec<f32>> {
     candle_nn::ops::softmax(logits.as_tensor(), 1)
         .unwrap()
@@ -106,6 +111,7 @@ fn the_epo_gradient_is_the_closed_form() {
 fn every_method_learns_the_best_entry_of_a_toy_problem() {
     let (b, n) = (4, 12);
     let (psi_t, best) = toy(b, n);
+    let human = some(&best);
     for name in ALL {
         let logits = Var::from_tensor(
             &Tensor::zeros((b, n), candle_core::DType::F32, &Device::Cpu).unwrap(),
@@ -122,7 +128,7 @@ fn every_method_learns_the_best_entry_of_a_toy_problem() {
         .unwrap();
         let targets = PolicyTargets {
             psi: &psi_t,
-            human: Some(&best),
+            human: Some(&human),
         };
         let mut rng = SplitMix64::new(11);
         let m = method(name);
@@ -155,10 +161,11 @@ fn every_method_learns_the_best_entry_of_a_toy_problem() {
 #[test]
 fn sampling_is_seeded() {
     let (psi_t, best) = toy(3, 20);
+    let human = some(&best);
     let logits = Tensor::zeros((3, 20), candle_core::DType::F32, &Device::Cpu).unwrap();
     let targets = PolicyTargets {
         psi: &psi_t,
-        human: Some(&best),
+        human: Some(&human),
     };
     let draw = |seed| {
         policy_loss(
@@ -240,6 +247,7 @@ fn settings_are_read_and_checked() {
 #[test]
 fn bad_targets_are_errors_naming_them() {
     let (psi_t, best) = toy(2, 6);
+    let human = some(&best);
     let logits = Tensor::zeros((2, 6), candle_core::DType::F32, &Device::Cpu).unwrap();
     let mut rng = SplitMix64::new(0);
     let no_human = PolicyTargets {
@@ -250,7 +258,7 @@ fn bad_targets_are_errors_naming_them() {
         .unwrap_err()
         .to_string();
     assert!(e.contains("human"), "{e}");
-    let far = [0, 6];
+    let far = [Some(0), Some(6)];
     let outside = PolicyTargets {
         psi: &psi_t,
         human: Some(&far),
@@ -262,7 +270,7 @@ fn bad_targets_are_errors_naming_them() {
     let other = Tensor::zeros((2, 5), candle_core::DType::F32, &Device::Cpu).unwrap();
     let wrong = PolicyTargets {
         psi: &other,
-        human: Some(&best),
+        human: Some(&human),
     };
     let e = policy_loss(&method("epo"), &logits, &wrong, &mut rng)
         .unwrap_err()
@@ -340,6 +348,7 @@ fn for_epo_the_objective_is_the_models_ztrs_loss() {
 fn train_tiny(name: &str, steps: usize) -> (f32, f32, Vec<u32>) {
     let model = tiny_model(0);
     let (image, status, targets, best) = tiny_batch(&model);
+    let human = some(&best);
     let mut adam = candle_nn::AdamW::new(
         model.vars().values().cloned().collect(),
         candle_nn::ParamsAdamW {
@@ -353,7 +362,7 @@ fn train_tiny(name: &str, steps: usize) -> (f32, f32, Vec<u32>) {
     let mut rng = SplitMix64::new(1);
     let eval = |rng: &mut SplitMix64| {
         let out = model.forward(&image, &status).unwrap();
-        crate::objective(&m, &out, &targets, Some(&best), rng)
+        crate::objective(&m, &out, &targets, Some(&human), rng)
             .unwrap()
             .total
             .to_scalar::<f32>()
@@ -362,7 +371,7 @@ fn train_tiny(name: &str, steps: usize) -> (f32, f32, Vec<u32>) {
     let first = eval(&mut rng.clone());
     for _ in 0..steps {
         let out = model.forward(&image, &status).unwrap();
-        let obj = crate::objective(&m, &out, &targets, Some(&best), &mut rng).unwrap();
+        let obj = crate::objective(&m, &out, &targets, Some(&human), &mut rng).unwrap();
         adam.backward_step(&obj.total).unwrap();
     }
     let last = eval(&mut rng.clone());
@@ -391,4 +400,166 @@ fn every_method_trains_the_tiny_model_and_a_seed_repeats_it_bit_for_bit() {
             assert_eq!(bits, train_tiny(name, 6).2, "{name}: a second run differs");
         }
     }
+}
+
+#[test]
+fn adam_takes_the_steps_of_candles_adamw_and_its_state_round_trips() {
+    let init = Tensor::from_vec(
+        (0..24).map(|i| (i as f32 * 0.37).sin()).collect::<Vec<_>>(),
+        (4, 6),
+        &Device::Cpu,
+    )
+    .unwrap();
+    let ours = Var::from_tensor(&init).unwrap();
+    let theirs = Var::from_tensor(&init).unwrap();
+    let vars = std::collections::BTreeMap::from([("w".to_string(), ours.clone())]);
+    let config = crate::AdamConfig {
+        lr: 1e-2,
+        ..Default::default()
+    };
+    let mut adam = crate::Adam::new(&config, &vars).unwrap();
+    let mut reference = candle_nn::AdamW::new(
+        vec![theirs.clone()],
+        candle_nn::ParamsAdamW {
+            lr: 1e-2,
+            weight_decay: 0.0,
+            ..Default::default()
+        },
+    )
+    .unwrap();
+    let loss = |v: &Var| {
+        v.as_tensor()
+            .sqr()
+            .unwrap()
+            .sum_all()
+            .unwrap()
+            .sin()
+            .unwrap()
+    };
+    for _ in 0..5 {
+        adam.step(&vars, &loss(&ours).backward().unwrap()).unwrap();
+        reference.backward_step(&loss(&theirs)).unwrap();
+    }
+    let a: Vec<f32> = ours.as_tensor().flatten_all().unwrap().to_vec1().unwrap();
+    let b: Vec<f32> = theirs.as_tensor().flatten_all().unwrap().to_vec1().unwrap();
+    for (x, y) in a.iter().zip(&b) {
+        assert!((x - y).abs() < 1e-6, "{x} vs {y}");
+    }
+    // Saved and restored, the optimiser continues exactly as the original.
+    let (state, steps) = adam.state();
+    let state: std::collections::BTreeMap<String, Tensor> = state.into_iter().collect();
+    let copy = Var::from_tensor(ours.as_tensor()).unwrap();
+    let copies = std::collections::BTreeMap::from([("w".to_string(), copy.clone())]);
+    let mut restored = crate::Adam::from_state(&config, &copies, &state, steps).unwrap();
+    adam.step(&vars, &loss(&ours).backward().unwrap()).unwrap();
+    restored
+        .step(&copies, &loss(&copy).backward().unwrap())
+        .unwrap();
+    let bits = |v: &Var| -> Vec<u32> {
+        v.as_tensor()
+            .flatten_all()
+            .unwrap()
+            .to_vec1::<f32>()
+            .unwrap()
+            .into_iter()
+            .map(f32::to_bits)
+            .collect()
+    };
+    assert_eq!(bits(&ours), bits(&copy));
+    assert!(crate::Adam::from_state(&config, &copies, &Default::default(), steps).is_err());
+}
+
+#[test]
+fn each_epoch_visits_every_training_scene_once_in_a_seeded_order() {
+    let train: Vec<usize> = (10..27).collect();
+    let batches: Vec<Vec<(usize, usize)>> = (1..=9)
+        .map(|step| crate::data::step_batch(&train, 5, step, 4))
+        .collect();
+    let stream: Vec<(usize, usize)> = batches.concat();
+    for epoch in 0..2 {
+        let mut seen: Vec<usize> = stream
+            .iter()
+            .filter(|(_, e)| *e == epoch)
+            .map(|(i, _)| *i)
+            .collect();
+        assert_eq!(seen.len(), train.len());
+        seen.sort_unstable();
+        assert_eq!(seen, train);
+    }
+    assert_ne!(
+        crate::data::epoch_order(&train, 5, 0),
+        crate::data::epoch_order(&train, 5, 1)
+    );
+    assert_ne!(
+        crate::data::epoch_order(&train, 5, 0),
+        crate::data::epoch_order(&train, 6, 0)
+    );
+    assert_eq!(crate::data::step_batch(&train, 5, 7, 4), batches[6]);
+}
+
+#[test]
+fn training_configs_are_checked_naming_the_field() {
+    let base = std::fs::read_to_string(concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/../../xtask/configs/train/tiny.toml"
+    ))
+    .unwrap();
+    let path = std::path::Path::new("tiny.toml");
+    let config = crate::TrainConfig::from_toml_str(&base, path).unwrap();
+    assert_eq!(config.method.name(), "epo");
+    assert_eq!(config.total_steps(100), 60);
+    for (from, to, field) in [
+        ("steps = 60", "steps = 60\nepochs = 2", "schedule"),
+        (
+            "checkpoint_every = 30",
+            "checkpoint_every = 32",
+            "schedule.checkpoint_every",
+        ),
+        ("fraction = 0.2", "fraction = 1.5", "validation.fraction"),
+        ("lr = 2e-4", "lr = -1.0", "optimizer.lr"),
+        ("lambda = 0.2", "lambda = -1.0", "method.epo.lambda"),
+        ("batch_size = 8", "batch_size = 8\nbatch = 3", "toml"),
+    ] {
+        let text = base.replace(from, to);
+        assert_ne!(text, base, "{from}");
+        let e = crate::TrainConfig::from_toml_str(&text, path)
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains("tiny.toml") && e.contains(field), "{field}: {e}");
+    }
+    let epochs = base.replace("steps = 60", "epochs = 2");
+    let config = crate::TrainConfig::from_toml_str(&epochs, path).unwrap();
+    assert_eq!(config.total_steps(100), 25);
+}
+
+#[test]
+fn il_leaves_out_the_samples_without_a_human_future() {
+    let (psi_t, best) = toy(3, 8);
+    let logits = Tensor::from_vec(
+        (0..24).map(|i| (i as f32 * 0.7).cos()).collect::<Vec<_>>(),
+        (3, 8),
+        &Device::Cpu,
+    )
+    .unwrap();
+    let mut rng = SplitMix64::new(0);
+    let loss = |human: &[Option<usize>], rng: &mut SplitMix64| {
+        let targets = PolicyTargets {
+            psi: &psi_t,
+            human: Some(human),
+        };
+        policy_loss(&method("il"), &logits, &targets, rng)
+            .unwrap()
+            .loss
+            .to_scalar::<f32>()
+            .unwrap()
+    };
+    // Sample 1 without a future: the mean over samples 0 and 2 only.
+    let partial = loss(&[Some(best[0]), None, Some(best[2])], &mut rng);
+    let logp = candle_nn::ops::log_softmax(&logits, 1)
+        .unwrap()
+        .to_vec2::<f32>()
+        .unwrap();
+    let expected = -(logp[0][best[0]] + logp[2][best[2]]) / 2.0;
+    assert!((partial - expected).abs() < 1e-6, "{partial} vs {expected}");
+    assert_eq!(loss(&[None, None, None], &mut rng), 0.0);
 }

@@ -38,6 +38,16 @@ pub enum Error {
         /// What is missing (`proposals`, `proposal_states`).
         field: &'static str,
     },
+    /// A planner other than the built-in ones (a learned one) failed on a scene.
+    #[error("scene {scene_id}: planner {planner}: {reason}")]
+    Planner {
+        /// The scene.
+        scene_id: String,
+        /// The planner's name.
+        planner: String,
+        /// What went wrong.
+        reason: String,
+    },
 }
 
 /// The result type of this crate.

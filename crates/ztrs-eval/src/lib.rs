@@ -33,8 +33,8 @@ pub use planner::{
     planner_by_name,
 };
 pub use protocol::{
-    EVAL_SCORE_CONFIG, EvalOptions, Evaluation, SceneOutcome, evaluate, evaluate_entry,
-    evaluate_with_progress, reference_plan, score_plan, single_result,
+    EVAL_SCORE_CONFIG, EvalOptions, Evaluation, SceneOutcome, evaluate, evaluate_entries,
+    evaluate_entry, evaluate_with_progress, reference_plan, score_plan, single_result,
 };
 pub use report::{Column, Report, SceneRow, SkipReason, Summary, rows_csv};
 

@@ -228,6 +228,21 @@ pub fn evaluate_with_progress(
         .iter()
         .filter(|e| options.group.is_none_or(|g| e.scene.source.group == g))
         .collect();
+    evaluate_entries(planner, &entries, dataset_name, options, on_scene)
+}
+
+/// [`evaluate_with_progress`] on a chosen list of entries (a validation split, say), in their order;
+/// `options.group` is not applied again.
+///
+/// # Errors
+/// As [`evaluate`].
+pub fn evaluate_entries(
+    planner: &dyn Planner,
+    entries: &[&DatasetEntry],
+    dataset_name: &str,
+    options: &EvalOptions<'_>,
+    on_scene: &(dyn Fn() + Sync),
+) -> Result<Evaluation> {
     let outcomes: Vec<Result<SceneOutcome>> = entries
         .par_iter()
         .map(|entry| {

@@ -483,6 +483,26 @@ impl Model {
         })
     }
 
+    /// A copy of this model with constant weights (the current values, detached): what a trainer runs its
+    /// no-gradient passes and its validation on. Its outputs equal this model's, bit for bit.
+    ///
+    /// # Errors
+    /// candle errors.
+    pub fn to_constant(&self) -> Result<Model> {
+        let loaded = self
+            .tensors
+            .iter()
+            .map(|(name, t)| Ok((name.clone(), t.detach().copy()?)))
+            .collect::<Result<BTreeMap<_, _>>>()?;
+        Model::from_tensors(
+            &self.config,
+            &self.vocabulary,
+            loaded,
+            Weights::Constant,
+            &self.device,
+        )
+    }
+
     /// The configuration.
     pub fn config(&self) -> &ModelConfig {
         &self.config

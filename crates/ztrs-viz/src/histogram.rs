@@ -83,7 +83,7 @@ fn draw_text(pixmap: &mut Pixmap, text: &str, x: f32, y: f32, rgb: [u8; 3]) {
 }
 
 /// A "nice" tick step (1, 2 or 5 × 10^k) for about `target` ticks over `span`.
-fn nice_step(span: f64, target: f64) -> f64 {
+pub(crate) fn nice_step(span: f64, target: f64) -> f64 {
     let raw = (span / target).max(1e-12);
     let magnitude = 10f64.powf(raw.log10().floor());
     let fraction = raw / magnitude;
@@ -99,7 +99,7 @@ fn nice_step(span: f64, target: f64) -> f64 {
     nice * magnitude
 }
 
-fn format_tick(v: f64, step: f64) -> String {
+pub(crate) fn format_tick(v: f64, step: f64) -> String {
     let decimals = if step >= 1.0 {
         0
     } else {

@@ -36,6 +36,8 @@
 //!     line, red light and green light, followed by the score gradient ("score 0 .. 1") when an overlay
 //!     has trajectories.
 //!
+//! [`render_panels`] draws stacked line plots ([`Panel`]s of [`Line`]s) for training curves.
+//!
 //! [`render_histogram`] draws a [`Histogram`] (stacked series over fixed bins, with axes, labels and
 //! markers in a built-in pixel font) for evidence plots such as the stop positions of docs/scene-import.md.
 //!
@@ -46,6 +48,7 @@
 //! trajectories or depend on the metric or model crates; the scores it colours come from its caller.
 
 mod canvas;
+mod curves;
 mod error;
 mod font;
 mod histogram;
@@ -56,6 +59,7 @@ mod view;
 
 use std::path::Path;
 
+pub use curves::{Line, Panel, render_panels};
 pub use error::{Error, Result};
 pub use histogram::{Histogram, Series, render_histogram};
 pub use legend::{Annotation, Corner, annotate};

@@ -1,0 +1,280 @@
+//! The training configuration (`xtask/configs/train/*.toml`), read with unknown keys refused and
+//! checked into typed settings. Paths are as written (relative to the working directory).
+//!
+//! ```toml
+//! [data]
+//! dataset = "out/pipeline/dataset.ztrs"     # a dataset file (`cargo xtask import`)
+//! vocabulary = "out/pipeline/vocab.npy"     # the vocabulary the table was scored with
+//! rewards = "out/pipeline/rewards.rwd"      # its reward table (`cargo xtask precompute-rewards`)
+//! model = "xtask/configs/model/tiny.toml"   # the network (its vocab_size is the vocabulary's length)
+//! sensor = "xtask/configs/sensor.toml"      # the camera (views rescaled to the model's input)
+//! planner = "xtask/configs/pdm-closed.toml" # PDM-Closed, for frames without a reference plan
+//! prepare = "fixtures"                      # optional: build the three inputs from data-fixtures/
+//!
+//! [method]                                  # ztrs_epo::Method
+//! name = "epo"
+//! lambda = 0.2
+//!
+//! [optimizer]                               # ztrs_epo::AdamConfig
+//! lr = 2e-4
+//!
+//! [schedule]
+//! seed = 0
+//! steps = 120            # or epochs = 3 (one of the two)
+//! batch_size = 8
+//! log_every = 5
+//! validate_every = 40    # and once before the first step unless validate_at_start = false
+//! checkpoint_every = 60  # a multiple of log_every; the last step is always checkpointed
+//!
+//! [validation]
+//! fraction = 0.2         # of the dataset held out
+//! by = "file"            # "file": whole source files (no scene of a held-out drive is trained on), "scene"
+//! max_scenes = 64        # optional cap (the first ones in dataset order)
+//! ```
+
+use crate::adam::AdamConfig;
+use crate::error::{Error, Result};
+use crate::method::Method;
+use serde::{Deserialize, Serialize};
+use std::path::{Path, PathBuf};
+
+/// A whole training configuration.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct TrainConfig {
+    /// The inputs.
+    pub data: DataConfig,
+    /// The policy-learning method.
+    pub method: Method,
+    /// Adam.
+    #[serde(default)]
+    pub optimizer: AdamConfig,
+    /// Steps, batches, intervals.
+    pub schedule: Schedule,
+    /// The held-out scenes.
+    pub validation: ValidationConfig,
+}
+
+/// Where the inputs are.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct DataConfig {
+    /// The dataset file.
+    pub dataset: PathBuf,
+    /// The vocabulary (`.npy`).
+    pub vocabulary: PathBuf,
+    /// The reward table.
+    pub rewards: PathBuf,
+    /// The model config (TOML).
+    pub model: PathBuf,
+    /// The sensor config (TOML).
+    pub sensor: PathBuf,
+    /// The PDM-Closed config (TOML).
+    pub planner: PathBuf,
+    /// Build missing inputs from the embedded fixtures (the driver's job).
+    #[serde(default)]
+    pub prepare: Option<Prepare>,
+}
+
+/// How missing inputs are made.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum Prepare {
+    /// Import data-fixtures/, plan the reference plans, build a k-means vocabulary and score the table,
+    /// as `cargo xtask pipeline` does.
+    Fixtures,
+}
+
+/// How long, in what batches, and how often to log, validate and checkpoint.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Schedule {
+    /// Seeds the weights, the data order and the methods' sampling.
+    pub seed: u64,
+    /// Optimiser steps (or [`Schedule::epochs`]).
+    #[serde(default)]
+    pub steps: Option<usize>,
+    /// Passes over the training scenes (or [`Schedule::steps`]).
+    #[serde(default)]
+    pub epochs: Option<usize>,
+    /// Scenes per step.
+    pub batch_size: usize,
+    /// Steps per `log.jsonl` row.
+    pub log_every: usize,
+    /// Steps between validations.
+    pub validate_every: usize,
+    /// Whether to validate the initial weights (step 0).
+    #[serde(default = "yes")]
+    pub validate_at_start: bool,
+    /// Steps between checkpoints.
+    pub checkpoint_every: usize,
+}
+
+fn yes() -> bool {
+    true
+}
+
+/// Which scenes are held out.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ValidationConfig {
+    /// The share held out, in (0, 1).
+    pub fraction: f64,
+    /// The unit of the split.
+    pub by: SplitBy,
+    /// At most this many validation scenes (the first in dataset order).
+    #[serde(default)]
+    pub max_scenes: Option<usize>,
+}
+
+/// The unit of the validation split.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum SplitBy {
+    /// Whole source files (by a hash of the file name).
+    File,
+    /// Single scenes (by a hash of the scene id).
+    Scene,
+}
+
+fn config_error(path: &Path, field: &str, reason: String) -> Error {
+    Error::Config {
+        field: format!("{}: {field}", path.display()),
+        reason,
+    }
+}
+
+impl TrainConfig {
+    /// Reads and checks a config file.
+    ///
+    /// # Errors
+    /// [`Error::Io`]; [`Error::Config`] naming the file and the field.
+    pub fn from_toml_file(path: &Path) -> Result<Self> {
+        let text = std::fs::read_to_string(path).map_err(|source| Error::Io {
+            path: path.to_path_buf(),
+            source,
+        })?;
+        Self::from_toml_str(&text, path)
+    }
+
+    /// Reads and checks a config from text (`path` names it in errors).
+    ///
+    /// # Errors
+    /// [`Error::Config`].
+    pub fn from_toml_str(text: &str, path: &Path) -> Result<Self> {
+        let config: TrainConfig = toml::from_str(text).map_err(|e| {
+            config_error(path, "toml", e.to_string().trim_end().replace('\n', " | "))
+        })?;
+        config.validate(path)?;
+        Ok(config)
+    }
+
+    /// Checks the settings.
+    ///
+    /// # Errors
+    /// [`Error::Config`] naming the file and the field.
+    pub fn validate(&self, path: &Path) -> Result<()> {
+        self.method.validate().map_err(|e| match e {
+            Error::Method { field, reason } => {
+                config_error(path, &format!("method.{field}"), reason)
+            }
+            other => other,
+        })?;
+        self.optimizer.validate().map_err(|e| match e {
+            Error::Config { field, reason } => config_error(path, &field, reason),
+            other => other,
+        })?;
+        let s = &self.schedule;
+        match (s.steps, s.epochs) {
+            (Some(0), _) | (_, Some(0)) => {
+                return Err(config_error(
+                    path,
+                    "schedule",
+                    "steps or epochs of 0".into(),
+                ));
+            }
+            (Some(_), None) | (None, Some(_)) => {}
+            _ => {
+                return Err(config_error(
+                    path,
+                    "schedule",
+                    "give exactly one of steps and epochs".into(),
+                ));
+            }
+        }
+        for (field, value) in [
+            ("batch_size", s.batch_size),
+            ("log_every", s.log_every),
+            ("validate_every", s.validate_every),
+            ("checkpoint_every", s.checkpoint_every),
+        ] {
+            if value == 0 {
+                return Err(config_error(
+                    path,
+                    &format!("schedule.{field}"),
+                    "0; expected at least 1".into(),
+                ));
+            }
+        }
+        if !s.checkpoint_every.is_multiple_of(s.log_every) {
+            return Err(config_error(
+                path,
+                "schedule.checkpoint_every",
+                format!(
+                    "{}; expected a multiple of log_every ({}), so that a resumed run logs the same rows",
+                    s.checkpoint_every, s.log_every
+                ),
+            ));
+        }
+        let v = &self.validation;
+        if !(v.fraction > 0.0 && v.fraction < 1.0) {
+            return Err(config_error(
+                path,
+                "validation.fraction",
+                format!("{}; expected a value in (0, 1)", v.fraction),
+            ));
+        }
+        if v.max_scenes == Some(0) {
+            return Err(config_error(
+                path,
+                "validation.max_scenes",
+                "0; expected at least 1 (or leave it out)".into(),
+            ));
+        }
+        Ok(())
+    }
+
+    /// The number of optimiser steps for `train_scenes` training scenes.
+    pub fn total_steps(&self, train_scenes: usize) -> usize {
+        let s = &self.schedule;
+        match (s.steps, s.epochs) {
+            (Some(steps), _) => steps,
+            (None, Some(epochs)) => (epochs * train_scenes).div_ceil(s.batch_size).max(1),
+            (None, None) => 1,
+        }
+    }
+
+    /// The settings a resumed run must share with the run it continues: everything but the step count
+    /// and the paths (a run may be extended, and its inputs moved), as canonical JSON.
+    ///
+    /// # Errors
+    /// [`Error::Config`] if it cannot be encoded.
+    pub fn resume_key(&self) -> Result<String> {
+        let mut key = self.clone();
+        key.schedule.steps = None;
+        key.schedule.epochs = None;
+        key.data = DataConfig {
+            dataset: PathBuf::new(),
+            vocabulary: PathBuf::new(),
+            rewards: PathBuf::new(),
+            model: PathBuf::new(),
+            sensor: PathBuf::new(),
+            planner: PathBuf::new(),
+            prepare: None,
+        };
+        serde_json::to_string(&key).map_err(|e| Error::Config {
+            field: "config".into(),
+            reason: e.to_string(),
+        })
+    }
+}

@@ -1,0 +1,121 @@
+//! Which scenes a run trains and validates on, and in what order: the split (a hash of the file name
+//! or of the scene id, so that it does not depend on the dataset's order or size), the seeded shuffle
+//! of every epoch, and each scene's entry nearest the recorded human future (the `il` target).
+
+use crate::config::{SplitBy, ValidationConfig};
+use ztrs_scene::{Dataset, Scene};
+use ztrs_vocab::Vocabulary;
+use ztrs_vocab::rng::SplitMix64;
+
+/// A dataset's training and validation scenes (dataset indices, ascending).
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub struct Split {
+    /// Trained on.
+    pub train: Vec<usize>,
+    /// Held out.
+    pub validation: Vec<usize>,
+}
+
+/// The first 8 bytes of blake3(`key`) as a number in [0, 1).
+fn unit_hash(key: &str) -> f64 {
+    let hash = blake3::hash(key.as_bytes());
+    let mut first = [0u8; 8];
+    first.copy_from_slice(&hash.as_bytes()[..8]);
+    (u64::from_le_bytes(first) >> 11) as f64 / (1u64 << 53) as f64
+}
+
+/// The split of `dataset` under `config` (module doc); `max_scenes` keeps the first validation scenes.
+pub fn split(dataset: &Dataset, config: &ValidationConfig) -> Split {
+    let mut out = Split {
+        train: Vec::new(),
+        validation: Vec::new(),
+    };
+    for (i, scene) in dataset.scenes().enumerate() {
+        let key = match config.by {
+            SplitBy::File => format!("file:{}", scene.source.file),
+            SplitBy::Scene => format!("scene:{}", scene.id),
+        };
+        if unit_hash(&key) < config.fraction {
+            out.validation.push(i);
+        } else {
+            out.train.push(i);
+        }
+    }
+    if let Some(max) = config.max_scenes {
+        out.validation.truncate(max);
+    }
+    out
+}
+
+/// The seed of epoch `epoch`'s shuffle.
+fn epoch_seed(seed: u64, epoch: usize) -> u64 {
+    SplitMix64::new(seed ^ 0x005E_ED0F_EA0C).next_u64()
+        ^ (epoch as u64).wrapping_mul(0x9E37_79B9_7F4A_7C15)
+}
+
+/// `train` shuffled for one epoch (Fisher–Yates with a generator seeded by `seed` and `epoch`).
+pub fn epoch_order(train: &[usize], seed: u64, epoch: usize) -> Vec<usize> {
+    let mut order = train.to_vec();
+    let mut rng = SplitMix64::new(epoch_seed(seed, epoch));
+    for i in (1..order.len()).rev() {
+        let j = rng.below(i as u64 + 1) as usize;
+        order.swap(i, j);
+    }
+    order
+}
+
+/// The scenes of step `step` (from 1): positions `(step − 1)·B .. step·B` of the endless stream of
+/// epochs, so that any step's batch follows from the seed alone (what makes `--resume` exact). A batch
+/// may straddle two epochs. Returns (dataset index, epoch) pairs.
+pub fn step_batch(
+    train: &[usize],
+    seed: u64,
+    step: usize,
+    batch_size: usize,
+) -> Vec<(usize, usize)> {
+    let n = train.len().max(1);
+    let start = (step.saturating_sub(1)) * batch_size;
+    let mut cached: Option<(usize, Vec<usize>)> = None;
+    (start..start + batch_size)
+        .filter(|_| !train.is_empty())
+        .map(|p| {
+            let epoch = p / n;
+            if cached.as_ref().is_none_or(|(e, _)| *e != epoch) {
+                cached = Some((epoch, epoch_order(train, seed, epoch)));
+            }
+            let order = cached.as_ref().map_or(&[][..], |(_, o)| o.as_slice());
+            (order[p % n], epoch)
+        })
+        .collect()
+}
+
+/// The generator of step `step`'s sampling (`reinforce`, `grpo`): a function of the seed and the step,
+/// never of what ran before.
+pub fn step_rng(seed: u64, step: usize) -> SplitMix64 {
+    SplitMix64::new(
+        SplitMix64::new(seed ^ 0x0005_A3B1_E5EE_D000)
+            .next_u64()
+            .wrapping_add((step as u64).wrapping_mul(0xD1B5_4A32_D192_ED03)),
+    )
+}
+
+/// The vocabulary entry nearest the scene's recorded future (least summed squared xy distance over
+/// the 40 poses; the lowest index on ties), `None` without a complete recorded future.
+pub fn human_entry(scene: &Scene, vocabulary: &Vocabulary) -> Option<usize> {
+    let future = scene.ego.recorded_future_local()?;
+    if future.len() != 40 {
+        return None;
+    }
+    let mut best: Option<(usize, f64)> = None;
+    for (k, entry) in vocabulary.trajectories().iter().enumerate() {
+        let d: f64 = entry
+            .iter()
+            .zip(&future)
+            .map(|(e, p)| (f64::from(e[0]) - p.x).powi(2) + (f64::from(e[1]) - p.y).powi(2))
+            .sum();
+        if best.is_none_or(|(_, b)| d < b) {
+            best = Some((k, d));
+        }
+    }
+    best.map(|(k, _)| k)
+}

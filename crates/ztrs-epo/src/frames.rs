@@ -1,0 +1,128 @@
+//! What the network sees of a scene, as the trainer asks for it: the [`Frames`] trait (a renderer
+//! behind it, supplied by the caller, so that this crate does not depend on one), batches of frames and
+//! ego statuses as tensors, and [`LearnedPlanner`], a model with constant weights as a
+//! `ztrs_eval::Planner` (validation and evaluation score it like any other planner).
+
+use crate::error::{Error, Result};
+use candle_core::{Device, Tensor};
+use ztrs_model::{Model, STATUS_DIM};
+use ztrs_scene::{Pose, Scene};
+
+/// A source of sensor frames: `channels × height × width` values in [0, 1] for a scene at its t0.
+pub trait Frames: Send + Sync {
+    /// (channels, height, width).
+    fn shape(&self) -> [usize; 3];
+
+    /// Appends the frame of `scene` to `out` (`shape()` product values, channel-major).
+    ///
+    /// # Errors
+    /// A description of what failed (the caller adds the scene).
+    fn render(&self, scene: &Scene, out: &mut Vec<f32>) -> std::result::Result<(), String>;
+}
+
+/// The frames (B, C, H, W) and ego statuses (B, 8) of `scenes`, as host vectors.
+///
+/// # Errors
+/// [`Error::Frames`] naming the scene, also when a frame has the wrong number of values.
+pub fn render_batch(frames: &dyn Frames, scenes: &[&Scene]) -> Result<(Vec<f32>, Vec<f32>)> {
+    let [c, h, w] = frames.shape();
+    let mut pixels = Vec::with_capacity(scenes.len() * c * h * w);
+    let mut status = Vec::with_capacity(scenes.len() * STATUS_DIM);
+    for scene in scenes {
+        let before = pixels.len();
+        frames
+            .render(scene, &mut pixels)
+            .map_err(|reason| Error::Frames {
+                scene: scene.id.clone(),
+                reason,
+            })?;
+        if pixels.len() - before != c * h * w {
+            return Err(Error::Frames {
+                scene: scene.id.clone(),
+                reason: format!("{} values; expected {c} x {h} x {w}", pixels.len() - before),
+            });
+        }
+        status.extend(ztrs_model::ego_status(scene));
+    }
+    Ok((pixels, status))
+}
+
+/// Host vectors of [`render_batch`] as tensors.
+///
+/// # Errors
+/// candle errors (sizes that do not fit `shape`).
+pub fn to_tensors(
+    shape: [usize; 3],
+    pixels: Vec<f32>,
+    status: Vec<f32>,
+    device: &Device,
+) -> Result<(Tensor, Tensor)> {
+    let b = status.len() / STATUS_DIM;
+    Ok((
+        Tensor::from_vec(pixels, (b, shape[0], shape[1], shape[2]), device)?,
+        Tensor::from_vec(status, (b, STATUS_DIM), device)?,
+    ))
+}
+
+/// A model with constant weights and its frame source as a planner: the reference's fused selection
+/// over the vocabulary (`Model::plan`), its 40 poses in the rear-axle frame at t0.
+pub struct LearnedPlanner<'a> {
+    name: String,
+    model: Model,
+    frames: &'a dyn Frames,
+}
+
+impl<'a> LearnedPlanner<'a> {
+    /// `model` (copied to constant weights when it is trainable) behind `name`.
+    ///
+    /// # Errors
+    /// candle errors.
+    pub fn new(name: &str, model: &Model, frames: &'a dyn Frames) -> Result<Self> {
+        Ok(LearnedPlanner {
+            name: name.to_string(),
+            model: model.to_constant()?,
+            frames,
+        })
+    }
+
+    /// The model.
+    pub fn model(&self) -> &Model {
+        &self.model
+    }
+
+    /// The model's chosen vocabulary row and its poses for `scene`.
+    ///
+    /// # Errors
+    /// [`Error::Frames`]; the model's errors.
+    pub fn choose(&self, scene: &Scene) -> Result<(usize, Vec<Pose>)> {
+        let (pixels, status) = render_batch(self.frames, &[scene])?;
+        let (image, status) = to_tensors(self.frames.shape(), pixels, status, self.model.device())?;
+        let plan = self.model.plan(&image, &status, 1)?;
+        let poses = plan
+            .trajectory
+            .iter()
+            .map(|p| Pose::new(f64::from(p[0]), f64::from(p[1]), f64::from(p[2])))
+            .collect();
+        Ok((plan.index, poses))
+    }
+}
+
+impl ztrs_eval::Planner for LearnedPlanner<'_> {
+    fn name(&self) -> &str {
+        &self.name
+    }
+
+    fn plan(
+        &self,
+        scene: &Scene,
+        _reference: Option<&[Pose]>,
+    ) -> ztrs_eval::Result<Option<Vec<Pose>>> {
+        self.choose(scene)
+            .map(|(_, poses)| Some(poses))
+            .map_err(|e| ztrs_eval::Error::Planner {
+                scene_id: scene.id.clone(),
+                planner: self.name.clone(),
+                reason: e.to_string(),
+            })
+    }
+}

@@ -1,0 +1,185 @@
+//! One optimiser step on one batch (spec section 2): for `epo` with λ > 0, the no-gradient pass of the
+//! current weights on the previous frames (a_{t−1} = their fused-score choice, `Model::choose`),
+//! tracked in the previous frame ([`crate::chosen_series`]); the targets from the reward table
+//! ([`crate::table_targets`], Ψ with the EC penalty); the method's objective on the current frames; a
+//! refusal of a non-finite loss or gradient before anything changes; backward and an Adam update.
+
+use crate::adam::{Adam, grad_norm};
+use crate::batch::table_targets;
+use crate::error::{Error, Result};
+use crate::method::Method;
+use crate::objective::objective;
+use crate::previous::chosen_series;
+use candle_core::Tensor;
+use ztrs_epdms::comfort::ComfortSeries;
+use ztrs_model::loss::HEAD_WEIGHTS;
+use ztrs_model::{Model, Outputs};
+use ztrs_rewards::{Metric, RewardTable};
+use ztrs_scene::{Pose, Scene};
+use ztrs_vocab::rng::SplitMix64;
+
+/// One batch, ready for the network.
+#[derive(Debug)]
+pub struct StepBatch<'a> {
+    /// The table blocks of the samples.
+    pub blocks: Vec<usize>,
+    /// (B, C, H, W) current frames.
+    pub image: Tensor,
+    /// (B, 8) current ego statuses.
+    pub status: Tensor,
+    /// Per sample, its previous frame's scene and its row in `previous_image`, if it has one.
+    pub previous: Vec<Option<(&'a Scene, usize)>>,
+    /// (P, C, H, W) previous frames of the samples that have one (`None` when none has, or when the
+    /// method does not look at them).
+    pub previous_image: Option<Tensor>,
+    /// (P, 8) their ego statuses.
+    pub previous_status: Option<Tensor>,
+    /// Per sample, the entry nearest its recorded human future (for `il`).
+    pub human: Vec<Option<usize>>,
+}
+
+/// What one step did (scalars as f64).
+#[derive(Clone, Debug, PartialEq)]
+pub struct StepReport {
+    /// The whole objective.
+    pub loss: f64,
+    /// The method's policy loss.
+    pub policy_loss: f64,
+    /// Σ_h w_h · BCE_h.
+    pub head_loss: f64,
+    /// Mean table reward of the entry the network chose on the current frames (before the update).
+    pub reward_chosen: f64,
+    /// √(Σ g²) before the update.
+    pub grad_norm: f64,
+    /// The chosen entries.
+    pub chosen: Vec<usize>,
+    /// How many samples had an a_{t−1}.
+    pub with_previous: usize,
+}
+
+/// The a_{t−1} comfort series of each sample (module doc); all `None` when the method has λ = 0.
+///
+/// # Errors
+/// The model's errors; [`Error::Input`] for an inconsistent batch.
+fn previous_series(
+    model: &Model,
+    method: &Method,
+    batch: &StepBatch<'_>,
+) -> Result<Vec<Option<ComfortSeries>>> {
+    let none = vec![None; batch.blocks.len()];
+    if method.lambda() == 0.0 {
+        return Ok(none);
+    }
+    let (Some(image), Some(status)) = (&batch.previous_image, &batch.previous_status) else {
+        return Ok(none);
+    };
+    let frozen = model.to_constant()?;
+    let outputs = frozen.forward(image, status)?;
+    check_finite(&outputs, "previous-frame logits")?;
+    let chosen = Model::choose(&outputs)?;
+    let vocabulary = model.vocabulary().trajectories();
+    batch
+        .previous
+        .iter()
+        .map(|p| {
+            let Some((scene, row)) = p else {
+                return Ok(None);
+            };
+            let k = *chosen.get(*row).ok_or_else(|| Error::Input {
+                what: "previous".into(),
+                reason: format!("row {row} of {} previous frames", chosen.len()),
+            })?;
+            let local: Vec<Pose> = vocabulary[k]
+                .iter()
+                .map(|q| Pose::new(f64::from(q[0]), f64::from(q[1]), f64::from(q[2])))
+                .collect();
+            chosen_series(scene, &local).map(Some)
+        })
+        .collect()
+}
+
+/// [`Error::NonFinite`] when a logit is NaN or infinite (or so large that their sum is).
+fn check_finite(outputs: &Outputs, what: &str) -> Result<()> {
+    for t in [&outputs.policy, &outputs.scores] {
+        let sum = scalar(&t.detach().sum_all()?)?;
+        if !sum.is_finite() {
+            return Err(Error::NonFinite {
+                what: what.into(),
+                value: sum,
+            });
+        }
+    }
+    Ok(())
+}
+
+fn scalar(t: &Tensor) -> Result<f64> {
+    Ok(f64::from(
+        t.to_dtype(candle_core::DType::F32)?.to_scalar::<f32>()?,
+    ))
+}
+
+/// One step of `method` on `batch` (module doc), sampling from `rng`.
+///
+/// # Errors
+/// [`Error::NonFinite`] (nothing changed: the weights and the optimiser are as before); the table's,
+/// the model's and the method's errors.
+pub fn train_step(
+    model: &Model,
+    adam: &mut Adam,
+    method: &Method,
+    table: &RewardTable,
+    batch: &StepBatch<'_>,
+    rng: &mut SplitMix64,
+) -> Result<StepReport> {
+    let previous = previous_series(model, method, batch)?;
+    let with_previous = previous.iter().filter(|p| p.is_some()).count();
+    let targets = table_targets(
+        table,
+        &batch.blocks,
+        &previous,
+        method.lambda() as f32,
+        model.device(),
+    )?;
+    let outputs = model.forward(&batch.image, &batch.status)?;
+    check_finite(&outputs, "logits")?;
+    let chosen = Model::choose(&outputs)?;
+    let mut reward_chosen = 0.0;
+    for (&block, &k) in batch.blocks.iter().zip(&chosen) {
+        reward_chosen += table
+            .scene(block)?
+            .value(Metric::Reward, k)
+            .unwrap_or(f64::NAN);
+    }
+    reward_chosen /= batch.blocks.len().max(1) as f64;
+    let objective = objective(method, &outputs, &targets, Some(&batch.human), rng)?;
+    let loss = scalar(&objective.total)?;
+    let policy_loss = scalar(&objective.policy)?;
+    let mut head_loss = 0.0;
+    for (bce, w) in objective.heads.iter().zip(HEAD_WEIGHTS) {
+        head_loss += w * scalar(bce)?;
+    }
+    if !loss.is_finite() {
+        return Err(Error::NonFinite {
+            what: "loss".into(),
+            value: loss,
+        });
+    }
+    let grads = objective.total.backward()?;
+    let norm = grad_norm(model.vars(), &grads)?;
+    if !norm.is_finite() {
+        return Err(Error::NonFinite {
+            what: "gradient norm".into(),
+            value: norm,
+        });
+    }
+    adam.step(model.vars(), &grads)?;
+    Ok(StepReport {
+        loss,
+        policy_loss,
+        head_loss,
+        reward_chosen,
+        grad_norm: norm,
+        chosen,
+        with_previous,
+    })
+}
