@@ -118,6 +118,9 @@ fn prepare_fixtures(data: &DataConfig) -> Result<()> {
 struct Progress {
     bar: ProgressBar,
     last_val: Option<f64>,
+    /// Samples trained by this invocation and when it started.
+    samples: usize,
+    started: std::time::Instant,
 }
 
 impl Observer for Progress {
@@ -129,11 +132,13 @@ impl Observer for Progress {
 
     fn step(&mut self, step: usize, report: &StepReport) {
         self.bar.set_position(step as u64);
+        self.samples += report.chosen.len();
+        let rate = self.samples as f64 / self.started.elapsed().as_secs_f64().max(1e-9);
         let val = self
             .last_val
             .map_or_else(String::new, |v| format!("  val_epdms {v:.4}"));
         self.bar.set_message(format!(
-            "loss {:.4}  reward_chosen {:.3}{val}",
+            "loss {:.4}  reward_chosen {:.3}  {rate:.1} samples/s{val}",
             report.loss, report.reward_chosen
         ));
     }
@@ -234,6 +239,8 @@ pub(crate) fn train_with(
     let mut progress = Progress {
         bar: crate::util::progress(0, "train"),
         last_val: None,
+        samples: 0,
+        started: std::time::Instant::now(),
     };
     let result = ztrs_epo::train(config_path, config, &inputs, out, resume, &mut progress);
     progress.bar.finish_and_clear();

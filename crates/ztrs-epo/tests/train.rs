@@ -406,3 +406,55 @@ fn a_used_run_folder_needs_resume() {
         .to_string();
     assert!(e.contains("only the step count may change"), "{e}");
 }
+
+#[test]
+fn the_ec_penalty_flips_with_the_choice_on_the_previous_frame() {
+    // Real pairs of frames (t0 − 0.5 s and t0): for a_{t−1} = k driven in the previous frame, entry j of
+    // the current frame keeps Ψ = reward when it is comfortable against k and loses λ when it is not.
+    let p = problem();
+    let table = RewardTable::open(&p.table, Verify::Full).unwrap();
+    let n = p.vocabulary.len();
+    let lambda = 0.2f32;
+    let mut flips = 0;
+    for entry in p.dataset.entries().iter().filter(|e| e.previous.is_some()) {
+        let previous = entry.previous.as_ref().unwrap();
+        let block = table.position(&entry.scene.id).unwrap();
+        let rewards = table.scene(block).unwrap();
+        let series: Vec<_> = (0..n)
+            .map(|k| ztrs_epo::chosen_series(previous, &p.vocabulary.poses(k).unwrap()).unwrap())
+            .collect();
+        let previous_for_batch: Vec<_> = series.iter().cloned().map(Some).collect();
+        let targets = ztrs_epo::table_targets(
+            &table,
+            &vec![block; n],
+            &previous_for_batch,
+            lambda,
+            &candle_core::Device::Cpu,
+        )
+        .unwrap();
+        let psi: Vec<Vec<f32>> = targets.psi.to_vec2().unwrap();
+        for j in 0..n {
+            let reward = rewards.value(ztrs_rewards::Metric::Reward, j).unwrap() as f32;
+            let comfortable: Vec<bool> = (0..n)
+                .map(|k| rewards.extended_comfort(&series[k], j).unwrap().comfortable)
+                .collect();
+            for k in 0..n {
+                let expected = if comfortable[k] {
+                    reward
+                } else {
+                    reward - lambda
+                };
+                assert_eq!(
+                    psi[k][j], expected,
+                    "{}: a_(t-1) {k}, entry {j}",
+                    entry.scene.id
+                );
+            }
+            // Entry j is comfortable after some choices and not after others: its Ψ flips.
+            if comfortable.iter().any(|&c| c) && comfortable.iter().any(|&c| !c) {
+                flips += 1;
+            }
+        }
+    }
+    assert!(flips >= 5, "{flips} entries whose EC flips with a_(t-1)");
+}
