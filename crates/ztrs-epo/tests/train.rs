@@ -408,6 +408,10 @@ fn a_used_run_folder_needs_resume() {
 }
 
 #[test]
+#[expect(
+    clippy::needless_range_loop,
+    reason = "a_(t-1) and the entry index the same vocabulary"
+)]
 fn the_ec_penalty_flips_with_the_choice_on_the_previous_frame() {
     // Real pairs of frames (t0 − 0.5 s and t0): for a_{t−1} = k driven in the previous frame, entry j of
     // the current frame keeps Ψ = reward when it is comfortable against k and loses λ when it is not.
