@@ -7,7 +7,7 @@
 
 use crate::error::{Error, Result};
 use crate::font::fill;
-use crate::histogram::{format_tick, nice_step};
+use crate::histogram::{GRID, INK, PlotArea, draw_axes, format_tick, nice_step};
 use tiny_skia::{Color, LineCap, LineJoin, Paint, PathBuilder, Pixmap, Stroke, Transform};
 
 /// One series of a panel.
@@ -33,8 +33,6 @@ pub struct Panel {
 }
 
 const SCALE: f32 = 2.0;
-const INK: [u8; 3] = [0x20, 0x20, 0x20];
-const GRID: [u8; 3] = [0xe4, 0xe4, 0xe4];
 
 fn draw_text(pixmap: &mut Pixmap, text: &str, x: f32, y: f32, rgb: [u8; 3]) {
     crate::font::draw_text_at(pixmap, text, x, y, rgb, SCALE);
@@ -136,25 +134,13 @@ fn draw_panel(pixmap: &mut Pixmap, panel: &Panel, y0: f32, w: f32, h: f32) {
         );
         y += y_step;
     }
-    fill(pixmap, left, bottom, right - left, 1.5, INK);
-    fill(pixmap, left - 1.5, top, 1.5, bottom - top, INK);
-    let x_step = nice_step(x_hi - x_lo, ((right - left) / 90.0).max(2.0) as f64);
-    let mut x = (x_lo / x_step).ceil() * x_step;
-    while x <= x_hi + x_step * 1e-6 {
-        let px = px_x(x);
-        fill(pixmap, px - 0.5, bottom, 1.0, 6.0, INK);
-        let label = format_tick(x, x_step);
-        draw_text(
-            pixmap,
-            &label,
-            px - text_width(&label) / 2.0,
-            bottom + 10.0,
-            INK,
-        );
-        x += x_step;
-    }
-    let label_x = left + (right - left - text_width(&panel.x_label)) / 2.0;
-    draw_text(pixmap, &panel.x_label, label_x, bottom + 10.0 + line_h, INK);
+    let plot = PlotArea {
+        left,
+        right,
+        top,
+        bottom,
+    };
+    draw_axes(pixmap, &plot, (x_lo, x_hi), 90.0, &panel.x_label);
     for line in &panel.lines {
         let finite: Vec<(f32, f32)> = line
             .points

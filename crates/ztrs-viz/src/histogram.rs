@@ -117,9 +117,56 @@ pub(crate) fn format_tick(v: f64, step: f64) -> String {
     }
 }
 
-const INK: [u8; 3] = [0x20, 0x20, 0x20];
-const GRID: [u8; 3] = [0xe4, 0xe4, 0xe4];
+pub(crate) const INK: [u8; 3] = [0x20, 0x20, 0x20];
+pub(crate) const GRID: [u8; 3] = [0xe4, 0xe4, 0xe4];
 const MARKER: [u8; 3] = [0xd0, 0x20, 0x20];
+
+/// Where a plot is drawn, in pixels.
+pub(crate) struct PlotArea {
+    pub(crate) left: f32,
+    pub(crate) right: f32,
+    pub(crate) top: f32,
+    pub(crate) bottom: f32,
+}
+
+/// The x and y axis lines, the x ticks of `x_range` (about one per `px_per_tick` pixels) with their
+/// labels, and `x_label` centred under them.
+pub(crate) fn draw_axes(
+    pixmap: &mut Pixmap,
+    plot: &PlotArea,
+    x_range: (f64, f64),
+    px_per_tick: f32,
+    x_label: &str,
+) {
+    let PlotArea {
+        left,
+        right,
+        top,
+        bottom,
+    } = *plot;
+    let (x_lo, x_hi) = x_range;
+    let line = 7.0 * SCALE + 8.0;
+    fill(pixmap, left, bottom, right - left, 1.5, INK);
+    fill(pixmap, left - 1.5, top, 1.5, bottom - top, INK);
+    let px_x = |x: f64| left + ((x - x_lo) / (x_hi - x_lo)) as f32 * (right - left);
+    let x_step = nice_step(x_hi - x_lo, ((right - left) / px_per_tick).max(2.0) as f64);
+    let mut x = (x_lo / x_step).ceil() * x_step;
+    while x <= x_hi + x_step * 1e-6 {
+        let px = px_x(x);
+        fill(pixmap, px - 0.5, bottom, 1.0, 6.0, INK);
+        let label = format_tick(x, x_step);
+        draw_text(
+            pixmap,
+            &label,
+            px - text_width(&label) / 2.0,
+            bottom + 10.0,
+            INK,
+        );
+        x += x_step;
+    }
+    let label_x = left + (right - left - text_width(x_label)) / 2.0;
+    draw_text(pixmap, x_label, label_x, bottom + 10.0 + line, INK);
+}
 
 /// Draws a histogram on a white `width_px` × `height_px` picture.
 ///
@@ -227,25 +274,13 @@ pub fn render_histogram(histogram: &Histogram, width_px: u32, height_px: u32) ->
     }
 
     // Axes and x ticks.
-    fill(&mut pixmap, left, bottom, right - left, 1.5, INK);
-    fill(&mut pixmap, left - 1.5, top, 1.5, bottom - top, INK);
-    let x_step = nice_step(x_max - h.x_min, ((right - left) / 70.0).max(2.0) as f64);
-    let mut x = (h.x_min / x_step).ceil() * x_step;
-    while x <= x_max + 1e-9 {
-        let px = px_x(x);
-        fill(&mut pixmap, px - 0.5, bottom, 1.0, 6.0, INK);
-        let label = format_tick(x, x_step);
-        draw_text(
-            &mut pixmap,
-            &label,
-            px - text_width(&label) / 2.0,
-            bottom + 10.0,
-            INK,
-        );
-        x += x_step;
-    }
-    let label_x = left + (right - left - text_width(&h.x_label)) / 2.0;
-    draw_text(&mut pixmap, &h.x_label, label_x, bottom + 10.0 + line, INK);
+    let plot = PlotArea {
+        left,
+        right,
+        top,
+        bottom,
+    };
+    draw_axes(&mut pixmap, &plot, (h.x_min, x_max), 70.0, &h.x_label);
 
     // Markers.
     for (x, label) in &h.markers {
