@@ -7,7 +7,9 @@
 //!   batch (population std); L = −(1/B) Σ_b A_b · log π(a_b|s_b).
 //! - `grpo`: k actions per scene (with replacement); A = (Ψ − group mean) / (group std + 1e−7); with the
 //!   ratio r = π / π_old against the detached current policy (one update per batch, so r = 1 and only
-//!   its gradient counts), L = −mean min(r·A, clip(r, 1 − ε, 1 + ε)·A). No KL term.
+//!   its gradient counts), L = −mean min(r·A, clip(r, 1 − ε, 1 + ε)·A), plus β·KL(π ‖ π_ref) at the
+//!   sampled actions (the k3 estimator) when `kl` = β > 0, π_ref the reference policy (the trainer's
+//!   initial weights); no KL term by default.
 //! - `il`: cross-entropy to the entry nearest the recorded human future (the caller's index; samples
 //!   without a recorded future are left out of the mean).
 //! - `il-argmax`: cross-entropy to argmax_a Ψ (ties: the lowest index).
@@ -42,6 +44,9 @@ pub enum Method {
         /// The ratio's clip ε.
         #[serde(default = "default_clip")]
         clip: f64,
+        /// β of the KL penalty against the reference policy (the initial weights); 0: none.
+        #[serde(default)]
+        kl: f64,
     },
     /// Imitation: cross-entropy to the entry nearest the human future.
     Il,
@@ -82,6 +87,12 @@ impl Method {
         }
     }
 
+    /// Whether the loss needs the reference policy's logits ([`PolicyTargets::reference`]): `grpo`
+    /// with a KL penalty.
+    pub fn needs_reference(&self) -> bool {
+        matches!(self, Method::Grpo { kl, .. } if *kl > 0.0)
+    }
+
     /// Checks the settings.
     ///
     /// # Errors
@@ -104,6 +115,9 @@ impl Method {
             Method::Grpo { clip, .. } if !(clip.is_finite() && *clip > 0.0 && *clip < 1.0) => {
                 fail("grpo.clip", format!("{clip}; expected a value in (0, 1)"))
             }
+            Method::Grpo { kl, .. } if !(kl.is_finite() && *kl >= 0.0) => {
+                fail("grpo.kl", format!("{kl}; expected a finite value >= 0"))
+            }
             _ => Ok(()),
         }
     }
@@ -117,6 +131,8 @@ pub struct PolicyTargets<'a> {
     /// For `il`: each sample's vocabulary entry nearest the recorded human future (`None` for a sample
     /// without one: it takes no part in the cross-entropy).
     pub human: Option<&'a [Option<usize>]>,
+    /// For `grpo` with `kl` > 0: (B, N) logits of the reference policy (no gradient).
+    pub reference: Option<&'a Tensor>,
 }
 
 /// A method's loss on one batch.
@@ -233,17 +249,33 @@ pub fn policy_loss(
             let adv = Tensor::from_vec(adv, (b, k), logits.device())?;
             let logp = log_probabilities(logits, &actions)?;
             let loss = match method {
-                Method::Grpo { clip, .. } => {
+                Method::Grpo { clip, kl, .. } => {
                     let ratio = (&logp - logp.detach())?.exp()?;
                     let clipped = ratio.clamp(1.0 - clip, 1.0 + clip)?;
-                    (ratio * &adv)?.minimum(&(clipped * &adv)?)?.mean_all()?
+                    let surrogate = (ratio * &adv)?.minimum(&(clipped * &adv)?)?.mean_all()?;
+                    let mut loss = (surrogate * -1.0)?;
+                    if *kl > 0.0 {
+                        let reference = targets.reference.ok_or_else(|| Error::Input {
+                            what: "reference".into(),
+                            reason: "grpo with kl > 0 needs the reference policy's logits".into(),
+                        })?;
+                        if reference.dims() != [b, n] {
+                            return Err(Error::Input {
+                                what: "reference".into(),
+                                reason: format!("{:?} for logits of ({b}, {n})", reference.dims()),
+                            });
+                        }
+                        // The k3 estimator of KL(π ‖ π_ref) at the sampled actions:
+                        // e^(log π_ref − log π) − (log π_ref − log π) − 1 ≥ 0.
+                        let delta = (log_probabilities(&reference.detach(), &actions)? - &logp)?;
+                        let k3 = ((delta.exp()? - &delta)? - 1.0)?.mean_all()?;
+                        loss = (loss + (k3 * *kl)?)?;
+                    }
+                    loss
                 }
-                _ => (logp * adv)?.mean_all()?,
+                _ => ((logp * adv)?.mean_all()? * -1.0)?,
             };
-            Ok(PolicyLoss {
-                loss: (loss * -1.0)?,
-                actions,
-            })
+            Ok(PolicyLoss { loss, actions })
         }
     }
 }

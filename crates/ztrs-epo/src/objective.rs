@@ -22,7 +22,8 @@ pub struct Objective {
 }
 
 /// The objective of `method` on a batch's `outputs` against `targets` (Ψ in `targets.psi`); `human` is
-/// each sample's entry nearest the recorded human future (if it has one), needed by `il` only. For `epo` it is
+/// each sample's entry nearest the recorded human future (if it has one), needed by `il` only;
+/// `reference` the reference policy's logits, needed by `grpo` with a KL penalty only. For `epo` it is
 /// `ztrs_model::loss::ztrs_loss`, term for term.
 ///
 /// # Errors
@@ -32,6 +33,7 @@ pub fn objective(
     outputs: &Outputs,
     targets: &Targets,
     human: Option<&[Option<usize>]>,
+    reference: Option<&Tensor>,
     rng: &mut SplitMix64,
 ) -> Result<Objective> {
     let policy = policy_loss(
@@ -40,6 +42,7 @@ pub fn objective(
         &PolicyTargets {
             psi: &targets.psi,
             human,
+            reference,
         },
         rng,
     )?;

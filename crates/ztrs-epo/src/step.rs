@@ -118,13 +118,15 @@ fn scalar(t: &Tensor) -> Result<f64> {
     ))
 }
 
-/// One step of `method` on `batch` (module doc), sampling from `rng`.
+/// One step of `method` on `batch` (module doc), sampling from `rng`; `reference` is the reference
+/// policy of `grpo` with a KL penalty (constant weights).
 ///
 /// # Errors
 /// [`Error::NonFinite`] (nothing changed: the weights and the optimiser are as before); the table's,
 /// the model's and the method's errors.
 pub fn train_step(
     model: &Model,
+    reference: Option<&Model>,
     adam: &mut Adam,
     method: &Method,
     table: &RewardTable,
@@ -151,7 +153,24 @@ pub fn train_step(
             .unwrap_or(f64::NAN);
     }
     reward_chosen /= batch.blocks.len().max(1) as f64;
-    let objective = objective(method, &outputs, &targets, Some(&batch.human), rng)?;
+    let reference_logits = match (method.needs_reference(), reference) {
+        (true, Some(r)) => Some(r.forward(&batch.image, &batch.status)?.policy),
+        (true, None) => {
+            return Err(Error::Input {
+                what: "reference".into(),
+                reason: format!("{} needs a reference model", method.name()),
+            });
+        }
+        (false, _) => None,
+    };
+    let objective = objective(
+        method,
+        &outputs,
+        &targets,
+        Some(&batch.human),
+        reference_logits.as_ref(),
+        rng,
+    )?;
     let loss = scalar(&objective.total)?;
     let policy_loss = scalar(&objective.policy)?;
     let mut head_loss = 0.0;

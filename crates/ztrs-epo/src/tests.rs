@@ -74,6 +74,7 @@ fn the_epo_gradient_is_the_closed_form() {
     let targets = PolicyTargets {
         psi: &psi_t,
         human: None,
+        reference: None,
     };
     let out = policy_loss(
         &method("epo"),
@@ -129,6 +130,7 @@ fn every_method_learns_the_best_entry_of_a_toy_problem() {
         let targets = PolicyTargets {
             psi: &psi_t,
             human: Some(&human),
+            reference: None,
         };
         let mut rng = SplitMix64::new(11);
         let m = method(name);
@@ -166,6 +168,7 @@ fn sampling_is_seeded() {
     let targets = PolicyTargets {
         psi: &psi_t,
         human: Some(&human),
+        reference: None,
     };
     let draw = |seed| {
         policy_loss(
@@ -216,7 +219,8 @@ fn settings_are_read_and_checked() {
         grpo,
         Method::Grpo {
             samples: 16,
-            clip: 0.2
+            clip: 0.2,
+            kl: 0.0
         }
     );
     assert_eq!(method("epo"), Method::Epo { lambda: 0.2 });
@@ -232,6 +236,7 @@ fn settings_are_read_and_checked() {
     let e = Method::Grpo {
         samples: 64,
         clip: 0.2,
+        kl: 0.0,
     }
     .validate()
     .unwrap_err()
@@ -253,6 +258,7 @@ fn bad_targets_are_errors_naming_them() {
     let no_human = PolicyTargets {
         psi: &psi_t,
         human: None,
+        reference: None,
     };
     let e = policy_loss(&method("il"), &logits, &no_human, &mut rng)
         .unwrap_err()
@@ -262,6 +268,7 @@ fn bad_targets_are_errors_naming_them() {
     let outside = PolicyTargets {
         psi: &psi_t,
         human: Some(&far),
+        reference: None,
     };
     let e = policy_loss(&method("il"), &logits, &outside, &mut rng)
         .unwrap_err()
@@ -271,6 +278,7 @@ fn bad_targets_are_errors_naming_them() {
     let wrong = PolicyTargets {
         psi: &other,
         human: Some(&human),
+        reference: None,
     };
     let e = policy_loss(&method("epo"), &logits, &wrong, &mut rng)
         .unwrap_err()
@@ -333,6 +341,7 @@ fn for_epo_the_objective_is_the_models_ztrs_loss() {
         &out,
         &targets,
         None,
+        None,
         &mut SplitMix64::new(0),
     )
     .unwrap();
@@ -362,7 +371,7 @@ fn train_tiny(name: &str, steps: usize) -> (f32, f32, Vec<u32>) {
     let mut rng = SplitMix64::new(1);
     let eval = |rng: &mut SplitMix64| {
         let out = model.forward(&image, &status).unwrap();
-        crate::objective(&m, &out, &targets, Some(&human), rng)
+        crate::objective(&m, &out, &targets, Some(&human), None, rng)
             .unwrap()
             .total
             .to_scalar::<f32>()
@@ -371,7 +380,7 @@ fn train_tiny(name: &str, steps: usize) -> (f32, f32, Vec<u32>) {
     let first = eval(&mut rng.clone());
     for _ in 0..steps {
         let out = model.forward(&image, &status).unwrap();
-        let obj = crate::objective(&m, &out, &targets, Some(&human), &mut rng).unwrap();
+        let obj = crate::objective(&m, &out, &targets, Some(&human), None, &mut rng).unwrap();
         adam.backward_step(&obj.total).unwrap();
     }
     let last = eval(&mut rng.clone());
@@ -546,6 +555,7 @@ fn il_leaves_out_the_samples_without_a_human_future() {
         let targets = PolicyTargets {
             psi: &psi_t,
             human: Some(human),
+            reference: None,
         };
         policy_loss(&method("il"), &logits, &targets, rng)
             .unwrap()
@@ -562,4 +572,34 @@ fn il_leaves_out_the_samples_without_a_human_future() {
     let expected = -(logp[0][best[0]] + logp[2][best[2]]) / 2.0;
     assert!((partial - expected).abs() < 1e-6, "{partial} vs {expected}");
     assert_eq!(loss(&[None, None, None], &mut rng), 0.0);
+}
+
+#[test]
+fn grpos_kl_penalty_is_zero_at_the_reference_and_positive_away_from_it() {
+    let (psi_t, _) = toy(3, 10);
+    let logits = Tensor::from_vec(
+        (0..30).map(|i| (i as f32 * 0.3).sin()).collect::<Vec<_>>(),
+        (3, 10),
+        &Device::Cpu,
+    )
+    .unwrap();
+    let other = (logits.clone() * 3.0).unwrap();
+    let with_kl: Method = toml::from_str("name = \"grpo\"\nkl = 0.5").unwrap();
+    assert!(with_kl.needs_reference() && !method("grpo").needs_reference());
+    let loss = |m: &Method, reference: Option<&Tensor>| {
+        let targets = PolicyTargets {
+            psi: &psi_t,
+            human: None,
+            reference,
+        };
+        policy_loss(m, &logits, &targets, &mut SplitMix64::new(4))
+            .map(|l| l.loss.to_scalar::<f32>().unwrap())
+    };
+    let plain = loss(&method("grpo"), None).unwrap();
+    assert!((loss(&with_kl, Some(&logits)).unwrap() - plain).abs() < 1e-7);
+    assert!(loss(&with_kl, Some(&other)).unwrap() > plain + 1e-4);
+    let e = loss(&with_kl, None).unwrap_err().to_string();
+    assert!(e.contains("reference"), "{e}");
+    let bad: Method = toml::from_str("name = \"grpo\"\nkl = -1.0").unwrap();
+    assert!(bad.validate().unwrap_err().to_string().contains("grpo.kl"));
 }

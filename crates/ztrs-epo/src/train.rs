@@ -694,6 +694,20 @@ pub fn train(
             (model, adam, 1, None)
         }
     };
+    // GRPO's KL reference: the initial weights (a function of the seed, so the same after --resume).
+    let reference = if config.method.needs_reference() {
+        Some(
+            Model::new(
+                inputs.model,
+                inputs.vocabulary,
+                config.schedule.seed,
+                &device,
+            )?
+            .to_constant()?,
+        )
+    } else {
+        None
+    };
     let mut log = Log::open(&log_path, (first > 1).then_some(first - 1))?;
     observer.start(first, total);
     let mut written = Vec::new();
@@ -774,6 +788,7 @@ pub fn train(
             let mut rng = step_rng(config.schedule.seed, step);
             let report = match train_step(
                 &model,
+                reference.as_ref(),
                 &mut adam,
                 &config.method,
                 inputs.table,

@@ -284,9 +284,17 @@ fn a_resumed_run_gives_the_weights_of_an_uninterrupted_one() {
 
 #[test]
 fn every_method_runs_the_whole_loop() {
-    for method in ["epo", "reinforce", "grpo", "il", "il-argmax"] {
+    for method in ["epo", "reinforce", "grpo", "grpo-kl", "il", "il-argmax"] {
         let out = fresh(&format!("method-{method}"));
-        let outcome = run(&config(method, 2, 1e-3), &out, false).unwrap();
+        let mut settings = config(method.trim_end_matches("-kl"), 2, 1e-3);
+        if method == "grpo-kl" {
+            settings.method = ztrs_epo::Method::Grpo {
+                samples: 8,
+                clip: 0.2,
+                kl: 0.1,
+            };
+        }
+        let outcome = run(&settings, &out, false).unwrap();
         assert_eq!(outcome.checkpoints.len(), 1, "{method}");
         let rows = read_log(&out.join("log.jsonl")).unwrap();
         for row in &rows {
