@@ -172,6 +172,53 @@ struct Summary<'a> {
     dataset: String,
     outcome: &'a Outcome,
     last_validation: Option<&'a ztrs_epo::train::ValidationRow>,
+    /// The rule-based planners on the same validation scenes, for scale.
+    baselines: Vec<Baseline>,
+}
+
+#[derive(Serialize)]
+struct Baseline {
+    planner: String,
+    scenes: usize,
+    epdms: f64,
+}
+
+/// PDM-Closed, the recorded human and constant velocity on the run's validation scenes (the human
+/// only where a recorded future exists).
+fn baselines(
+    dataset: &Dataset,
+    config: &TrainConfig,
+    reference: &ztrs_planner::PdmClosedConfig,
+    dataset_name: &str,
+) -> Result<Vec<Baseline>> {
+    let split = ztrs_epo::data::split(dataset, &config.validation);
+    let entries: Vec<_> = split
+        .validation
+        .iter()
+        .map(|&i| &dataset.entries()[i])
+        .collect();
+    let options = ztrs_eval::EvalOptions {
+        reference_config: reference,
+        group: None,
+    };
+    let mut out = Vec::new();
+    for name in ztrs_eval::PLANNER_NAMES {
+        let planner = ztrs_eval::planner_by_name(name, reference)?;
+        let report = ztrs_eval::evaluate_entries(
+            planner.as_ref(),
+            &entries,
+            dataset_name,
+            &options,
+            &|| {},
+        )?
+        .report;
+        out.push(Baseline {
+            planner: name.to_string(),
+            scenes: report.scenes,
+            epdms: report.epdms,
+        });
+    }
+    Ok(out)
 }
 
 pub(crate) fn run(args: Args) -> Result<()> {
@@ -267,6 +314,7 @@ pub(crate) fn train_with(
         dataset: dataset_name.clone(),
         outcome: &outcome,
         last_validation,
+        baselines: baselines(&dataset, config, &reference, &dataset_name)?,
     };
     write_json(&out.join("summary.json"), &summary)?;
     ztrs_scene::write_atomically(
@@ -340,12 +388,12 @@ fn markdown(config_path: &Path, config: &TrainConfig, summary: &Summary<'_>) -> 
     );
     let _ = writeln!(
         md,
-        "Dataset `{}` ({} training, {} validation scenes, split by {:?}), vocabulary of {}, model `{}`, \
+        "Dataset `{}` ({} training, {} validation scenes, split by {}), vocabulary of {}, model `{}`, \
          seed {}, batch {}, {} steps, Adam lr {}.\n",
         summary.dataset,
         o.train_scenes,
         o.validation_scenes,
-        config.validation.by,
+        format!("{:?}", config.validation.by).to_lowercase(),
         summary.vocabulary_len,
         summary.model,
         config.schedule.seed,
@@ -353,16 +401,32 @@ fn markdown(config_path: &Path, config: &TrainConfig, summary: &Summary<'_>) -> 
         o.total_steps,
         config.optimizer.lr
     );
-    let _ = writeln!(
-        md,
-        "This invocation: steps {}..={} in {:.1} s, {:.1} samples/s; the loader alone renders {:.0} samples/s.\n",
-        o.first_step, o.total_steps, o.seconds, o.samples_per_s, o.loader_samples_per_s
-    );
+    if o.first_step > o.total_steps {
+        let _ = writeln!(
+            md,
+            "This invocation: nothing left to run (the run had reached step {}); the summaries were rewritten.\n",
+            o.total_steps
+        );
+    } else {
+        let _ = writeln!(
+            md,
+            "This invocation: steps {}..={} in {:.1} s, {:.1} samples/s; the loader alone renders {:.0} samples/s.\n",
+            o.first_step, o.total_steps, o.seconds, o.samples_per_s, o.loader_samples_per_s
+        );
+    }
     if let Some((step, val)) = o.best {
         let _ = writeln!(
             md,
             "Best `val_epdms` {val:.4} at step {step} (`best.safetensors`).\n"
         );
+    }
+    if !summary.baselines.is_empty() {
+        md.push_str("Rule-based planners on the same validation scenes:");
+        for b in &summary.baselines {
+            let _ = write!(md, " {} {:.4} ({} scenes);", b.planner, b.epdms, b.scenes);
+        }
+        md.pop();
+        md.push_str(".\n\n");
     }
     md.push_str(
         "| step | epoch | val_epdms | scenes | NC | DAC | DDC | TLC | EP | TTC | LK | HC | EC |\n",
