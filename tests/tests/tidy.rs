@@ -44,7 +44,13 @@ const ALLOWED: &[(&str, Option<&[&str]>)] = &[
     ),
     (
         "ztrs-eval",
-        Some(&["ztrs-scene", "ztrs-epdms", "ztrs-planner"]),
+        Some(&[
+            "ztrs-scene",
+            "ztrs-epdms",
+            "ztrs-planner",
+            "ztrs-rewards",
+            "ztrs-vocab",
+        ]),
     ),
     (
         "ztrs-epo",

@@ -40,8 +40,10 @@ enum Command {
     VocabQuality(vocab::QualityArgs),
     /// Fill every scene's PDM-Closed reference plan (the EP normaliser).
     PlanReference(planner::PlanArgs),
-    /// Score a planner (pdm-closed, human, constant-velocity) over a dataset: mean EPDMS and sub-scores.
+    /// Score a planner (pdm-closed, human, constant-velocity, model, oracle, random-entry) over a dataset.
     EvalPlanner(planner::EvalArgs),
+    /// Put several eval-planner reports side by side (Markdown, overall and per group).
+    ComparePlanners(planner::CompareArgs),
     /// Draw what the model sees of one scene: the rendered camera or the BEV raster.
     ShowSensor(sensor::ShowArgs),
     /// Draw a bird's-eye-view picture of one scene.
@@ -75,7 +77,8 @@ const MALLOC_TUNABLES: &str = "glibc.malloc.mmap_max=0:glibc.malloc.trim_thresho
 /// Returns the child's exit code when it re-executed.
 fn with_malloc_tunables(cli: &Cli) -> Option<std::process::ExitCode> {
     let runs_model = matches!(&cli.command, Command::Bench(args) if args.runs_model())
-        || matches!(&cli.command, Command::Train(_) | Command::Pipeline(_));
+        || matches!(&cli.command, Command::Train(_) | Command::Pipeline(_))
+        || matches!(&cli.command, Command::EvalPlanner(args) if args.runs_model());
     if !runs_model || !cfg!(all(target_os = "linux", target_env = "gnu")) {
         return None;
     }
@@ -106,6 +109,7 @@ fn main() -> std::process::ExitCode {
         Command::VocabQuality(args) => vocab::quality(args),
         Command::PlanReference(args) => planner::plan_reference(args),
         Command::EvalPlanner(args) => planner::eval_planner(args),
+        Command::ComparePlanners(args) => planner::compare_planners(args),
         Command::ShowScene(args) => show_scene::run(args),
         Command::Pipeline(args) => pipeline::run(args),
         Command::Train(args) => train::run(args),

@@ -178,15 +178,28 @@ pub(crate) fn plan_reference(args: PlanArgs) -> Result<()> {
     Ok(())
 }
 
+/// The planners `eval-planner` knows: the rule-based ones, a trained checkpoint and the two rows that
+/// bound a scorer over a vocabulary.
+pub(crate) const EVAL_PLANNERS: [&str; 6] = [
+    "pdm-closed",
+    "human",
+    "constant-velocity",
+    "model",
+    "oracle",
+    "random-entry",
+];
+
 #[derive(clap::Args)]
 pub(crate) struct EvalArgs {
-    /// The planner: `pdm-closed`, `human` (the recorded future) or `constant-velocity`.
-    #[arg(value_parser = ztrs_eval::PLANNER_NAMES)]
+    /// The planner: `pdm-closed`, `human` (the recorded future), `constant-velocity`, `model` (a trained
+    /// checkpoint, `--checkpoint`), `oracle` (the best-reward entry of `--table` over `--vocab`) or
+    /// `random-entry` (an entry of `--vocab` drawn per frame with `--seed`).
+    #[arg(value_parser = EVAL_PLANNERS)]
     planner: String,
     /// The dataset (with reference plans: run `cargo xtask plan-reference` first).
     #[arg(long)]
     dataset: PathBuf,
-    /// The JSON report; per-scene rows go to the same path with `.csv`.
+    /// The JSON report; per-scene rows go to the same path with `.csv`, a Markdown table with `.md`.
     #[arg(long)]
     json: PathBuf,
     /// Only scenes whose group is this (`sind`, `ngsim`, `sumo`, `conformance`).
@@ -195,17 +208,34 @@ pub(crate) struct EvalArgs {
     /// PDM-Closed settings for scenes that have no reference plan yet (planned on the fly).
     #[arg(long, default_value = "xtask/configs/pdm-closed.toml")]
     config: PathBuf,
+    /// `model`: the checkpoint (`cargo xtask train`; it carries its config and vocabulary).
+    #[arg(long)]
+    checkpoint: Option<PathBuf>,
+    /// `model`: the camera settings, its views rescaled to the checkpoint's input size.
+    #[arg(long, default_value = crate::sensor::DEFAULT_CONFIG)]
+    sensor: PathBuf,
+    /// `model`: frames per forward pass.
+    #[arg(long, default_value_t = 16)]
+    batch: usize,
+    /// `oracle`: the reward table.
+    #[arg(long)]
+    table: Option<PathBuf>,
+    /// `oracle`, `random-entry`: the vocabulary (for `oracle`, the table's).
+    #[arg(long)]
+    vocab: Option<PathBuf>,
+    /// `random-entry`: the seed.
+    #[arg(long, default_value_t = 0)]
+    seed: u64,
 }
 
-/// Evaluates the planner named `planner` on `dataset` with a progress bar (`ztrs_eval::evaluate`).
+/// Evaluates `planner` on `dataset` with a progress bar (`ztrs_eval::evaluate`).
 pub(crate) fn evaluate(
-    planner: &str,
+    planner: &dyn ztrs_eval::Planner,
     dataset: &Dataset,
     dataset_name: &str,
     config: &PdmClosedConfig,
     group: Option<&str>,
 ) -> Result<Evaluation> {
-    let planner = ztrs_eval::planner_by_name(planner, config)?;
     let options = EvalOptions {
         reference_config: config,
         group,
@@ -215,36 +245,89 @@ pub(crate) fn evaluate(
         .filter(|s| group.is_none_or(|g| s.source.group == g))
         .count();
     let bar = progress(len as u64, planner.name());
-    let evaluation = ztrs_eval::evaluate_with_progress(
-        planner.as_ref(),
-        dataset,
-        dataset_name,
-        &options,
-        &|| bar.inc(1),
-    );
+    let evaluation =
+        ztrs_eval::evaluate_with_progress(planner, dataset, dataset_name, &options, &|| bar.inc(1));
     bar.finish_and_clear();
     Ok(evaluation?)
+}
+
+impl EvalArgs {
+    /// Whether it runs the candle model (and so wants the malloc setting of `main`).
+    pub(crate) fn runs_model(&self) -> bool {
+        self.planner == "model"
+    }
+}
+
+fn required<'a>(value: &'a Option<PathBuf>, flag: &str, planner: &str) -> Result<&'a PathBuf> {
+    value
+        .as_ref()
+        .with_context(|| format!("eval-planner {planner} needs {flag}"))
 }
 
 pub(crate) fn eval_planner(args: EvalArgs) -> Result<()> {
     let config = load_config(&args.config)?;
     let dataset = Dataset::load(&args.dataset)?;
-    let Evaluation { report, rows, .. } = evaluate(
-        &args.planner,
-        &dataset,
-        &args.dataset.display().to_string(),
-        &config,
-        args.group.as_deref(),
-    )?;
+    let name = args.dataset.display().to_string();
+    let group = args.group.as_deref();
+    let start = std::time::Instant::now();
+    let Evaluation { report, rows, .. } = match args.planner.as_str() {
+        "model" => {
+            let path = required(&args.checkpoint, "--checkpoint", "model")?;
+            let model = ztrs_model::Model::load(
+                path,
+                ztrs_model::Weights::Constant,
+                &candle_core::Device::Cpu,
+            )?;
+            let frames = crate::sensor::CameraFrames::for_model(&args.sensor, model.config())?;
+            let planner = ztrs_epo::LearnedPlanner::new(
+                &format!("model {}", path.display()),
+                &model,
+                &frames,
+            )?;
+            // Every frame the protocol will plan, chosen ahead in batches.
+            let frames_to_plan: Vec<&Scene> = dataset
+                .entries()
+                .iter()
+                .filter(|e| group.is_none_or(|g| e.scene.source.group == g))
+                .flat_map(|e| std::iter::once(&e.scene).chain(e.previous.as_ref()))
+                .collect();
+            let bar = progress(frames_to_plan.len() as u64, "model inference");
+            planner.precompute(&frames_to_plan, args.batch, &|n| bar.inc(n as u64))?;
+            bar.finish_and_clear();
+            evaluate(&planner, &dataset, &name, &config, group)?
+        }
+        "oracle" => {
+            let table_path = required(&args.table, "--table", "oracle")?;
+            let vocab_path = required(&args.vocab, "--vocab", "oracle")?;
+            let table = ztrs_rewards::RewardTable::open(table_path, ztrs_rewards::Verify::Header)?;
+            let vocabulary = ztrs_vocab::Vocabulary::load_npy(vocab_path)?;
+            let planner = ztrs_eval::Oracle::new(&table, &vocabulary)?;
+            evaluate(&planner, &dataset, &name, &config, group)?
+        }
+        "random-entry" => {
+            let vocab_path = required(&args.vocab, "--vocab", "random-entry")?;
+            let vocabulary = ztrs_vocab::Vocabulary::load_npy(vocab_path)?;
+            let planner = ztrs_eval::RandomEntry::new(&vocabulary, args.seed);
+            evaluate(&planner, &dataset, &name, &config, group)?
+        }
+        other => {
+            let planner = ztrs_eval::planner_by_name(other, &config)?;
+            evaluate(planner.as_ref(), &dataset, &name, &config, group)?
+        }
+    };
+    let seconds = start.elapsed().as_secs_f64();
     write_json(&args.json, &report)?;
     let csv_path = args.json.with_extension("csv");
     ztrs_scene::write_atomically(&csv_path, rows_csv(&rows).as_bytes())?;
+    let md_path = args.json.with_extension("md");
+    ztrs_scene::write_atomically(&md_path, reports_markdown(std::slice::from_ref(&report)).as_bytes())?;
     println!(
-        "{}: {} scenes ({} skipped), EPDMS {:.4}",
+        "{}: {} scenes ({} skipped), EPDMS {:.4} in {seconds:.1} s ({:.1} scenes/s)",
         report.planner,
         report.scenes,
         report.skipped_total(),
-        report.epdms
+        report.epdms,
+        (report.scenes + report.skipped_total()) as f64 / seconds.max(1e-9)
     );
     let mut header = format!("  {:<8} {:>6} {:>7}", "group", "scenes", "epdms");
     for c in Column::ALL {
@@ -265,6 +348,97 @@ pub(crate) fn eval_planner(args: EvalArgs) -> Result<()> {
     for (reason, n) in &report.skipped {
         println!("  skipped {n} x {reason}");
     }
-    println!("wrote {} and {}", args.json.display(), csv_path.display());
+    println!(
+        "wrote {}, {} and {}",
+        args.json.display(),
+        csv_path.display(),
+        md_path.display()
+    );
+    Ok(())
+}
+
+/// Reports side by side: one table over all scenes, then one per data group, each a row per report
+/// (EPDMS and every sub-score; `-` where a report has no value, EC included when no scene had a
+/// previous frame).
+pub(crate) fn reports_markdown(reports: &[ztrs_eval::Report]) -> String {
+    let mut md = String::new();
+    let table = |md: &mut String, title: &str, rows: &[(&str, &str, Summary)]| {
+        let _ = writeln!(md, "### {title}\n");
+        md.push_str("| planner | dataset | scenes | EPDMS |");
+        for c in Column::ALL {
+            let _ = write!(md, " {} |", c.key().to_uppercase());
+        }
+        md.push_str("\n|---|---|---|---|");
+        for _ in Column::ALL {
+            md.push_str("---|");
+        }
+        md.push('\n');
+        for (planner, dataset, s) in rows {
+            let _ = write!(
+                md,
+                "| {planner} | {dataset} | {} | {:.4} |",
+                s.scenes, s.epdms
+            );
+            for c in Column::ALL {
+                match s.mean(c) {
+                    Some(v) => {
+                        let _ = write!(md, " {v:.3} |");
+                    }
+                    None => md.push_str(" - |"),
+                }
+            }
+            md.push('\n');
+        }
+        md.push('\n');
+    };
+    let all: Vec<(&str, &str, Summary)> = reports
+        .iter()
+        .map(|r| (r.planner.as_str(), r.dataset.as_str(), r.overall()))
+        .collect();
+    table(&mut md, "All scenes", &all);
+    let groups: std::collections::BTreeSet<&String> =
+        reports.iter().flat_map(|r| r.groups.keys()).collect();
+    for group in groups {
+        let rows: Vec<(&str, &str, Summary)> = reports
+            .iter()
+            .filter_map(|r| {
+                r.groups
+                    .get(group)
+                    .map(|s| (r.planner.as_str(), r.dataset.as_str(), s.clone()))
+            })
+            .collect();
+        table(&mut md, group, &rows);
+    }
+    md
+}
+
+#[derive(clap::Args)]
+pub(crate) struct CompareArgs {
+    /// `eval-planner` JSON reports.
+    #[arg(required = true)]
+    reports: Vec<PathBuf>,
+    /// Where to write the Markdown (printed as well).
+    #[arg(long)]
+    out: Option<PathBuf>,
+}
+
+/// `cargo xtask compare-planners`: reports side by side in Markdown.
+pub(crate) fn compare_planners(args: CompareArgs) -> Result<()> {
+    let reports = args
+        .reports
+        .iter()
+        .map(|path| {
+            let text = std::fs::read_to_string(path)
+                .with_context(|| format!("{}: cannot read", path.display()))?;
+            serde_json::from_str::<ztrs_eval::Report>(&text)
+                .with_context(|| format!("{}: not an eval-planner report", path.display()))
+        })
+        .collect::<Result<Vec<_>>>()?;
+    let md = reports_markdown(&reports);
+    print!("{md}");
+    if let Some(out) = &args.out {
+        ztrs_scene::write_atomically(out, md.as_bytes())?;
+        println!("wrote {}", out.display());
+    }
     Ok(())
 }

@@ -91,6 +91,38 @@ pub(crate) fn camera_for_model(
     Ok(CameraRenderer::new(&sensor.camera)?)
 }
 
+/// The camera at a model's input size as the trainer's and the learned planner's frame source.
+pub(crate) struct CameraFrames {
+    renderer: CameraRenderer,
+    shape: [usize; 3],
+}
+
+impl CameraFrames {
+    /// [`camera_for_model`] as a frame source.
+    pub(crate) fn for_model(path: &Path, config: &ztrs_model::ModelConfig) -> Result<Self> {
+        Ok(CameraFrames {
+            renderer: camera_for_model(path, config)?,
+            shape: [
+                config.input.channels,
+                config.input.height,
+                config.input.width,
+            ],
+        })
+    }
+}
+
+impl ztrs_epo::Frames for CameraFrames {
+    fn shape(&self) -> [usize; 3] {
+        self.shape
+    }
+
+    fn render(&self, scene: &Scene, out: &mut Vec<f32>) -> std::result::Result<(), String> {
+        let frame = self.renderer.render(scene).map_err(|e| e.to_string())?;
+        out.extend(frame.to_f32());
+        Ok(())
+    }
+}
+
 /// Renders one sensor of a scene.
 pub(crate) fn render(
     sensor: &str,

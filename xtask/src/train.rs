@@ -19,11 +19,10 @@ use std::path::{Path, PathBuf};
 use ztrs_epo::config::{DataConfig, Prepare};
 use ztrs_epo::step::StepReport;
 use ztrs_epo::train::{LogRow, Outcome};
-use ztrs_epo::{Frames, Observer, TrainConfig};
+use ztrs_epo::{Observer, TrainConfig};
 use ztrs_model::ModelConfig;
-use ztrs_render::CameraRenderer;
 use ztrs_rewards::{RewardTable, Verify};
-use ztrs_scene::{Dataset, Scene};
+use ztrs_scene::Dataset;
 use ztrs_vocab::Vocabulary;
 
 #[derive(clap::Args)]
@@ -41,24 +40,6 @@ pub(crate) struct Args {
 
 /// The vocabulary size of the fixture vocabulary (`prepare = "fixtures"` and `cargo xtask pipeline`).
 pub(crate) const FIXTURE_VOCAB_K: usize = 256;
-
-/// The camera as the trainer's frame source.
-struct Camera {
-    renderer: CameraRenderer,
-    shape: [usize; 3],
-}
-
-impl Frames for Camera {
-    fn shape(&self) -> [usize; 3] {
-        self.shape
-    }
-
-    fn render(&self, scene: &Scene, out: &mut Vec<f32>) -> std::result::Result<(), String> {
-        let frame = self.renderer.render(scene).map_err(|e| e.to_string())?;
-        out.extend(frame.to_f32());
-        Ok(())
-    }
-}
 
 /// Builds what `prepare = "fixtures"` names and is missing: the dataset (import of data-fixtures/ and
 /// PDM-Closed reference plans), the vocabulary (k-means, k = [`FIXTURE_VOCAB_K`]) and the reward table.
@@ -259,11 +240,7 @@ pub(crate) fn train_with(
         model.vocab_size = vocabulary.len();
     }
     let reference = load_config(&data.planner)?;
-    let renderer = crate::sensor::camera_for_model(&data.sensor, &model)?;
-    let frames = Camera {
-        renderer,
-        shape: [model.input.channels, model.input.height, model.input.width],
-    };
+    let frames = crate::sensor::CameraFrames::for_model(&data.sensor, &model)?;
     let dataset_name = data.dataset.display().to_string();
     let inputs = ztrs_epo::Inputs {
         dataset: &dataset,

@@ -70,6 +70,14 @@ pub struct LearnedPlanner<'a> {
     name: String,
     model: Model,
     frames: &'a dyn Frames,
+    /// Choices made ahead in batches ([`LearnedPlanner::precompute`]), by frame.
+    chosen: std::sync::RwLock<std::collections::HashMap<(String, u64), usize>>,
+}
+
+/// A frame's key: its id and t0 (a previous frame may share its id with a sample only when it is the
+/// same cut).
+fn frame_key(scene: &Scene) -> (String, u64) {
+    (scene.id.clone(), scene.source.t0_s.to_bits())
 }
 
 impl<'a> LearnedPlanner<'a> {
@@ -82,7 +90,47 @@ impl<'a> LearnedPlanner<'a> {
             name: name.to_string(),
             model: model.to_constant()?,
             frames,
+            chosen: std::sync::RwLock::default(),
         })
+    }
+
+    /// Chooses for `scenes` ahead, `batch` frames per forward pass (rendered in parallel), so that
+    /// [`Planner::plan`](ztrs_eval::Planner::plan) on them is a lookup; `on_batch` gets the number of
+    /// frames done after each batch.
+    ///
+    /// # Errors
+    /// As [`LearnedPlanner::choose`].
+    pub fn precompute(
+        &self,
+        scenes: &[&Scene],
+        batch: usize,
+        on_batch: &dyn Fn(usize),
+    ) -> Result<()> {
+        use rayon::prelude::*;
+        for chunk in scenes.chunks(batch.max(1)) {
+            let rendered: Vec<(Vec<f32>, Vec<f32>)> = chunk
+                .par_iter()
+                .map(|scene| render_batch(self.frames, &[scene]))
+                .collect::<Result<_>>()?;
+            let (pixels, status): (Vec<Vec<f32>>, Vec<Vec<f32>>) = rendered.into_iter().unzip();
+            let (image, status) = to_tensors(
+                self.frames.shape(),
+                pixels.concat(),
+                status.concat(),
+                self.model.device(),
+            )?;
+            let chosen = Model::choose(&self.model.forward(&image, &status)?)?;
+            let mut map = self.chosen.write().map_err(|_| Error::Input {
+                what: "planner".into(),
+                reason: "a thread panicked while holding the choices".into(),
+            })?;
+            for (scene, k) in chunk.iter().zip(chosen) {
+                map.insert(frame_key(scene), k);
+            }
+            drop(map);
+            on_batch(chunk.len());
+        }
+        Ok(())
     }
 
     /// The model.
@@ -90,20 +138,33 @@ impl<'a> LearnedPlanner<'a> {
         &self.model
     }
 
-    /// The model's chosen vocabulary row and its poses for `scene`.
+    /// The model's chosen vocabulary row and its poses for `scene` (the choice made ahead when there is
+    /// one, else `Model::plan` on this frame alone).
     ///
     /// # Errors
     /// [`Error::Frames`]; the model's errors.
     pub fn choose(&self, scene: &Scene) -> Result<(usize, Vec<Pose>)> {
-        let (pixels, status) = render_batch(self.frames, &[scene])?;
-        let (image, status) = to_tensors(self.frames.shape(), pixels, status, self.model.device())?;
-        let plan = self.model.plan(&image, &status, 1)?;
-        let poses = plan
-            .trajectory
-            .iter()
-            .map(|p| Pose::new(f64::from(p[0]), f64::from(p[1]), f64::from(p[2])))
-            .collect();
-        Ok((plan.index, poses))
+        let ahead = self
+            .chosen
+            .read()
+            .ok()
+            .and_then(|m| m.get(&frame_key(scene)).copied());
+        let index = match ahead {
+            Some(k) => k,
+            None => {
+                let (pixels, status) = render_batch(self.frames, &[scene])?;
+                let (image, status) =
+                    to_tensors(self.frames.shape(), pixels, status, self.model.device())?;
+                self.model.plan(&image, &status, 1)?.index
+            }
+        };
+        let poses = self
+            .model
+            .vocabulary()
+            .poses(index)
+            .map(|p| p.to_vec())
+            .unwrap_or_default();
+        Ok((index, poses))
     }
 }
 

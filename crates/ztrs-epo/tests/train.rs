@@ -470,3 +470,41 @@ fn the_ec_penalty_flips_with_the_choice_on_the_previous_frame() {
     }
     assert!(flips >= 5, "{flips} entries whose EC flips with a_(t-1)");
 }
+
+#[test]
+fn the_learned_planner_chooses_what_model_plan_chooses_batched_or_not() {
+    let p = problem();
+    let model = Model::new(&p.model, &p.vocabulary, 11, &candle_core::Device::Cpu).unwrap();
+    let frames: Vec<&Scene> = p
+        .dataset
+        .entries()
+        .iter()
+        .flat_map(|e| std::iter::once(&e.scene).chain(e.previous.as_ref()))
+        .collect();
+    let single = ztrs_epo::LearnedPlanner::new("model", &model, &Synthetic).unwrap();
+    let batched = ztrs_epo::LearnedPlanner::new("model", &model, &Synthetic).unwrap();
+    batched.precompute(&frames, 3, &|_| {}).unwrap();
+    for scene in &frames {
+        let mut pixels = Vec::new();
+        Synthetic.render(scene, &mut pixels).unwrap();
+        let image =
+            candle_core::Tensor::from_vec(pixels, (1, 3, 32, 128), &candle_core::Device::Cpu)
+                .unwrap();
+        let status = candle_core::Tensor::from_vec(
+            ztrs_model::ego_status(scene).to_vec(),
+            (1, ztrs_model::STATUS_DIM),
+            &candle_core::Device::Cpu,
+        )
+        .unwrap();
+        let plan = model.plan(&image, &status, 1).unwrap();
+        let (a, poses) = single.choose(scene).unwrap();
+        let (b, _) = batched.choose(scene).unwrap();
+        assert_eq!((a, b), (plan.index, plan.index), "{}", scene.id);
+        let expected: Vec<_> = plan
+            .trajectory
+            .iter()
+            .map(|q| ztrs_scene::Pose::new(f64::from(q[0]), f64::from(q[1]), f64::from(q[2])))
+            .collect();
+        assert_eq!(poses, expected);
+    }
+}

@@ -38,6 +38,14 @@ pub enum Error {
         /// What is missing (`proposals`, `proposal_states`).
         field: &'static str,
     },
+    /// A planner's inputs do not fit together.
+    #[error("{what}: {reason}")]
+    Input {
+        /// The planner or input.
+        what: String,
+        /// What is wrong.
+        reason: String,
+    },
     /// A planner other than the built-in ones (a learned one) failed on a scene.
     #[error("scene {scene_id}: planner {planner}: {reason}")]
     Planner {

@@ -12,20 +12,22 @@
 //! - [`report`]: [`SceneRow`]s, [`Summary`] means overall and per group, skips by [`SkipReason`], the
 //!   JSON form ([`Report`], serde) and the CSV text ([`rows_csv`]).
 //!
-//! Planned planners plug into the same trait: the learned scorer (a `Planner` that runs the model on
-//! the scene's inputs and returns its best vocabulary entry), an oracle (the vocabulary entry with the
-//! highest reward in a reward table, looked up by scene id) and, for closed-loop driving, a driver that
-//! calls [`Planner::plan`] on each re-simulated scene. None of them needs a change to the protocol.
+//! - [`vocabulary`]: the rows that bound a scorer over a vocabulary: [`Oracle`] (the best-reward entry
+//!   of a reward table, per scene) and [`RandomEntry`] (an entry drawn from a seed).
+//!
+//! The learned scorer plugs into the same trait (`ztrs_epo::LearnedPlanner`), and closed-loop driving
+//! will call [`Planner::plan`] on each re-simulated scene; neither needs a change to the protocol.
 //!
 //! What this crate does not do: read or write files (callers load the dataset and write the report;
 //! [`rows_csv`] only builds the text), draw progress bars (pass a callback to
-//! [`evaluate_with_progress`]), know the model (no candle) or compute geometry itself (no parry2d: the
+//! [`evaluate_with_progress`]), know the model (no candle), open reward tables (the caller hands over an open one) or compute geometry itself (no parry2d: the
 //! metric is `ztrs-epdms`, PDM-Closed is `ztrs-planner`).
 
 pub mod error;
 pub mod planner;
 pub mod protocol;
 pub mod report;
+pub mod vocabulary;
 
 pub use error::{Error, Result};
 pub use planner::{
@@ -37,6 +39,7 @@ pub use protocol::{
     evaluate_entry, evaluate_with_progress, reference_plan, score_plan, single_result,
 };
 pub use report::{Column, Report, SceneRow, SkipReason, Summary, rows_csv};
+pub use vocabulary::{Oracle, RandomEntry};
 
 #[cfg(test)]
 mod tests;

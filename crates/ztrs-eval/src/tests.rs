@@ -204,6 +204,64 @@ fn ec_exists_exactly_when_there_is_a_previous_frame() {
     }
 }
 
+/// Plans `previous` on frames whose id ends in `@-0.5s`, `current` on the others.
+struct Scripted {
+    previous: Vec<Pose>,
+    current: Vec<Pose>,
+}
+
+impl Planner for Scripted {
+    fn name(&self) -> &str {
+        "scripted"
+    }
+
+    fn plan(&self, scene: &Scene, _reference: Option<&[Pose]>) -> Result<Option<Vec<Pose>>> {
+        Ok(Some(if scene.id.ends_with("@-0.5s") {
+            self.previous.clone()
+        } else {
+            self.current.clone()
+        }))
+    }
+}
+
+#[test]
+fn ec_compares_the_plan_with_the_planners_own_choice_on_the_previous_frame() {
+    // A hand-made pair: the ego cruises at 8 m/s in both frames. Cruising now after cruising then is
+    // comfortable; cruising now after having planned a hard stop then is not, nor the other way round.
+    let mut dataset = Dataset::new();
+    dataset
+        .push(DatasetEntry {
+            scene: straight_road("pair", 10.0),
+            previous: Some(straight_road("pair@-0.5s", 6.0)),
+        })
+        .unwrap();
+    let cruise: Vec<Pose> = (1..=40)
+        .map(|k| Pose::new(0.8 * k as f64, 0.0, 0.0))
+        .collect();
+    let stop: Vec<Pose> = (1..=40)
+        .map(|k| {
+            let t = (k as f64 * 0.1).min(2.0);
+            Pose::new(8.0 * t - 2.0 * t * t, 0.0, 0.0)
+        })
+        .collect();
+    let options = EvalOptions {
+        reference_config: &navsim(),
+        group: None,
+    };
+    let ec = |previous: &[Pose], current: &[Pose]| {
+        let planner = Scripted {
+            previous: previous.to_vec(),
+            current: current.to_vec(),
+        };
+        evaluate(&planner, &dataset, "unit", &options).unwrap().rows[0]
+            .ec
+            .unwrap()
+    };
+    assert_eq!(ec(&cruise, &cruise), 1.0);
+    assert_eq!(ec(&stop, &cruise), 0.0);
+    assert_eq!(ec(&cruise, &stop), 0.0);
+}
+
 #[test]
 fn a_planner_without_a_trajectory_is_a_counted_skip() {
     let mut dataset = Dataset::new();
