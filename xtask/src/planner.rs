@@ -301,13 +301,18 @@ pub(crate) fn eval_planner(args: EvalArgs) -> Result<()> {
             let vocab_path = required(&args.vocab, "--vocab", "oracle")?;
             let table = ztrs_rewards::RewardTable::open(table_path, ztrs_rewards::Verify::Header)?;
             let vocabulary = ztrs_vocab::Vocabulary::load_npy(vocab_path)?;
-            let planner = ztrs_eval::Oracle::new(&table, &vocabulary)?;
+            let planner = ztrs_eval::Oracle::new(&table, &vocabulary)?
+                .named(&format!("oracle {}", vocab_path.display()));
             evaluate(&planner, &dataset, &name, &config, group)?
         }
         "random-entry" => {
             let vocab_path = required(&args.vocab, "--vocab", "random-entry")?;
             let vocabulary = ztrs_vocab::Vocabulary::load_npy(vocab_path)?;
-            let planner = ztrs_eval::RandomEntry::new(&vocabulary, args.seed);
+            let planner = ztrs_eval::RandomEntry::new(&vocabulary, args.seed).named(&format!(
+                "random-entry {} seed {}",
+                vocab_path.display(),
+                args.seed
+            ));
             evaluate(&planner, &dataset, &name, &config, group)?
         }
         other => {
@@ -320,7 +325,10 @@ pub(crate) fn eval_planner(args: EvalArgs) -> Result<()> {
     let csv_path = args.json.with_extension("csv");
     ztrs_scene::write_atomically(&csv_path, rows_csv(&rows).as_bytes())?;
     let md_path = args.json.with_extension("md");
-    ztrs_scene::write_atomically(&md_path, reports_markdown(std::slice::from_ref(&report)).as_bytes())?;
+    ztrs_scene::write_atomically(
+        &md_path,
+        reports_markdown(std::slice::from_ref(&report)).as_bytes(),
+    )?;
     println!(
         "{}: {} scenes ({} skipped), EPDMS {:.4} in {seconds:.1} s ({:.1} scenes/s)",
         report.planner,

@@ -31,6 +31,7 @@ fn argmax(values: impl Iterator<Item = f64>) -> Option<usize> {
 
 /// The best-reward entry of a reward table's vocabulary, per scene.
 pub struct Oracle<'a> {
+    name: String,
     table: &'a RewardTable,
     vocabulary: &'a Vocabulary,
 }
@@ -52,7 +53,17 @@ impl<'a> Oracle<'a> {
                 ),
             });
         }
-        Ok(Oracle { table, vocabulary })
+        Ok(Oracle {
+            name: "oracle".into(),
+            table,
+            vocabulary,
+        })
+    }
+
+    /// The same planner reporting as `name` (say, which vocabulary).
+    pub fn named(mut self, name: &str) -> Self {
+        self.name = name.to_string();
+        self
     }
 
     /// The chosen entry of `scene` (`reference`: its PDM-Closed plan, used when it is scored on the spot).
@@ -92,7 +103,7 @@ impl<'a> Oracle<'a> {
 
 impl Planner for Oracle<'_> {
     fn name(&self) -> &str {
-        "oracle"
+        &self.name
     }
 
     fn plan(&self, scene: &Scene, reference: Option<&[Pose]>) -> Result<Option<Vec<Pose>>> {
@@ -104,6 +115,7 @@ impl Planner for Oracle<'_> {
 
 /// A vocabulary entry drawn per frame.
 pub struct RandomEntry<'a> {
+    name: String,
     vocabulary: &'a Vocabulary,
     seed: u64,
 }
@@ -111,7 +123,17 @@ pub struct RandomEntry<'a> {
 impl<'a> RandomEntry<'a> {
     /// Draws from `vocabulary` with `seed`.
     pub fn new(vocabulary: &'a Vocabulary, seed: u64) -> Self {
-        RandomEntry { vocabulary, seed }
+        RandomEntry {
+            name: "random-entry".into(),
+            vocabulary,
+            seed,
+        }
+    }
+
+    /// The same planner reporting as `name`.
+    pub fn named(mut self, name: &str) -> Self {
+        self.name = name.to_string();
+        self
     }
 
     /// The entry of `scene`: a function of the seed, the scene id and t0 only.
@@ -127,7 +149,7 @@ impl<'a> RandomEntry<'a> {
 
 impl Planner for RandomEntry<'_> {
     fn name(&self) -> &str {
-        "random-entry"
+        &self.name
     }
 
     fn plan(&self, scene: &Scene, _reference: Option<&[Pose]>) -> Result<Option<Vec<Pose>>> {
