@@ -10,6 +10,7 @@ mod pipeline;
 mod planner;
 mod rewards;
 mod sensor;
+mod show_plan;
 mod show_scene;
 mod stop_lines;
 mod stops;
@@ -46,6 +47,8 @@ enum Command {
     ComparePlanners(planner::CompareArgs),
     /// Draw what the model sees of one scene: the rendered camera or the BEV raster.
     ShowSensor(sensor::ShowArgs),
+    /// Draw what a trained checkpoint thinks of one scene: candidates by fused score (and by true reward).
+    ShowPlan(show_plan::Args),
     /// Draw a bird's-eye-view picture of one scene.
     ShowScene(show_scene::Args),
     /// Measure throughput (`cargo xtask bench epdms --threads 1`).
@@ -77,7 +80,10 @@ const MALLOC_TUNABLES: &str = "glibc.malloc.mmap_max=0:glibc.malloc.trim_thresho
 /// Returns the child's exit code when it re-executed.
 fn with_malloc_tunables(cli: &Cli) -> Option<std::process::ExitCode> {
     let runs_model = matches!(&cli.command, Command::Bench(args) if args.runs_model())
-        || matches!(&cli.command, Command::Train(_) | Command::Pipeline(_))
+        || matches!(
+            &cli.command,
+            Command::Train(_) | Command::Pipeline(_) | Command::ShowPlan(_)
+        )
         || matches!(&cli.command, Command::EvalPlanner(args) if args.runs_model());
     if !runs_model || !cfg!(all(target_os = "linux", target_env = "gnu")) {
         return None;
@@ -111,6 +117,7 @@ fn main() -> std::process::ExitCode {
         Command::EvalPlanner(args) => planner::eval_planner(args),
         Command::ComparePlanners(args) => planner::compare_planners(args),
         Command::ShowScene(args) => show_scene::run(args),
+        Command::ShowPlan(args) => show_plan::run(args),
         Command::Pipeline(args) => pipeline::run(args),
         Command::Train(args) => train::run(args),
         Command::StopPositions(args) => stops::run(args),

@@ -217,7 +217,7 @@ pub(crate) struct EvalArgs {
     /// `model`: frames per forward pass.
     #[arg(long, default_value_t = 16)]
     batch: usize,
-    /// `oracle`: the reward table.
+    /// `oracle`: the reward table (`model` with `--pictures`: the table the pictures take true rewards from).
     #[arg(long)]
     table: Option<PathBuf>,
     /// `oracle`, `random-entry`: the vocabulary (for `oracle`, the table's).
@@ -226,6 +226,13 @@ pub(crate) struct EvalArgs {
     /// `random-entry`: the seed.
     #[arg(long, default_value_t = 0)]
     seed: u64,
+    /// `model`: write `cargo xtask show-plan` pictures of the worst scenes into this folder (with
+    /// `--table`, the true rewards beside the model's scores).
+    #[arg(long)]
+    pictures: Option<PathBuf>,
+    /// With `--pictures`: how many of the worst scenes (lowest EPDMS, then id).
+    #[arg(long, default_value_t = 20)]
+    worst: usize,
 }
 
 /// Evaluates `planner` on `dataset` with a progress bar (`ztrs_eval::evaluate`).
@@ -269,6 +276,11 @@ pub(crate) fn eval_planner(args: EvalArgs) -> Result<()> {
     let dataset = Dataset::load(&args.dataset)?;
     let name = args.dataset.display().to_string();
     let group = args.group.as_deref();
+    if args.pictures.is_some() && args.planner != "model" {
+        anyhow::bail!(
+            "--pictures draws what a trained checkpoint thinks: use it with `eval-planner model`"
+        );
+    }
     let start = std::time::Instant::now();
     let Evaluation { report, rows, .. } = match args.planner.as_str() {
         "model" => {
@@ -291,10 +303,61 @@ pub(crate) fn eval_planner(args: EvalArgs) -> Result<()> {
                 .filter(|e| group.is_none_or(|g| e.scene.source.group == g))
                 .flat_map(|e| std::iter::once(&e.scene).chain(e.previous.as_ref()))
                 .collect();
+            let table = args
+                .table
+                .as_ref()
+                .map(|p| ztrs_rewards::RewardTable::open(p, ztrs_rewards::Verify::Header))
+                .transpose()?;
+            if let Some(table) = &table {
+                crate::show_plan::check_table(table, &model, path)?;
+            }
             let bar = progress(frames_to_plan.len() as u64, "model inference");
             planner.precompute(&frames_to_plan, args.batch, &|n| bar.inc(n as u64))?;
             bar.finish_and_clear();
-            evaluate(&planner, &dataset, &name, &config, group)?
+            let evaluation = evaluate(&planner, &dataset, &name, &config, group)?;
+            if let Some(dir) = &args.pictures {
+                std::fs::create_dir_all(dir)
+                    .with_context(|| format!("{}: cannot create folder", dir.display()))?;
+                let mut worst: Vec<&ztrs_eval::SceneRow> = evaluation.rows.iter().collect();
+                worst.sort_by(|a, b| a.epdms.total_cmp(&b.epdms).then(a.id.cmp(&b.id)));
+                let pictures = crate::show_plan::PlanPictures {
+                    model: &model,
+                    frames: &frames,
+                    table: table.as_ref(),
+                    top: 64,
+                    size: 800,
+                };
+                for (rank, row) in worst.iter().take(args.worst).enumerate() {
+                    let scene = dataset
+                        .get(&row.id)
+                        .with_context(|| format!("scene {} vanished", row.id))?;
+                    let file = format!(
+                        "{:02}-epdms-{:.3}-{}.png",
+                        rank + 1,
+                        row.epdms,
+                        row.id.replace(['/', ' '], "_")
+                    );
+                    let scores: Vec<String> = Column::ALL
+                        .iter()
+                        .filter_map(|c| {
+                            row.value(*c)
+                                .map(|v| format!("{} {v:.2}", c.key().to_uppercase()))
+                        })
+                        .collect();
+                    let line = format!(
+                        "EVALUATION (NO HUMAN FILTER): {}  EPDMS {:.3}",
+                        scores.join("  "),
+                        row.epdms
+                    );
+                    pictures.draw(scene, &dir.join(file), Some(line))?;
+                }
+                println!(
+                    "wrote {} pictures of the worst scenes to {}",
+                    worst.len().min(args.worst),
+                    dir.display()
+                );
+            }
+            evaluation
         }
         "oracle" => {
             let table_path = required(&args.table, "--table", "oracle")?;

@@ -36,6 +36,8 @@
 //!     line, red light and green light, followed by the score gradient ("score 0 .. 1") when an overlay
 //!     has trajectories.
 //!
+//! [`side_by_side`] puts pictures next to each other over a band of words.
+//!
 //! [`render_panels`] draws stacked line plots ([`Panel`]s of [`Line`]s) for training curves.
 //!
 //! [`render_histogram`] draws a [`Histogram`] (stacked series over fixed bins, with axes, labels and
@@ -48,6 +50,7 @@
 //! trajectories or depend on the metric or model crates; the scores it colours come from its caller.
 
 mod canvas;
+mod compose;
 mod curves;
 mod error;
 mod font;
@@ -59,6 +62,7 @@ mod view;
 
 use std::path::Path;
 
+pub use compose::side_by_side;
 pub use curves::{Line, Panel, render_panels};
 pub use error::{Error, Result};
 pub use histogram::{Histogram, Series, render_histogram};
