@@ -211,9 +211,10 @@ pub(crate) struct EvalArgs {
     /// `model`: the checkpoint (`cargo xtask train`; it carries its config and vocabulary).
     #[arg(long)]
     checkpoint: Option<PathBuf>,
-    /// `model`: the camera settings, its views rescaled to the checkpoint's input size.
-    #[arg(long, default_value = crate::sensor::DEFAULT_CONFIG)]
-    sensor: PathBuf,
+    /// `model`: camera settings (default: those the checkpoint records, else
+    /// xtask/configs/sensor.toml), the views rescaled to the checkpoint's input size.
+    #[arg(long)]
+    sensor: Option<PathBuf>,
     /// `model`: frames per forward pass.
     #[arg(long, default_value_t = 16)]
     batch: usize,
@@ -290,7 +291,11 @@ pub(crate) fn eval_planner(args: EvalArgs) -> Result<()> {
                 ztrs_model::Weights::Constant,
                 &candle_core::Device::Cpu,
             )?;
-            let frames = crate::sensor::CameraFrames::for_model(&args.sensor, model.config())?;
+            let frames = crate::sensor::CameraFrames::for_checkpoint(
+                args.sensor.as_deref(),
+                path,
+                model.config(),
+            )?;
             let planner = ztrs_epo::LearnedPlanner::new(
                 &format!("model {}", path.display()),
                 &model,

@@ -62,7 +62,15 @@ pub(crate) fn camera_for_model(
     path: &Path,
     config: &ztrs_model::ModelConfig,
 ) -> Result<CameraRenderer> {
-    let mut sensor = SensorConfig::from_toml_file(path)?;
+    Ok(CameraFrames::for_model(path, config)?.renderer)
+}
+
+/// `sensor` with its camera rescaled to the model's input (see [`camera_for_model`]).
+fn rescaled(
+    mut sensor: SensorConfig,
+    origin: &str,
+    config: &ztrs_model::ModelConfig,
+) -> Result<SensorConfig> {
     let width = sensor.camera.width_px() as usize;
     if (sensor.camera.height_px as usize, width) != (config.input.height, config.input.width) {
         sensor.camera.height_px = config.input.height as u32;
@@ -80,34 +88,68 @@ pub(crate) fn camera_for_model(
             config.input.height,
             config.input.width
         ),
-        "{}: the model takes {} x {} x {}, the camera resized renders 3 x {} x {}",
-        path.display(),
+        "{origin}: the model takes {} x {} x {}, the camera resized renders 3 x {} x {}",
         config.input.channels,
         config.input.height,
         config.input.width,
         sensor.camera.height_px,
         sensor.camera.width_px()
     );
-    Ok(CameraRenderer::new(&sensor.camera)?)
+    Ok(sensor)
 }
 
-/// The camera at a model's input size as the trainer's and the learned planner's frame source.
+/// The metadata key of the sensor settings in a checkpoint.
+pub(crate) const SENSOR_METADATA: &str = "ztrs.sensor";
+
+/// The camera at a model's input size as the trainer's and the learned planner's frame source; the
+/// trainer records its settings in every checkpoint ([`SENSOR_METADATA`]).
 pub(crate) struct CameraFrames {
     renderer: CameraRenderer,
     shape: [usize; 3],
+    settings: String,
 }
 
 impl CameraFrames {
-    /// [`camera_for_model`] as a frame source.
-    pub(crate) fn for_model(path: &Path, config: &ztrs_model::ModelConfig) -> Result<Self> {
+    fn new(sensor: SensorConfig, origin: &str, config: &ztrs_model::ModelConfig) -> Result<Self> {
+        let sensor = rescaled(sensor, origin, config)?;
         Ok(CameraFrames {
-            renderer: camera_for_model(path, config)?,
+            renderer: CameraRenderer::new(&sensor.camera)?,
             shape: [
                 config.input.channels,
                 config.input.height,
                 config.input.width,
             ],
+            settings: sensor.to_toml_string()?,
         })
+    }
+
+    /// The camera of the sensor config file at `path`.
+    pub(crate) fn for_model(path: &Path, config: &ztrs_model::ModelConfig) -> Result<Self> {
+        Self::new(
+            SensorConfig::from_toml_file(path)?,
+            &path.display().to_string(),
+            config,
+        )
+    }
+
+    /// The camera a checkpoint was trained with: `sensor` when given, else the settings the checkpoint
+    /// records, else the default config.
+    pub(crate) fn for_checkpoint(
+        sensor: Option<&Path>,
+        checkpoint: &Path,
+        config: &ztrs_model::ModelConfig,
+    ) -> Result<Self> {
+        if let Some(path) = sensor {
+            return Self::for_model(path, config);
+        }
+        match ztrs_model::checkpoint_metadata(checkpoint)?.get(SENSOR_METADATA) {
+            Some(text) => {
+                let origin = format!("{} ({SENSOR_METADATA})", checkpoint.display());
+                let sensor = SensorConfig::from_toml_str(text, Path::new(&origin))?;
+                Self::new(sensor, &origin, config)
+            }
+            None => Self::for_model(Path::new(DEFAULT_CONFIG), config),
+        }
     }
 }
 
@@ -120,6 +162,10 @@ impl ztrs_epo::Frames for CameraFrames {
         let frame = self.renderer.render(scene).map_err(|e| e.to_string())?;
         out.extend(frame.to_f32());
         Ok(())
+    }
+
+    fn metadata(&self) -> Vec<(String, String)> {
+        vec![(SENSOR_METADATA.to_string(), self.settings.clone())]
     }
 }
 

@@ -34,9 +34,10 @@ pub(crate) struct Args {
     /// A reward table of the checkpoint's vocabulary: the right panel shows the true rewards.
     #[arg(long)]
     table: Option<PathBuf>,
-    /// The camera settings (rescaled to the checkpoint's input).
-    #[arg(long, default_value = crate::sensor::DEFAULT_CONFIG)]
-    sensor: PathBuf,
+    /// Camera settings (default: those the checkpoint records, else xtask/configs/sensor.toml), the
+    /// views rescaled to the checkpoint's input.
+    #[arg(long)]
+    sensor: Option<PathBuf>,
     /// Candidates drawn.
     #[arg(long, default_value_t = 64)]
     top: usize,
@@ -224,7 +225,8 @@ pub(crate) fn run(args: Args) -> Result<()> {
         Weights::Constant,
         &candle_core::Device::Cpu,
     )?;
-    let frames = CameraFrames::for_model(&args.sensor, model.config())?;
+    let frames =
+        CameraFrames::for_checkpoint(args.sensor.as_deref(), &args.checkpoint, model.config())?;
     let table = args
         .table
         .as_ref()
@@ -297,6 +299,18 @@ mod tests {
                 .unwrap();
         let dir = std::env::temp_dir().join(format!("ztrs-show-plan-{}", std::process::id()));
         std::fs::create_dir_all(&dir).unwrap();
+        // The camera a checkpoint records is the one it is evaluated with.
+        let saved = dir.join("m.safetensors");
+        model
+            .save_with(&saved, &ztrs_epo::Frames::metadata(&frames))
+            .unwrap();
+        let recorded = CameraFrames::for_checkpoint(None, &saved, model.config()).unwrap();
+        let draw = |f: &CameraFrames| {
+            let mut v = Vec::new();
+            ztrs_epo::Frames::render(f, scene, &mut v).unwrap();
+            v
+        };
+        assert_eq!(draw(&recorded), draw(&frames));
         let table_path = dir.join("t.rwd");
         let hash = subset.content_hash().unwrap();
         let inputs = ztrs_rewards::Inputs {

@@ -18,6 +18,12 @@ pub trait Frames: Send + Sync {
     /// # Errors
     /// A description of what failed (the caller adds the scene).
     fn render(&self, scene: &Scene, out: &mut Vec<f32>) -> std::result::Result<(), String>;
+
+    /// Metadata the trainer writes into every checkpoint so that an evaluation can draw the same frames
+    /// (the driver's camera: `ztrs.sensor`, its settings as TOML); none by default.
+    fn metadata(&self) -> Vec<(String, String)> {
+        Vec::new()
+    }
 }
 
 /// The frames (B, C, H, W) and ego statuses (B, 8) of `scenes`, as host vectors.

@@ -711,6 +711,7 @@ pub fn train(
     let mut log = Log::open(&log_path, (first > 1).then_some(first - 1))?;
     observer.start(first, total);
     let mut written = Vec::new();
+    let metadata = inputs.frames.metadata();
     let mut last_good = existing
         .last()
         .filter(|_| resume)
@@ -719,7 +720,7 @@ pub fn train(
         |model: &Model, row: &ValidationRow, best: &mut Option<(usize, f64)>| -> Result<()> {
             if best.is_none_or(|(_, b)| row.val_epdms > b) {
                 *best = Some((row.step, row.val_epdms));
-                model.save(&out.join("best.safetensors"))?;
+                model.save_with(&out.join("best.safetensors"), &metadata)?;
             }
             Ok(())
         };
@@ -833,7 +834,7 @@ pub fn train(
             }
             if step % config.schedule.checkpoint_every == 0 || step == total {
                 let (weights, optim) = checkpoint_paths(out, step);
-                model.save(&weights)?;
+                model.save_with(&weights, &metadata)?;
                 save_optimizer(
                     &optim,
                     step,

@@ -35,6 +35,16 @@ impl Model {
     /// # Errors
     /// [`Error::Checkpoint`] or [`Error::Io`] naming the path.
     pub fn save(&self, path: &Path) -> Result<()> {
+        self.save_with(path, &[])
+    }
+
+    /// [`Model::save`] with `extra` metadata entries besides the checkpoint's own (a trainer records
+    /// what produced the weights, e.g. the sensor settings as `ztrs.sensor`); the `ztrs.format`,
+    /// `ztrs.config` and `ztrs.vocabulary_hash` keys cannot be overridden.
+    ///
+    /// # Errors
+    /// As [`Model::save`].
+    pub fn save_with(&self, path: &Path, extra: &[(String, String)]) -> Result<()> {
         let mut owned: Vec<(String, Vec<usize>, Vec<u8>)> = Vec::new();
         for (name, tensor) in self.tensors() {
             owned.push((name.clone(), tensor.dims().to_vec(), f32_bytes(tensor)?));
@@ -54,7 +64,8 @@ impl Model {
                     .map_err(|e| fail(path, format!("tensor {name}: {e}")))
             })
             .collect::<Result<Vec<_>>>()?;
-        let metadata = HashMap::from([
+        let mut metadata: HashMap<String, String> = extra.iter().cloned().collect();
+        metadata.extend([
             ("ztrs.format".to_string(), FORMAT.to_string()),
             ("ztrs.config".to_string(), self.config().to_toml_string()?),
             (
@@ -99,6 +110,20 @@ impl Model {
         Model::from_tensors(config, &vocabulary, tensors, weights, device)
             .map_err(|e| with_path(e, path))
     }
+}
+
+/// The metadata of a checkpoint file (its own keys and any a trainer added), without loading the weights.
+///
+/// # Errors
+/// [`Error::Io`]; [`Error::Checkpoint`] for a file that is not a safetensors file.
+pub fn checkpoint_metadata(path: &Path) -> Result<HashMap<String, String>> {
+    let bytes = std::fs::read(path).map_err(|source| Error::Io {
+        path: path.to_path_buf(),
+        source,
+    })?;
+    let (_, header) = SafeTensors::read_metadata(&bytes)
+        .map_err(|e| fail(path, format!("not a safetensors file (truncated?): {e}")))?;
+    Ok(header.metadata().clone().unwrap_or_default())
 }
 
 fn with_path(e: Error, path: &Path) -> Error {
