@@ -2,8 +2,9 @@
 //! pipeline exists: import -> reference plans (PDM-Closed) -> planner evaluation (PDM-Closed, the
 //! recorded human, constant velocity) -> vocabulary (k-means over the fixtures' vehicle windows, and its
 //! quality next to the reference vocabulary) -> reward table -> training (EPO and IL on
-//! `xtask/configs/train/tiny.toml`, run folders `<out>/checkpoints/{epo,il}/`) -> pictures -> summary.
-//! Later stages (evaluation of learned planners) join here as their issues land.
+//! `xtask/configs/train/tiny.toml`, run folders `<out>/checkpoints/{epo,il}/`) -> evaluation of the
+//! trained checkpoints next to the rule-based planners, with the vocabulary's oracle and random-entry
+//! rows -> pictures -> summary.
 //!
 //! Every stage works on the dataset in memory (saved once, after the reference plans): the vocabulary
 //! stage calls `vocab::build_vocabulary` and `vocab::measure_quality`, the reward stage
@@ -124,19 +125,19 @@ pub(crate) fn run(args: Args) -> Result<()> {
         .with_context(|| format!("{}: cannot create folder", args.out.display()))?;
     let config = CommonRoadConfig::from_toml_file(&args.config)?;
     let planner_config = load_config(&args.planner_config)?;
-    println!("[1/8] import");
+    println!("[1/9] import");
     let (mut dataset, import_summary) =
         import(&args.commonroad, &args.conformance, &config, false)?;
     print_summary(&import_summary);
 
-    println!("[2/8] reference plans (PDM-Closed)");
+    println!("[2/9] reference plans (PDM-Closed)");
     // The conformance cases carry the reference's own PDM-Closed plans; they are kept.
     let (plan_summary, first_failure) = plan_dataset(&mut dataset, &planner_config, false)?;
     print_plan_summary(&plan_summary, first_failure.as_deref());
     let dataset_path = args.out.join("dataset.ztrs");
     dataset.save(&dataset_path)?;
 
-    println!("[3/8] planners");
+    println!("[3/9] planners");
     let mut planners = Vec::new();
     let options = EvalOptions {
         reference_config: &planner_config,
@@ -158,7 +159,7 @@ pub(crate) fn run(args: Args) -> Result<()> {
         planners.push(report);
     }
 
-    println!("[4/8] vocabulary");
+    println!("[4/9] vocabulary");
     let vocab_path = args.out.join("vocab.npy");
     let build_settings = BuildSettings {
         k: args.vocab_k,
@@ -179,7 +180,7 @@ pub(crate) fn run(args: Args) -> Result<()> {
         Some(&quality_path),
     )?;
 
-    println!("[5/8] rewards");
+    println!("[5/9] rewards");
     let reward_settings = PrecomputeSettings::default();
     let table_path = args.out.join("rewards.rwd");
     write_table(
@@ -190,7 +191,7 @@ pub(crate) fn run(args: Args) -> Result<()> {
     )?;
 
     println!(
-        "[6/8] training (EPO and IL, {})",
+        "[6/9] training (EPO and IL, {})",
         args.train_config.display()
     );
     let mut training = Vec::new();
@@ -238,7 +239,47 @@ pub(crate) fn run(args: Args) -> Result<()> {
         });
     }
 
-    println!("[7/8] pictures");
+    // The learned planners and the vocabulary's bounds, in the same protocol as the rule-based ones.
+    println!("[7/9] learned planners, the vocabulary's oracle and random entry");
+    let table = ztrs_rewards::RewardTable::open(&table_path, ztrs_rewards::Verify::Header)?;
+    let dataset_name = dataset_path.display().to_string();
+    for run in &training {
+        let checkpoint = PathBuf::from(&run.folder).join("best.safetensors");
+        let model = ztrs_model::Model::load(
+            &checkpoint,
+            ztrs_model::Weights::Constant,
+            &candle_core::Device::Cpu,
+        )?;
+        let frames = crate::sensor::CameraFrames::for_checkpoint(None, &checkpoint, model.config())?;
+        let planner = ztrs_epo::LearnedPlanner::new(&format!("{} (tiny)", run.method), &model, &frames)?;
+        let frames_to_plan: Vec<&Scene> = dataset
+            .entries()
+            .iter()
+            .flat_map(|e| std::iter::once(&e.scene).chain(e.previous.as_ref()))
+            .collect();
+        planner.precompute(&frames_to_plan, 16, &|_| {})?;
+        let report = ztrs_eval::evaluate(&planner, &dataset, &dataset_name, &options)?.report;
+        println!(
+            "  {:<18} EPDMS {:.4} over {} scenes ({})",
+            report.planner,
+            report.epdms,
+            report.scenes,
+            checkpoint.display()
+        );
+        planners.push(report);
+    }
+    let oracle = ztrs_eval::Oracle::new(&table, &vocabulary)?;
+    let random = ztrs_eval::RandomEntry::new(&vocabulary, 0);
+    for planner in [&oracle as &dyn ztrs_eval::Planner, &random] {
+        let report = ztrs_eval::evaluate(planner, &dataset, &dataset_name, &options)?.report;
+        println!(
+            "  {:<18} EPDMS {:.4} over {} scenes (vocab.npy)",
+            report.planner, report.epdms, report.scenes
+        );
+        planners.push(report);
+    }
+
+    println!("[8/9] pictures");
     let mut pictures = Vec::new();
     let mut seen_groups = Vec::new();
     for scene in dataset.scenes() {
@@ -257,7 +298,7 @@ pub(crate) fn run(args: Args) -> Result<()> {
         pictures.push(path.display().to_string());
     }
 
-    println!("[8/8] summary");
+    println!("[9/9] summary");
     let stages = vec![
         StageReport {
             stage: "import",
@@ -275,7 +316,7 @@ pub(crate) fn run(args: Args) -> Result<()> {
             ),
         },
         StageReport {
-            stage: "planner evaluation",
+            stage: "planner evaluation (rule-based, learned, the vocabulary's oracle and random entry)",
             status: "done",
             detail: planners
                 .iter()
