@@ -250,8 +250,10 @@ pub(crate) fn run(args: Args) -> Result<()> {
             ztrs_model::Weights::Constant,
             &candle_core::Device::Cpu,
         )?;
-        let frames = crate::sensor::CameraFrames::for_checkpoint(None, &checkpoint, model.config())?;
-        let planner = ztrs_epo::LearnedPlanner::new(&format!("{} (tiny)", run.method), &model, &frames)?;
+        let frames =
+            crate::sensor::CameraFrames::for_checkpoint(None, &checkpoint, model.config())?;
+        let planner =
+            ztrs_epo::LearnedPlanner::new(&format!("{} (tiny)", run.method), &model, &frames)?;
         let frames_to_plan: Vec<&Scene> = dataset
             .entries()
             .iter()
