@@ -30,6 +30,7 @@
 //! fraction = 0.2         # of the dataset held out
 //! by = "file"            # "file": whole source files (no scene of a held-out drive is trained on), "scene"
 //! max_scenes = 64        # optional cap (the first ones in dataset order)
+//! # or: by = "listed", groups = ["ngsim"], files = ["CHN_SIND-7281_"] (no fraction): those are held out
 //! ```
 
 use crate::adam::AdamConfig;
@@ -118,10 +119,18 @@ fn yes() -> bool {
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct ValidationConfig {
-    /// The share held out, in (0, 1).
-    pub fraction: f64,
+    /// The share held out, in (0, 1) (`by = "file"` or `"scene"`).
+    #[serde(default)]
+    pub fraction: Option<f64>,
     /// The unit of the split.
     pub by: SplitBy,
+    /// `by = "listed"`: scenes of these data groups are held out (`ngsim`, ...).
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub groups: Vec<String>,
+    /// `by = "listed"`: scenes whose source file name contains one of these are held out (a recording's
+    /// prefix, `CHN_SIND-7281_`, holds out every file of it).
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub files: Vec<String>,
     /// At most this many validation scenes (the first in dataset order).
     #[serde(default)]
     pub max_scenes: Option<usize>,
@@ -135,6 +144,8 @@ pub enum SplitBy {
     File,
     /// Single scenes (by a hash of the scene id).
     Scene,
+    /// The groups and files listed in the config, decided before training.
+    Listed,
 }
 
 fn config_error(path: &Path, field: &str, reason: String) -> Error {
@@ -227,12 +238,46 @@ impl TrainConfig {
             ));
         }
         let v = &self.validation;
-        if !(v.fraction > 0.0 && v.fraction < 1.0) {
-            return Err(config_error(
-                path,
-                "validation.fraction",
-                format!("{}; expected a value in (0, 1)", v.fraction),
-            ));
+        match (v.by, v.fraction) {
+            (SplitBy::Listed, None) => {
+                if v.groups.is_empty() && v.files.is_empty() {
+                    return Err(config_error(
+                        path,
+                        "validation",
+                        "by = \"listed\" needs groups or files to hold out".into(),
+                    ));
+                }
+            }
+            (SplitBy::Listed, Some(_)) => {
+                return Err(config_error(
+                    path,
+                    "validation.fraction",
+                    "not used with by = \"listed\" (the lists decide)".into(),
+                ));
+            }
+            (_, Some(f)) if f > 0.0 && f < 1.0 => {
+                if !(v.groups.is_empty() && v.files.is_empty()) {
+                    return Err(config_error(
+                        path,
+                        "validation",
+                        "groups and files go with by = \"listed\"".into(),
+                    ));
+                }
+            }
+            (_, Some(f)) => {
+                return Err(config_error(
+                    path,
+                    "validation.fraction",
+                    format!("{f}; expected a value in (0, 1)"),
+                ));
+            }
+            (_, None) => {
+                return Err(config_error(
+                    path,
+                    "validation.fraction",
+                    "missing; by = \"file\" and \"scene\" hold out this share".into(),
+                ));
+            }
         }
         if v.max_scenes == Some(0) {
             return Err(config_error(

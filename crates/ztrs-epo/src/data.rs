@@ -24,18 +24,30 @@ fn unit_hash(key: &str) -> f64 {
     (u64::from_le_bytes(first) >> 11) as f64 / (1u64 << 53) as f64
 }
 
-/// The split of `dataset` under `config` (module doc); `max_scenes` keeps the first validation scenes.
+/// The split of `dataset` under `config` (module doc; `listed`: the config's groups and file names);
+/// `max_scenes` keeps the first validation scenes.
 pub fn split(dataset: &Dataset, config: &ValidationConfig) -> Split {
     let mut out = Split {
         train: Vec::new(),
         validation: Vec::new(),
     };
+    let fraction = config.fraction.unwrap_or(0.0);
     for (i, scene) in dataset.scenes().enumerate() {
-        let key = match config.by {
-            SplitBy::File => format!("file:{}", scene.source.file),
-            SplitBy::Scene => format!("scene:{}", scene.id),
+        let held = match config.by {
+            SplitBy::File => unit_hash(&format!("file:{}", scene.source.file)) < fraction,
+            SplitBy::Scene => unit_hash(&format!("scene:{}", scene.id)) < fraction,
+            SplitBy::Listed => {
+                let name = std::path::Path::new(&scene.source.file)
+                    .file_name()
+                    .map_or_else(
+                        || scene.source.file.clone(),
+                        |n| n.to_string_lossy().into_owned(),
+                    );
+                config.groups.contains(&scene.source.group)
+                    || config.files.iter().any(|f| name.contains(f.as_str()))
+            }
         };
-        if unit_hash(&key) < config.fraction {
+        if held {
             out.validation.push(i);
         } else {
             out.train.push(i);

@@ -508,3 +508,56 @@ fn the_learned_planner_chooses_what_model_plan_chooses_batched_or_not() {
         assert_eq!(poses, expected);
     }
 }
+
+#[test]
+fn a_listed_split_holds_out_exactly_the_listed_recordings() {
+    let p = problem();
+    let mut settings = config("epo", 2, 1e-3);
+    settings.validation = ztrs_epo::config::ValidationConfig {
+        fraction: None,
+        by: ztrs_epo::config::SplitBy::Listed,
+        groups: Vec::new(),
+        files: vec!["USA_Peach-4_8_".into()],
+        max_scenes: None,
+    };
+    settings.validate(Path::new("listed.toml")).unwrap();
+    let split = ztrs_epo::data::split(&p.dataset, &settings.validation);
+    let file = |i: usize| p.dataset.entries()[i].scene.source.file.clone();
+    assert!(!split.validation.is_empty() && !split.train.is_empty());
+    assert!(
+        split
+            .validation
+            .iter()
+            .all(|&i| file(i).contains("USA_Peach-4_8_"))
+    );
+    assert!(
+        split
+            .train
+            .iter()
+            .all(|&i| !file(i).contains("USA_Peach-4_8_"))
+    );
+    // By group: every scene here is NGSIM.
+    let mut by_group = settings.validation.clone();
+    by_group.files.clear();
+    by_group.groups = vec!["ngsim".into()];
+    assert!(
+        ztrs_epo::data::split(&p.dataset, &by_group)
+            .train
+            .is_empty()
+    );
+    // A listed split takes no fraction, and needs a list.
+    let mut bad = settings.clone();
+    bad.validation.fraction = Some(0.2);
+    let e = bad
+        .validate(Path::new("listed.toml"))
+        .unwrap_err()
+        .to_string();
+    assert!(e.contains("validation.fraction"), "{e}");
+    bad.validation.fraction = None;
+    bad.validation.files.clear();
+    let e = bad
+        .validate(Path::new("listed.toml"))
+        .unwrap_err()
+        .to_string();
+    assert!(e.contains("groups or files"), "{e}");
+}
