@@ -29,7 +29,8 @@
 //! [validation]
 //! fraction = 0.2         # of the dataset held out
 //! by = "file"            # "file": whole source files (no scene of a held-out drive is trained on), "scene"
-//! max_scenes = 64        # optional cap (the first ones in dataset order)
+//! max_scenes = 64        # optional cap: the first ones in dataset order, or evenly spread with
+//! pick = "spread"
 //! # or: by = "listed", groups = ["ngsim"], files = ["CHN_SIND-7281_"] (no fraction): those are held out
 //! ```
 
@@ -131,9 +132,30 @@ pub struct ValidationConfig {
     /// prefix, `CHN_SIND-7281_`, holds out every file of it).
     #[serde(default, skip_serializing_if = "Vec::is_empty")]
     pub files: Vec<String>,
-    /// At most this many validation scenes (the first in dataset order).
+    /// At most this many validation scenes ([`ValidationConfig::pick`] says which).
     #[serde(default)]
     pub max_scenes: Option<usize>,
+    /// Which scenes `max_scenes` keeps.
+    #[serde(default, skip_serializing_if = "Pick::is_first")]
+    pub pick: Pick,
+}
+
+/// Which validation scenes a cap keeps.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum Pick {
+    /// The first ones in dataset order.
+    #[default]
+    First,
+    /// Evenly spaced over the held-out scenes in dataset order (every group and recording keeps its
+    /// share).
+    Spread,
+}
+
+impl Pick {
+    fn is_first(&self) -> bool {
+        *self == Pick::First
+    }
 }
 
 /// The unit of the validation split.

@@ -2,7 +2,7 @@
 //! or of the scene id, so that it does not depend on the dataset's order or size), the seeded shuffle
 //! of every epoch, and each scene's entry nearest the recorded human future (the `il` target).
 
-use crate::config::{SplitBy, ValidationConfig};
+use crate::config::{Pick, SplitBy, ValidationConfig};
 use ztrs_scene::{Dataset, Scene};
 use ztrs_vocab::Vocabulary;
 use ztrs_vocab::rng::SplitMix64;
@@ -54,7 +54,13 @@ pub fn split(dataset: &Dataset, config: &ValidationConfig) -> Split {
         }
     }
     if let Some(max) = config.max_scenes {
-        out.validation.truncate(max);
+        let n = out.validation.len();
+        if n > max {
+            out.validation = match config.pick {
+                Pick::First => out.validation[..max].to_vec(),
+                Pick::Spread => (0..max).map(|k| out.validation[k * n / max]).collect(),
+            };
+        }
     }
     out
 }

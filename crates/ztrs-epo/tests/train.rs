@@ -519,6 +519,7 @@ fn a_listed_split_holds_out_exactly_the_listed_recordings() {
         groups: Vec::new(),
         files: vec!["USA_Peach-4_8_".into()],
         max_scenes: None,
+        pick: ztrs_epo::config::Pick::First,
     };
     settings.validate(Path::new("listed.toml")).unwrap();
     let split = ztrs_epo::data::split(&p.dataset, &settings.validation);
