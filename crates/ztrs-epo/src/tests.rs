@@ -603,3 +603,20 @@ fn grpos_kl_penalty_is_zero_at_the_reference_and_positive_away_from_it() {
     let bad: Method = toml::from_str("name = \"grpo\"\nkl = -1.0").unwrap();
     assert!(bad.validate().unwrap_err().to_string().contains("grpo.kl"));
 }
+
+#[test]
+fn every_checked_in_training_config_reads() {
+    let dir = std::path::Path::new(concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/../../xtask/configs/train"
+    ));
+    let mut n = 0;
+    for entry in std::fs::read_dir(dir).unwrap() {
+        let path = entry.unwrap().path();
+        if path.extension().is_some_and(|e| e == "toml") {
+            crate::TrainConfig::from_toml_file(&path).unwrap();
+            n += 1;
+        }
+    }
+    assert!(n >= 3, "{n} configs");
+}
