@@ -40,8 +40,16 @@ pub(crate) struct Args {
 pub(crate) fn run(args: Args) -> Result<()> {
     let dataset = Dataset::load(&args.dataset)?;
     if args.list {
+        use std::io::Write as _;
+        let mut out = std::io::stdout().lock();
         for scene in dataset.scenes() {
-            println!("{}", scene.id);
+            // A reader that stops early (`| head`) ends the listing, not the program with a panic.
+            if let Err(e) = writeln!(out, "{}", scene.id) {
+                if e.kind() == std::io::ErrorKind::BrokenPipe {
+                    return Ok(());
+                }
+                return Err(e.into());
+            }
         }
         return Ok(());
     }
