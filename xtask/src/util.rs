@@ -37,11 +37,19 @@ pub(crate) fn collect_files(
 }
 
 /// The CommonRoad scenario files under `inputs` (`*.xml`, `*.xml.gz`; `*.solution.*` files are left
-/// out).
+/// out, also when named one by one).
 pub(crate) fn commonroad_files(inputs: &[PathBuf]) -> Result<Vec<PathBuf>> {
-    collect_files(inputs, &|name: &str| {
+    let files = collect_files(inputs, &|name: &str| {
         (name.ends_with(".xml") || name.ends_with(".xml.gz")) && !name.contains(".solution.")
-    })
+    })?;
+    // Solution files named one by one (a shell glob) are left out as in a folder walk.
+    Ok(files
+        .into_iter()
+        .filter(|p| {
+            !p.file_name()
+                .is_some_and(|n| n.to_string_lossy().contains(".solution."))
+        })
+        .collect())
 }
 
 fn walk(dir: &Path, keep: &dyn Fn(&str) -> bool, out: &mut Vec<PathBuf>) -> Result<()> {
