@@ -22,8 +22,7 @@ use crate::data::{Split, human_entry, split, step_batch, step_rng};
 use crate::error::{Error, Result};
 use crate::frames::{Frames, LearnedPlanner, render_batch, to_tensors};
 use crate::step::{StepBatch, StepReport, train_step};
-use candle_core::{DType, Device, Tensor};
-use safetensors::{Dtype, SafeTensors, tensor::TensorView};
+use candle_core::Device;
 use serde::{Deserialize, Serialize};
 use std::collections::{BTreeMap, HashMap};
 use std::io::Write as _;
@@ -168,15 +167,6 @@ fn io(path: &Path) -> impl FnOnce(std::io::Error) -> Error + '_ {
     }
 }
 
-/// Writes `bytes` to a temporary file beside `path`, then renames it.
-fn write_atomically(path: &Path, bytes: &[u8]) -> Result<()> {
-    let mut tmp = path.as_os_str().to_owned();
-    tmp.push(".tmp");
-    let tmp = PathBuf::from(tmp);
-    std::fs::write(&tmp, bytes).map_err(io(&tmp))?;
-    std::fs::rename(&tmp, path).map_err(io(path))
-}
-
 /// Refuses a table, vocabulary, dataset or model config that do not belong together.
 ///
 /// # Errors
@@ -282,29 +272,8 @@ struct Saved {
     best: Option<(usize, f64)>,
 }
 
-fn f32_bytes(t: &Tensor) -> Result<Vec<u8>> {
-    let values: Vec<f32> = t.to_dtype(DType::F32)?.flatten_all()?.to_vec1()?;
-    Ok(values.iter().flat_map(|v| v.to_le_bytes()).collect())
-}
-
 fn save_optimizer(path: &Path, step: usize, adam: &Adam, saved: &Saved) -> Result<()> {
     let (tensors, adam_steps) = adam.state();
-    let owned = tensors
-        .iter()
-        .map(|(name, t)| Ok((name.clone(), t.dims().to_vec(), f32_bytes(t)?)))
-        .collect::<Result<Vec<_>>>()?;
-    let bad = |reason: String| Error::Checkpoint {
-        path: path.to_path_buf(),
-        reason,
-    };
-    let views = owned
-        .iter()
-        .map(|(name, shape, bytes)| {
-            TensorView::new(Dtype::F32, shape.clone(), bytes)
-                .map(|v| (name.clone(), v))
-                .map_err(|e| bad(format!("tensor {name}: {e}")))
-        })
-        .collect::<Result<Vec<_>>>()?;
     let mut metadata = HashMap::from([
         ("ztrs.format".to_string(), OPTIMIZER_FORMAT.to_string()),
         ("ztrs.step".to_string(), step.to_string()),
@@ -316,9 +285,7 @@ fn save_optimizer(path: &Path, step: usize, adam: &Adam, saved: &Saved) -> Resul
         // Exact round trip: the bits of the f64.
         metadata.insert("ztrs.best_bits".into(), best.to_bits().to_string());
     }
-    let bytes = safetensors::serialize(views, Some(metadata))
-        .map_err(|e| bad(format!("cannot encode: {e}")))?;
-    write_atomically(path, &bytes)
+    Ok(ztrs_model::write_safetensors(path, &tensors, metadata)?)
 }
 
 fn load_optimizer(path: &Path, config: &AdamConfig, model: &Model) -> Result<(Adam, Saved)> {
@@ -326,10 +293,7 @@ fn load_optimizer(path: &Path, config: &AdamConfig, model: &Model) -> Result<(Ad
         path: path.to_path_buf(),
         reason,
     };
-    let bytes = std::fs::read(path).map_err(io(path))?;
-    let (_, header) = SafeTensors::read_metadata(&bytes)
-        .map_err(|e| bad(format!("not a safetensors file (truncated?): {e}")))?;
-    let meta = header.metadata().clone().unwrap_or_default();
+    let (tensors, meta) = ztrs_model::read_safetensors(path, model.device())?;
     let get = |key: &str| {
         meta.get(key)
             .cloned()
@@ -351,22 +315,6 @@ fn load_optimizer(path: &Path, config: &AdamConfig, model: &Model) -> Result<(Ad
         )),
         _ => None,
     };
-    let file = SafeTensors::deserialize(&bytes).map_err(|e| bad(e.to_string()))?;
-    let mut tensors = BTreeMap::new();
-    for (name, view) in file.tensors() {
-        if view.dtype() != Dtype::F32 {
-            return Err(bad(format!("tensor {name} is not f32")));
-        }
-        let values: Vec<f32> = view
-            .data()
-            .chunks_exact(4)
-            .map(|c| f32::from_le_bytes([c[0], c[1], c[2], c[3]]))
-            .collect();
-        tensors.insert(
-            name.clone(),
-            Tensor::from_vec(values, view.shape(), model.device())?,
-        );
-    }
     let adam = Adam::from_state(config, model.vars(), &tensors, adam_steps)
         .map_err(|e| bad(e.to_string()))?;
     Ok((
@@ -425,7 +373,7 @@ impl Log {
             })?);
             text.push('\n');
         }
-        write_atomically(path, text.as_bytes())?;
+        ztrs_scene::write_atomically(path, text.as_bytes())?;
         let file = std::fs::OpenOptions::new()
             .append(true)
             .open(path)

@@ -29,6 +29,71 @@ fn f32_bytes(t: &Tensor) -> Result<Vec<u8>> {
     Ok(values.iter().flat_map(|v| v.to_le_bytes()).collect())
 }
 
+/// Writes named tensors (as f32) and string metadata as one safetensors file, to a temporary file
+/// beside `path` and then renamed: the file format of checkpoints, and of any state saved beside them
+/// (a trainer's optimiser moments).
+///
+/// # Errors
+/// [`Error::Checkpoint`] or [`Error::Io`] naming the path.
+pub fn write_safetensors(
+    path: &Path,
+    tensors: &[(String, Tensor)],
+    metadata: HashMap<String, String>,
+) -> Result<()> {
+    let owned = tensors
+        .iter()
+        .map(|(name, t)| Ok((name.clone(), t.dims().to_vec(), f32_bytes(t)?)))
+        .collect::<Result<Vec<_>>>()?;
+    let views = owned
+        .iter()
+        .map(|(name, shape, bytes)| {
+            TensorView::new(Dtype::F32, shape.clone(), bytes)
+                .map(|v| (name.clone(), v))
+                .map_err(|e| fail(path, format!("tensor {name}: {e}")))
+        })
+        .collect::<Result<Vec<_>>>()?;
+    let bytes = safetensors::serialize(views, Some(metadata))
+        .map_err(|e| fail(path, format!("cannot encode: {e}")))?;
+    ztrs_scene::write_atomically(path, &bytes).map_err(|e| match e {
+        ztrs_scene::Error::Io { path, source } => Error::Io { path, source },
+        other => fail(path, other.to_string()),
+    })
+}
+
+/// Every tensor (each must be f32) and the metadata of a safetensors file.
+///
+/// # Errors
+/// [`Error::Io`]; [`Error::Checkpoint`] for a truncated or foreign file or a tensor of another type.
+pub fn read_safetensors(
+    path: &Path,
+    device: &Device,
+) -> Result<(BTreeMap<String, Tensor>, HashMap<String, String>)> {
+    let bytes = std::fs::read(path).map_err(|source| Error::Io {
+        path: path.to_path_buf(),
+        source,
+    })?;
+    let (_, header) = SafeTensors::read_metadata(&bytes)
+        .map_err(|e| fail(path, format!("not a safetensors file (truncated?): {e}")))?;
+    let file = SafeTensors::deserialize(&bytes)
+        .map_err(|e| fail(path, format!("not a safetensors file (truncated?): {e}")))?;
+    let mut tensors = BTreeMap::new();
+    for (name, view) in file.tensors() {
+        if view.dtype() != Dtype::F32 {
+            return Err(fail(
+                path,
+                format!("tensor {name}: {:?}, expected F32", view.dtype()),
+            ));
+        }
+        let values: Vec<f32> = view
+            .data()
+            .chunks_exact(4)
+            .map(|b| f32::from_le_bytes([b[0], b[1], b[2], b[3]]))
+            .collect();
+        let _ = tensors.insert(name, Tensor::from_vec(values, view.shape(), device)?);
+    }
+    Ok((tensors, header.metadata().clone().unwrap_or_default()))
+}
+
 impl Model {
     /// Writes the checkpoint (module doc of `checkpoint`).
     ///
@@ -45,25 +110,20 @@ impl Model {
     /// # Errors
     /// As [`Model::save`].
     pub fn save_with(&self, path: &Path, extra: &[(String, String)]) -> Result<()> {
-        let mut owned: Vec<(String, Vec<usize>, Vec<u8>)> = Vec::new();
-        for (name, tensor) in self.tensors() {
-            owned.push((name.clone(), tensor.dims().to_vec(), f32_bytes(tensor)?));
-        }
         let vocabulary = self.vocabulary();
-        let flat: Vec<u8> = vocabulary
-            .flattened()
+        let mut tensors: Vec<(String, Tensor)> = self
+            .tensors()
             .iter()
-            .flat_map(|v| v.to_le_bytes())
+            .map(|(name, t)| (name.clone(), t.clone()))
             .collect();
-        owned.push((VOCABULARY.into(), vec![vocabulary.len(), 40, 3], flat));
-        let views = owned
-            .iter()
-            .map(|(name, shape, bytes)| {
-                TensorView::new(Dtype::F32, shape.clone(), bytes)
-                    .map(|v| (name.clone(), v))
-                    .map_err(|e| fail(path, format!("tensor {name}: {e}")))
-            })
-            .collect::<Result<Vec<_>>>()?;
+        tensors.push((
+            VOCABULARY.into(),
+            Tensor::from_vec(
+                vocabulary.flattened(),
+                (vocabulary.len(), 40, 3),
+                &Device::Cpu,
+            )?,
+        ));
         let mut metadata: HashMap<String, String> = extra.iter().cloned().collect();
         metadata.extend([
             ("ztrs.format".to_string(), FORMAT.to_string()),
@@ -73,15 +133,7 @@ impl Model {
                 vocabulary.content_hash().to_string(),
             ),
         ]);
-        let bytes = safetensors::serialize(views, Some(metadata))
-            .map_err(|e| fail(path, format!("cannot encode: {e}")))?;
-        let tmp = path.with_extension("safetensors.tmp");
-        let io = |source| Error::Io {
-            path: path.to_path_buf(),
-            source,
-        };
-        std::fs::write(&tmp, &bytes).map_err(io)?;
-        std::fs::rename(&tmp, path).map_err(io)
+        write_safetensors(path, &tensors, metadata)
     }
 
     /// Reads a checkpoint with the config it carries.
@@ -136,18 +188,10 @@ fn with_path(e: Error, path: &Path) -> Error {
 type Contents = (ModelConfig, Vocabulary, BTreeMap<String, Tensor>);
 
 fn read(path: &Path, device: &Device) -> Result<Contents> {
-    let bytes = std::fs::read(path).map_err(|source| Error::Io {
-        path: path.to_path_buf(),
-        source,
-    })?;
-    let (_, header) = SafeTensors::read_metadata(&bytes)
-        .map_err(|e| fail(path, format!("not a safetensors file (truncated?): {e}")))?;
-    let file = SafeTensors::deserialize(&bytes)
-        .map_err(|e| fail(path, format!("not a safetensors file (truncated?): {e}")))?;
-    let meta = header
-        .metadata()
-        .clone()
-        .ok_or_else(|| fail(path, "no metadata: not a ztrs checkpoint"))?;
+    let (mut tensors, meta) = read_safetensors(path, device)?;
+    if meta.is_empty() {
+        return Err(fail(path, "no metadata: not a ztrs checkpoint"));
+    }
     let get = |key: &str| {
         meta.get(key)
             .ok_or_else(|| fail(path, format!("metadata {key} is missing")))
@@ -159,21 +203,6 @@ fn read(path: &Path, device: &Device) -> Result<Contents> {
         ));
     }
     let config = ModelConfig::from_toml_str(get("ztrs.config")?, path)?;
-    let mut tensors = BTreeMap::new();
-    for (name, view) in file.tensors() {
-        if view.dtype() != Dtype::F32 {
-            return Err(fail(
-                path,
-                format!("tensor {name}: {:?}, expected F32", view.dtype()),
-            ));
-        }
-        let values: Vec<f32> = view
-            .data()
-            .chunks_exact(4)
-            .map(|b| f32::from_le_bytes([b[0], b[1], b[2], b[3]]))
-            .collect();
-        let _ = tensors.insert(name, Tensor::from_vec(values, view.shape(), device)?);
-    }
     let vocab = tensors
         .remove(VOCABULARY)
         .ok_or_else(|| fail(path, "tensor vocabulary is missing"))?;

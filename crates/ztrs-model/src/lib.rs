@@ -40,7 +40,9 @@ pub mod select;
 mod status;
 pub mod tokenizer;
 
-pub use checkpoint::{FORMAT as CHECKPOINT_FORMAT, checkpoint_metadata};
+pub use checkpoint::{
+    FORMAT as CHECKPOINT_FORMAT, checkpoint_metadata, read_safetensors, write_safetensors,
+};
 pub use config::{BackboneConfig, InputConfig, InputKind, ModelConfig};
 pub use error::{Error, Result};
 pub use net::{Model, Outputs, Plan, PlanCandidate, SCORE_HEADS, STATUS_DIM, Weights};
