@@ -243,6 +243,7 @@ pub(crate) fn run(args: Args) -> Result<()> {
     println!("[7/9] learned planners, the vocabulary's oracle and random entry");
     let table = ztrs_rewards::RewardTable::open(&table_path, ztrs_rewards::Verify::Header)?;
     let dataset_name = dataset_path.display().to_string();
+    let frames_to_plan = ztrs_epo::frames::planned_frames(dataset.entries());
     for run in &training {
         let checkpoint = PathBuf::from(&run.folder).join("best.safetensors");
         let model = ztrs_model::Model::load(
@@ -254,11 +255,6 @@ pub(crate) fn run(args: Args) -> Result<()> {
             crate::sensor::CameraFrames::for_checkpoint(None, &checkpoint, model.config())?;
         let planner =
             ztrs_epo::LearnedPlanner::new(&format!("{} (tiny)", run.method), &model, &frames)?;
-        let frames_to_plan: Vec<&Scene> = dataset
-            .entries()
-            .iter()
-            .flat_map(|e| std::iter::once(&e.scene).chain(e.previous.as_ref()))
-            .collect();
         planner.precompute(&frames_to_plan, 16, &|_| {})?;
         let report = ztrs_eval::evaluate(&planner, &dataset, &dataset_name, &options)?.report;
         println!(

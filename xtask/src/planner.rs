@@ -302,12 +302,12 @@ pub(crate) fn eval_planner(args: EvalArgs) -> Result<()> {
                 &frames,
             )?;
             // Every frame the protocol will plan, chosen ahead in batches.
-            let frames_to_plan: Vec<&Scene> = dataset
-                .entries()
-                .iter()
-                .filter(|e| group.is_none_or(|g| e.scene.source.group == g))
-                .flat_map(|e| std::iter::once(&e.scene).chain(e.previous.as_ref()))
-                .collect();
+            let frames_to_plan = ztrs_epo::frames::planned_frames(
+                dataset
+                    .entries()
+                    .iter()
+                    .filter(|e| group.is_none_or(|g| e.scene.source.group == g)),
+            );
             let table = args
                 .table
                 .as_ref()

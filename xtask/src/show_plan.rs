@@ -108,19 +108,23 @@ impl PlanPictures<'_> {
                 (lo.min(c.score), hi.max(c.score))
             });
         let spread = (hi - lo).max(1e-12);
-        let predicted = Overlay {
-            trajectories: plan
-                .top
-                .iter()
-                .map(|c| ScoredTrajectory {
-                    poses: poses(c.index),
-                    score: ((c.score - lo) / spread) as f32,
-                })
-                .collect(),
-        };
         let options = BevOptions::ego_view(self.size, self.size, 0.125);
-        let left = render_bev(scene, &options, Some(&predicted))
-            .with_context(|| format!("scene {}", scene.id))?;
+        // The bird's-eye view with the candidates, each coloured by `score(candidate)` in 0..=1.
+        let panel = |score: &dyn Fn(&ztrs_model::PlanCandidate) -> f64| {
+            let overlay = Overlay {
+                trajectories: plan
+                    .top
+                    .iter()
+                    .map(|c| ScoredTrajectory {
+                        poses: poses(c.index),
+                        score: score(c) as f32,
+                    })
+                    .collect(),
+            };
+            render_bev(scene, &options, Some(&overlay))
+                .with_context(|| format!("scene {}", scene.id))
+        };
+        let left = panel(&|c| (c.score - lo) / spread)?;
         let chosen = &plan.top[0];
         let heads: Vec<String> = SCORE_HEADS
             .iter()
@@ -151,38 +155,14 @@ impl PlanPictures<'_> {
             })?;
             let rewards = table.scene(block)?;
             let reward = |k: usize| rewards.value(Metric::Reward, k).unwrap_or(f64::NAN);
-            let truth = Overlay {
-                trajectories: plan
-                    .top
-                    .iter()
-                    .map(|c| ScoredTrajectory {
-                        poses: poses(c.index),
-                        score: reward(c.index).clamp(0.0, 1.0) as f32,
-                    })
-                    .collect(),
-            };
-            panels.push(
-                render_bev(scene, &options, Some(&truth))
-                    .with_context(|| format!("scene {}", scene.id))?,
-            );
-            let metric = |h: &str| match h {
-                "nc" => Metric::Nc,
-                "dac" => Metric::Dac,
-                "ttc" => Metric::Ttc,
-                "ep" => Metric::Ep,
-                "ddc" => Metric::Ddc,
-                "lk" => Metric::Lk,
-                "tlc" => Metric::Tlc,
-                _ => Metric::Hc,
-            };
+            panels.push(panel(&|c| reward(c.index).clamp(0.0, 1.0))?);
             let true_heads: Vec<String> = SCORE_HEADS
                 .iter()
                 .map(|h| {
-                    format!(
-                        "{} {:.2}",
-                        h.to_uppercase(),
-                        rewards.value(metric(h), chosen.index).unwrap_or(f64::NAN)
-                    )
+                    let value = ztrs_epo::head_metric(h)
+                        .and_then(|m| rewards.value(m, chosen.index))
+                        .unwrap_or(f64::NAN);
+                    format!("{} {value:.2}", h.to_uppercase())
                 })
                 .collect();
             let best = (0..vocabulary.len())

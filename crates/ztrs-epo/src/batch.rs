@@ -10,8 +10,8 @@ use ztrs_model::SCORE_HEADS;
 use ztrs_model::loss::Targets;
 use ztrs_rewards::{METRICS, Metric, RewardTable};
 
-/// The table column of a scoring head (by its `SCORE_HEADS` name).
-fn head_metric(head: &str) -> Option<Metric> {
+/// The table column of a scoring head (by its `ztrs_model::SCORE_HEADS` name).
+pub fn head_metric(head: &str) -> Option<Metric> {
     Some(match head {
         "nc" => Metric::Nc,
         "dac" => Metric::Dac,

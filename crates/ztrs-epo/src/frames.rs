@@ -70,6 +70,17 @@ pub fn to_tensors(
     ))
 }
 
+/// Every frame the evaluation protocol plans for `entries`: each scene, then its previous frame if it
+/// has one (what [`LearnedPlanner::precompute`] takes).
+pub fn planned_frames<'a>(
+    entries: impl IntoIterator<Item = &'a ztrs_scene::DatasetEntry>,
+) -> Vec<&'a Scene> {
+    entries
+        .into_iter()
+        .flat_map(|e| std::iter::once(&e.scene).chain(e.previous.as_ref()))
+        .collect()
+}
+
 /// A model with constant weights and its frame source as a planner: the reference's fused selection
 /// over the vocabulary (`Model::plan`), its 40 poses in the rear-axle frame at t0.
 pub struct LearnedPlanner<'a> {

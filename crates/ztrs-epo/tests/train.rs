@@ -475,12 +475,7 @@ fn the_ec_penalty_flips_with_the_choice_on_the_previous_frame() {
 fn the_learned_planner_chooses_what_model_plan_chooses_batched_or_not() {
     let p = problem();
     let model = Model::new(&p.model, &p.vocabulary, 11, &candle_core::Device::Cpu).unwrap();
-    let frames: Vec<&Scene> = p
-        .dataset
-        .entries()
-        .iter()
-        .flat_map(|e| std::iter::once(&e.scene).chain(e.previous.as_ref()))
-        .collect();
+    let frames = ztrs_epo::frames::planned_frames(p.dataset.entries());
     let single = ztrs_epo::LearnedPlanner::new("model", &model, &Synthetic).unwrap();
     let batched = ztrs_epo::LearnedPlanner::new("model", &model, &Synthetic).unwrap();
     batched.precompute(&frames, 3, &|_| {}).unwrap();
