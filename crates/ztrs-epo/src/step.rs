@@ -1,5 +1,6 @@
-//! One optimiser step on one batch (spec section 2): for `epo` with λ > 0, the no-gradient pass of the
-//! current weights on the previous frames (a_{t−1} = their fused-score choice, `Model::choose`),
+//! One optimiser step on one batch (spec section 2): the vocabulary tokens, computed once for both passes;
+//! for `epo` with λ > 0, the no-gradient pass of the current weights on the previous frames (tokens
+//! detached, its outputs only read; a_{t−1} = their fused-score choice, `Model::choose`),
 //! tracked in the previous frame ([`crate::chosen_series`]); the targets from the reward table
 //! ([`crate::table_targets`], Ψ with the EC penalty); the method's objective on the current frames; a
 //! refusal of a non-finite loss or gradient before anything changes; backward and an Adam update.
@@ -63,6 +64,7 @@ pub struct StepReport {
 /// The model's errors; [`Error::Input`] for an inconsistent batch.
 fn previous_series(
     model: &Model,
+    tokens: &Tensor,
     method: &Method,
     batch: &StepBatch<'_>,
 ) -> Result<Vec<Option<ComfortSeries>>> {
@@ -73,8 +75,8 @@ fn previous_series(
     let (Some(image), Some(status)) = (&batch.previous_image, &batch.previous_status) else {
         return Ok(none);
     };
-    let frozen = model.to_constant()?;
-    let outputs = frozen.forward(image, status)?;
+    // The current weights' vocabulary tokens, detached: no gradient flows through this pass.
+    let outputs = model.forward_with_tokens(&tokens.detach(), image, status)?;
     check_finite(&outputs, "previous-frame logits")?;
     let chosen = Model::choose(&outputs)?;
     let vocabulary = model.vocabulary().trajectories();
@@ -133,7 +135,9 @@ pub fn train_step(
     batch: &StepBatch<'_>,
     rng: &mut SplitMix64,
 ) -> Result<StepReport> {
-    let previous = previous_series(model, method, batch)?;
+    // The vocabulary tokens depend on the weights only: computed once for both passes of the step.
+    let tokens = model.vocabulary_tokens()?;
+    let previous = previous_series(model, &tokens, method, batch)?;
     let with_previous = previous.iter().filter(|p| p.is_some()).count();
     let targets = table_targets(
         table,
@@ -142,7 +146,7 @@ pub fn train_step(
         method.lambda() as f32,
         model.device(),
     )?;
-    let outputs = model.forward(&batch.image, &batch.status)?;
+    let outputs = model.forward_with_tokens(&tokens, &batch.image, &batch.status)?;
     check_finite(&outputs, "logits")?;
     let chosen = Model::choose(&outputs)?;
     let mut reward_chosen = 0.0;
