@@ -8,6 +8,7 @@ mod conformance;
 mod import;
 mod pipeline;
 mod planner;
+mod results;
 mod rewards;
 mod sensor;
 mod show_plan;
@@ -43,7 +44,8 @@ enum Command {
     PlanReference(planner::PlanArgs),
     /// Score a planner (pdm-closed, human, constant-velocity, model, oracle, random-entry) over a dataset.
     EvalPlanner(planner::EvalArgs),
-    /// Put several eval-planner reports side by side (Markdown, overall and per group).
+    /// Put several eval-planner reports side by side (Markdown, overall and per group), or make a
+    /// results document from a spec (`--spec xtask/configs/results/real.toml --out docs/results.md`).
     ComparePlanners(planner::CompareArgs),
     /// Draw what the model sees of one scene: the rendered camera or the BEV raster.
     ShowSensor(sensor::ShowArgs),
@@ -76,25 +78,37 @@ enum Command {
 const MALLOC_TUNABLES: &str = "glibc.malloc.mmap_max=0:glibc.malloc.trim_threshold=17179869184";
 
 /// Commands that run the candle model re-execute themselves once with [`MALLOC_TUNABLES`] (glibc reads
-/// it at start-up only), unless `GLIBC_TUNABLES` is already set, which is then taken as the user's.
-/// Returns the child's exit code when it re-executed.
-fn with_malloc_tunables(cli: &Cli) -> Option<std::process::ExitCode> {
+/// it at start-up only), unless `GLIBC_TUNABLES` is already set, which is then taken as the user's;
+/// `train --threads N` re-executes with `RAYON_NUM_THREADS=N` (read once by rayon's pool and by candle;
+/// a run's weights are bit-identical for any thread count, docs/training.md). Returns the child's exit
+/// code when it re-executed.
+fn reexecuted(cli: &Cli) -> Option<std::process::ExitCode> {
     let runs_model = matches!(&cli.command, Command::Bench(args) if args.runs_model())
         || matches!(
             &cli.command,
             Command::Train(_) | Command::Pipeline(_) | Command::ShowPlan(_)
         )
         || matches!(&cli.command, Command::EvalPlanner(args) if args.runs_model());
-    if !runs_model || !cfg!(all(target_os = "linux", target_env = "gnu")) {
-        return None;
+    let mut env: Vec<(&str, String)> = Vec::new();
+    if runs_model
+        && cfg!(all(target_os = "linux", target_env = "gnu"))
+        && std::env::var_os("GLIBC_TUNABLES").is_none()
+    {
+        env.push(("GLIBC_TUNABLES", MALLOC_TUNABLES.to_string()));
     }
-    if std::env::var_os("GLIBC_TUNABLES").is_some() {
+    if let Command::Train(args) = &cli.command
+        && let Some(threads) = args.threads
+        && std::env::var("RAYON_NUM_THREADS").ok() != Some(threads.to_string())
+    {
+        env.push(("RAYON_NUM_THREADS", threads.to_string()));
+    }
+    if env.is_empty() {
         return None;
     }
     let exe = std::env::current_exe().ok()?;
     let status = std::process::Command::new(exe)
         .args(std::env::args_os().skip(1))
-        .env("GLIBC_TUNABLES", MALLOC_TUNABLES)
+        .envs(env)
         .status()
         .ok()?;
     Some(match status.code() {
@@ -106,7 +120,7 @@ fn with_malloc_tunables(cli: &Cli) -> Option<std::process::ExitCode> {
 
 fn main() -> std::process::ExitCode {
     let cli = Cli::parse();
-    if let Some(code) = with_malloc_tunables(&cli) {
+    if let Some(code) = reexecuted(&cli) {
         return code;
     }
     let result = match cli.command {

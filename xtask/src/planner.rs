@@ -12,7 +12,7 @@ use std::fmt::Write as _;
 use std::path::PathBuf;
 use ztrs_eval::{Column, EvalOptions, Evaluation, Summary, rows_csv};
 use ztrs_planner::PdmClosedConfig;
-use ztrs_scene::{Dataset, Frame, Scene};
+use ztrs_scene::{Dataset, DatasetEntry, Frame, Scene};
 
 #[derive(clap::Args)]
 pub(crate) struct PlanArgs {
@@ -205,6 +205,10 @@ pub(crate) struct EvalArgs {
     /// Only scenes whose group is this (`sind`, `ngsim`, `sumo`, `conformance`).
     #[arg(long)]
     group: Option<String>,
+    /// Only the validation scenes of this training config (`xtask/configs/train/*.toml`: its
+    /// `[validation]` split of this dataset), so that every planner is scored where the runs validated.
+    #[arg(long)]
+    validation_of: Option<PathBuf>,
     /// PDM-Closed settings for scenes that have no reference plan yet (planned on the fly).
     #[arg(long, default_value = "xtask/configs/pdm-closed.toml")]
     config: PathBuf,
@@ -236,27 +240,55 @@ pub(crate) struct EvalArgs {
     worst: usize,
 }
 
-/// Evaluates `planner` on `dataset` with a progress bar (`ztrs_eval::evaluate`).
+/// Evaluates `planner` on `entries` with a progress bar (`ztrs_eval::evaluate_entries`).
 pub(crate) fn evaluate(
     planner: &dyn ztrs_eval::Planner,
-    dataset: &Dataset,
+    entries: &[&DatasetEntry],
     dataset_name: &str,
     config: &PdmClosedConfig,
-    group: Option<&str>,
 ) -> Result<Evaluation> {
     let options = EvalOptions {
         reference_config: config,
-        group,
+        group: None,
     };
-    let len = dataset
-        .scenes()
-        .filter(|s| group.is_none_or(|g| s.source.group == g))
-        .count();
-    let bar = progress(len as u64, planner.name());
+    let bar = progress(entries.len() as u64, planner.name());
     let evaluation =
-        ztrs_eval::evaluate_with_progress(planner, dataset, dataset_name, &options, &|| bar.inc(1));
+        ztrs_eval::evaluate_entries(planner, entries, dataset_name, &options, &|| bar.inc(1));
     bar.finish_and_clear();
     Ok(evaluation?)
+}
+
+/// The entries of `dataset` an evaluation covers: those of `group`, and with `validation_of` (a train
+/// config) only that run's validation scenes.
+fn selected_entries<'a>(
+    dataset: &'a Dataset,
+    group: Option<&str>,
+    validation_of: Option<&std::path::Path>,
+) -> Result<Vec<&'a DatasetEntry>> {
+    let held: Option<std::collections::HashSet<usize>> = match validation_of {
+        Some(path) => {
+            let config = ztrs_epo::TrainConfig::from_toml_file(path)?;
+            let split = ztrs_epo::data::split(dataset, &config.validation);
+            Some(split.validation.into_iter().collect())
+        }
+        None => None,
+    };
+    let entries: Vec<&DatasetEntry> = dataset
+        .entries()
+        .iter()
+        .enumerate()
+        .filter(|(i, e)| {
+            group.is_none_or(|g| e.scene.source.group == g)
+                && held.as_ref().is_none_or(|h| h.contains(i))
+        })
+        .map(|(_, e)| e)
+        .collect();
+    if entries.is_empty() {
+        anyhow::bail!(
+            "no scene of the dataset is selected (group {group:?}, validation of {validation_of:?})"
+        );
+    }
+    Ok(entries)
 }
 
 impl EvalArgs {
@@ -275,8 +307,16 @@ fn required<'a>(value: &'a Option<PathBuf>, flag: &str, planner: &str) -> Result
 pub(crate) fn eval_planner(args: EvalArgs) -> Result<()> {
     let config = load_config(&args.config)?;
     let dataset = Dataset::load(&args.dataset)?;
-    let name = args.dataset.display().to_string();
+    let name = match &args.validation_of {
+        Some(config) => format!(
+            "{} (validation of {})",
+            args.dataset.display(),
+            config.display()
+        ),
+        None => args.dataset.display().to_string(),
+    };
     let group = args.group.as_deref();
+    let entries = selected_entries(&dataset, group, args.validation_of.as_deref())?;
     if args.pictures.is_some() && args.planner != "model" {
         anyhow::bail!(
             "--pictures draws what a trained checkpoint thinks: use it with `eval-planner model`"
@@ -302,12 +342,7 @@ pub(crate) fn eval_planner(args: EvalArgs) -> Result<()> {
                 &frames,
             )?;
             // Every frame the protocol will plan, chosen ahead in batches.
-            let frames_to_plan = ztrs_epo::frames::planned_frames(
-                dataset
-                    .entries()
-                    .iter()
-                    .filter(|e| group.is_none_or(|g| e.scene.source.group == g)),
-            );
+            let frames_to_plan = ztrs_epo::frames::planned_frames(entries.iter().copied());
             let table = args
                 .table
                 .as_ref()
@@ -319,7 +354,7 @@ pub(crate) fn eval_planner(args: EvalArgs) -> Result<()> {
             let bar = progress(frames_to_plan.len() as u64, "model inference");
             planner.precompute(&frames_to_plan, args.batch, &|n| bar.inc(n as u64))?;
             bar.finish_and_clear();
-            let evaluation = evaluate(&planner, &dataset, &name, &config, group)?;
+            let evaluation = evaluate(&planner, &entries, &name, &config)?;
             if let Some(dir) = &args.pictures {
                 std::fs::create_dir_all(dir)
                     .with_context(|| format!("{}: cannot create folder", dir.display()))?;
@@ -371,7 +406,7 @@ pub(crate) fn eval_planner(args: EvalArgs) -> Result<()> {
             let vocabulary = ztrs_vocab::Vocabulary::load_npy(vocab_path)?;
             let planner = ztrs_eval::Oracle::new(&table, &vocabulary)?
                 .named(&format!("oracle {}", vocab_path.display()));
-            evaluate(&planner, &dataset, &name, &config, group)?
+            evaluate(&planner, &entries, &name, &config)?
         }
         "random-entry" => {
             let vocab_path = required(&args.vocab, "--vocab", "random-entry")?;
@@ -381,11 +416,11 @@ pub(crate) fn eval_planner(args: EvalArgs) -> Result<()> {
                 vocab_path.display(),
                 args.seed
             ));
-            evaluate(&planner, &dataset, &name, &config, group)?
+            evaluate(&planner, &entries, &name, &config)?
         }
         other => {
             let planner = ztrs_eval::planner_by_name(other, &config)?;
-            evaluate(planner.as_ref(), &dataset, &name, &config, group)?
+            evaluate(planner.as_ref(), &entries, &name, &config)?
         }
     };
     let seconds = start.elapsed().as_secs_f64();
@@ -491,15 +526,25 @@ pub(crate) fn reports_markdown(reports: &[ztrs_eval::Report]) -> String {
 #[derive(clap::Args)]
 pub(crate) struct CompareArgs {
     /// `eval-planner` JSON reports.
-    #[arg(required = true)]
+    #[arg(required_unless_present = "spec", conflicts_with = "spec")]
     reports: Vec<PathBuf>,
-    /// Where to write the Markdown (printed as well).
+    /// A results spec (`xtask/configs/results/*.toml`): labelled reports, run folders, extra tables,
+    /// learning curves and included prose, made into one document (docs/results.md).
+    #[arg(long, requires = "out")]
+    spec: Option<PathBuf>,
+    /// Where to write the Markdown (printed as well without `--spec`).
     #[arg(long)]
     out: Option<PathBuf>,
 }
 
-/// `cargo xtask compare-planners`: reports side by side in Markdown.
+/// `cargo xtask compare-planners`: reports side by side in Markdown, or the document of a spec.
 pub(crate) fn compare_planners(args: CompareArgs) -> Result<()> {
+    if let (Some(spec), Some(out)) = (&args.spec, &args.out) {
+        let md = crate::results::document(spec, out)?;
+        ztrs_scene::write_atomically(out, md.as_bytes())?;
+        println!("wrote {}", out.display());
+        return Ok(());
+    }
     let reports = args
         .reports
         .iter()

@@ -36,6 +36,11 @@ pub(crate) struct Args {
     /// Continue the run in --out from its last checkpoint.
     #[arg(long)]
     resume: bool,
+    /// Worker threads (rayon and candle; default: one per core). The weights do not depend on it; two
+    /// runs side by side with `--threads 1` each train 1.7x as many samples per second on 2 cores as
+    /// one run with both (docs/training.md).
+    #[arg(long, value_parser = clap::value_parser!(u16).range(1..))]
+    pub(crate) threads: Option<u16>,
 }
 
 /// The vocabulary size of the fixture vocabulary (`prepare = "fixtures"` and `cargo xtask pipeline`).
@@ -377,6 +382,22 @@ fn markdown(config_path: &Path, config: &TrainConfig, summary: &Summary<'_>) -> 
         config.schedule.batch_size,
         o.total_steps,
         config.optimizer.lr
+    );
+    let c = &o.signal;
+    let _ = writeln!(
+        md,
+        "Training signal: of {} training scenes, {} ({:.1} %) have the same reward for every entry and \
+         {} ({:.1} %) EP 1 for every entry{}.\n",
+        c.scenes,
+        c.constant_reward,
+        100.0 * c.share(c.constant_reward),
+        c.ep_all_one,
+        100.0 * c.share(c.ep_all_one),
+        if config.data.informative_only {
+            "; `informative_only`: the constant-reward ones were left out"
+        } else {
+            ""
+        }
     );
     if o.first_step > o.total_steps {
         let _ = writeln!(

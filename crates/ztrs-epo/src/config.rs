@@ -33,6 +33,11 @@
 //! pick = "spread"
 //! # or: by = "listed", groups = ["ngsim"], files = ["CHN_SIND-7281_"] (no fraction): those are held out
 //! ```
+//!
+//! A config may start from another: `base = "real-epo.toml"` (relative to the file's folder) takes
+//! every setting of that file, and the variant's own settings replace those they name, key by key
+//! within a table, except `[method]`, which the variant replaces whole (a method's keys depend on its
+//! name). Bases may chain (at most 8 deep).
 
 use crate::adam::AdamConfig;
 use crate::error::{Error, Result};
@@ -76,6 +81,11 @@ pub struct DataConfig {
     /// Build missing inputs from the embedded fixtures (the driver's job).
     #[serde(default)]
     pub prepare: Option<Prepare>,
+    /// Train only on the scenes whose reward differs between vocabulary entries (the others, where the
+    /// human filter made every reward 1 or every entry scores the same, give EPO no gradient). The
+    /// validation split is unchanged.
+    #[serde(default, skip_serializing_if = "std::ops::Not::not")]
+    pub informative_only: bool,
 }
 
 /// How missing inputs are made.
@@ -170,6 +180,57 @@ pub enum SplitBy {
     Listed,
 }
 
+/// How many `base` files a config may chain through.
+const MAX_BASE_DEPTH: usize = 8;
+
+/// `text` parsed, its `base` (if any) read first and overridden by it (module doc).
+fn resolved_table(text: &str, path: &Path, depth: usize) -> Result<toml::Table> {
+    let mut table: toml::Table = toml::from_str(text)
+        .map_err(|e| config_error(path, "toml", e.to_string().trim_end().replace('\n', " | ")))?;
+    let Some(base) = table.remove("base") else {
+        return Ok(table);
+    };
+    let Some(name) = base.as_str() else {
+        return Err(config_error(
+            path,
+            "base",
+            format!("{base}; expected the path of another train config, as a string"),
+        ));
+    };
+    if depth >= MAX_BASE_DEPTH {
+        return Err(config_error(
+            path,
+            "base",
+            format!("{name}: more than {MAX_BASE_DEPTH} bases deep (a cycle?)"),
+        ));
+    }
+    let base_path = path.parent().unwrap_or(Path::new("")).join(name);
+    let base_text = std::fs::read_to_string(&base_path).map_err(|source| Error::Io {
+        path: base_path.clone(),
+        source,
+    })?;
+    let mut merged = resolved_table(&base_text, &base_path, depth + 1)?;
+    for (key, value) in table {
+        merge_value(&mut merged, key, value);
+    }
+    Ok(merged)
+}
+
+/// Puts `value` at `key` of `into`: tables merge key by key (but `method` is replaced whole), anything
+/// else replaces.
+fn merge_value(into: &mut toml::Table, key: String, value: toml::Value) {
+    match (into.get_mut(&key), value) {
+        (Some(toml::Value::Table(old)), toml::Value::Table(new)) if key != "method" => {
+            for (k, v) in new {
+                merge_value(old, k, v);
+            }
+        }
+        (_, value) => {
+            into.insert(key, value);
+        }
+    }
+}
+
 fn config_error(path: &Path, field: &str, reason: String) -> Error {
     Error::Config {
         field: format!("{}: {field}", path.display()),
@@ -190,14 +251,27 @@ impl TrainConfig {
         Self::from_toml_str(&text, path)
     }
 
-    /// Reads and checks a config from text (`path` names it in errors).
+    /// Reads and checks a config from text (`path` names it in errors, and a `base` is found relative
+    /// to its folder).
     ///
     /// # Errors
-    /// [`Error::Config`].
+    /// [`Error::Config`]; [`Error::Io`] for an unreadable base.
     pub fn from_toml_str(text: &str, path: &Path) -> Result<Self> {
-        let config: TrainConfig = toml::from_str(text).map_err(|e| {
+        let toml_error = |e: toml::de::Error| {
             config_error(path, "toml", e.to_string().trim_end().replace('\n', " | "))
-        })?;
+        };
+        let config: TrainConfig = if text
+            .parse::<toml::Table>()
+            .map_err(toml_error)?
+            .contains_key("base")
+        {
+            toml::Value::Table(resolved_table(text, path, 0)?)
+                .try_into()
+                .map_err(toml_error)?
+        } else {
+            // Without a base the text is read directly, so that errors carry its line and column.
+            toml::from_str(text).map_err(toml_error)?
+        };
         config.validate(path)?;
         Ok(config)
     }
@@ -338,6 +412,7 @@ impl TrainConfig {
             sensor: PathBuf::new(),
             planner: PathBuf::new(),
             prepare: None,
+            informative_only: self.data.informative_only,
         };
         serde_json::to_string(&key).map_err(|e| Error::Config {
             field: "config".into(),

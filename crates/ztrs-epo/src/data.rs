@@ -65,6 +65,61 @@ pub fn split(dataset: &Dataset, config: &ValidationConfig) -> Split {
     out
 }
 
+/// How much of a set of training scenes carries no policy signal: scenes whose reward is the same for
+/// every vocabulary entry (ZTRS's human filter sets every reward to 1 where the recorded human scores
+/// 0; EPO's per-sample normalisation then leaves nothing to learn), and scenes where every entry makes
+/// full progress (EP 1: the scene does not tell fast from slow).
+#[derive(Clone, Debug, Default, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
+pub struct SignalCensus {
+    /// Scenes counted.
+    pub scenes: usize,
+    /// Of them, with the same reward for every entry.
+    pub constant_reward: usize,
+    /// Of them, with EP 1 for every entry.
+    pub ep_all_one: usize,
+}
+
+impl SignalCensus {
+    /// A share of [`SignalCensus::scenes`] (0 without scenes).
+    pub fn share(&self, count: usize) -> f64 {
+        if self.scenes == 0 {
+            0.0
+        } else {
+            count as f64 / self.scenes as f64
+        }
+    }
+}
+
+/// The census of `scenes` (dataset indices; `blocks[i]` is scene `i`'s block in `table`) and those of
+/// them whose reward is not constant, in the same order.
+///
+/// # Errors
+/// The table's, for a block that cannot be read.
+pub fn signal_census(
+    table: &ztrs_rewards::RewardTable,
+    blocks: &[usize],
+    scenes: &[usize],
+) -> ztrs_rewards::Result<(SignalCensus, Vec<usize>)> {
+    use ztrs_rewards::Metric;
+    let mut census = SignalCensus {
+        scenes: scenes.len(),
+        ..SignalCensus::default()
+    };
+    let mut informative = Vec::with_capacity(scenes.len());
+    for &i in scenes {
+        let rewards = table.scene(blocks[i])?;
+        if rewards.constant(Metric::Reward).is_some() {
+            census.constant_reward += 1;
+        } else {
+            informative.push(i);
+        }
+        if rewards.constant(Metric::Ep) == Some(1.0) {
+            census.ep_all_one += 1;
+        }
+    }
+    Ok((census, informative))
+}
+
 /// The seed of epoch `epoch`'s shuffle.
 fn epoch_seed(seed: u64, epoch: usize) -> u64 {
     SplitMix64::new(seed ^ 0x005E_ED0F_EA0C).next_u64()

@@ -620,3 +620,49 @@ fn every_checked_in_training_config_reads() {
     }
     assert!(n >= 3, "{n} configs");
 }
+
+#[test]
+fn a_variant_config_takes_its_base_and_replaces_what_it_names() {
+    let dir = std::env::temp_dir().join(format!("ztrs-epo-base-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let base = std::fs::read_to_string(concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/../../xtask/configs/train/tiny.toml"
+    ))
+    .unwrap();
+    std::fs::write(dir.join("base.toml"), &base).unwrap();
+    let base_config = crate::TrainConfig::from_toml_str(&base, &dir.join("base.toml")).unwrap();
+    let variant = dir.join("variant.toml");
+    let text = "base = \"base.toml\"\n[method]\nname = \"il\"\n[schedule]\nseed = 7\n[data]\ninformative_only = true\n";
+    let config = crate::TrainConfig::from_toml_str(text, &variant).unwrap();
+    // [method] replaced whole (no lambda left over), [schedule] and [data] key by key.
+    assert_eq!(config.method, method("il"));
+    assert_eq!(config.schedule.seed, 7);
+    assert_eq!(config.schedule.steps, base_config.schedule.steps);
+    assert!(config.data.informative_only);
+    assert_eq!(config.data.dataset, base_config.data.dataset);
+    assert_eq!(config.validation, base_config.validation);
+    // Chains resolve relative to each file; a cycle, a missing base and a bad key are named.
+    std::fs::write(&variant, text).unwrap();
+    let second = "base = \"variant.toml\"\n[schedule]\nbatch_size = 3\n";
+    let chained = crate::TrainConfig::from_toml_str(second, &dir.join("second.toml")).unwrap();
+    assert_eq!((chained.schedule.seed, chained.schedule.batch_size), (7, 3));
+    std::fs::write(dir.join("loop.toml"), "base = \"loop.toml\"\n").unwrap();
+    let e = crate::TrainConfig::from_toml_file(&dir.join("loop.toml"))
+        .unwrap_err()
+        .to_string();
+    assert!(e.contains("base") && e.contains("deep"), "{e}");
+    let e = crate::TrainConfig::from_toml_str("base = \"nowhere.toml\"\n", &variant)
+        .unwrap_err()
+        .to_string();
+    assert!(e.contains("nowhere.toml"), "{e}");
+    let e =
+        crate::TrainConfig::from_toml_str("base = \"base.toml\"\n[schedule]\nsede = 1\n", &variant)
+            .unwrap_err()
+            .to_string();
+    assert!(e.contains("variant.toml") && e.contains("sede"), "{e}");
+    let e = crate::TrainConfig::from_toml_str("base = 3\n", &variant)
+        .unwrap_err()
+        .to_string();
+    assert!(e.contains("variant.toml: base"), "{e}");
+}

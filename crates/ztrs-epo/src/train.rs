@@ -18,7 +18,7 @@
 
 use crate::adam::{Adam, AdamConfig};
 use crate::config::TrainConfig;
-use crate::data::{Split, human_entry, split, step_batch, step_rng};
+use crate::data::{SignalCensus, Split, human_entry, signal_census, split, step_batch, step_rng};
 use crate::error::{Error, Result};
 use crate::frames::{Frames, LearnedPlanner, render_batch, to_tensors};
 use crate::step::{StepBatch, StepReport, train_step};
@@ -145,6 +145,9 @@ pub struct Outcome {
     pub train_scenes: usize,
     /// Validation scenes.
     pub validation_scenes: usize,
+    /// How much of the training split carries no signal (counted before `informative_only` drops
+    /// the constant-reward scenes).
+    pub signal: SignalCensus,
     /// Every row of `log.jsonl` (resumed runs: the earlier ones too).
     pub rows: Vec<LogRow>,
     /// The best validation: (step, val_epdms).
@@ -552,7 +555,7 @@ pub fn train(
     let started = Instant::now();
     config.validate(config_path)?;
     check_inputs(config_path, inputs)?;
-    let split = split(inputs.dataset, &config.validation);
+    let mut split = split(inputs.dataset, &config.validation);
     if split.train.is_empty() || split.validation.is_empty() {
         return Err(Error::Config {
             field: format!("{}: validation.fraction", config_path.display()),
@@ -578,6 +581,20 @@ pub fn train(
             })
         })
         .collect::<Result<_>>()?;
+    let (signal, informative) = signal_census(inputs.table, &blocks, &split.train)
+        .map_err(|e| Error::Rewards(Box::new(e)))?;
+    if config.data.informative_only {
+        if informative.is_empty() {
+            return Err(Error::Config {
+                field: format!("{}: data.informative_only", config_path.display()),
+                reason: format!(
+                    "every one of the {} training scenes has a constant reward",
+                    split.train.len()
+                ),
+            });
+        }
+        split.train = informative;
+    }
     let human: Vec<Option<usize>> = if matches!(config.method, crate::Method::Il) {
         inputs
             .dataset
@@ -806,6 +823,7 @@ pub fn train(
         first_step: first,
         train_scenes: split.train.len(),
         validation_scenes: split.validation.len(),
+        signal,
         rows: log.rows,
         best,
         checkpoints: written,

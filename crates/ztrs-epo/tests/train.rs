@@ -557,3 +557,56 @@ fn a_listed_split_holds_out_exactly_the_listed_recordings() {
         .to_string();
     assert!(e.contains("groups or files"), "{e}");
 }
+
+#[test]
+fn the_signal_census_counts_the_table_and_informative_only_trains_on_the_rest() {
+    let p = problem();
+    let table = RewardTable::open(&p.table, Verify::Full).unwrap();
+    let settings = config("epo", 2, 1e-3);
+    let split = ztrs_epo::data::split(&p.dataset, &settings.validation);
+    let blocks: Vec<usize> = p
+        .dataset
+        .scenes()
+        .map(|s| table.position(&s.id).unwrap())
+        .collect();
+    let (census, informative) =
+        ztrs_epo::data::signal_census(&table, &blocks, &split.train).unwrap();
+    // Counted directly from the decoded columns.
+    let mut constant = 0;
+    let mut ep_one = 0;
+    let mut values = vec![0f32; table.vocabulary_len()];
+    for &i in &split.train {
+        let scene = table.scene(blocks[i]).unwrap();
+        scene
+            .decode_into(ztrs_rewards::Metric::Reward, &mut values)
+            .unwrap();
+        constant += usize::from(values.iter().all(|v| *v == values[0]));
+        scene
+            .decode_into(ztrs_rewards::Metric::Ep, &mut values)
+            .unwrap();
+        ep_one += usize::from(values.iter().all(|v| *v == 1.0));
+    }
+    assert_eq!(
+        (census.scenes, census.constant_reward, census.ep_all_one),
+        (split.train.len(), constant, ep_one)
+    );
+    assert_eq!(informative.len(), split.train.len() - constant);
+    assert!(
+        constant > 0,
+        "the fixtures have constant-reward scenes (the human filter)"
+    );
+
+    let plain = run(&settings, &fresh("census-all"), false).unwrap();
+    assert_eq!(
+        (plain.signal.clone(), plain.train_scenes),
+        (census.clone(), split.train.len())
+    );
+    let mut only = settings.clone();
+    only.data.informative_only = true;
+    let outcome = run(&only, &fresh("census-informative"), false).unwrap();
+    assert_eq!(
+        (outcome.signal, outcome.train_scenes),
+        (census, informative.len())
+    );
+    assert_eq!(outcome.validation_scenes, plain.validation_scenes);
+}

@@ -480,6 +480,22 @@ impl<'a> SceneRewards<'a> {
         }
     }
 
+    /// The value every entry has for `metric`, or `None` when two entries differ (bit for bit).
+    pub fn constant(&self, metric: Metric) -> Option<f64> {
+        match self.column(metric) {
+            Column::Discrete(c) => {
+                let first = *c.first()?;
+                c.iter().all(|&b| b == first).then(|| decode_code(first))
+            }
+            Column::Continuous(c) => {
+                let first = *c.first()?;
+                c.iter()
+                    .all(|v| v.to_bits() == first.to_bits())
+                    .then_some(f64::from(first))
+            }
+        }
+    }
+
     /// Decodes `metric` for every entry into `out` (as many elements as entries).
     ///
     /// # Errors
@@ -584,12 +600,7 @@ pub fn column_means(table: &RewardTable) -> Result<[f64; 9]> {
 pub fn constant_reward_scenes(table: &RewardTable) -> Result<usize> {
     let mut constant = 0;
     for i in 0..table.len() {
-        let scene = table.scene(i)?;
-        let same = match scene.column(Metric::Reward) {
-            Column::Discrete(c) => c.windows(2).all(|w| w[0] == w[1]),
-            Column::Continuous(c) => c.windows(2).all(|w| w[0].to_bits() == w[1].to_bits()),
-        };
-        constant += usize::from(same);
+        constant += usize::from(table.scene(i)?.constant(Metric::Reward).is_some());
     }
     Ok(constant)
 }

@@ -1,0 +1,406 @@
+//! `cargo xtask compare-planners --spec <toml> --out <md>`: a results document (docs/results.md) made
+//! from `eval-planner` reports and training run folders, as a spec file lists them
+//! (`xtask/configs/results/*.toml`): the table of every report under its label (EPDMS, every
+//! sub-score, and for trained planners the run's steps, time and best step), one table per data
+//! group, the spec's extra tables (rows picked by label), the training-signal census the runs
+//! recorded, learning curves as PNGs, and a hand-written discussion file included at the end.
+//! Nothing in it is typed by hand but the labels and the discussion.
+//!
+//! ```toml
+//! title = "Zero-demonstration learning on real traffic"
+//! intro = "docs/results-intro.md"      # optional, included after the title
+//! notes = "docs/results-notes.md"      # optional, included at the end
+//!
+//! [[report]]
+//! label = "EPO λ 0.2, seed 0"
+//! json = "out/real/eval/val-epo.json"  # cargo xtask eval-planner ... --json
+//! run = "out/real/train/epo"           # optional: the run folder (summary.json, log.jsonl)
+//!
+//! [[table]]
+//! title = "Ablation"
+//! rows = ["IL", "EPO λ 0.2"]
+//!
+//! [[curves]]
+//! title = "EPO against IL"
+//! png = "docs/results-epo-il.png"      # written; linked relative to --out
+//! runs = ["EPO λ 0.2, seed 0", "IL, seed 0"]
+//! ```
+
+use anyhow::{Context, Result};
+use serde::Deserialize;
+use std::fmt::Write as _;
+use std::path::{Path, PathBuf};
+use ztrs_epo::LogRow;
+use ztrs_eval::{Column, Report, Summary};
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct Spec {
+    title: String,
+    #[serde(default)]
+    intro: Option<PathBuf>,
+    #[serde(default)]
+    notes: Option<PathBuf>,
+    report: Vec<ReportSpec>,
+    #[serde(default)]
+    table: Vec<TableSpec>,
+    #[serde(default)]
+    curves: Vec<CurvesSpec>,
+}
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct ReportSpec {
+    label: String,
+    json: PathBuf,
+    #[serde(default)]
+    run: Option<PathBuf>,
+}
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct TableSpec {
+    title: String,
+    rows: Vec<String>,
+    #[serde(default)]
+    note: Option<String>,
+}
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct CurvesSpec {
+    title: String,
+    png: PathBuf,
+    runs: Vec<String>,
+}
+
+/// What a run folder's `summary.json` says (the fields used here; older runs lack `signal`).
+#[derive(Deserialize)]
+struct RunSummary {
+    config: String,
+    outcome: RunOutcome,
+}
+
+#[derive(Deserialize)]
+struct RunOutcome {
+    total_steps: usize,
+    first_step: usize,
+    train_scenes: usize,
+    #[serde(default)]
+    signal: Option<ztrs_epo::data::SignalCensus>,
+    best: Option<(usize, f64)>,
+    seconds: f64,
+}
+
+struct Run {
+    summary: RunSummary,
+    rows: Vec<LogRow>,
+}
+
+struct Entry {
+    label: String,
+    report: Report,
+    run: Option<Run>,
+}
+
+fn read_json<T: serde::de::DeserializeOwned>(path: &Path, what: &str) -> Result<T> {
+    let text = std::fs::read_to_string(path)
+        .with_context(|| format!("{}: cannot read", path.display()))?;
+    serde_json::from_str(&text).with_context(|| format!("{}: not {what}", path.display()))
+}
+
+fn load(spec_path: &Path, spec: &Spec) -> Result<Vec<Entry>> {
+    let mut seen = std::collections::BTreeSet::new();
+    spec.report
+        .iter()
+        .map(|r| {
+            if !seen.insert(r.label.as_str()) {
+                anyhow::bail!("{}: report label {:?} twice", spec_path.display(), r.label);
+            }
+            let report: Report = read_json(&r.json, "an eval-planner report")?;
+            let run = r
+                .run
+                .as_ref()
+                .map(|dir| -> Result<Run> {
+                    Ok(Run {
+                        summary: read_json(&dir.join("summary.json"), "a training summary")?,
+                        rows: ztrs_epo::train::read_log(&dir.join("log.jsonl"))?,
+                    })
+                })
+                .transpose()?;
+            Ok(Entry {
+                label: r.label.clone(),
+                report,
+                run,
+            })
+        })
+        .collect()
+}
+
+fn header(md: &mut String) {
+    md.push_str("| planner | scenes | EPDMS |");
+    for c in Column::ALL {
+        let _ = write!(md, " {} |", c.key().to_uppercase());
+    }
+    md.push_str(" steps | best step | train min |\n|---|---|---|");
+    for _ in Column::ALL {
+        md.push_str("---|");
+    }
+    md.push_str("---|---|---|\n");
+}
+
+fn row(md: &mut String, entry: &Entry, summary: &Summary) {
+    let _ = write!(
+        md,
+        "| {} | {} | {:.4} |",
+        entry.label, summary.scenes, summary.epdms
+    );
+    for c in Column::ALL {
+        match summary.mean(c) {
+            Some(v) => {
+                let _ = write!(md, " {v:.3} |");
+            }
+            None => md.push_str(" - |"),
+        }
+    }
+    match &entry.run {
+        Some(run) => {
+            let o = &run.summary.outcome;
+            let best = o.best.map_or("-".to_string(), |(s, _)| s.to_string());
+            // The wall time covers the whole run only when its last invocation started at step 1.
+            let minutes = if o.first_step == 1 {
+                format!("{:.0}", o.seconds / 60.0)
+            } else {
+                format!("{:.0} (resumed part)", o.seconds / 60.0)
+            };
+            let _ = writeln!(md, " {} | {best} | {minutes} |", o.total_steps);
+        }
+        None => md.push_str(" - | - | - |\n"),
+    }
+}
+
+fn by_label<'a>(entries: &'a [Entry], label: &str, spec_path: &Path) -> Result<&'a Entry> {
+    entries
+        .iter()
+        .find(|e| e.label == label)
+        .with_context(|| format!("{}: no report labelled {label:?}", spec_path.display()))
+}
+
+/// Where `target` is seen from the folder of `from` (both relative to the working directory).
+fn relative(target: &Path, from: &Path) -> String {
+    let base: Vec<_> = from
+        .parent()
+        .map(|p| p.components().collect())
+        .unwrap_or_default();
+    let parts: Vec<_> = target.components().collect();
+    let common = base.iter().zip(&parts).take_while(|(a, b)| a == b).count();
+    let mut out = PathBuf::new();
+    for _ in common..base.len() {
+        out.push("..");
+    }
+    for p in &parts[common..] {
+        out.push(p);
+    }
+    out.display().to_string()
+}
+
+const PALETTE: [[u8; 3]; 8] = [
+    [31, 119, 180],
+    [214, 39, 40],
+    [44, 160, 44],
+    [255, 127, 14],
+    [148, 103, 189],
+    [140, 86, 75],
+    [227, 119, 194],
+    [127, 127, 127],
+];
+
+fn curves_png(spec_path: &Path, entries: &[Entry], curves: &CurvesSpec) -> Result<()> {
+    let mut val = Vec::new();
+    let mut ec = Vec::new();
+    let mut reward = Vec::new();
+    for (i, label) in curves.runs.iter().enumerate() {
+        let entry = by_label(entries, label, spec_path)?;
+        let run = entry.run.as_ref().with_context(|| {
+            format!(
+                "{}: curves {:?}: report {label:?} has no run folder",
+                spec_path.display(),
+                curves.title
+            )
+        })?;
+        let rgb = PALETTE[i % PALETTE.len()];
+        let line = |points| ztrs_viz::Line {
+            label: label.clone(),
+            rgb,
+            points,
+        };
+        let validations = || {
+            run.rows.iter().filter_map(|r| match r {
+                LogRow::Validation(v) => Some(v),
+                LogRow::Train(_) => None,
+            })
+        };
+        val.push(line(
+            validations()
+                .map(|v| (v.step as f64, v.val_epdms))
+                .collect(),
+        ));
+        ec.push(line(
+            validations()
+                .filter_map(|v| v.sub_scores.get("val_ec").map(|e| (v.step as f64, *e)))
+                .collect(),
+        ));
+        reward.push(line(
+            run.rows
+                .iter()
+                .filter_map(|r| match r {
+                    LogRow::Train(t) => Some((t.step as f64, t.reward_chosen)),
+                    LogRow::Validation(_) => None,
+                })
+                .collect(),
+        ));
+    }
+    let panel = |title: &str, lines| ztrs_viz::Panel {
+        title: format!("{}: {title}", curves.title),
+        x_label: "step".into(),
+        lines,
+    };
+    let panels = [
+        panel("validation EPDMS", val),
+        panel("validation EC", ec),
+        panel("training batches: table reward of the chosen entry", reward),
+    ];
+    let pixmap = ztrs_viz::render_panels(&panels, 960, 300)?;
+    ztrs_viz::save_png(&pixmap, &curves.png)?;
+    Ok(())
+}
+
+fn include(md: &mut String, path: &Path) -> Result<()> {
+    let text = std::fs::read_to_string(path)
+        .with_context(|| format!("{}: cannot read", path.display()))?;
+    md.push_str(text.trim_end());
+    md.push_str("\n\n");
+    Ok(())
+}
+
+/// The document of `spec_path`, its PNGs written beside `out` as the spec names them.
+pub(crate) fn document(spec_path: &Path, out: &Path) -> Result<String> {
+    let text = std::fs::read_to_string(spec_path)
+        .with_context(|| format!("{}: cannot read", spec_path.display()))?;
+    let spec: Spec = toml::from_str(&text).with_context(|| format!("{}", spec_path.display()))?;
+    let entries = load(spec_path, &spec)?;
+    let mut md = format!(
+        "# {}\n\n<!-- Generated by `cargo xtask compare-planners --spec {} --out {}`: edit the spec or the \
+         files it includes, not this file. -->\n\n",
+        spec.title,
+        spec_path.display(),
+        out.display()
+    );
+    if let Some(intro) = &spec.intro {
+        include(&mut md, intro)?;
+    }
+    let datasets: std::collections::BTreeSet<&str> =
+        entries.iter().map(|e| e.report.dataset.as_str()).collect();
+    let _ = writeln!(
+        md,
+        "## Validation\n\nEvery planner on the same scenes ({}). `steps`, `best step` and `train min` \
+         are the training run's (the evaluated checkpoint is its best validation).\n",
+        datasets
+            .iter()
+            .map(|d| format!("`{d}`"))
+            .collect::<Vec<_>>()
+            .join(", ")
+    );
+    header(&mut md);
+    for e in &entries {
+        row(&mut md, e, &e.report.overall());
+    }
+    md.push('\n');
+    let groups: std::collections::BTreeSet<&String> = entries
+        .iter()
+        .flat_map(|e| e.report.groups.keys())
+        .collect();
+    for group in groups {
+        let _ = writeln!(md, "### {group}\n");
+        header(&mut md);
+        for e in &entries {
+            if let Some(s) = e.report.groups.get(group) {
+                row(&mut md, e, s);
+            }
+        }
+        md.push('\n');
+    }
+    for table in &spec.table {
+        let _ = writeln!(md, "## {}\n", table.title);
+        if let Some(note) = &table.note {
+            let _ = writeln!(md, "{}\n", note.trim());
+        }
+        header(&mut md);
+        for label in &table.rows {
+            let e = by_label(&entries, label, spec_path)?;
+            row(&mut md, e, &e.report.overall());
+        }
+        md.push('\n');
+    }
+    let censuses: Vec<(&Entry, &RunSummary)> = entries
+        .iter()
+        .filter_map(|e| e.run.as_ref().map(|r| (e, &r.summary)))
+        .filter(|(_, s)| s.outcome.signal.is_some())
+        .collect();
+    if !censuses.is_empty() {
+        md.push_str(
+            "## Training signal\n\nOf each run's training scenes (before `informative_only` drops any): \
+             those whose reward is the same for every vocabulary entry, and those where every entry \
+             has EP 1.\n\n| run | config | training scenes | constant reward | EP 1 everywhere | trained on |\n|---|---|---|---|---|---|\n",
+        );
+        for (e, s) in censuses {
+            if let Some(c) = &s.outcome.signal {
+                let _ = writeln!(
+                    md,
+                    "| {} | `{}` | {} | {} ({:.1} %) | {} ({:.1} %) | {} |",
+                    e.label,
+                    s.config,
+                    c.scenes,
+                    c.constant_reward,
+                    100.0 * c.share(c.constant_reward),
+                    c.ep_all_one,
+                    100.0 * c.share(c.ep_all_one),
+                    s.outcome.train_scenes
+                );
+            }
+        }
+        md.push('\n');
+    }
+    if !spec.curves.is_empty() {
+        md.push_str("## Learning curves\n\n");
+        for curves in &spec.curves {
+            curves_png(spec_path, &entries, curves)?;
+            let _ = writeln!(md, "![{}]({})\n", curves.title, relative(&curves.png, out));
+        }
+    }
+    if let Some(notes) = &spec.notes {
+        include(&mut md, notes)?;
+    }
+    Ok(md)
+}
+
+#[cfg(test)]
+mod tests {
+    #[test]
+    fn pictures_are_linked_relative_to_the_document() {
+        use std::path::Path;
+        let r = super::relative;
+        assert_eq!(
+            r(Path::new("docs/a.png"), Path::new("docs/results.md")),
+            "a.png"
+        );
+        assert_eq!(
+            r(Path::new("docs/a.png"), Path::new("results.md")),
+            "docs/a.png"
+        );
+        assert_eq!(
+            r(Path::new("docs/a.png"), Path::new("out/x/r.md")),
+            "../../docs/a.png"
+        );
+    }
+}
