@@ -252,7 +252,7 @@ pub(crate) fn run(args: Args) -> Result<()> {
             &candle_core::Device::Cpu,
         )?;
         let frames =
-            crate::sensor::CameraFrames::for_checkpoint(None, &checkpoint, model.config())?;
+            crate::sensor::SensorFrames::for_checkpoint(None, &checkpoint, model.config())?;
         let planner =
             ztrs_epo::LearnedPlanner::new(&format!("{} (tiny)", run.method), &model, &frames)?;
         planner.precompute(&frames_to_plan, 16, &|_| {})?;

@@ -219,6 +219,10 @@ pub(crate) struct EvalArgs {
     /// xtask/configs/sensor.toml), the views rescaled to the checkpoint's input size.
     #[arg(long)]
     sensor: Option<PathBuf>,
+    /// `model`: how the plan is picked: `fused` (the reference's fusion of the policy and the scoring
+    /// heads) or `policy` (the policy head alone: what the training method taught).
+    #[arg(long, default_value = "fused", value_parser = ["fused", "policy"])]
+    select: String,
     /// `model`: frames per forward pass.
     #[arg(long, default_value_t = 16)]
     batch: usize,
@@ -331,16 +335,21 @@ pub(crate) fn eval_planner(args: EvalArgs) -> Result<()> {
                 ztrs_model::Weights::Constant,
                 &candle_core::Device::Cpu,
             )?;
-            let frames = crate::sensor::CameraFrames::for_checkpoint(
+            let frames = crate::sensor::SensorFrames::for_checkpoint(
                 args.sensor.as_deref(),
                 path,
                 model.config(),
             )?;
+            let (selection, suffix) = match args.select.as_str() {
+                "policy" => (ztrs_model::Selection::Policy, " (policy head alone)"),
+                _ => (ztrs_model::Selection::Fused, ""),
+            };
             let planner = ztrs_epo::LearnedPlanner::new(
-                &format!("model {}", path.display()),
+                &format!("model {}{suffix}", path.display()),
                 &model,
                 &frames,
-            )?;
+            )?
+            .with_selection(selection);
             // Every frame the protocol will plan, chosen ahead in batches.
             let frames_to_plan = ztrs_epo::frames::planned_frames(entries.iter().copied());
             let table = args

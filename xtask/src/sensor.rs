@@ -62,7 +62,13 @@ pub(crate) fn camera_for_model(
     path: &Path,
     config: &ztrs_model::ModelConfig,
 ) -> Result<CameraRenderer> {
-    Ok(CameraFrames::for_model(path, config)?.renderer)
+    match SensorFrames::for_model(path, config)?.source {
+        Source::Camera(renderer) => Ok(renderer),
+        Source::Bev(_) => bail!(
+            "{}: the model takes the BEV, not the camera",
+            path.display()
+        ),
+    }
 }
 
 /// `sensor` with its camera rescaled to the model's input (see [`camera_for_model`]).
@@ -101,29 +107,77 @@ fn rescaled(
 /// The metadata key of the sensor settings in a checkpoint.
 pub(crate) const SENSOR_METADATA: &str = "ztrs.sensor";
 
-/// The camera at a model's input size as the trainer's and the learned planner's frame source; the
-/// trainer records its settings in every checkpoint ([`SENSOR_METADATA`]).
-pub(crate) struct CameraFrames {
-    renderer: CameraRenderer,
+/// The sensor a model takes (its `input.kind`: the camera at the model's input size, or the BEV
+/// raster) as the trainer's and the learned planner's frame source; the trainer records the sensor
+/// settings in every checkpoint ([`SENSOR_METADATA`]). Frames are of one instant: the BEV's past-agent
+/// channels stay empty here (they need the recording around the scene), so a BEV config for training
+/// leaves them out (xtask/configs/sensor-bev.toml).
+pub(crate) struct SensorFrames {
+    source: Source,
     shape: [usize; 3],
     settings: String,
 }
 
-impl CameraFrames {
+enum Source {
+    Camera(CameraRenderer),
+    Bev(ztrs_render::BevConfig),
+}
+
+impl SensorFrames {
     fn new(sensor: SensorConfig, origin: &str, config: &ztrs_model::ModelConfig) -> Result<Self> {
-        let sensor = rescaled(sensor, origin, config)?;
-        Ok(CameraFrames {
-            renderer: CameraRenderer::new(&sensor.camera)?,
-            shape: [
-                config.input.channels,
-                config.input.height,
-                config.input.width,
-            ],
-            settings: sensor.to_toml_string()?,
-        })
+        let shape = [
+            config.input.channels,
+            config.input.height,
+            config.input.width,
+        ];
+        match config.input.kind {
+            ztrs_model::InputKind::Camera => {
+                let sensor = rescaled(sensor, origin, config)?;
+                Ok(SensorFrames {
+                    source: Source::Camera(CameraRenderer::new(&sensor.camera)?),
+                    shape,
+                    settings: sensor.to_toml_string()?,
+                })
+            }
+            ztrs_model::InputKind::Bev => {
+                let bev = &sensor.bev;
+                let renders = [
+                    bev.channels.len(),
+                    bev.height_px as usize,
+                    bev.width_px as usize,
+                ];
+                anyhow::ensure!(
+                    renders == shape,
+                    "{origin}: the model takes a BEV of {} x {} x {}, the sensor config renders {} x {} x {}",
+                    shape[0],
+                    shape[1],
+                    shape[2],
+                    renders[0],
+                    renders[1],
+                    renders[2]
+                );
+                let past: Vec<String> = bev
+                    .channels
+                    .iter()
+                    .map(|c| c.name().to_string())
+                    .filter(|n| n.starts_with("agents-minus"))
+                    .collect();
+                anyhow::ensure!(
+                    past.is_empty(),
+                    "{origin}: BEV channels {} need the recording around each scene, which training and \
+                     evaluation frames do not carry; leave them out (xtask/configs/sensor-bev.toml)",
+                    past.join(", ")
+                );
+                Ok(SensorFrames {
+                    source: Source::Bev(bev.clone()),
+                    shape,
+                    settings: sensor.to_toml_string()?,
+                })
+            }
+        }
     }
 
-    /// The camera of the sensor config file at `path`.
+    /// The sensor of the config file at `path`, as the model takes it.
     pub(crate) fn for_model(path: &Path, config: &ztrs_model::ModelConfig) -> Result<Self> {
         Self::new(
             SensorConfig::from_toml_file(path)?,
@@ -132,7 +186,7 @@ impl CameraFrames {
         )
     }
 
-    /// The camera a checkpoint was trained with: `sensor` when given, else the settings the checkpoint
+    /// The sensor a checkpoint was trained with: `sensor` when given, else the settings the checkpoint
     /// records, else the default config.
     pub(crate) fn for_checkpoint(
         sensor: Option<&Path>,
@@ -153,13 +207,17 @@ impl CameraFrames {
     }
 }
 
-impl ztrs_epo::Frames for CameraFrames {
+impl ztrs_epo::Frames for SensorFrames {
     fn shape(&self) -> [usize; 3] {
         self.shape
     }
 
     fn render(&self, scene: &Scene, out: &mut Vec<f32>) -> std::result::Result<(), String> {
-        let frame = self.renderer.render(scene).map_err(|e| e.to_string())?;
+        let frame = match &self.source {
+            Source::Camera(renderer) => renderer.render(scene),
+            Source::Bev(config) => render_bev(scene, &[], config),
+        }
+        .map_err(|e| e.to_string())?;
         out.extend(frame.to_f32());
         Ok(())
     }
@@ -390,4 +448,59 @@ pub(crate) fn bench(dataset: &Dataset, config_path: &Path, repeats: usize) -> Re
         );
     }
     Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use ztrs_epo::Frames as _;
+
+    fn root() -> PathBuf {
+        Path::new(env!("CARGO_MANIFEST_DIR")).join("..")
+    }
+
+    #[test]
+    fn a_bev_model_gets_bev_frames_and_past_channels_are_refused() {
+        let import = ztrs_import::commonroad::CommonRoadConfig::from_toml_file(
+            &root().join("xtask/configs/import.toml"),
+        )
+        .unwrap();
+        let file = ztrs_import::commonroad::import_file(
+            &root().join("data-fixtures/commonroad/ngsim/USA_Peach-4_4_T-1.xml.gz"),
+            &import,
+        )
+        .unwrap();
+        let mut dataset = Dataset::new();
+        dataset.push_cut(file.cut).unwrap();
+        let scene = &dataset.entries()[0].scene;
+        let bev_model = ztrs_model::ModelConfig::from_toml_file(
+            &root().join("xtask/configs/model/cpu-bev.toml"),
+        )
+        .unwrap();
+        let sensor_path = root().join("xtask/configs/sensor-bev.toml");
+        let frames = SensorFrames::for_model(&sensor_path, &bev_model).unwrap();
+        assert_eq!(frames.shape(), [8, 64, 64]);
+        let mut pixels = Vec::new();
+        frames.render(scene, &mut pixels).unwrap();
+        let config = SensorConfig::from_toml_file(&sensor_path).unwrap();
+        let expected = render_bev(scene, &[], &config.bev).unwrap().to_f32();
+        assert_eq!(pixels, expected);
+        assert!(pixels.iter().any(|v| *v > 0.0), "an empty raster");
+        // The default sensor config has the past-agent channels (and 10 of them): refused, by name.
+        let e = SensorFrames::for_model(&root().join(DEFAULT_CONFIG), &bev_model)
+            .err()
+            .unwrap()
+            .to_string();
+        assert!(
+            e.contains("sensor.toml") && e.contains("8 x 64 x 64"),
+            "{e}"
+        );
+        let mut ten = bev_model.clone();
+        ten.input.channels = 10;
+        let e = SensorFrames::for_model(&root().join(DEFAULT_CONFIG), &ten)
+            .err()
+            .unwrap()
+            .to_string();
+        assert!(e.contains("agents-minus05"), "{e}");
+    }
 }

@@ -9,7 +9,7 @@
 //! `eval-planner model --pictures <dir> --worst 20` draws these for the scenes where the model scores
 //! worst.
 
-use crate::sensor::CameraFrames;
+use crate::sensor::SensorFrames;
 use anyhow::{Context, Result, bail};
 use std::path::{Path, PathBuf};
 use ztrs_model::{Model, SCORE_HEADS, Weights};
@@ -49,7 +49,7 @@ pub(crate) struct Args {
 /// What the pictures are drawn with.
 pub(crate) struct PlanPictures<'a> {
     pub(crate) model: &'a Model,
-    pub(crate) frames: &'a CameraFrames,
+    pub(crate) frames: &'a SensorFrames,
     pub(crate) table: Option<&'a RewardTable>,
     pub(crate) top: usize,
     pub(crate) size: u32,
@@ -206,7 +206,7 @@ pub(crate) fn run(args: Args) -> Result<()> {
         &candle_core::Device::Cpu,
     )?;
     let frames =
-        CameraFrames::for_checkpoint(args.sensor.as_deref(), &args.checkpoint, model.config())?;
+        SensorFrames::for_checkpoint(args.sensor.as_deref(), &args.checkpoint, model.config())?;
     let table = args
         .table
         .as_ref()
@@ -275,7 +275,7 @@ mod tests {
             .to_constant()
             .unwrap();
         let frames =
-            CameraFrames::for_model(&root().join("xtask/configs/sensor.toml"), model.config())
+            SensorFrames::for_model(&root().join("xtask/configs/sensor.toml"), model.config())
                 .unwrap();
         let dir = std::env::temp_dir().join(format!("ztrs-show-plan-{}", std::process::id()));
         std::fs::create_dir_all(&dir).unwrap();
@@ -284,8 +284,8 @@ mod tests {
         model
             .save_with(&saved, &ztrs_epo::Frames::metadata(&frames))
             .unwrap();
-        let recorded = CameraFrames::for_checkpoint(None, &saved, model.config()).unwrap();
-        let draw = |f: &CameraFrames| {
+        let recorded = SensorFrames::for_checkpoint(None, &saved, model.config()).unwrap();
+        let draw = |f: &SensorFrames| {
             let mut v = Vec::new();
             ztrs_epo::Frames::render(f, scene, &mut v).unwrap();
             v

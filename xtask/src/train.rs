@@ -245,7 +245,7 @@ pub(crate) fn train_with(
         model.vocab_size = vocabulary.len();
     }
     let reference = load_config(&data.planner)?;
-    let frames = crate::sensor::CameraFrames::for_model(&data.sensor, &model)?;
+    let frames = crate::sensor::SensorFrames::for_model(&data.sensor, &model)?;
     let dataset_name = data.dataset.display().to_string();
     let inputs = ztrs_epo::Inputs {
         dataset: &dataset,

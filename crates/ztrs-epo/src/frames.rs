@@ -87,6 +87,7 @@ pub struct LearnedPlanner<'a> {
     name: String,
     model: Model,
     frames: &'a dyn Frames,
+    selection: ztrs_model::Selection,
     /// Choices made ahead in batches ([`LearnedPlanner::precompute`]), by frame.
     chosen: std::sync::RwLock<std::collections::HashMap<(String, u64), usize>>,
 }
@@ -107,8 +108,17 @@ impl<'a> LearnedPlanner<'a> {
             name: name.to_string(),
             model: model.to_constant()?,
             frames,
+            selection: ztrs_model::Selection::Fused,
             chosen: std::sync::RwLock::default(),
         })
+    }
+
+    /// Picks plans by `selection` instead of the reference's fused score (before any
+    /// [`LearnedPlanner::precompute`]).
+    #[must_use]
+    pub fn with_selection(mut self, selection: ztrs_model::Selection) -> Self {
+        self.selection = selection;
+        self
     }
 
     /// Chooses for `scenes` ahead, `batch` frames per forward pass (rendered in parallel), so that
@@ -136,7 +146,7 @@ impl<'a> LearnedPlanner<'a> {
                 status.concat(),
                 self.model.device(),
             )?;
-            let chosen = Model::choose(&self.model.forward(&image, &status)?)?;
+            let chosen = Model::choose_by(&self.model.forward(&image, &status)?, self.selection)?;
             let mut map = self.chosen.write().map_err(|_| Error::Input {
                 what: "planner".into(),
                 reason: "a thread panicked while holding the choices".into(),
@@ -172,7 +182,15 @@ impl<'a> LearnedPlanner<'a> {
                 let (pixels, status) = render_batch(self.frames, &[scene])?;
                 let (image, status) =
                     to_tensors(self.frames.shape(), pixels, status, self.model.device())?;
-                self.model.plan(&image, &status, 1)?.index
+                match self.selection {
+                    ztrs_model::Selection::Fused => self.model.plan(&image, &status, 1)?.index,
+                    selection => {
+                        Model::choose_by(&self.model.forward(&image, &status)?, selection)?
+                            .first()
+                            .copied()
+                            .unwrap_or(0)
+                    }
+                }
             }
         };
         let poses = self

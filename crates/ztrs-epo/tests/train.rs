@@ -479,6 +479,14 @@ fn the_learned_planner_chooses_what_model_plan_chooses_batched_or_not() {
     let single = ztrs_epo::LearnedPlanner::new("model", &model, &Synthetic).unwrap();
     let batched = ztrs_epo::LearnedPlanner::new("model", &model, &Synthetic).unwrap();
     batched.precompute(&frames, 3, &|_| {}).unwrap();
+    let policy_single = ztrs_epo::LearnedPlanner::new("model", &model, &Synthetic)
+        .unwrap()
+        .with_selection(ztrs_model::Selection::Policy);
+    let policy_batched = ztrs_epo::LearnedPlanner::new("model", &model, &Synthetic)
+        .unwrap()
+        .with_selection(ztrs_model::Selection::Policy);
+    policy_batched.precompute(&frames, 3, &|_| {}).unwrap();
+    let mut differs = 0;
     for scene in &frames {
         let mut pixels = Vec::new();
         Synthetic.render(scene, &mut pixels).unwrap();
@@ -492,6 +500,30 @@ fn the_learned_planner_chooses_what_model_plan_chooses_batched_or_not() {
         )
         .unwrap();
         let plan = model.plan(&image, &status, 1).unwrap();
+        // The policy head alone: its largest logit, batched or not.
+        let logits: Vec<f32> = model
+            .forward(&image, &status)
+            .unwrap()
+            .policy
+            .get(0)
+            .unwrap()
+            .to_vec1()
+            .unwrap();
+        let argmax =
+            (0..logits.len()).fold(0, |best, k| if logits[k] > logits[best] { k } else { best });
+        assert_eq!(
+            policy_single.choose(scene).unwrap().0,
+            argmax,
+            "{}",
+            scene.id
+        );
+        assert_eq!(
+            policy_batched.choose(scene).unwrap().0,
+            argmax,
+            "{}",
+            scene.id
+        );
+        differs += usize::from(argmax != plan.index);
         let (a, poses) = single.choose(scene).unwrap();
         let (b, _) = batched.choose(scene).unwrap();
         assert_eq!((a, b), (plan.index, plan.index), "{}", scene.id);
@@ -502,6 +534,10 @@ fn the_learned_planner_chooses_what_model_plan_chooses_batched_or_not() {
             .collect();
         assert_eq!(poses, expected);
     }
+    assert!(
+        differs > 0,
+        "the fused choice never differs from the policy's"
+    );
 }
 
 #[test]

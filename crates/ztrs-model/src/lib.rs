@@ -45,7 +45,7 @@ pub use checkpoint::{
 };
 pub use config::{BackboneConfig, InputConfig, InputKind, ModelConfig};
 pub use error::{Error, Result};
-pub use net::{Model, Outputs, Plan, PlanCandidate, SCORE_HEADS, STATUS_DIM, Weights};
+pub use net::{Model, Outputs, Plan, PlanCandidate, SCORE_HEADS, STATUS_DIM, Selection, Weights};
 pub use status::ego_status;
 
 #[cfg(test)]

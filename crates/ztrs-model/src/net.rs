@@ -610,12 +610,40 @@ impl Model {
     /// # Errors
     /// [`Error::Input`] for non-finite logits; candle errors.
     pub fn choose(outputs: &Outputs) -> Result<Vec<usize>> {
+        Self::choose_by(outputs, Selection::Fused)
+    }
+
+    /// Every sample's choice under `selection` ([`Selection::Fused`] is [`Model::choose`]).
+    ///
+    /// # Errors
+    /// [`Error::Input`] for non-finite logits; candle errors.
+    pub fn choose_by(outputs: &Outputs, selection: Selection) -> Result<Vec<usize>> {
         let b = outputs.policy.dim(0)?;
         (0..b)
             .map(|i| {
                 let (policy, scores) = sample_logits(outputs, i)?;
-                let best = crate::select::select(&head_logits(&policy, &scores), 1)?;
-                Ok(best.first().map_or(0, |c| c.index))
+                match selection {
+                    Selection::Fused => {
+                        let best = crate::select::select(&head_logits(&policy, &scores), 1)?;
+                        Ok(best.first().map_or(0, |c| c.index))
+                    }
+                    Selection::Policy => {
+                        if let Some(bad) = policy.iter().position(|v| !v.is_finite()) {
+                            return Err(Error::Input {
+                                what: "policy logits".into(),
+                                reason: format!("entry {bad} of sample {i} is {}", policy[bad]),
+                            });
+                        }
+                        // The largest logit, the first on a tie.
+                        Ok(policy
+                            .iter()
+                            .enumerate()
+                            .fold((0, f32::NEG_INFINITY), |(bi, bv), (k, &v)| {
+                                if v > bv { (k, v) } else { (bi, bv) }
+                            })
+                            .0)
+                    }
+                }
             })
             .collect()
     }
@@ -674,6 +702,17 @@ fn sample_logits(outputs: &Outputs, b: usize) -> Result<(Vec<f32>, Vec<Vec<f32>>
     let policy: Vec<f32> = outputs.policy.get(b)?.to_vec1()?;
     let scores: Vec<Vec<f32>> = outputs.scores.get(b)?.t()?.contiguous()?.to_vec2()?;
     Ok((policy, scores))
+}
+
+/// How a plan is picked from a forward pass's logits.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub enum Selection {
+    /// The reference's fusion of the policy and the scoring heads ([`crate::select`]).
+    #[default]
+    Fused,
+    /// The policy head alone (its largest logit): what the policy-learning method taught, without the
+    /// scoring heads every method trains alike.
+    Policy,
 }
 
 /// The selection's view of one sample's logits.
