@@ -271,6 +271,10 @@ fn curves_png(spec_path: &Path, entries: &[Entry], curves: &CurvesSpec) -> Resul
         panel("training batches: table reward of the chosen entry", reward),
     ];
     let pixmap = ztrs_viz::render_panels(&panels, 960, 300)?;
+    if let Some(dir) = curves.png.parent().filter(|d| !d.as_os_str().is_empty()) {
+        std::fs::create_dir_all(dir)
+            .with_context(|| format!("{}: cannot create folder", dir.display()))?;
+    }
     ztrs_viz::save_png(&pixmap, &curves.png)?;
     Ok(())
 }
@@ -386,9 +390,104 @@ pub(crate) fn document(spec_path: &Path, out: &Path) -> Result<String> {
 
 #[cfg(test)]
 mod tests {
+    use std::path::Path;
+
+    fn report(planner: &str, epdms: f64) -> String {
+        format!(
+            r#"{{"planner":"{planner}","dataset":"d","epdms":{epdms},"scenes":2,"metrics":{{"nc":1.0,"ec":0.5}},
+            "skipped":{{}},"groups":{{"ngsim":{{"epdms":{epdms},"scenes":2,"metrics":{{"nc":1.0}}}}}}}}"#
+        )
+    }
+
+    #[test]
+    fn a_spec_makes_a_document_with_its_rows_tables_census_curves_and_notes() {
+        let dir = std::env::temp_dir().join(format!("ztrs-results-{}", std::process::id()));
+        let _ = std::fs::remove_dir_all(&dir);
+        let run = dir.join("run");
+        std::fs::create_dir_all(&run).unwrap();
+        std::fs::write(dir.join("a.json"), report("pdm", 0.75)).unwrap();
+        std::fs::write(dir.join("b.json"), report("model x", 0.5)).unwrap();
+        std::fs::write(
+            run.join("summary.json"),
+            r#"{"config":"c.toml","outcome":{"total_steps":20,"first_step":1,"train_scenes":9,
+               "signal":{"scenes":10,"constant_reward":1,"ep_all_one":2},"best":[10,0.5],"seconds":120.0}}"#,
+        )
+        .unwrap();
+        std::fs::write(
+            run.join("log.jsonl"),
+            concat!(
+                r#"{"kind":"validation","step":0,"epoch":0.0,"val_epdms":0.25,"val_scenes":2,"val_ec":0.1}"#,
+                "\n",
+                r#"{"kind":"train","step":10,"epoch":1.0,"loss":1.0,"policy_loss":0.5,"head_loss":0.5,"reward_chosen":0.6,"grad_norm":1.0,"samples_per_s":3.0}"#,
+                "\n",
+                r#"{"kind":"validation","step":10,"epoch":1.0,"val_epdms":0.5,"val_scenes":2,"val_ec":0.4}"#,
+                "\n"
+            ),
+        )
+        .unwrap();
+        std::fs::write(dir.join("notes.md"), "Honest notes.\n").unwrap();
+        let png = dir.join("docs/curves.png");
+        let spec = dir.join("spec.toml");
+        let d = dir.display();
+        std::fs::write(
+            &spec,
+            format!(
+                r#"title = "T"
+notes = "{d}/notes.md"
+[[report]]
+label = "PDM"
+json = "{d}/a.json"
+[[report]]
+label = "EPO"
+json = "{d}/b.json"
+run = "{d}/run"
+[[table]]
+title = "Ablation"
+rows = ["EPO"]
+[[curves]]
+title = "EPO alone"
+png = "{}"
+runs = ["EPO"]
+"#,
+                png.display()
+            ),
+        )
+        .unwrap();
+        let md = super::document(&spec, &dir.join("docs/results.md")).unwrap();
+        assert!(md.contains("| PDM | 2 | 0.7500 | 1.000 |"), "{md}");
+        assert!(
+            md.contains("| EPO | 2 | 0.5000 |") && md.contains(" 20 | 10 | 2 |"),
+            "{md}"
+        );
+        assert!(
+            md.contains("### ngsim") && md.contains("## Ablation"),
+            "{md}"
+        );
+        assert!(
+            md.contains("| EPO | `c.toml` | 10 | 1 (10.0 %) | 2 (20.0 %) | 9 |"),
+            "{md}"
+        );
+        assert!(
+            md.contains("![EPO alone](curves.png)") && md.trim_end().ends_with("Honest notes."),
+            "{md}"
+        );
+        assert!(std::fs::metadata(&png).unwrap().len() > 1000);
+        // A row or curve naming an unknown label, and a duplicate label, are errors naming the spec.
+        let text = std::fs::read_to_string(&spec).unwrap();
+        std::fs::write(&spec, text.replace("rows = [\"EPO\"]", "rows = [\"EPX\"]")).unwrap();
+        let e = super::document(&spec, &dir.join("r.md"))
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains("spec.toml") && e.contains("EPX"), "{e}");
+        std::fs::write(&spec, text.replace("label = \"EPO\"", "label = \"PDM\"")).unwrap();
+        let e = super::document(&spec, &dir.join("r.md"))
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains("twice"), "{e}");
+    }
+
     #[test]
     fn pictures_are_linked_relative_to_the_document() {
-        use std::path::Path;
         let r = super::relative;
         assert_eq!(
             r(Path::new("docs/a.png"), Path::new("docs/results.md")),
