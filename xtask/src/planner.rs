@@ -229,7 +229,8 @@ pub(crate) struct EvalArgs {
     /// `oracle`: the reward table (`model` with `--pictures`: the table the pictures take true rewards from).
     #[arg(long)]
     table: Option<PathBuf>,
-    /// `oracle`, `random-entry`: the vocabulary (for `oracle`, the table's).
+    /// `oracle`, `random-entry`: the vocabulary (for `oracle`, the table's); `model`: score this
+    /// vocabulary instead of the one the checkpoint was trained on.
     #[arg(long)]
     vocab: Option<PathBuf>,
     /// `random-entry`: the seed.
@@ -330,11 +331,15 @@ pub(crate) fn eval_planner(args: EvalArgs) -> Result<()> {
     let Evaluation { report, rows, .. } = match args.planner.as_str() {
         "model" => {
             let path = required(&args.checkpoint, "--checkpoint", "model")?;
-            let model = ztrs_model::Model::load(
+            let mut model = ztrs_model::Model::load(
                 path,
                 ztrs_model::Weights::Constant,
                 &candle_core::Device::Cpu,
             )?;
+            if let Some(vocab_path) = &args.vocab {
+                // Inference over another vocabulary than the one trained on.
+                model = model.with_vocabulary(&ztrs_vocab::Vocabulary::load_npy(vocab_path)?)?;
+            }
             let frames = crate::sensor::SensorFrames::for_checkpoint(
                 args.sensor.as_deref(),
                 path,
@@ -345,7 +350,14 @@ pub(crate) fn eval_planner(args: EvalArgs) -> Result<()> {
                 _ => (ztrs_model::Selection::Fused, ""),
             };
             let planner = ztrs_epo::LearnedPlanner::new(
-                &format!("model {}{suffix}", path.display()),
+                &format!(
+                    "model {}{suffix}{}",
+                    path.display(),
+                    args.vocab
+                        .as_ref()
+                        .map(|v| format!(" over {}", v.display()))
+                        .unwrap_or_default()
+                ),
                 &model,
                 &frames,
             )?

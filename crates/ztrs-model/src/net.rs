@@ -503,6 +503,23 @@ impl Model {
         )
     }
 
+    /// A constant-weight copy that scores `vocabulary` instead (`vocab_size` set to its length): the
+    /// weights do not depend on N, so a model trained on one vocabulary can infer on another, as the
+    /// reference trains on 16384 entries and infers on 8192 (../shared/specs/ztrs-model.md 3).
+    ///
+    /// # Errors
+    /// candle errors.
+    pub fn with_vocabulary(&self, vocabulary: &Vocabulary) -> Result<Model> {
+        let loaded = self
+            .tensors
+            .iter()
+            .map(|(name, t)| Ok((name.clone(), t.detach().copy()?)))
+            .collect::<Result<BTreeMap<_, _>>>()?;
+        let mut config = self.config.clone();
+        config.vocab_size = vocabulary.len();
+        Model::from_tensors(&config, vocabulary, loaded, Weights::Constant, &self.device)
+    }
+
     /// The configuration.
     pub fn config(&self) -> &ModelConfig {
         &self.config

@@ -364,3 +364,38 @@ fn gradients_match_finite_differences() {
         );
     }
 }
+
+#[test]
+fn a_model_scores_another_vocabulary_with_the_same_weights() {
+    let (config, vocab) = tiny();
+    let model = Model::new(&config, &vocab, 2, &Device::Cpu).unwrap();
+    let (image, status) = batch(&config, 1);
+    let full = Vocabulary::load_npy(&repo("data-fixtures/vocab/navsim_8192.npy")).unwrap();
+    // Three times as many entries, the weights unchanged; the same vocabulary gives the same logits.
+    let larger = Vocabulary::new(full.trajectories()[..3 * config.vocab_size].to_vec()).unwrap();
+    let swapped = model.with_vocabulary(&larger).unwrap();
+    assert_eq!(swapped.config().vocab_size, larger.len());
+    assert_eq!(swapped.vocabulary().content_hash(), larger.content_hash());
+    let out = swapped.forward(&image, &status).unwrap();
+    assert_eq!(out.policy.dims(), [1, larger.len()]);
+    let same = model.with_vocabulary(&vocab).unwrap();
+    let a: Vec<f32> = model
+        .forward(&image, &status)
+        .unwrap()
+        .policy
+        .flatten_all()
+        .unwrap()
+        .to_vec1()
+        .unwrap();
+    let b: Vec<f32> = same
+        .forward(&image, &status)
+        .unwrap()
+        .policy
+        .flatten_all()
+        .unwrap()
+        .to_vec1()
+        .unwrap();
+    assert_eq!(a, b);
+    let plan = swapped.plan(&image, &status, 1).unwrap();
+    assert!(plan.index < larger.len());
+}
