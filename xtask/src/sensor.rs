@@ -453,25 +453,12 @@ pub(crate) fn bench(dataset: &Dataset, config_path: &Path, repeats: usize) -> Re
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::util::testing::{fixture_dataset, root};
     use ztrs_epo::Frames as _;
-
-    fn root() -> PathBuf {
-        Path::new(env!("CARGO_MANIFEST_DIR")).join("..")
-    }
 
     #[test]
     fn a_bev_model_gets_bev_frames_and_past_channels_are_refused() {
-        let import = ztrs_import::commonroad::CommonRoadConfig::from_toml_file(
-            &root().join("xtask/configs/import.toml"),
-        )
-        .unwrap();
-        let file = ztrs_import::commonroad::import_file(
-            &root().join("data-fixtures/commonroad/ngsim/USA_Peach-4_4_T-1.xml.gz"),
-            &import,
-        )
-        .unwrap();
-        let mut dataset = Dataset::new();
-        dataset.push_cut(file.cut).unwrap();
+        let dataset = fixture_dataset("ngsim/USA_Peach-4_4_T-1.xml.gz");
         let scene = &dataset.entries()[0].scene;
         let bev_model = ztrs_model::ModelConfig::from_toml_file(
             &root().join("xtask/configs/model/cpu-bev.toml"),

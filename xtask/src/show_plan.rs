@@ -230,24 +230,11 @@ pub(crate) fn run(args: Args) -> Result<()> {
 #[cfg(test)]
 mod tests {
     use super::*;
-
-    fn root() -> PathBuf {
-        Path::new(env!("CARGO_MANIFEST_DIR")).join("..")
-    }
+    use crate::util::testing::{fixture_dataset, root};
 
     #[test]
     fn pictures_are_deterministic_and_a_table_of_another_vocabulary_is_refused() {
-        let import = ztrs_import::commonroad::CommonRoadConfig::from_toml_file(
-            &root().join("xtask/configs/import.toml"),
-        )
-        .unwrap();
-        let file = ztrs_import::commonroad::import_file(
-            &root().join("data-fixtures/commonroad/ngsim/USA_Peach-4_4_T-1.xml.gz"),
-            &import,
-        )
-        .unwrap();
-        let mut dataset = Dataset::new();
-        dataset.push_cut(file.cut).unwrap();
+        let mut dataset = fixture_dataset("ngsim/USA_Peach-4_4_T-1.xml.gz");
         let plan = ztrs_planner::plan(
             &dataset.entries()[0].scene,
             &ztrs_planner::PdmClosedConfig::navsim(),

@@ -379,22 +379,11 @@ fn a_model_scores_another_vocabulary_with_the_same_weights() {
     let out = swapped.forward(&image, &status).unwrap();
     assert_eq!(out.policy.dims(), [1, larger.len()]);
     let same = model.with_vocabulary(&vocab).unwrap();
-    let a: Vec<f32> = model
-        .forward(&image, &status)
-        .unwrap()
-        .policy
-        .flatten_all()
-        .unwrap()
-        .to_vec1()
-        .unwrap();
-    let b: Vec<f32> = same
-        .forward(&image, &status)
-        .unwrap()
-        .policy
-        .flatten_all()
-        .unwrap()
-        .to_vec1()
-        .unwrap();
+    let policy = |m: &Model| -> Vec<f32> {
+        let out = m.forward(&image, &status).unwrap();
+        out.policy.flatten_all().unwrap().to_vec1().unwrap()
+    };
+    let (a, b) = (policy(&model), policy(&same));
     assert_eq!(a, b);
     let plan = swapped.plan(&image, &status, 1).unwrap();
     assert!(plan.index < larger.len());
