@@ -101,6 +101,7 @@ struct Entry {
     label: String,
     report: Report,
     run: Option<Run>,
+    run_dir: Option<PathBuf>,
 }
 
 fn read_json<T: serde::de::DeserializeOwned>(path: &Path, what: &str) -> Result<T> {
@@ -132,6 +133,7 @@ fn load(spec_path: &Path, spec: &Spec) -> Result<Vec<Entry>> {
                 label: r.label.clone(),
                 report,
                 run,
+                run_dir: r.run.clone(),
             })
         })
         .collect()
@@ -346,10 +348,13 @@ pub(crate) fn document(spec_path: &Path, out: &Path) -> Result<String> {
         }
         md.push('\n');
     }
+    // One row per run folder (several reports may come from one run), under its first label.
+    let mut folders = std::collections::BTreeSet::new();
     let censuses: Vec<(&Entry, &RunSummary)> = entries
         .iter()
         .filter_map(|e| e.run.as_ref().map(|r| (e, &r.summary)))
         .filter(|(_, s)| s.outcome.signal.is_some())
+        .filter(|(e, _)| folders.insert(e.run_dir.clone()))
         .collect();
     if !censuses.is_empty() {
         md.push_str(

@@ -491,3 +491,44 @@ mod tests {
         assert!(e.contains("agents-minus05"), "{e}");
     }
 }
+
+#[cfg(test)]
+mod shipped_models {
+    use super::*;
+    use crate::util::testing::{fixture_dataset, root};
+
+    /// The models in data-fixtures/models/ load, carry the camera they were trained with, stay under
+    /// 20 MB, and plan the fixture scenes as a `LearnedPlanner` (what `eval-planner model` runs).
+    #[test]
+    fn the_shipped_models_load_and_plan() {
+        let dataset = fixture_dataset("sind/CHN_SIND-8021_1_T-75.cr.xml.gz");
+        for name in ["ztrs-cpu-epo", "ztrs-cpu-il"] {
+            let path = root().join(format!("data-fixtures/models/{name}.safetensors"));
+            let bytes = std::fs::metadata(&path).unwrap().len();
+            assert!(bytes < 20 << 20, "{name}: {bytes} bytes");
+            let model = ztrs_model::Model::load(
+                &path,
+                ztrs_model::Weights::Constant,
+                &candle_core::Device::Cpu,
+            )
+            .unwrap();
+            assert_eq!(model.config().vocab_size, 1024, "{name}");
+            assert!(
+                ztrs_model::checkpoint_metadata(&path)
+                    .unwrap()
+                    .contains_key(SENSOR_METADATA),
+                "{name}: no sensor settings"
+            );
+            let frames = SensorFrames::for_checkpoint(None, &path, model.config()).unwrap();
+            let planner = ztrs_epo::LearnedPlanner::new(name, &model, &frames).unwrap();
+            for entry in dataset.entries().iter().step_by(7).take(8) {
+                let (index, poses) = planner.choose(&entry.scene).unwrap();
+                assert!(
+                    index < 1024 && poses.len() == 40,
+                    "{name}: {}",
+                    entry.scene.id
+                );
+            }
+        }
+    }
+}
