@@ -156,11 +156,11 @@ impl SensorFrames {
                     renders[1],
                     renders[2]
                 );
-                let past: Vec<String> = bev
+                let past: Vec<&str> = bev
                     .channels
                     .iter()
-                    .map(|c| c.name().to_string())
-                    .filter(|n| n.starts_with("agents-minus"))
+                    .filter(|c| c.past_seconds().is_some())
+                    .map(|c| c.name())
                     .collect();
                 anyhow::ensure!(
                     past.is_empty(),

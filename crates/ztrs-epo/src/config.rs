@@ -185,8 +185,7 @@ const MAX_BASE_DEPTH: usize = 8;
 
 /// `text` parsed, its `base` (if any) read first and overridden by it (module doc).
 fn resolved_table(text: &str, path: &Path, depth: usize) -> Result<toml::Table> {
-    let mut table: toml::Table = toml::from_str(text)
-        .map_err(|e| config_error(path, "toml", e.to_string().trim_end().replace('\n', " | ")))?;
+    let mut table: toml::Table = toml::from_str(text).map_err(|e| toml_error(path, &e))?;
     let Some(base) = table.remove("base") else {
         return Ok(table);
     };
@@ -231,6 +230,11 @@ fn merge_value(into: &mut toml::Table, key: String, value: toml::Value) {
     }
 }
 
+/// A TOML syntax or type error of the file at `path`, on one line.
+fn toml_error(path: &Path, e: &toml::de::Error) -> Error {
+    config_error(path, "toml", e.to_string().trim_end().replace('\n', " | "))
+}
+
 fn config_error(path: &Path, field: &str, reason: String) -> Error {
     Error::Config {
         field: format!("{}: {field}", path.display()),
@@ -257,9 +261,7 @@ impl TrainConfig {
     /// # Errors
     /// [`Error::Config`]; [`Error::Io`] for an unreadable base.
     pub fn from_toml_str(text: &str, path: &Path) -> Result<Self> {
-        let toml_error = |e: toml::de::Error| {
-            config_error(path, "toml", e.to_string().trim_end().replace('\n', " | "))
-        };
+        let toml_error = |e: toml::de::Error| toml_error(path, &e);
         let config: TrainConfig = if text
             .parse::<toml::Table>()
             .map_err(toml_error)?

@@ -82,7 +82,8 @@ pub fn planned_frames<'a>(
 }
 
 /// A model with constant weights and its frame source as a planner: the reference's fused selection
-/// over the vocabulary (`Model::plan`), its 40 poses in the rear-axle frame at t0.
+/// over the vocabulary (what `Model::plan` picks; or another [`ztrs_model::Selection`]), its 40 poses in
+/// the rear-axle frame at t0.
 pub struct LearnedPlanner<'a> {
     name: String,
     model: Model,
@@ -166,7 +167,7 @@ impl<'a> LearnedPlanner<'a> {
     }
 
     /// The model's chosen vocabulary row and its poses for `scene` (the choice made ahead when there is
-    /// one, else `Model::plan` on this frame alone).
+    /// one, else the model's choice on this frame alone).
     ///
     /// # Errors
     /// [`Error::Frames`]; the model's errors.
@@ -182,15 +183,10 @@ impl<'a> LearnedPlanner<'a> {
                 let (pixels, status) = render_batch(self.frames, &[scene])?;
                 let (image, status) =
                     to_tensors(self.frames.shape(), pixels, status, self.model.device())?;
-                match self.selection {
-                    ztrs_model::Selection::Fused => self.model.plan(&image, &status, 1)?.index,
-                    selection => {
-                        Model::choose_by(&self.model.forward(&image, &status)?, selection)?
-                            .first()
-                            .copied()
-                            .unwrap_or(0)
-                    }
-                }
+                Model::choose_by(&self.model.forward(&image, &status)?, self.selection)?
+                    .first()
+                    .copied()
+                    .unwrap_or(0)
             }
         };
         let poses = self

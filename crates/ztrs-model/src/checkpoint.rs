@@ -68,12 +68,7 @@ pub fn read_safetensors(
     path: &Path,
     device: &Device,
 ) -> Result<(BTreeMap<String, Tensor>, HashMap<String, String>)> {
-    let bytes = std::fs::read(path).map_err(|source| Error::Io {
-        path: path.to_path_buf(),
-        source,
-    })?;
-    let (_, header) = SafeTensors::read_metadata(&bytes)
-        .map_err(|e| fail(path, format!("not a safetensors file (truncated?): {e}")))?;
+    let (bytes, metadata) = bytes_and_metadata(path)?;
     let file = SafeTensors::deserialize(&bytes)
         .map_err(|e| fail(path, format!("not a safetensors file (truncated?): {e}")))?;
     let mut tensors = BTreeMap::new();
@@ -91,7 +86,19 @@ pub fn read_safetensors(
             .collect();
         let _ = tensors.insert(name, Tensor::from_vec(values, view.shape(), device)?);
     }
-    Ok((tensors, header.metadata().clone().unwrap_or_default()))
+    Ok((tensors, metadata))
+}
+
+/// A safetensors file's bytes and its string metadata (empty when it has none).
+fn bytes_and_metadata(path: &Path) -> Result<(Vec<u8>, HashMap<String, String>)> {
+    let bytes = std::fs::read(path).map_err(|source| Error::Io {
+        path: path.to_path_buf(),
+        source,
+    })?;
+    let (_, header) = SafeTensors::read_metadata(&bytes)
+        .map_err(|e| fail(path, format!("not a safetensors file (truncated?): {e}")))?;
+    let metadata = header.metadata().clone().unwrap_or_default();
+    Ok((bytes, metadata))
 }
 
 impl Model {
@@ -169,13 +176,7 @@ impl Model {
 /// # Errors
 /// [`Error::Io`]; [`Error::Checkpoint`] for a file that is not a safetensors file.
 pub fn checkpoint_metadata(path: &Path) -> Result<HashMap<String, String>> {
-    let bytes = std::fs::read(path).map_err(|source| Error::Io {
-        path: path.to_path_buf(),
-        source,
-    })?;
-    let (_, header) = SafeTensors::read_metadata(&bytes)
-        .map_err(|e| fail(path, format!("not a safetensors file (truncated?): {e}")))?;
-    Ok(header.metadata().clone().unwrap_or_default())
+    Ok(bytes_and_metadata(path)?.1)
 }
 
 fn with_path(e: Error, path: &Path) -> Error {

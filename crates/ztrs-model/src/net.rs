@@ -489,18 +489,7 @@ impl Model {
     /// # Errors
     /// candle errors.
     pub fn to_constant(&self) -> Result<Model> {
-        let loaded = self
-            .tensors
-            .iter()
-            .map(|(name, t)| Ok((name.clone(), t.detach().copy()?)))
-            .collect::<Result<BTreeMap<_, _>>>()?;
-        Model::from_tensors(
-            &self.config,
-            &self.vocabulary,
-            loaded,
-            Weights::Constant,
-            &self.device,
-        )
+        self.with_vocabulary(&self.vocabulary)
     }
 
     /// A constant-weight copy that scores `vocabulary` instead (`vocab_size` set to its length): the

@@ -109,8 +109,9 @@ pub fn render_bev(scene: &Scene, past: &[PastAgents], config: &BevConfig) -> Res
             BevChannel::Centerlines => painter.centerlines(plane),
             BevChannel::Route => painter.route(plane),
             BevChannel::Agents => painter.agents(plane),
-            BevChannel::AgentsMinus05 => painter.past(plane, past, 0.5),
-            BevChannel::AgentsMinus10 => painter.past(plane, past, 1.0),
+            BevChannel::AgentsMinus05 | BevChannel::AgentsMinus10 => {
+                painter.past(plane, past, channel.past_seconds().unwrap_or_default());
+            }
             BevChannel::Ego => painter.ego(plane),
             BevChannel::RedLights => painter.red_lights(plane),
             BevChannel::LaneDirectionCos | BevChannel::LaneDirectionSin => {

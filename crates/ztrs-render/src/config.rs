@@ -96,6 +96,16 @@ impl BevChannel {
             BevChannel::LaneDirectionSin => "lane-direction-sin",
         }
     }
+
+    /// How long before t0 the agent boxes of a past-agent channel are (`None` for a channel of t0):
+    /// those channels need [`crate::PastAgents`], which only a recording around the scene provides.
+    pub fn past_seconds(self) -> Option<f64> {
+        match self {
+            BevChannel::AgentsMinus05 => Some(0.5),
+            BevChannel::AgentsMinus10 => Some(1.0),
+            _ => None,
+        }
+    }
 }
 
 /// The BEV raster: ego-centred, ego heading up.
