@@ -1,13 +1,13 @@
 //! Checkpoints: one safetensors file with every weight (f32), the vocabulary as tensor `vocabulary`
 //! (N × 40 × 3), and in its metadata the format (`ztrs.format` = `ztrs-checkpoint-v1`), the model config as
 //! TOML (`ztrs.config`) and the vocabulary's content hash (`ztrs.vocabulary_hash`, checked on load).
-//! Written to a temporary file beside the target, then renamed.
+//! Written to a temporary file beside the target, then renamed; the same contents give the same bytes.
 
 use crate::config::ModelConfig;
 use crate::error::{Error, Result};
 use crate::net::{Model, Weights};
 use candle_core::{DType, Device, Tensor};
-use safetensors::{Dtype, SafeTensors, tensor::TensorView};
+use safetensors::{Dtype, SafeTensors};
 use std::collections::{BTreeMap, HashMap};
 use std::path::Path;
 use ztrs_vocab::Vocabulary;
@@ -31,33 +31,69 @@ fn f32_bytes(t: &Tensor) -> Result<Vec<u8>> {
 
 /// Writes named tensors (as f32) and string metadata as one safetensors file, to a temporary file
 /// beside `path` and then renamed: the file format of checkpoints, and of any state saved beside them
-/// (a trainer's optimiser moments).
+/// (a trainer's optimiser moments). The bytes are a function of the contents alone: tensors and
+/// metadata keys are written in name order (see `encode_safetensors`).
 ///
 /// # Errors
-/// [`Error::Checkpoint`] or [`Error::Io`] naming the path.
+/// [`Error::Checkpoint`] (two tensors of one name, a tensor named `__metadata__`) or [`Error::Io`],
+/// naming the path.
 pub fn write_safetensors(
     path: &Path,
     tensors: &[(String, Tensor)],
     metadata: HashMap<String, String>,
 ) -> Result<()> {
-    let owned = tensors
-        .iter()
-        .map(|(name, t)| Ok((name.clone(), t.dims().to_vec(), f32_bytes(t)?)))
-        .collect::<Result<Vec<_>>>()?;
-    let views = owned
-        .iter()
-        .map(|(name, shape, bytes)| {
-            TensorView::new(Dtype::F32, shape.clone(), bytes)
-                .map(|v| (name.clone(), v))
-                .map_err(|e| fail(path, format!("tensor {name}: {e}")))
-        })
-        .collect::<Result<Vec<_>>>()?;
-    let bytes = safetensors::serialize(views, Some(metadata))
-        .map_err(|e| fail(path, format!("cannot encode: {e}")))?;
+    let bytes = encode_safetensors(tensors, &metadata).map_err(|reason| fail(path, reason))?;
     ztrs_scene::write_atomically(path, &bytes).map_err(|e| match e {
         ztrs_scene::Error::Io { path, source } => Error::Io { path, source },
         other => fail(path, other.to_string()),
     })
+}
+
+/// The safetensors encoding of f32 tensors and string metadata, with one byte sequence for one
+/// content: the header is a JSON object whose keys (`__metadata__`, then the tensor names) and
+/// metadata keys are in byte order, padded with spaces to a multiple of 8 bytes, and the tensor data
+/// follows in the same order. (`safetensors::serialize` takes the metadata as a `HashMap` and writes
+/// it in that map's per-process order, so the same weights saved twice gave files that differed.)
+fn encode_safetensors(
+    tensors: &[(String, Tensor)],
+    metadata: &HashMap<String, String>,
+) -> std::result::Result<Vec<u8>, String> {
+    const METADATA: &str = "__metadata__";
+    let mut sorted: BTreeMap<&str, &Tensor> = BTreeMap::new();
+    for (name, t) in tensors {
+        if name == METADATA {
+            return Err(format!("a tensor may not be named {METADATA}"));
+        }
+        if sorted.insert(name, t).is_some() {
+            return Err(format!("two tensors named {name}"));
+        }
+    }
+    let mut header: BTreeMap<String, serde_json::Value> = BTreeMap::new();
+    if !metadata.is_empty() {
+        let ordered: BTreeMap<&String, &String> = metadata.iter().collect();
+        let _ = header.insert(METADATA.into(), serde_json::json!(ordered));
+    }
+    let mut data = Vec::new();
+    for (name, t) in &sorted {
+        let bytes = f32_bytes(t).map_err(|e| format!("tensor {name}: {e}"))?;
+        let begin = data.len();
+        data.extend_from_slice(&bytes);
+        let info = serde_json::json!({
+            "dtype": "F32",
+            "shape": t.dims(),
+            "data_offsets": [begin, data.len()],
+        });
+        let _ = header.insert((*name).to_string(), info);
+    }
+    let mut json = serde_json::to_string(&header).map_err(|e| format!("cannot encode: {e}"))?;
+    while json.len() % 8 != 0 {
+        json.push(' ');
+    }
+    let mut out = Vec::with_capacity(8 + json.len() + data.len());
+    out.extend_from_slice(&(json.len() as u64).to_le_bytes());
+    out.extend_from_slice(json.as_bytes());
+    out.extend_from_slice(&data);
+    Ok(out)
 }
 
 /// Every tensor (each must be f32) and the metadata of a safetensors file.

@@ -165,6 +165,47 @@ fn a_checkpoint_round_trips_bit_for_bit_and_carries_its_config_and_vocabulary() 
 }
 
 #[test]
+fn the_same_weights_and_metadata_give_the_same_file_bytes() {
+    let (config, vocab) = tiny();
+    let model = Model::new(&config, &vocab, 3, &Device::Cpu).unwrap();
+    let extra: Vec<(String, String)> = (0..12)
+        .map(|i| (format!("k{i}"), format!("value \"{i}\"\n")))
+        .collect();
+    let (a, b, c) = (temp("same-a.st"), temp("same-b.st"), temp("same-c.st"));
+    model.save_with(&a, &extra).unwrap();
+    // Another insertion order of the metadata, and a model read back from the first file.
+    let reversed: Vec<_> = extra.iter().rev().cloned().collect();
+    model.save_with(&b, &reversed).unwrap();
+    Model::load(&a, Weights::Constant, &Device::Cpu)
+        .unwrap()
+        .save_with(&c, &extra)
+        .unwrap();
+    let bytes = std::fs::read(&a).unwrap();
+    assert_eq!(bytes, std::fs::read(&b).unwrap());
+    assert_eq!(bytes, std::fs::read(&c).unwrap());
+    // A valid safetensors file: the header is padded to 8 bytes and holds the metadata.
+    let n = u64::from_le_bytes(bytes[..8].try_into().unwrap()) as usize;
+    assert_eq!(n % 8, 0);
+    let meta = crate::checkpoint_metadata(&a).unwrap();
+    assert_eq!(meta["k3"], "value \"3\"\n");
+    // Names that cannot be encoded are refused with the path.
+    let t = Tensor::zeros(2, DType::F32, &Device::Cpu).unwrap();
+    for names in [["x", "x"], ["__metadata__", "y"]] {
+        let tensors: Vec<_> = names.iter().map(|n| (n.to_string(), t.clone())).collect();
+        match crate::write_safetensors(&b, &tensors, Default::default()) {
+            Err(Error::Checkpoint { path, reason }) => {
+                assert_eq!(path, b);
+                assert!(reason.contains(names[0]), "{reason}");
+            }
+            other => panic!("expected a checkpoint error, got {other:?}"),
+        }
+    }
+    for p in [a, b, c] {
+        let _ = std::fs::remove_file(p);
+    }
+}
+
+#[test]
 fn mismatched_truncated_and_foreign_checkpoints_are_refused() {
     let (config, vocab) = tiny();
     let model = Model::new(&config, &vocab, 3, &Device::Cpu).unwrap();
