@@ -2,8 +2,10 @@
 //! from `eval-planner` reports and training run folders, as a spec file lists them
 //! (`xtask/configs/results/*.toml`): the table of every report under its label (EPDMS, every
 //! sub-score, and for trained planners the run's steps, time and best step), one table per data
-//! group, the spec's extra tables (rows picked by label), the training-signal census the runs
-//! recorded, learning curves as PNGs, and a hand-written discussion file included at the end.
+//! group, the spec's extra tables (rows picked by label), paired differences between reports on the
+//! same scenes (from the per-scene CSV `eval-planner` writes beside its JSON; a bootstrap interval), the
+//! training-signal census the runs recorded, learning curves as PNGs, and a hand-written discussion
+//! file included at the end.
 //! Nothing in it is typed by hand but the labels and the discussion.
 //!
 //! ```toml
@@ -19,6 +21,10 @@
 //! [[table]]
 //! title = "Ablation"
 //! rows = ["IL", "EPO λ 0.2"]
+//!
+//! [[paired]]
+//! title = "EPO against IL, scene by scene"
+//! pairs = [["EPO λ 0.2, seed 0", "IL"]]  # a − b over their common scenes
 //!
 //! [[curves]]
 //! title = "EPO against IL"
@@ -45,7 +51,18 @@ struct Spec {
     #[serde(default)]
     table: Vec<TableSpec>,
     #[serde(default)]
+    paired: Vec<PairedSpec>,
+    #[serde(default)]
     curves: Vec<CurvesSpec>,
+}
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct PairedSpec {
+    title: String,
+    pairs: Vec<[String; 2]>,
+    #[serde(default)]
+    note: Option<String>,
 }
 
 #[derive(Deserialize)]
@@ -100,6 +117,7 @@ struct Run {
 struct Entry {
     label: String,
     report: Report,
+    json: PathBuf,
     run: Option<Run>,
     run_dir: Option<PathBuf>,
 }
@@ -132,6 +150,7 @@ fn load(spec_path: &Path, spec: &Spec) -> Result<Vec<Entry>> {
             Ok(Entry {
                 label: r.label.clone(),
                 report,
+                json: r.json.clone(),
                 run,
                 run_dir: r.run.clone(),
             })
@@ -179,6 +198,84 @@ fn row(md: &mut String, entry: &Entry, summary: &Summary) {
         }
         None => md.push_str(" - | - | - |\n"),
     }
+}
+
+/// The `(scene id, EPDMS)` rows of the per-scene CSV that `eval-planner` writes beside `json`.
+fn scene_scores(json: &Path) -> Result<Vec<(String, f64)>> {
+    let path = json.with_extension("csv");
+    let text = std::fs::read_to_string(&path).with_context(|| {
+        format!(
+            "{}: cannot read (the per-scene rows of {})",
+            path.display(),
+            json.display()
+        )
+    })?;
+    let mut lines = text.lines();
+    let header: Vec<&str> = lines.next().unwrap_or_default().split(',').collect();
+    let column = |name: &str| {
+        header.iter().position(|h| *h == name).with_context(|| {
+            format!(
+                "{}: line 1: no column {name:?} in the header",
+                path.display()
+            )
+        })
+    };
+    let (id, epdms) = (column("id")?, column("epdms")?);
+    lines
+        .enumerate()
+        .map(|(i, line)| {
+            let fields: Vec<&str> = line.split(',').collect();
+            let at = || format!("{}: line {}", path.display(), i + 2);
+            anyhow::ensure!(
+                fields.len() == header.len(),
+                "{}: {} fields, the header has {}",
+                at(),
+                fields.len(),
+                header.len()
+            );
+            let value: f64 = fields[epdms]
+                .parse()
+                .with_context(|| format!("{}: epdms {:?} is not a number", at(), fields[epdms]))?;
+            Ok((fields[id].to_string(), value))
+        })
+        .collect()
+}
+
+/// The seed of every paired bootstrap in a document.
+const PAIRED_SEED: u64 = 0;
+
+fn paired_table(
+    md: &mut String,
+    spec_path: &Path,
+    entries: &[Entry],
+    p: &PairedSpec,
+) -> Result<()> {
+    let _ = writeln!(md, "## {}\n", p.title);
+    if let Some(note) = &p.note {
+        let _ = writeln!(md, "{}\n", note.trim());
+    }
+    md.push_str(
+        "| a | b | scenes | mean a − b | 95 % interval | a higher | b higher |\n|---|---|---|---|---|---|---|\n",
+    );
+    for [a, b] in &p.pairs {
+        let (ea, eb) = (
+            by_label(entries, a, spec_path)?,
+            by_label(entries, b, spec_path)?,
+        );
+        let d = ztrs_eval::PairedDifference::of(
+            &scene_scores(&ea.json)?,
+            &scene_scores(&eb.json)?,
+            PAIRED_SEED,
+        )
+        .with_context(|| format!("{}: paired {a:?} and {b:?}", spec_path.display()))?;
+        let _ = writeln!(
+            md,
+            "| {a} | {b} | {} | {:+.4} | [{:+.4}, {:+.4}] | {} | {} |",
+            d.scenes, d.mean, d.low, d.high, d.a_better, d.b_better
+        );
+    }
+    md.push('\n');
+    Ok(())
 }
 
 fn by_label<'a>(entries: &'a [Entry], label: &str, spec_path: &Path) -> Result<&'a Entry> {
@@ -348,6 +445,9 @@ pub(crate) fn document(spec_path: &Path, out: &Path) -> Result<String> {
         }
         md.push('\n');
     }
+    for p in &spec.paired {
+        paired_table(&mut md, spec_path, &entries, p)?;
+    }
     // One row per run folder (several reports may come from one run), under its first label.
     let mut folders = std::collections::BTreeSet::new();
     let censuses: Vec<(&Entry, &RunSummary)> = entries
@@ -412,6 +512,14 @@ mod tests {
         std::fs::create_dir_all(&run).unwrap();
         std::fs::write(dir.join("a.json"), report("pdm", 0.75)).unwrap();
         std::fs::write(dir.join("b.json"), report("model x", 0.5)).unwrap();
+        let csv = |v: [f64; 2]| {
+            format!(
+                "id,group,nc,epdms\nx/t1,ngsim,1,{}\nx/t2,ngsim,1,{}\n",
+                v[0], v[1]
+            )
+        };
+        std::fs::write(dir.join("a.csv"), csv([0.5, 1.0])).unwrap();
+        std::fs::write(dir.join("b.csv"), csv([0.5, 0.5])).unwrap();
         std::fs::write(
             run.join("summary.json"),
             r#"{"config":"c.toml","outcome":{"total_steps":20,"first_step":1,"train_scenes":9,
@@ -449,6 +557,9 @@ run = "{d}/run"
 [[table]]
 title = "Ablation"
 rows = ["EPO"]
+[[paired]]
+title = "Scene by scene"
+pairs = [["PDM", "EPO"]]
 [[curves]]
 title = "EPO alone"
 png = "{}"
@@ -477,6 +588,24 @@ runs = ["EPO"]
             "{md}"
         );
         assert!(std::fs::metadata(&png).unwrap().len() > 1000);
+        // PDM − EPO: differences 0 and 0.5, so every resample has mean 0, 0.25 or 0.5.
+        assert!(
+            md.contains("## Scene by scene")
+                && md.contains("| PDM | EPO | 2 | +0.2500 | [+0.0000, +0.5000] | 1 | 0 |"),
+            "{md}"
+        );
+        // A per-scene file that does not parse is an error naming its line.
+        std::fs::write(
+            dir.join("b.csv"),
+            "id,group,nc,epdms\nx/t1,ngsim,1,0.5\nx/t2,ngsim,1,high\n",
+        )
+        .unwrap();
+        let e = format!(
+            "{:#}",
+            super::document(&spec, &dir.join("r.md")).unwrap_err()
+        );
+        assert!(e.contains("b.csv: line 3") && e.contains("high"), "{e}");
+        std::fs::write(dir.join("b.csv"), csv([0.5, 0.5])).unwrap();
         // A row or curve naming an unknown label, and a duplicate label, are errors naming the spec.
         let text = std::fs::read_to_string(&spec).unwrap();
         std::fs::write(&spec, text.replace("rows = [\"EPO\"]", "rows = [\"EPX\"]")).unwrap();

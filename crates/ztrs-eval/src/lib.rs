@@ -10,7 +10,8 @@
 //!   without copying the scene), no human filter, EC from the planner's own plan on the previous frame.
 //!   The output order is the dataset's, whatever the thread count.
 //! - [`report`]: [`SceneRow`]s, [`Summary`] means overall and per group, skips by [`SkipReason`], the
-//!   JSON form ([`Report`], serde) and the CSV text ([`rows_csv`]).
+//!   JSON form ([`Report`], serde), the CSV text ([`rows_csv`]), and [`PairedDifference`] (two planners
+//!   on the same scenes, with a bootstrap interval).
 //!
 //! - [`vocabulary`]: the rows that bound a scorer over a vocabulary: [`Oracle`] (the best-reward entry
 //!   of a reward table, per scene) and [`RandomEntry`] (an entry drawn from a seed).
@@ -38,7 +39,7 @@ pub use protocol::{
     EVAL_SCORE_CONFIG, EvalOptions, Evaluation, SceneOutcome, evaluate, evaluate_entries,
     evaluate_entry, evaluate_with_progress, reference_plan, score_plan, single_result,
 };
-pub use report::{Column, Report, SceneRow, SkipReason, Summary, rows_csv};
+pub use report::{Column, PairedDifference, Report, SceneRow, SkipReason, Summary, rows_csv};
 pub use vocabulary::{Oracle, RandomEntry};
 
 #[cfg(test)]

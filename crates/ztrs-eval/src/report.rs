@@ -1,5 +1,6 @@
 //! The evaluation report: one [`SceneRow`] per scored scene, [`Summary`] means overall and per data
-//! group, skips by [`SkipReason`], and the per-scene CSV text.
+//! group, skips by [`SkipReason`], the per-scene CSV text, and [`PairedDifference`]: how two planners
+//! differ on the same scenes, with a bootstrap interval.
 //!
 //! The serde form of [`Report`] is the JSON `eval-planner` writes (`planner`, `dataset`, `epdms`,
 //! `scenes`, `metrics`, `skipped`, `groups`; `metrics` keyed by [`Column::key`]); a mean that does not
@@ -253,4 +254,81 @@ pub fn rows_csv(rows: &[SceneRow]) -> String {
         let _ = writeln!(csv, ",{}", row.epdms);
     }
     csv
+}
+
+/// How two planners differ on the same scenes: the mean of the per-scene EPDMS differences a − b, a
+/// 95 % percentile-bootstrap interval of that mean (the scenes resampled with replacement
+/// [`PairedDifference::RESAMPLES`] times by a [`SplitMix64`](ztrs_vocab::rng::SplitMix64) from a
+/// seed, so the interval is a function of the scores and the seed), and on how many scenes each one
+/// scores higher. Pairing by scene removes the variation between scenes that two unpaired means carry.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct PairedDifference {
+    /// Scenes compared (every scene of both).
+    pub scenes: usize,
+    /// Mean of a − b.
+    pub mean: f64,
+    /// The interval's lower end (2.5th percentile of the resampled means).
+    pub low: f64,
+    /// The interval's upper end (97.5th percentile).
+    pub high: f64,
+    /// Scenes where a scores higher than b.
+    pub a_better: usize,
+    /// Scenes where b scores higher than a.
+    pub b_better: usize,
+}
+
+impl PairedDifference {
+    /// Bootstrap resamples.
+    pub const RESAMPLES: usize = 2000;
+
+    /// The difference of `a` and `b`, each `(scene id, EPDMS)` for one set of scenes.
+    ///
+    /// # Errors
+    /// [`Error::Input`] if a set is empty, names a scene twice, or the two sets differ (naming the
+    /// first scene that only one has).
+    pub fn of(a: &[(String, f64)], b: &[(String, f64)], seed: u64) -> crate::Result<Self> {
+        let index = |rows: &[(String, f64)], which: &str| -> crate::Result<BTreeMap<String, f64>> {
+            let mut map = BTreeMap::new();
+            for (id, v) in rows {
+                if map.insert(id.clone(), *v).is_some() {
+                    return Err(paired_input(format!("scene {id} is twice in {which}")));
+                }
+            }
+            if map.is_empty() {
+                return Err(paired_input(format!("{which} has no scene")));
+            }
+            Ok(map)
+        };
+        let (a, b) = (index(a, "a")?, index(b, "b")?);
+        if let Some(id) = a.keys().find(|id| !b.contains_key(*id)) {
+            return Err(paired_input(format!("scene {id} is in a and not in b")));
+        }
+        if let Some(id) = b.keys().find(|id| !a.contains_key(*id)) {
+            return Err(paired_input(format!("scene {id} is in b and not in a")));
+        }
+        let d: Vec<f64> = a.iter().map(|(id, v)| v - b[id]).collect();
+        let n = d.len();
+        let mean_of = |sum: f64| sum / n as f64;
+        let mut rng = ztrs_vocab::rng::SplitMix64::new(seed);
+        let mut means: Vec<f64> = (0..Self::RESAMPLES)
+            .map(|_| mean_of((0..n).map(|_| d[rng.below(n as u64) as usize]).sum()))
+            .collect();
+        means.sort_by(f64::total_cmp);
+        let tail = Self::RESAMPLES / 40;
+        Ok(PairedDifference {
+            scenes: n,
+            mean: mean_of(d.iter().sum()),
+            low: means[tail],
+            high: means[Self::RESAMPLES - 1 - tail],
+            a_better: d.iter().filter(|&&x| x > 0.0).count(),
+            b_better: d.iter().filter(|&&x| x < 0.0).count(),
+        })
+    }
+}
+
+fn paired_input(reason: String) -> crate::Error {
+    crate::Error::Input {
+        what: "paired difference".into(),
+        reason,
+    }
 }

@@ -407,3 +407,51 @@ fn the_report_round_trips_through_json() {
     let csv = rows_csv(&evaluation.rows);
     assert!(csv.starts_with("id,group,nc,dac,ddc,tlc,ep,ttc,lk,hc,ec,pdm_score,epdms\na,unit,"));
 }
+
+#[test]
+fn a_paired_difference_pairs_by_scene_and_its_interval_is_seeded() {
+    let rows = |values: &[f64]| -> Vec<(String, f64)> {
+        values
+            .iter()
+            .enumerate()
+            .map(|(i, v)| (format!("s{i}"), *v))
+            .collect()
+    };
+    let b: Vec<f64> = (0..50).map(|i| f64::from(i % 7) / 7.0).collect();
+    // A constant shift: every resample has the same mean, a is better everywhere.
+    let shifted: Vec<f64> = b.iter().map(|v| v + 0.125).collect();
+    let d = PairedDifference::of(&rows(&shifted), &rows(&b), 1).unwrap();
+    assert_eq!((d.scenes, d.a_better, d.b_better), (50, 50, 0));
+    for v in [d.mean, d.low, d.high] {
+        assert!((v - 0.125).abs() < 1e-12, "{d:?}");
+    }
+    // Mixed differences, in another order of the rows: the mean, an interval around it, ties not
+    // counted, and the same interval for the same seed.
+    let a: Vec<f64> = (0..50).map(|i| f64::from((i * 3) % 11) / 11.0).collect();
+    let mut reversed = rows(&a);
+    reversed.reverse();
+    let d = PairedDifference::of(&reversed, &rows(&b), 7).unwrap();
+    let direct: f64 = a.iter().zip(&b).map(|(x, y)| x - y).sum::<f64>() / 50.0;
+    assert!((d.mean - direct).abs() < 1e-12);
+    assert!(d.low < d.mean && d.mean < d.high, "{d:?}");
+    let ties = a.iter().zip(&b).filter(|(x, y)| x == y).count();
+    assert_eq!(d.a_better + d.b_better + ties, 50);
+    assert_eq!(PairedDifference::of(&reversed, &rows(&b), 7).unwrap(), d);
+    assert_ne!(PairedDifference::of(&reversed, &rows(&b), 8).unwrap(), d);
+    // b − a is the mirror image: the same resamples, negated.
+    let m = PairedDifference::of(&rows(&b), &reversed, 7).unwrap();
+    assert_eq!((m.mean, m.low, m.high), (-d.mean, -d.high, -d.low));
+    assert_eq!((m.a_better, m.b_better), (d.b_better, d.a_better));
+    // Sets that do not pair are refused, naming the scene.
+    let reason = |r: Result<PairedDifference>| match r {
+        Err(Error::Input { reason, .. }) => reason,
+        other => panic!("expected an input error, got {other:?}"),
+    };
+    let mut extra = rows(&b);
+    extra.push(("t9".into(), 0.5));
+    assert!(reason(PairedDifference::of(&rows(&b), &extra, 0)).contains("t9 is in b"));
+    let mut twice = rows(&b);
+    twice.push(("s3".into(), 0.5));
+    assert!(reason(PairedDifference::of(&twice, &rows(&b), 0)).contains("s3 is twice"));
+    assert!(reason(PairedDifference::of(&[], &[], 0)).contains("no scene"));
+}
