@@ -529,6 +529,18 @@ mod shipped_models {
                     entry.scene.id
                 );
             }
+            // The file is what the checkpoint writer makes of its contents: read and saved again, it
+            // gives its own bytes (so its sha256 in the README is the one a rerun of its training gives).
+            let metadata = ztrs_model::checkpoint_metadata(&path).unwrap();
+            let extra: Vec<(String, String)> = metadata
+                .into_iter()
+                .filter(|(k, _)| k == SENSOR_METADATA)
+                .collect();
+            let again = std::env::temp_dir().join(format!("ztrs-{}-{name}.st", std::process::id()));
+            model.save_with(&again, &extra).unwrap();
+            let same = std::fs::read(&again).unwrap() == std::fs::read(&path).unwrap();
+            let _ = std::fs::remove_file(&again);
+            assert!(same, "{name}: not in the checkpoint writer's form");
         }
     }
 }
