@@ -64,6 +64,17 @@ const ALLOWED: &[(&str, Option<&[&str]>)] = &[
             "ztrs-planner",
         ]),
     ),
+    (
+        "ztrs-longtail",
+        Some(&[
+            "ztrs-scene",
+            "ztrs-epdms",
+            "ztrs-planner",
+            "ztrs-rewards",
+            "ztrs-vocab",
+            "ztrs-eval",
+        ]),
+    ),
     ("ztrs-bench", None),
 ];
 
@@ -120,6 +131,7 @@ const FORBIDDEN: &[(&str, &[&Family])] = &[
     ("ztrs-rewards", &[&CANDLE, &PARRY2D, &TINY_SKIA, &XML]),
     ("ztrs-eval", &[&CANDLE, &PARRY2D]),
     ("ztrs-epo", &[&TINY_SKIA, &XML]),
+    ("ztrs-longtail", &[&CANDLE, &TINY_SKIA, &XML]),
     ("ztrs-bench", &[]),
 ];
 

@@ -287,7 +287,11 @@ fn thin(dataset: &Dataset, n: usize) -> Result<Dataset> {
         std::collections::BTreeMap::new();
     for &i in &keep {
         match dataset.origin(i) {
-            Some(ztrs_scene::EntryOrigin::Recording { recording, key }) => {
+            Some(ztrs_scene::EntryOrigin::Recording {
+                recording,
+                key,
+                edit: None,
+            }) => {
                 by_recording
                     .entry(*recording)
                     .or_default()

@@ -6,6 +6,7 @@ mod bench_model;
 mod bench_torch;
 mod conformance;
 mod import;
+mod longtail;
 mod pipeline;
 mod planner;
 mod results;
@@ -44,6 +45,9 @@ enum Command {
     PlanReference(planner::PlanArgs),
     /// Score a planner (pdm-closed, human, constant-velocity, model, oracle, random-entry) over a dataset.
     EvalPlanner(planner::EvalArgs),
+    /// Make long-tail scenes (a hazard inserted into recorded ones, with follow-ups for two-stage
+    /// scoring) from a dataset.
+    MakeLongtail(longtail::Args),
     /// Put several eval-planner reports side by side (Markdown, overall and per group), or make a
     /// results document from a spec (`--spec xtask/configs/results/real.toml --out docs/results.md`).
     ComparePlanners(planner::CompareArgs),
@@ -129,6 +133,7 @@ fn main() -> std::process::ExitCode {
         Command::VocabQuality(args) => vocab::quality(args),
         Command::PlanReference(args) => planner::plan_reference(args),
         Command::EvalPlanner(args) => planner::eval_planner(args),
+        Command::MakeLongtail(args) => longtail::run(args),
         Command::ComparePlanners(args) => planner::compare_planners(args),
         Command::ShowScene(args) => show_scene::run(args),
         Command::ShowPlan(args) => show_plan::run(args),

@@ -142,6 +142,7 @@ pub(crate) fn run(args: Args) -> Result<()> {
     let options = EvalOptions {
         reference_config: &planner_config,
         group: None,
+        traffic: ztrs_eval::Traffic::LogReplay,
     };
     for name in PLANNER_NAMES {
         let planner = ztrs_eval::planner_by_name(name, &planner_config)?;

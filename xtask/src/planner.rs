@@ -243,33 +243,78 @@ pub(crate) struct EvalArgs {
     /// With `--pictures`: how many of the worst scenes (lowest EPDMS, then id).
     #[arg(long, default_value_t = 20)]
     worst: usize,
+    /// What the other road users do: `log-replay` (their recording) or `idm` (vehicles react to the
+    /// ego along their recorded paths; objects a long-tail edit inserted keep their scripts).
+    #[arg(long, default_value = "log-replay", value_parser = ztrs_eval::Traffic::NAMES)]
+    agents: String,
+    /// Two-stage scoring of a long-tail dataset (`cargo xtask make-longtail`): stage-1 scenes and
+    /// their follow-ups 4 s later, aggregated as shared/specs/epdms.md 5.5 says; the JSON gains
+    /// `two_stage` (overall and per kind of hazard).
+    #[arg(long)]
+    two_stage: bool,
 }
 
-/// Evaluates `planner` on `entries` with a progress bar (`ztrs_eval::evaluate_entries`).
-pub(crate) fn evaluate(
+/// How `eval-planner` scores: the traffic, and the two-stage groups when `--two-stage` is given.
+pub(crate) struct EvalMode {
+    traffic: ztrs_eval::Traffic,
+    groups: Option<Vec<ztrs_eval::TwoStageGroup>>,
+}
+
+/// Evaluates `planner` on the entries at `indices` of `dataset` (or, two-stage, on every group) with a
+/// progress bar.
+fn run_eval(
     planner: &dyn ztrs_eval::Planner,
-    entries: &[&DatasetEntry],
+    dataset: &Dataset,
+    indices: &[usize],
     dataset_name: &str,
     config: &PdmClosedConfig,
-) -> Result<Evaluation> {
+    mode: &EvalMode,
+) -> Result<(Evaluation, Option<ztrs_eval::TwoStageEvaluation>)> {
     let options = EvalOptions {
         reference_config: config,
         group: None,
+        traffic: mode.traffic,
     };
-    let bar = progress(entries.len() as u64, planner.name());
-    let evaluation =
-        ztrs_eval::evaluate_entries(planner, entries, dataset_name, &options, &|| bar.inc(1));
-    bar.finish_and_clear();
-    Ok(evaluation?)
+    match &mode.groups {
+        None => {
+            let bar = progress(indices.len() as u64, planner.name());
+            let evaluation = ztrs_eval::evaluate_selected(
+                planner,
+                dataset,
+                indices,
+                dataset_name,
+                &options,
+                &|| bar.inc(1),
+            );
+            bar.finish_and_clear();
+            Ok((evaluation?, None))
+        }
+        Some(groups) => {
+            let n: usize = groups.iter().map(|g| 1 + g.stage2.len()).sum();
+            let bar = progress(n as u64, planner.name());
+            let two =
+                ztrs_eval::evaluate_two_stage(planner, dataset, groups, &options, &|| bar.inc(1));
+            bar.finish_and_clear();
+            let two = two?;
+            let report =
+                ztrs_eval::Report::new(planner.name(), dataset_name, &two.stage1_rows, &[]);
+            let evaluation = Evaluation {
+                report,
+                rows: two.stage1_rows.clone(),
+                skips: Vec::new(),
+            };
+            Ok((evaluation, Some(two)))
+        }
+    }
 }
 
 /// The entries of `dataset` an evaluation covers: those of `group`, and with `validation_of` (a train
 /// config) only that run's validation scenes.
-fn selected_entries<'a>(
-    dataset: &'a Dataset,
+pub(crate) fn selected_entries(
+    dataset: &Dataset,
     group: Option<&str>,
     validation_of: Option<&std::path::Path>,
-) -> Result<Vec<&'a DatasetEntry>> {
+) -> Result<Vec<usize>> {
     let held: Option<std::collections::HashSet<usize>> = match validation_of {
         Some(path) => {
             let config = ztrs_epo::TrainConfig::from_toml_file(path)?;
@@ -278,7 +323,7 @@ fn selected_entries<'a>(
         }
         None => None,
     };
-    let entries: Vec<&DatasetEntry> = dataset
+    let entries: Vec<usize> = dataset
         .entries()
         .iter()
         .enumerate()
@@ -286,7 +331,7 @@ fn selected_entries<'a>(
             group.is_none_or(|g| e.scene.source.group == g)
                 && held.as_ref().is_none_or(|h| h.contains(i))
         })
-        .map(|(_, e)| e)
+        .map(|(i, _)| i)
         .collect();
     if entries.is_empty() {
         anyhow::bail!(
@@ -321,14 +366,41 @@ pub(crate) fn eval_planner(args: EvalArgs) -> Result<()> {
         None => args.dataset.display().to_string(),
     };
     let group = args.group.as_deref();
-    let entries = selected_entries(&dataset, group, args.validation_of.as_deref())?;
+    let traffic = ztrs_eval::Traffic::by_name(&args.agents)
+        .with_context(|| format!("--agents {}: expected log-replay or idm", args.agents))?;
+    let groups = if args.two_stage {
+        if group.is_some() || args.validation_of.is_some() {
+            anyhow::bail!(
+                "--two-stage scores whole groups of a long-tail dataset: drop --group and --validation-of"
+            );
+        }
+        let groups = ztrs_longtail::two_stage_groups(&dataset)?;
+        if groups.is_empty() {
+            anyhow::bail!(
+                "{}: no long-tail scene in this dataset (make one with `cargo xtask make-longtail`)",
+                args.dataset.display()
+            );
+        }
+        Some(groups)
+    } else {
+        None
+    };
+    let indices: Vec<usize> = match &groups {
+        Some(groups) => groups
+            .iter()
+            .flat_map(|g| std::iter::once(g.stage1).chain(g.stage2.iter().copied()))
+            .collect(),
+        None => selected_entries(&dataset, group, args.validation_of.as_deref())?,
+    };
+    let entries: Vec<&DatasetEntry> = indices.iter().map(|&i| &dataset.entries()[i]).collect();
+    let mode = EvalMode { traffic, groups };
     if args.pictures.is_some() && args.planner != "model" {
         anyhow::bail!(
             "--pictures draws what a trained checkpoint thinks: use it with `eval-planner model`"
         );
     }
     let start = std::time::Instant::now();
-    let Evaluation { report, rows, .. } = match args.planner.as_str() {
+    let (Evaluation { report, rows, .. }, two_stage) = match args.planner.as_str() {
         "model" => {
             let path = required(&args.checkpoint, "--checkpoint", "model")?;
             let mut model = ztrs_model::Model::load(
@@ -375,11 +447,11 @@ pub(crate) fn eval_planner(args: EvalArgs) -> Result<()> {
             let bar = progress(frames_to_plan.len() as u64, "model inference");
             planner.precompute(&frames_to_plan, args.batch, &|n| bar.inc(n as u64))?;
             bar.finish_and_clear();
-            let evaluation = evaluate(&planner, &entries, &name, &config)?;
+            let evaluation = run_eval(&planner, &dataset, &indices, &name, &config, &mode)?;
             if let Some(dir) = &args.pictures {
                 std::fs::create_dir_all(dir)
                     .with_context(|| format!("{}: cannot create folder", dir.display()))?;
-                let mut worst: Vec<&ztrs_eval::SceneRow> = evaluation.rows.iter().collect();
+                let mut worst: Vec<&ztrs_eval::SceneRow> = evaluation.0.rows.iter().collect();
                 worst.sort_by(|a, b| a.epdms.total_cmp(&b.epdms).then(a.id.cmp(&b.id)));
                 let pictures = crate::show_plan::PlanPictures {
                     model: &model,
@@ -427,7 +499,7 @@ pub(crate) fn eval_planner(args: EvalArgs) -> Result<()> {
             let vocabulary = ztrs_vocab::Vocabulary::load_npy(vocab_path)?;
             let planner = ztrs_eval::Oracle::new(&table, &vocabulary)?
                 .named(&format!("oracle {}", vocab_path.display()));
-            evaluate(&planner, &entries, &name, &config)?
+            run_eval(&planner, &dataset, &indices, &name, &config, &mode)?
         }
         "random-entry" => {
             let vocab_path = required(&args.vocab, "--vocab", "random-entry")?;
@@ -437,15 +509,38 @@ pub(crate) fn eval_planner(args: EvalArgs) -> Result<()> {
                 vocab_path.display(),
                 args.seed
             ));
-            evaluate(&planner, &entries, &name, &config)?
+            run_eval(&planner, &dataset, &indices, &name, &config, &mode)?
         }
         other => {
             let planner = ztrs_eval::planner_by_name(other, &config)?;
-            evaluate(planner.as_ref(), &entries, &name, &config)?
+            run_eval(planner.as_ref(), &dataset, &indices, &name, &config, &mode)?
         }
     };
     let seconds = start.elapsed().as_secs_f64();
-    write_json(&args.json, &report)?;
+    match &two_stage {
+        None => write_json(&args.json, &report)?,
+        Some(two) => {
+            #[derive(serde::Serialize)]
+            struct WithTwoStage<'a> {
+                #[serde(flatten)]
+                report: &'a ztrs_eval::Report,
+                agents: &'a str,
+                two_stage: &'a ztrs_eval::TwoStageReport,
+            }
+            write_json(
+                &args.json,
+                &WithTwoStage {
+                    report: &report,
+                    agents: &args.agents,
+                    two_stage: &two.report,
+                },
+            )?;
+            let groups_path = args.json.with_extension("groups.csv");
+            ztrs_scene::write_atomically(&groups_path, two_stage_csv(&two.rows).as_bytes())?;
+            print_two_stage(&two.report);
+            println!("wrote {}", groups_path.display());
+        }
+    }
     let csv_path = args.json.with_extension("csv");
     ztrs_scene::write_atomically(&csv_path, rows_csv(&rows).as_bytes())?;
     let md_path = args.json.with_extension("md");
@@ -487,6 +582,40 @@ pub(crate) fn eval_planner(args: EvalArgs) -> Result<()> {
         md_path.display()
     );
     Ok(())
+}
+
+/// One line per two-stage group: id, kind, stage-1 score, weighted stage-2 score, G, stage-2 rows.
+fn two_stage_csv(rows: &[ztrs_eval::TwoStageRow]) -> String {
+    let mut out = String::from("id,kind,stage1,stage2,epdms,stage2_rows\n");
+    for r in rows {
+        let _ = writeln!(
+            out,
+            "{},{},{:.6},{:.6},{:.6},{}",
+            r.id, r.kind, r.stage1, r.stage2, r.epdms, r.stage2_rows
+        );
+    }
+    out
+}
+
+fn print_two_stage(report: &ztrs_eval::TwoStageReport) {
+    println!(
+        "  two-stage: {:<18} {:>6} {:>7} {:>7} {:>7} {:>7}",
+        "kind", "groups", "invalid", "stage1", "stage2", "epdms"
+    );
+    let line = |name: &str, s: &ztrs_eval::TwoStageSummary| {
+        println!(
+            "  two-stage: {name:<18} {:>6} {:>7} {:>7.4} {:>7.4} {:>7.4}",
+            s.groups,
+            s.invalid,
+            s.stage1.epdms,
+            s.stage2.epdms,
+            s.epdms.unwrap_or(f64::NAN)
+        );
+    };
+    for (kind, s) in &report.kinds {
+        line(kind, s);
+    }
+    line("all", &report.overall);
 }
 
 /// Reports side by side: one table over all scenes, then one per data group, each a row per report

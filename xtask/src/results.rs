@@ -30,7 +30,14 @@
 //! title = "EPO against IL"
 //! png = "docs/results-epo-il.png"      # written; linked relative to --out
 //! runs = ["EPO λ 0.2, seed 0", "IL, seed 0"]
+//!
+//! [[two_stage]]                        # reports of `eval-planner --two-stage`
+//! title = "Long-tail scenes, two stages"
+//! rows = ["PDM-Closed", "EPO λ 0.2, seed 0"]
 //! ```
+//!
+//! `scenes_title` (optional, default "Validation") names the section of the main table; for a
+//! two-stage report that table holds its stage-1 rows.
 
 use anyhow::{Context, Result};
 use serde::Deserialize;
@@ -54,6 +61,19 @@ struct Spec {
     paired: Vec<PairedSpec>,
     #[serde(default)]
     curves: Vec<CurvesSpec>,
+    #[serde(default)]
+    two_stage: Vec<TableSpec>,
+    #[serde(default)]
+    scenes_title: Option<String>,
+}
+
+/// The part of an `eval-planner --two-stage` JSON beyond its report.
+#[derive(Deserialize)]
+struct TwoStagePart {
+    #[serde(default)]
+    agents: Option<String>,
+    #[serde(default)]
+    two_stage: Option<ztrs_eval::TwoStageReport>,
 }
 
 #[derive(Deserialize)]
@@ -117,6 +137,7 @@ struct Run {
 struct Entry {
     label: String,
     report: Report,
+    two_stage: TwoStagePart,
     json: PathBuf,
     run: Option<Run>,
     run_dir: Option<PathBuf>,
@@ -137,6 +158,7 @@ fn load(spec_path: &Path, spec: &Spec) -> Result<Vec<Entry>> {
                 anyhow::bail!("{}: report label {:?} twice", spec_path.display(), r.label);
             }
             let report: Report = read_json(&r.json, "an eval-planner report")?;
+            let two_stage: TwoStagePart = read_json(&r.json, "an eval-planner report")?;
             let run = r
                 .run
                 .as_ref()
@@ -150,6 +172,7 @@ fn load(spec_path: &Path, spec: &Spec) -> Result<Vec<Entry>> {
             Ok(Entry {
                 label: r.label.clone(),
                 report,
+                two_stage,
                 json: r.json.clone(),
                 run,
                 run_dir: r.run.clone(),
@@ -378,6 +401,107 @@ fn curves_png(spec_path: &Path, entries: &[Entry], curves: &CurvesSpec) -> Resul
     Ok(())
 }
 
+/// Two tables of two-stage reports: overall (groups, stage-1 and stage-2 means, the two-stage EPDMS and
+/// its sub-score columns), then the two-stage EPDMS per kind.
+fn two_stage_tables(
+    md: &mut String,
+    spec_path: &Path,
+    entries: &[Entry],
+    table: &TableSpec,
+) -> Result<()> {
+    let _ = writeln!(md, "## {}\n", table.title);
+    if let Some(note) = &table.note {
+        let _ = writeln!(md, "{}\n", note.trim());
+    }
+    let mut rows = Vec::new();
+    for label in &table.rows {
+        let e = by_label(entries, label, spec_path)?;
+        let two = e.two_stage.two_stage.as_ref().with_context(|| {
+            format!(
+                "{}: report {label:?} ({}) has no two_stage part (eval-planner --two-stage)",
+                spec_path.display(),
+                e.json.display()
+            )
+        })?;
+        rows.push((e, two));
+    }
+    let cell = |v: Option<f64>| {
+        v.filter(|v| v.is_finite())
+            .map_or("-".to_string(), |v| format!("{v:.4}"))
+    };
+    md.push_str("| planner | agents | groups | invalid | stage 1 | stage 2 | two-stage EPDMS |");
+    for c in Column::ALL {
+        let _ = write!(md, " {} |", c.key().to_uppercase());
+    }
+    md.push_str("\n|---|---|---|---|---|---|---|");
+    for _ in Column::ALL {
+        md.push_str("---|");
+    }
+    md.push('\n');
+    for (e, two) in &rows {
+        let o = &two.overall;
+        let _ = write!(
+            md,
+            "| {} | {} | {} | {} | {} | {} | {} |",
+            e.label,
+            e.two_stage.agents.as_deref().unwrap_or("-"),
+            o.groups,
+            o.invalid,
+            cell(Some(o.stage1.epdms)),
+            cell(Some(o.stage2.epdms)),
+            cell(o.epdms)
+        );
+        for c in Column::ALL {
+            match o.metrics.get(c.key()) {
+                Some(v) => {
+                    let _ = write!(md, " {v:.3} |");
+                }
+                None => md.push_str(" - |"),
+            }
+        }
+        md.push('\n');
+    }
+    let kinds: std::collections::BTreeSet<&String> =
+        rows.iter().flat_map(|(_, t)| t.kinds.keys()).collect();
+    md.push_str("\nTwo-stage EPDMS per kind (stage 1 / stage 2 / two-stage; groups in brackets):\n\n| planner |");
+    for k in &kinds {
+        let _ = write!(md, " {k} |");
+    }
+    md.push_str("\n|---|");
+    for _ in &kinds {
+        md.push_str("---|");
+    }
+    md.push('\n');
+    for (e, two) in &rows {
+        let _ = write!(md, "| {} |", e.label);
+        for k in &kinds {
+            match two.kinds.get(*k) {
+                Some(s) => {
+                    let three = |v: f64| {
+                        if v.is_finite() {
+                            format!("{v:.3}")
+                        } else {
+                            "-".to_string()
+                        }
+                    };
+                    let _ = write!(
+                        md,
+                        " {} / {} / {} ({}) |",
+                        three(s.stage1.epdms),
+                        three(s.stage2.epdms),
+                        three(s.epdms.unwrap_or(f64::NAN)),
+                        s.groups
+                    );
+                }
+                None => md.push_str(" - |"),
+            }
+        }
+        md.push('\n');
+    }
+    md.push('\n');
+    Ok(())
+}
+
 fn include(md: &mut String, path: &Path) -> Result<()> {
     let text = std::fs::read_to_string(path)
         .with_context(|| format!("{}: cannot read", path.display()))?;
@@ -406,8 +530,9 @@ pub(crate) fn document(spec_path: &Path, out: &Path) -> Result<String> {
         entries.iter().map(|e| e.report.dataset.as_str()).collect();
     let _ = writeln!(
         md,
-        "## Validation\n\nEvery planner on the same scenes ({}). `steps`, `best step` and `train min` \
+        "## {}\n\nEvery planner on the same scenes ({}). `steps`, `best step` and `train min` \
          are the training run's (the evaluated checkpoint is its best validation).\n",
+        spec.scenes_title.as_deref().unwrap_or("Validation"),
         datasets
             .iter()
             .map(|d| format!("`{d}`"))
@@ -447,6 +572,9 @@ pub(crate) fn document(spec_path: &Path, out: &Path) -> Result<String> {
     }
     for p in &spec.paired {
         paired_table(&mut md, spec_path, &entries, p)?;
+    }
+    for t in &spec.two_stage {
+        two_stage_tables(&mut md, spec_path, &entries, t)?;
     }
     // One row per run folder (several reports may come from one run), under its first label.
     let mut folders = std::collections::BTreeSet::new();
@@ -618,6 +746,54 @@ runs = ["EPO"]
             .unwrap_err()
             .to_string();
         assert!(e.contains("twice"), "{e}");
+    }
+
+    #[test]
+    fn two_stage_reports_make_their_tables_and_a_report_without_them_is_refused() {
+        let dir = std::env::temp_dir().join(format!("ztrs-results-2s-{}", std::process::id()));
+        let _ = std::fs::remove_dir_all(&dir);
+        std::fs::create_dir_all(&dir).unwrap();
+        let summary =
+            |epdms: f64| format!(r#"{{"epdms":{epdms},"scenes":2,"metrics":{{"nc":1.0}}}}"#);
+        let two = format!(
+            r#"{{"overall":{{"groups":2,"invalid":1,"epdms":0.25,"metrics":{{"nc":0.5}},
+                "stage1":{s1},"stage2":{s2}}},
+               "kinds":{{"debris":{{"groups":2,"invalid":1,"epdms":0.25,"metrics":{{}},"stage1":{s1},"stage2":{s2}}}}}}}"#,
+            s1 = summary(0.75),
+            s2 = summary(0.5)
+        );
+        let base = report("pdm", 0.75);
+        let with_two = base.trim_end().strip_suffix('}').unwrap().to_string()
+            + &format!(r#","agents":"idm","two_stage":{two}}}"#);
+        std::fs::write(dir.join("a.json"), with_two).unwrap();
+        std::fs::write(dir.join("b.json"), report("cv", 0.5)).unwrap();
+        let spec = dir.join("spec.toml");
+        let write_spec = |rows: &str| {
+            std::fs::write(
+                &spec,
+                format!(
+                    "title = \"T\"\nscenes_title = \"Stage 1\"\n                     [[report]]\nlabel = \"PDM\"\njson = {:?}\n                     [[report]]\nlabel = \"CV\"\njson = {:?}\n                     [[two_stage]]\ntitle = \"Two stages\"\nrows = [{rows}]\n",
+                    dir.join("a.json"),
+                    dir.join("b.json")
+                ),
+            )
+            .unwrap();
+        };
+        write_spec("\"PDM\"");
+        let md = super::document(&spec, &dir.join("r.md")).unwrap();
+        assert!(md.contains("## Stage 1\n"), "{md}");
+        assert!(
+            md.contains("| PDM | idm | 2 | 1 | 0.7500 | 0.5000 | 0.2500 | 0.500 |"),
+            "{md}"
+        );
+        assert!(md.contains("| PDM | 0.750 / 0.500 / 0.250 (2) |"), "{md}");
+        write_spec("\"PDM\", \"CV\"");
+        let e = format!(
+            "{:#}",
+            super::document(&spec, &dir.join("r.md")).unwrap_err()
+        );
+        assert!(e.contains("CV") && e.contains("--two-stage"), "{e}");
+        std::fs::remove_dir_all(&dir).unwrap();
     }
 
     #[test]

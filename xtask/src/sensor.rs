@@ -41,7 +41,12 @@ pub(crate) struct ShowArgs {
 /// The agent boxes 0.5 s and 1.0 s before t0 of entry `index`, from the recording it was cut from
 /// (none for standalone scenes).
 pub(crate) fn past_agents(dataset: &Dataset, index: usize) -> Vec<PastAgents> {
-    let Some(EntryOrigin::Recording { recording, key }) = dataset.origin(index) else {
+    let Some(EntryOrigin::Recording {
+        recording,
+        key,
+        edit,
+    }) = dataset.origin(index)
+    else {
         return Vec::new();
     };
     let (Some(recording), Some(entry)) = (
@@ -52,7 +57,15 @@ pub(crate) fn past_agents(dataset: &Dataset, index: usize) -> Vec<PastAgents> {
     };
     [0.5, 1.0]
         .into_iter()
-        .map(|s| PastAgents::from_recording(recording, key.scene.t0_tick, &entry.scene, s))
+        .map(|s| {
+            PastAgents::from_recording(
+                recording,
+                edit.as_deref(),
+                key.scene.t0_tick,
+                &entry.scene,
+                s,
+            )
+        })
         .collect()
 }
 

@@ -186,6 +186,7 @@ fn baselines(
     let options = ztrs_eval::EvalOptions {
         reference_config: reference,
         group: None,
+        traffic: ztrs_eval::Traffic::LogReplay,
     };
     let mut out = Vec::new();
     for name in ztrs_eval::PLANNER_NAMES {

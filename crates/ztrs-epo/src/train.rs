@@ -474,6 +474,7 @@ fn validate(
     let options = EvalOptions {
         reference_config: inputs.reference,
         group: None,
+        traffic: ztrs_eval::Traffic::LogReplay,
     };
     let evaluation =
         ztrs_eval::evaluate_entries(&planner, &chosen, inputs.dataset_name, &options, &|| {})?;

@@ -13,6 +13,10 @@
 //!   JSON form ([`Report`], serde), the CSV text ([`rows_csv`]), and [`PairedDifference`] (two planners
 //!   on the same scenes, with a bootstrap interval).
 //!
+//! - [`traffic`]: what the other road users do while a plan is scored: [`Traffic::LogReplay`] or
+//!   reactive vehicles ([`IdmTraffic`]: IDM along their recorded paths, capped by their log).
+//! - [`two_stage`]: the two-stage aggregation of navhard ([`evaluate_two_stage`] over
+//!   [`TwoStageGroup`]s: stage-1 scenes and their follow-ups, weighted by a proximity kernel).
 //! - [`vocabulary`]: the rows that bound a scorer over a vocabulary: [`Oracle`] (the best-reward entry
 //!   of a reward table, per scene) and [`RandomEntry`] (an entry drawn from a seed).
 //!
@@ -21,13 +25,17 @@
 //!
 //! What this crate does not do: read or write files (callers load the dataset and write the report;
 //! [`rows_csv`] only builds the text), draw progress bars (pass a callback to
-//! [`evaluate_with_progress`]), know the model (no candle), open reward tables (the caller hands over an open one) or compute geometry itself (no parry2d: the
-//! metric is `ztrs-epdms`, PDM-Closed is `ztrs-planner`).
+//! [`evaluate_with_progress`]), know the model (no candle), open reward tables (the caller hands over an
+//! open one), make scenes (the long-tail generator does) or score geometry itself (no parry2d: the
+//! metric is `ztrs-epdms`, PDM-Closed is `ztrs-planner`; reactive traffic only projects points on its
+//! agents' paths).
 
 pub mod error;
 pub mod planner;
 pub mod protocol;
 pub mod report;
+pub mod traffic;
+pub mod two_stage;
 pub mod vocabulary;
 
 pub use error::{Error, Result};
@@ -36,11 +44,20 @@ pub use planner::{
     planner_by_name,
 };
 pub use protocol::{
-    EVAL_SCORE_CONFIG, EvalOptions, Evaluation, SceneOutcome, evaluate, evaluate_entries,
-    evaluate_entry, evaluate_with_progress, reference_plan, score_plan, single_result,
+    EVAL_SCORE_CONFIG, EntryOutcome, EntryResult, EvalOptions, Evaluation, FrameResult,
+    SceneOutcome, evaluate, evaluate_entries, evaluate_entry, evaluate_selected,
+    evaluate_with_progress, reference_plan, score_entry, score_plan, score_plan_in_traffic,
+    scripted_agents, single_result,
 };
 pub use report::{Column, PairedDifference, Report, SceneRow, SkipReason, Summary, rows_csv};
+pub use traffic::{IdmTraffic, Traffic};
+pub use two_stage::{
+    TwoStageEvaluation, TwoStageGroup, TwoStageReport, TwoStageRow, TwoStageSummary,
+    evaluate_two_stage,
+};
 pub use vocabulary::{Oracle, RandomEntry};
 
 #[cfg(test)]
 mod tests;
+#[cfg(test)]
+mod traffic_tests;

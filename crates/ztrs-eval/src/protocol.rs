@@ -13,6 +13,13 @@
 //!    simulated trajectories (`ztrs_epdms::comfort::extended_comfort`); EPDMS is then the /16 aggregate
 //!    with EC. Otherwise EC is absent and EPDMS is `pdm_score`.
 //!
+//! Traffic ([`crate::traffic`]): log replay, or reactive IDM vehicles driven by the simulated states of
+//! the plan being scored (the reference plan is scored in the same agents, as NAVSIM does). Objects a
+//! recording edit added (the long-tail generator's hazards) are scripted: they keep their frames.
+//!
+//! [`score_entry`] gives the same scores with what the two-stage aggregation needs besides (each
+//! frame's row, plan endpoint and start point); [`evaluate_entry`] is it as one [`SceneRow`].
+//!
 //! [`evaluate`] runs the entries in parallel on the current rayon pool and keeps dataset order, so the
 //! report is the same for any thread count. Errors of the metric or the planner stop the evaluation;
 //! skips are counted.
@@ -20,15 +27,18 @@
 use crate::error::{Error, Result};
 use crate::planner::Planner;
 use crate::report::{Report, SceneRow, SkipReason};
+use crate::traffic::Traffic;
 use rayon::prelude::*;
 use std::borrow::Cow;
-use ztrs_epdms::SimulatedStates;
+use std::collections::HashSet;
 use ztrs_epdms::comfort::extended_comfort;
 use ztrs_epdms::score::{
     BatchScores, HumanFilter, ProgressMode, ScoreConfig, Scorer, TrajectoryScore, epdms_with_ec,
 };
+use ztrs_epdms::simulation::{compose_plan, simulate};
+use ztrs_epdms::{SimulatedStates, State};
 use ztrs_planner::PdmClosedConfig;
-use ztrs_scene::{Dataset, DatasetEntry, Pose, Scene};
+use ztrs_scene::{Dataset, DatasetEntry, EntryOrigin, Point, Pose, Scene};
 
 /// The scorer settings of the protocol.
 pub const EVAL_SCORE_CONFIG: ScoreConfig = ScoreConfig {
@@ -45,6 +55,8 @@ pub struct EvalOptions<'a> {
     pub reference_config: &'a PdmClosedConfig,
     /// Only scenes of this data group (`sind`, `ngsim`, `sumo`, `conformance`).
     pub group: Option<&'a str>,
+    /// What the other road users do.
+    pub traffic: Traffic,
 }
 
 /// The outcome of one entry.
@@ -138,50 +150,73 @@ pub fn score_plan(
     single_result(&scene.id, batch)
 }
 
-/// Evaluates `planner` on one dataset entry (see the module documentation).
+/// [`score_plan`] with the agents of `traffic`: under IDM the plan is simulated first and the
+/// vehicles react to it ([`crate::traffic::IdmTraffic::react`]); `scripted` agents keep their frames.
 ///
 /// # Errors
-/// The planner's errors, [`Error::Metric`] and [`Error::MissingOutput`].
-pub fn evaluate_entry(
-    planner: &dyn Planner,
-    entry: &DatasetEntry,
-    reference_config: &PdmClosedConfig,
-) -> Result<SceneOutcome> {
-    let scene = &entry.scene;
-    let reference = match reference_plan(scene, reference_config) {
-        Ok(r) => r,
-        Err(e) => {
-            return Ok(SceneOutcome::Skipped(SkipReason::NoReferencePlan {
-                scene_id: scene.id.clone(),
-                reason: with_sources(&e),
-            }));
-        }
+/// As [`score_plan`].
+pub fn score_plan_in_traffic(
+    scene: &Scene,
+    reference: &[Pose],
+    plan: &[Pose],
+    field: &'static str,
+    traffic: &Traffic,
+    scripted: &HashSet<String>,
+) -> Result<(TrajectoryScore, SimulatedStates)> {
+    let Traffic::Idm(idm) = traffic else {
+        return score_plan(scene, reference, plan, field);
     };
-    let Some(plan) = planner.plan(scene, Some(&reference))? else {
-        return Ok(SceneOutcome::Skipped(SkipReason::NoTrajectory {
-            planner: planner.name().to_string(),
-        }));
-    };
-    let (score, states) = score_plan(scene, &reference, &plan, "plan")?;
-    let mut ec = None;
-    if let Some(previous) = &entry.previous
-        && let Ok(previous_reference) = reference_plan(previous, reference_config)
-        && let Some(previous_plan) = planner.plan(previous, Some(&previous_reference))?
-    {
-        let (_, previous_states) = score_plan(
-            previous,
-            &previous_reference,
-            &previous_plan,
-            "previous.plan",
-        )?;
-        let comfortable = extended_comfort(&previous_states, &states).comfortable;
-        ec = Some(if comfortable { 1.0 } else { 0.0 });
+    if plan.is_empty() || plan.iter().any(|p| !p.is_finite()) {
+        // The scorer refuses it with the error that names the pose.
+        return score_plan(scene, reference, plan, field);
     }
+    let pose = scene.ego.current.pose;
+    let states = simulate(
+        &State::from_ego(&scene.ego.current),
+        &compose_plan(&pose, plan, 0.1),
+    );
+    let reacted = Scene {
+        agents: idm.react(scene, &states, scripted),
+        ..scene.clone()
+    };
+    score_plan(&reacted, reference, plan, field)
+}
+
+/// One frame of an entry as scored.
+#[derive(Clone, Debug, PartialEq)]
+pub struct FrameResult {
+    /// Its row (EC is the entry's: the pair's two frames share it).
+    pub row: SceneRow,
+    /// The plan's last pose in global coordinates (x, y).
+    pub endpoint: Point,
+    /// The ego's rear axle at t0 (x, y).
+    pub start: Point,
+}
+
+/// An entry as scored: the frame at t0 and, where it was scored, the previous frame.
+#[derive(Clone, Debug, PartialEq)]
+pub struct EntryResult {
+    /// The sample.
+    pub now: FrameResult,
+    /// The previous frame (t0 − 0.5 s), when it has a reference plan and a plan.
+    pub previous: Option<FrameResult>,
+}
+
+/// The outcome of [`score_entry`].
+#[derive(Clone, Debug, PartialEq)]
+pub enum EntryOutcome {
+    /// Scored.
+    Scored(Box<EntryResult>),
+    /// Not scored, and why.
+    Skipped(SkipReason),
+}
+
+fn row_of(scene: &Scene, score: &TrajectoryScore, ec: Option<f64>) -> SceneRow {
     let epdms = match ec {
-        Some(ec) => epdms_with_ec(&score, ec),
+        Some(ec) => epdms_with_ec(score, ec),
         None => score.pdm_score,
     };
-    Ok(SceneOutcome::Scored(SceneRow {
+    SceneRow {
         id: scene.id.clone(),
         group: scene.source.group.clone(),
         nc: score.nc,
@@ -195,7 +230,124 @@ pub fn evaluate_entry(
         ec,
         pdm_score: score.pdm_score,
         epdms,
-    }))
+    }
+}
+
+fn endpoint(scene: &Scene, plan: &[Pose]) -> Point {
+    let ego = scene.ego.current.pose;
+    match plan.last() {
+        Some(p) => {
+            let (s, c) = ego.heading.sin_cos();
+            [ego.x + c * p.x - s * p.y, ego.y + s * p.x + c * p.y]
+        }
+        None => [ego.x, ego.y],
+    }
+}
+
+/// Scores `planner` on one dataset entry (see the module documentation) in `traffic`, with the
+/// entry's `scripted` agents keeping their frames.
+///
+/// # Errors
+/// The planner's errors, [`Error::Metric`] and [`Error::MissingOutput`].
+pub fn score_entry(
+    planner: &dyn Planner,
+    entry: &DatasetEntry,
+    reference_config: &PdmClosedConfig,
+    traffic: &Traffic,
+    scripted: &HashSet<String>,
+) -> Result<EntryOutcome> {
+    let scene = &entry.scene;
+    let reference = match reference_plan(scene, reference_config) {
+        Ok(r) => r,
+        Err(e) => {
+            return Ok(EntryOutcome::Skipped(SkipReason::NoReferencePlan {
+                scene_id: scene.id.clone(),
+                reason: with_sources(&e),
+            }));
+        }
+    };
+    let Some(plan) = planner.plan(scene, Some(&reference))? else {
+        return Ok(EntryOutcome::Skipped(SkipReason::NoTrajectory {
+            planner: planner.name().to_string(),
+        }));
+    };
+    let (score, states) =
+        score_plan_in_traffic(scene, &reference, &plan, "plan", traffic, scripted)?;
+    let mut previous_frame = None;
+    if let Some(previous) = &entry.previous
+        && let Ok(previous_reference) = reference_plan(previous, reference_config)
+        && let Some(previous_plan) = planner.plan(previous, Some(&previous_reference))?
+    {
+        let (previous_score, previous_states) = score_plan_in_traffic(
+            previous,
+            &previous_reference,
+            &previous_plan,
+            "previous.plan",
+            traffic,
+            scripted,
+        )?;
+        let comfortable = extended_comfort(&previous_states, &states).comfortable;
+        let ec = if comfortable { 1.0 } else { 0.0 };
+        previous_frame = Some((previous, previous_score, previous_plan, ec));
+    }
+    let ec = previous_frame.as_ref().map(|(_, _, _, ec)| *ec);
+    let start = |s: &Scene| [s.ego.current.pose.x, s.ego.current.pose.y];
+    Ok(EntryOutcome::Scored(Box::new(EntryResult {
+        now: FrameResult {
+            row: row_of(scene, &score, ec),
+            endpoint: endpoint(scene, &plan),
+            start: start(scene),
+        },
+        previous: previous_frame.map(|(p, s, plan, ec)| FrameResult {
+            row: row_of(p, &s, Some(ec)),
+            endpoint: endpoint(p, &plan),
+            start: start(p),
+        }),
+    })))
+}
+
+/// Evaluates `planner` on one dataset entry (see the module documentation), agents in log replay.
+///
+/// # Errors
+/// The planner's errors, [`Error::Metric`] and [`Error::MissingOutput`].
+pub fn evaluate_entry(
+    planner: &dyn Planner,
+    entry: &DatasetEntry,
+    reference_config: &PdmClosedConfig,
+) -> Result<SceneOutcome> {
+    evaluate_entry_in(
+        planner,
+        entry,
+        reference_config,
+        &Traffic::LogReplay,
+        &HashSet::new(),
+    )
+}
+
+fn evaluate_entry_in(
+    planner: &dyn Planner,
+    entry: &DatasetEntry,
+    reference_config: &PdmClosedConfig,
+    traffic: &Traffic,
+    scripted: &HashSet<String>,
+) -> Result<SceneOutcome> {
+    Ok(
+        match score_entry(planner, entry, reference_config, traffic, scripted)? {
+            EntryOutcome::Scored(result) => SceneOutcome::Scored(result.now.row),
+            EntryOutcome::Skipped(reason) => SceneOutcome::Skipped(reason),
+        },
+    )
+}
+
+/// The ids of the objects that entry `index`'s recording edit added (empty without an edit): the
+/// agents that keep their frames under reactive traffic.
+pub fn scripted_agents(dataset: &Dataset, index: usize) -> HashSet<String> {
+    match dataset.origin(index) {
+        Some(EntryOrigin::Recording {
+            edit: Some(edit), ..
+        }) => edit.added.iter().map(|o| o.id.clone()).collect(),
+        _ => HashSet::new(),
+    }
 }
 
 /// Evaluates `planner` on `dataset` (see the module documentation); `dataset_name` goes into the
@@ -223,16 +375,39 @@ pub fn evaluate_with_progress(
     options: &EvalOptions<'_>,
     on_scene: &(dyn Fn() + Sync),
 ) -> Result<Evaluation> {
-    let entries: Vec<&DatasetEntry> = dataset
+    let chosen: Vec<(&DatasetEntry, HashSet<String>)> = dataset
         .entries()
         .iter()
-        .filter(|e| options.group.is_none_or(|g| e.scene.source.group == g))
+        .enumerate()
+        .filter(|(_, e)| options.group.is_none_or(|g| e.scene.source.group == g))
+        .map(|(i, e)| (e, scripted_agents(dataset, i)))
         .collect();
-    evaluate_entries(planner, &entries, dataset_name, options, on_scene)
+    evaluate_chosen(planner, &chosen, dataset_name, options, on_scene)
+}
+
+/// [`evaluate_with_progress`] on the entries of `dataset` at `indices` (a validation split, say), in
+/// their order; `options.group` is not applied again. Objects that an entry's recording edit added keep
+/// their frames under reactive traffic, as in [`evaluate`].
+///
+/// # Errors
+/// As [`evaluate`]; an index outside the dataset is skipped.
+pub fn evaluate_selected(
+    planner: &dyn Planner,
+    dataset: &Dataset,
+    indices: &[usize],
+    dataset_name: &str,
+    options: &EvalOptions<'_>,
+    on_scene: &(dyn Fn() + Sync),
+) -> Result<Evaluation> {
+    let chosen: Vec<(&DatasetEntry, HashSet<String>)> = indices
+        .iter()
+        .filter_map(|&i| Some((dataset.entries().get(i)?, scripted_agents(dataset, i))))
+        .collect();
+    evaluate_chosen(planner, &chosen, dataset_name, options, on_scene)
 }
 
 /// [`evaluate_with_progress`] on a chosen list of entries (a validation split, say), in their order;
-/// `options.group` is not applied again.
+/// `options.group` is not applied again, and no agent is scripted.
 ///
 /// # Errors
 /// As [`evaluate`].
@@ -243,10 +418,28 @@ pub fn evaluate_entries(
     options: &EvalOptions<'_>,
     on_scene: &(dyn Fn() + Sync),
 ) -> Result<Evaluation> {
+    let chosen: Vec<(&DatasetEntry, HashSet<String>)> =
+        entries.iter().map(|e| (*e, HashSet::new())).collect();
+    evaluate_chosen(planner, &chosen, dataset_name, options, on_scene)
+}
+
+fn evaluate_chosen(
+    planner: &dyn Planner,
+    entries: &[(&DatasetEntry, HashSet<String>)],
+    dataset_name: &str,
+    options: &EvalOptions<'_>,
+    on_scene: &(dyn Fn() + Sync),
+) -> Result<Evaluation> {
     let outcomes: Vec<Result<SceneOutcome>> = entries
         .par_iter()
-        .map(|entry| {
-            let outcome = evaluate_entry(planner, entry, options.reference_config);
+        .map(|(entry, scripted)| {
+            let outcome = evaluate_entry_in(
+                planner,
+                entry,
+                options.reference_config,
+                &options.traffic,
+                scripted,
+            );
             on_scene();
             outcome
         })

@@ -182,6 +182,7 @@ fn ec_exists_exactly_when_there_is_a_previous_frame() {
     let options = EvalOptions {
         reference_config: &navsim(),
         group: None,
+        traffic: crate::Traffic::LogReplay,
     };
     for planner in PLANNER_NAMES {
         let planner = planner_by_name(planner, &navsim()).unwrap();
@@ -247,6 +248,7 @@ fn ec_compares_the_plan_with_the_planners_own_choice_on_the_previous_frame() {
     let options = EvalOptions {
         reference_config: &navsim(),
         group: None,
+        traffic: crate::Traffic::LogReplay,
     };
     let ec = |previous: &[Pose], current: &[Pose]| {
         let planner = Scripted {
@@ -276,6 +278,7 @@ fn a_planner_without_a_trajectory_is_a_counted_skip() {
     let options = EvalOptions {
         reference_config: &navsim(),
         group: None,
+        traffic: crate::Traffic::LogReplay,
     };
     let evaluation = evaluate(&Human, &dataset, "unit", &options).unwrap();
     assert!(evaluation.rows.is_empty());
@@ -345,6 +348,7 @@ fn on_the_fixtures_reports_are_identical_for_any_thread_count() {
         let options = EvalOptions {
             reference_config: &config,
             group,
+            traffic: crate::Traffic::LogReplay,
         };
         pool.install(|| evaluate(planner, &dataset, "fixtures", &options).unwrap())
     };
@@ -399,6 +403,7 @@ fn the_report_round_trips_through_json() {
     let options = EvalOptions {
         reference_config: &navsim(),
         group: None,
+        traffic: crate::Traffic::LogReplay,
     };
     let evaluation = evaluate(&ConstantVelocity, &dataset, "unit", &options).unwrap();
     let json = serde_json::to_string(&evaluation.report).unwrap();

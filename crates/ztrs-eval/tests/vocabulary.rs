@@ -120,6 +120,7 @@ fn the_oracle_takes_the_best_reward_and_random_entries_are_seeded() {
     let options = EvalOptions {
         reference_config: &reference,
         group: None,
+        traffic: ztrs_eval::Traffic::LogReplay,
     };
     let keys = |planner: &dyn Planner| -> BTreeSet<String> {
         let report = evaluate(planner, &dataset, "fixtures", &options)

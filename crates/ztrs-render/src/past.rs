@@ -2,7 +2,7 @@
 //! agents from t0 on only, so the past comes from the recording the scene was cut from (or from the
 //! scene's previous frame, whose frame 0 is t0 − 0.5 s).
 
-use ztrs_scene::{AgentClass, Point, Recording, Scene, TICK_S, box_corners};
+use ztrs_scene::{AgentClass, Point, Recording, RecordingEdit, Scene, TICK_S, box_corners};
 
 /// One agent box before t0.
 #[derive(Clone, Debug, PartialEq)]
@@ -28,8 +28,10 @@ impl PastAgents {
     /// The boxes of `scene`'s agents `seconds_before_t0` before its t0 (rounded to a tick), read from the
     /// recording it was cut from at `t0_tick` (the key's `scene.t0_tick`). Only agents of the scene are
     /// taken (the ego is none of them); an agent absent then, or in a gap, has no box.
+    /// `edit` is the one the scene was cut with (its added objects are looked up too).
     pub fn from_recording(
         recording: &Recording,
+        edit: Option<&RecordingEdit>,
         t0_tick: i64,
         scene: &Scene,
         seconds_before_t0: f64,
@@ -38,8 +40,8 @@ impl PastAgents {
         let wanted: std::collections::HashSet<&str> =
             scene.agents.iter().map(|a| a.id.as_str()).collect();
         let boxes = recording
-            .objects
-            .iter()
+            .objects_with(edit)
+            .map(|(_, o)| o)
             .filter(|o| wanted.contains(o.id.as_str()))
             .filter(|o| o.covers_without_gap(tick, tick))
             .filter_map(|o| {

@@ -9,11 +9,13 @@
 //! `magic (8 bytes) | format version u32 | reserved u32 | payload length u64 | blake3(payload) 32 bytes |
 //! payload`. The payload is bincode 2 (standard configuration) of the maps, each stored once, the
 //! recordings, which name their map by index, and the entries: a key into a recording with the reference
-//! plans of its two frames, or a whole scene (and previous frame) naming its map by index.
+//! plans of its two frames, optionally with a [`RecordingEdit`] (version 3; a file without edits is
+//! written as version 2, byte for byte what earlier builds wrote), or a whole scene (and previous frame)
+//! naming its map by index.
 
 use crate::error::{Error, Result};
 use crate::geometry::Pose;
-use crate::recording::{Recording, SceneKey};
+use crate::recording::{Recording, RecordingEdit, SceneKey};
 use crate::scene::{Map, Scene};
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
@@ -24,8 +26,10 @@ use std::sync::Arc;
 
 /// The first 8 bytes of every dataset file.
 pub const DATASET_MAGIC: [u8; 8] = *b"ZTRSDSET";
-/// The format version this build writes and reads (2: recordings and scene keys).
-pub const DATASET_FORMAT_VERSION: u32 = 2;
+/// The newest format version this build writes and reads (2: recordings and scene keys; 3: keys with
+/// recording edits). A dataset without edits is written as version 2.
+pub const DATASET_FORMAT_VERSION: u32 = 3;
+const OLDEST_READ_VERSION: u32 = 2;
 const HEADER_LEN: usize = 8 + 4 + 4 + 8 + 32;
 
 /// One sample and the same ego's sample 0.5 s earlier.
@@ -95,6 +99,8 @@ pub enum EntryOrigin {
         recording: usize,
         /// The key the scenes were cut with.
         key: SceneKey,
+        /// The edit the recording was cut with, if any.
+        edit: Option<Arc<RecordingEdit>>,
     },
     /// Stored as a whole scene.
     Standalone,
@@ -158,6 +164,13 @@ enum StoredEntry {
         scene: StoredScene,
         previous: Option<StoredScene>,
     },
+    Edited {
+        recording: u32,
+        key: SceneKey,
+        edit: RecordingEdit,
+        plan: Option<Vec<Pose>>,
+        previous_plan: Option<Vec<Pose>>,
+    },
 }
 
 #[derive(Serialize)]
@@ -171,6 +184,13 @@ enum StoredEntryRef<'a> {
     Standalone {
         scene: StoredSceneRef<'a>,
         previous: Option<StoredSceneRef<'a>>,
+    },
+    Edited {
+        recording: u32,
+        key: &'a SceneKey,
+        edit: &'a RecordingEdit,
+        plan: &'a Option<Vec<Pose>>,
+        previous_plan: Option<&'a Vec<Pose>>,
     },
 }
 
@@ -245,8 +265,68 @@ impl Dataset {
         let r = self.recordings.len();
         self.recordings.push(cut.recording);
         for (entry, key) in cut.entries.into_iter().zip(cut.keys) {
-            self.insert(entry, EntryOrigin::Recording { recording: r, key });
+            self.insert(
+                entry,
+                EntryOrigin::Recording {
+                    recording: r,
+                    key,
+                    edit: None,
+                },
+            );
         }
+        Ok(())
+    }
+
+    /// Adds a recording without samples (for [`Dataset::push_edited`]) and returns its index; a
+    /// recording already in the dataset (the same `Arc`) is not added twice.
+    ///
+    /// # Errors
+    /// [`Error::InvalidRecording`].
+    pub fn add_recording(&mut self, recording: Arc<Recording>) -> Result<usize> {
+        if let Some(i) = self
+            .recordings
+            .iter()
+            .position(|r| Arc::ptr_eq(r, &recording))
+        {
+            return Ok(i);
+        }
+        recording.validate()?;
+        self.recordings.push(recording);
+        Ok(self.recordings.len() - 1)
+    }
+
+    /// Adds the sample cut by `key` from recording `recording` changed by `edit`
+    /// ([`Recording::cut_pair_with`]).
+    ///
+    /// # Errors
+    /// [`Error::InvalidScene`] (no such recording, a key that cannot be cut, a scene that breaks the
+    /// model), [`Error::InvalidRecording`] (an edit that does not fit), [`Error::DuplicateId`].
+    pub fn push_edited(
+        &mut self,
+        recording: usize,
+        key: SceneKey,
+        edit: RecordingEdit,
+    ) -> Result<()> {
+        let source = self
+            .recordings
+            .get(recording)
+            .ok_or_else(|| Error::InvalidScene {
+                scene_id: key.scene.id.clone(),
+                field: "recording".into(),
+                reason: format!("recording {recording} of {}", self.recordings.len()),
+            })?;
+        let (scene, previous) = source.cut_pair_with(&key, Some(&edit))?;
+        if self.index.contains_key(&scene.id) {
+            return Err(Error::DuplicateId(scene.id));
+        }
+        self.insert(
+            DatasetEntry { scene, previous },
+            EntryOrigin::Recording {
+                recording,
+                key,
+                edit: Some(Arc::new(edit)),
+            },
+        );
         Ok(())
     }
 
@@ -361,15 +441,31 @@ impl Dataset {
         }
         let mut entries = Vec::with_capacity(self.entries.len());
         for (entry, origin) in self.entries.iter().zip(&self.origins) {
+            let previous_plan = entry
+                .previous
+                .as_ref()
+                .and_then(|p| p.reference_plan.as_ref());
             entries.push(match origin {
-                EntryOrigin::Recording { recording, key } => StoredEntryRef::Cut {
+                EntryOrigin::Recording {
+                    recording,
+                    key,
+                    edit: None,
+                } => StoredEntryRef::Cut {
                     recording: *recording as u32,
                     key,
                     plan: &entry.scene.reference_plan,
-                    previous_plan: entry
-                        .previous
-                        .as_ref()
-                        .and_then(|p| p.reference_plan.as_ref()),
+                    previous_plan,
+                },
+                EntryOrigin::Recording {
+                    recording,
+                    key,
+                    edit: Some(edit),
+                } => StoredEntryRef::Edited {
+                    recording: *recording as u32,
+                    key,
+                    edit,
+                    plan: &entry.scene.reference_plan,
+                    previous_plan,
                 },
                 EntryOrigin::Standalone => StoredEntryRef::Standalone {
                     scene: StoredSceneRef {
@@ -429,6 +525,19 @@ impl Dataset {
         Ok(blake3::hash(&payload).to_hex().to_string())
     }
 
+    /// The version [`Dataset::save`] writes: 3 when an entry has an edit, else 2.
+    pub fn format_version(&self) -> u32 {
+        let edited = self
+            .origins
+            .iter()
+            .any(|o| matches!(o, EntryOrigin::Recording { edit: Some(_), .. }));
+        if edited {
+            DATASET_FORMAT_VERSION
+        } else {
+            OLDEST_READ_VERSION
+        }
+    }
+
     /// Writes the dataset to `path` atomically (a temporary file beside it, then a rename).
     ///
     /// # Errors
@@ -440,7 +549,7 @@ impl Dataset {
         })?;
         let mut bytes = Vec::with_capacity(HEADER_LEN + payload.len());
         bytes.extend_from_slice(&DATASET_MAGIC);
-        bytes.extend_from_slice(&DATASET_FORMAT_VERSION.to_le_bytes());
+        bytes.extend_from_slice(&self.format_version().to_le_bytes());
         bytes.extend_from_slice(&0u32.to_le_bytes());
         bytes.extend_from_slice(&(payload.len() as u64).to_le_bytes());
         bytes.extend_from_slice(blake3::hash(&payload).as_bytes());
@@ -481,7 +590,7 @@ impl Dataset {
             u32::from_le_bytes([bytes[at], bytes[at + 1], bytes[at + 2], bytes[at + 3]])
         };
         let version = u32_at(8);
-        if version != DATASET_FORMAT_VERSION {
+        if !(OLDEST_READ_VERSION..=DATASET_FORMAT_VERSION).contains(&version) {
             return Err(Error::Version {
                 path: path_buf,
                 found: version,
@@ -544,34 +653,30 @@ impl Dataset {
                     key,
                     plan,
                     previous_plan,
-                } => {
-                    let r = recording as usize;
-                    let recording = recordings.get(r).ok_or_else(|| {
-                        corrupt(format!(
-                            "entry {} names recording {r} of {}",
-                            key.scene.id,
-                            recordings.len()
-                        ))
-                    })?;
-                    let (mut scene, mut previous) = recording.cut_pair(&key)?;
-                    check_plan(&key.scene.id, plan.as_deref())?;
-                    check_plan(&key.scene.id, previous_plan.as_deref())?;
-                    scene.reference_plan = plan;
-                    match (previous.as_mut(), previous_plan) {
-                        (Some(p), plan) => p.reference_plan = plan,
-                        (None, None) => {}
-                        (None, Some(_)) => {
-                            return Err(corrupt(format!(
-                                "entry {} has a previous plan but no previous frame",
-                                key.scene.id
-                            )));
-                        }
-                    }
-                    Ok((
-                        DatasetEntry { scene, previous },
-                        EntryOrigin::Recording { recording: r, key },
-                    ))
-                }
+                } => cut_entry(
+                    &recordings,
+                    recording,
+                    key,
+                    None,
+                    plan,
+                    previous_plan,
+                    &corrupt,
+                ),
+                StoredEntry::Edited {
+                    recording,
+                    key,
+                    edit,
+                    plan,
+                    previous_plan,
+                } => cut_entry(
+                    &recordings,
+                    recording,
+                    key,
+                    Some(edit),
+                    plan,
+                    previous_plan,
+                    &corrupt,
+                ),
                 StoredEntry::Standalone { scene, previous } => {
                     let relink = |stored: StoredScene| -> Result<Scene> {
                         let mut scene = stored.scene;
@@ -598,6 +703,48 @@ impl Dataset {
         }
         Ok(dataset)
     }
+}
+
+/// The entry cut by `key` (with `edit`) from recording `r`, with its stored reference plans.
+fn cut_entry(
+    recordings: &[Arc<Recording>],
+    r: u32,
+    key: SceneKey,
+    edit: Option<RecordingEdit>,
+    plan: Option<Vec<Pose>>,
+    previous_plan: Option<Vec<Pose>>,
+    corrupt: &(dyn Fn(String) -> Error + Sync),
+) -> Result<(DatasetEntry, EntryOrigin)> {
+    let r = r as usize;
+    let recording = recordings.get(r).ok_or_else(|| {
+        corrupt(format!(
+            "entry {} names recording {r} of {}",
+            key.scene.id,
+            recordings.len()
+        ))
+    })?;
+    let (mut scene, mut previous) = recording.cut_pair_with(&key, edit.as_ref())?;
+    check_plan(&key.scene.id, plan.as_deref())?;
+    check_plan(&key.scene.id, previous_plan.as_deref())?;
+    scene.reference_plan = plan;
+    match (previous.as_mut(), previous_plan) {
+        (Some(p), plan) => p.reference_plan = plan,
+        (None, None) => {}
+        (None, Some(_)) => {
+            return Err(corrupt(format!(
+                "entry {} has a previous plan but no previous frame",
+                key.scene.id
+            )));
+        }
+    }
+    Ok((
+        DatasetEntry { scene, previous },
+        EntryOrigin::Recording {
+            recording: r,
+            key,
+            edit: edit.map(Arc::new),
+        },
+    ))
 }
 
 /// [`Error::InvalidScene`] (field `reference_plan`) when a pose of `plan` is not finite.

@@ -38,7 +38,8 @@ pub use error::{Error, Result};
 pub use geometry::{Point, Pose, box_corners, normalize_angle, polyline_length, principal_value};
 pub use recording::{
     CutSettings, EgoAlignment, FrameKey, HISTORY_TICKS, HORIZON_TICKS, LightTimeline, ObjectState,
-    PREVIOUS_TICKS, RecordedObject, Recording, RecordingSource, RouteKey, SceneKey, TICK_S,
+    PREVIOUS_TICKS, RecordedObject, Recording, RecordingEdit, RecordingSource, RouteKey, SceneKey,
+    TICK_S,
 };
 pub use scene::{
     Agent, AgentClass, AgentState, DrivingCommand, Ego, EgoState, FRAME_DT_S, Lane, LightState,

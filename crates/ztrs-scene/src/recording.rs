@@ -19,6 +19,12 @@
 //!   (`None` outside its track); velocity = speed along the heading.
 //! - **Lights.** Every timeline, in recording order, sampled at the 41 frames.
 //!
+//! - **Edits.** A [`RecordingEdit`] changes what one sample is cut from without copying the recording:
+//!   objects added after the recorded ones (index `objects.len() + k` is `added[k]`, so a key may name
+//!   an added object as its ego), recorded objects hidden from every frame, and an ego without a
+//!   recorded future (a synthetic ego: the scene's `recorded_future` is `None` and its track only has to
+//!   cover the history). An edit with nothing in it cuts exactly what [`Recording::cut`] cuts.
+//!
 //! What this module does not do: decide which (ego, t0) pairs make samples or which lanes a route takes
 //! (the importer writes that into the keys), or read any file format.
 
@@ -222,30 +228,81 @@ pub struct Recording {
     pub lights: Vec<LightTimeline>,
 }
 
+/// What one sample changes in the recording it is cut from (module doc: edits). The recording itself
+/// is shared, unchanged, by every sample.
+#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
+pub struct RecordingEdit {
+    /// Objects added after the recorded ones; their ids must not be taken in the recording.
+    pub added: Vec<RecordedObject>,
+    /// Indices into [`Recording::objects`] of objects left out of every frame.
+    pub hidden: Vec<u32>,
+    /// The ego has no recorded future (a synthetic ego): scenes are cut with `recorded_future = None`.
+    pub synthetic_ego: bool,
+    /// What the edit is, for whoever made it (the long-tail generator writes its record here); opaque to
+    /// this crate.
+    pub note: String,
+}
+
 impl Recording {
-    fn object(&self, ego: u32, id: &str) -> Result<&RecordedObject> {
+    fn object_in<'a>(
+        &'a self,
+        edit: Option<&'a RecordingEdit>,
+        ego: u32,
+        id: &str,
+    ) -> Result<&'a RecordedObject> {
+        let i = ego as usize;
+        let n = self.objects.len();
+        let added = edit.map_or(0, |e| e.added.len());
+        let found = if i < n {
+            self.objects.get(i)
+        } else {
+            edit.and_then(|e| e.added.get(i - n))
+        };
+        found.ok_or_else(|| Error::InvalidScene {
+            scene_id: id.to_string(),
+            field: "ego".into(),
+            reason: format!(
+                "object {ego} of {} (+{added} added) in recording {}",
+                n, self.name
+            ),
+        })
+    }
+
+    /// Every object a sample cut with `edit` may show, with its index (module doc: edits): the
+    /// recorded ones that are not hidden, then the added ones.
+    pub fn objects_with<'a>(
+        &'a self,
+        edit: Option<&'a RecordingEdit>,
+    ) -> impl Iterator<Item = (usize, &'a RecordedObject)> + 'a {
+        let hidden: &'a [u32] = edit.map_or(&[], |e| e.hidden.as_slice());
+        let added: &'a [RecordedObject] = edit.map_or(&[], |e| e.added.as_slice());
+        let n = self.objects.len();
         self.objects
-            .get(ego as usize)
-            .ok_or_else(|| Error::InvalidScene {
-                scene_id: id.to_string(),
-                field: "ego".into(),
-                reason: format!(
-                    "object {ego} of {} in recording {}",
-                    self.objects.len(),
-                    self.name
-                ),
-            })
+            .iter()
+            .enumerate()
+            .filter(move |(i, _)| !hidden.contains(&(*i as u32)))
+            .chain(added.iter().enumerate().map(move |(k, o)| (n + k, o)))
+    }
+
+    /// The box centre of the recorded car whose ego rear axle is at `axle`: the inverse of
+    /// [`Recording::ego_state`]'s placement, for a car of length `length`.
+    pub fn ego_centre(&self, axle: &Pose, length: f64) -> Point {
+        axle.offset(self.ego_back(length), 0.0)
+    }
+
+    fn ego_back(&self, length: f64) -> f64 {
+        let vehicle = &self.cut.vehicle;
+        match self.cut.ego_alignment {
+            EgoAlignment::FrontBumper => vehicle.front_length - length / 2.0,
+            EgoAlignment::Center => vehicle.rear_axle_to_center(),
+        }
     }
 
     /// The ego state of object `ego` at `tick`: its recorded state with the ego vehicle's rear axle put
     /// on it; `None` outside its track.
     pub fn ego_state(&self, ego: &RecordedObject, tick: i64) -> Option<EgoState> {
         let s = ego.at(tick)?;
-        let vehicle = &self.cut.vehicle;
-        let back = match self.cut.ego_alignment {
-            EgoAlignment::FrontBumper => vehicle.front_length - ego.length / 2.0,
-            EgoAlignment::Center => vehicle.rear_axle_to_center(),
-        };
+        let back = self.ego_back(ego.length);
         let axle = Pose::new(s.x, s.y, s.heading).offset(-back, 0.0);
         Some(EgoState {
             pose: Pose::new(axle[0], axle[1], s.heading),
@@ -299,7 +356,25 @@ impl Recording {
     /// [`Error::InvalidScene`] when the ego track does not cover the window, an index is out of range or
     /// the scene breaks the model's invariants.
     pub fn cut(&self, ego: u32, key: &FrameKey) -> Result<Scene> {
-        let object = self.object(ego, &key.id)?;
+        self.cut_with(ego, key, None)
+    }
+
+    /// [`Recording::cut`] with the recording changed by `edit` (module doc: edits); `None` is
+    /// [`Recording::cut`].
+    ///
+    /// The edit is not checked here ([`Recording::cut_pair_with`] and the dataset check it with
+    /// [`RecordingEdit::validate`]).
+    ///
+    /// # Errors
+    /// As [`Recording::cut`].
+    pub fn cut_with(
+        &self,
+        ego: u32,
+        key: &FrameKey,
+        edit: Option<&RecordingEdit>,
+    ) -> Result<Scene> {
+        let object = self.object_in(edit, ego, &key.id)?;
+        let synthetic = edit.is_some_and(|e| e.synthetic_ego);
         let t0 = key.t0_tick;
         let missing = |field: &str| Error::InvalidScene {
             scene_id: key.id.clone(),
@@ -320,16 +395,22 @@ impl Recording {
             .map(|i| timed(t0 - HISTORY_TICKS + 5 * i))
             .collect::<Option<Vec<_>>>()
             .ok_or_else(|| missing("ego.history"))?;
-        let future = (1..=HORIZON_TICKS)
-            .map(|k| timed(t0 + k))
-            .collect::<Option<Vec<_>>>()
-            .ok_or_else(|| missing("ego.recorded_future"))?;
+        let future = if synthetic {
+            None
+        } else {
+            Some(
+                (1..=HORIZON_TICKS)
+                    .map(|k| timed(t0 + k))
+                    .collect::<Option<Vec<_>>>()
+                    .ok_or_else(|| missing("ego.recorded_future"))?,
+            )
+        };
         let current = history[3].state;
         let centre = object.at(t0).ok_or_else(|| missing("ego.current"))?;
         let (cx, cy) = (centre.x, centre.y);
 
         let mut agents = Vec::new();
-        for (j, other) in self.objects.iter().enumerate() {
+        for (j, other) in self.objects_with(edit) {
             if j == ego as usize || other.last_tick() < t0 || other.first_tick > t0 + HORIZON_TICKS
             {
                 continue;
@@ -387,7 +468,7 @@ impl Recording {
                 vehicle: self.cut.vehicle,
                 current,
                 history,
-                recorded_future: Some(future),
+                recorded_future: future,
                 command: key.command,
             },
             agents,
@@ -403,11 +484,27 @@ impl Recording {
     /// # Errors
     /// As [`Recording::cut`].
     pub fn cut_pair(&self, key: &SceneKey) -> Result<(Scene, Option<Scene>)> {
-        let scene = self.cut(key.ego, &key.scene)?;
+        self.cut_pair_with(key, None)
+    }
+
+    /// [`Recording::cut_pair`] with `edit` (see [`Recording::cut_with`]); the edit is checked first.
+    ///
+    /// # Errors
+    /// As [`Recording::cut_with`]; [`Error::InvalidRecording`] for an edit that does not fit the
+    /// recording.
+    pub fn cut_pair_with(
+        &self,
+        key: &SceneKey,
+        edit: Option<&RecordingEdit>,
+    ) -> Result<(Scene, Option<Scene>)> {
+        if let Some(edit) = edit {
+            edit.validate(self)?;
+        }
+        let scene = self.cut_with(key.ego, &key.scene, edit)?;
         let previous = key
             .previous
             .as_ref()
-            .map(|p| self.cut(key.ego, p))
+            .map(|p| self.cut_with(key.ego, p, edit))
             .transpose()?;
         Ok((scene, previous))
     }
@@ -430,33 +527,81 @@ impl Recording {
             ));
         }
         for (i, object) in self.objects.iter().enumerate() {
-            let field = |what: &str| format!("objects[{i}] ({}).{what}", object.id);
-            if object.states.is_empty() {
-                return Err(fail(field("states"), "no state"));
-            }
-            if !(object.length.is_finite() && object.width.is_finite())
-                || object.length <= 0.0
-                || object.width <= 0.0
-            {
-                return Err(fail(field("length/width"), "not a positive size"));
-            }
-            for (k, s) in object.states.iter().enumerate() {
-                let finite = [s.x, s.y, s.heading, s.speed, s.acceleration, s.yaw_rate]
-                    .iter()
-                    .all(|v| v.is_finite());
-                if !finite {
-                    return Err(fail(field(&format!("states[{k}]")), "non-finite value"));
-                }
-            }
-            if object.gaps.iter().any(|&(a, b)| a >= b) {
-                return Err(fail(field("gaps"), "a gap must end after it starts"));
-            }
+            check_object(object).map_err(|(what, reason)| {
+                fail(format!("objects[{i}] ({}).{what}", object.id), reason)
+            })?;
         }
         for light in &self.lights {
             if light.changes.windows(2).any(|w| w[0].0 >= w[1].0) {
                 return Err(fail(
                     format!("lights[{}].changes", light.lane_connector_id),
                     "ticks must increase",
+                ));
+            }
+        }
+        Ok(())
+    }
+}
+
+/// What is wrong with an object's track, as (field, reason).
+fn check_object(object: &RecordedObject) -> std::result::Result<(), (String, &'static str)> {
+    if object.states.is_empty() {
+        return Err(("states".into(), "no state"));
+    }
+    if !(object.length.is_finite() && object.width.is_finite())
+        || object.length <= 0.0
+        || object.width <= 0.0
+    {
+        return Err(("length/width".into(), "not a positive size"));
+    }
+    for (k, s) in object.states.iter().enumerate() {
+        let finite = [s.x, s.y, s.heading, s.speed, s.acceleration, s.yaw_rate]
+            .iter()
+            .all(|v| v.is_finite());
+        if !finite {
+            return Err((format!("states[{k}]"), "non-finite value"));
+        }
+    }
+    if object.gaps.iter().any(|&(a, b)| a >= b) {
+        return Err(("gaps".into(), "a gap must end after it starts"));
+    }
+    Ok(())
+}
+
+impl RecordingEdit {
+    /// Checks the edit against the recording it applies to: added objects as [`Recording::validate`]
+    /// checks recorded ones, with ids not taken in the recording or by another added object; hidden
+    /// indices in range.
+    ///
+    /// # Errors
+    /// [`Error::InvalidRecording`] naming the field (`edit.added[k]...`, `edit.hidden[k]`).
+    pub fn validate(&self, recording: &Recording) -> Result<()> {
+        let fail = |field: String, reason: String| Error::InvalidRecording {
+            recording: recording.name.clone(),
+            field,
+            reason,
+        };
+        let mut ids: std::collections::HashSet<&str> =
+            recording.objects.iter().map(|o| o.id.as_str()).collect();
+        for (k, object) in self.added.iter().enumerate() {
+            check_object(object).map_err(|(what, reason)| {
+                fail(
+                    format!("edit.added[{k}] ({}).{what}", object.id),
+                    reason.into(),
+                )
+            })?;
+            if !ids.insert(object.id.as_str()) {
+                return Err(fail(
+                    format!("edit.added[{k}].id"),
+                    format!("id {} is taken", object.id),
+                ));
+            }
+        }
+        for (k, &i) in self.hidden.iter().enumerate() {
+            if i as usize >= recording.objects.len() {
+                return Err(fail(
+                    format!("edit.hidden[{k}]"),
+                    format!("object {i} of {}", recording.objects.len()),
                 ));
             }
         }

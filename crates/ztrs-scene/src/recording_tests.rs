@@ -310,3 +310,148 @@ fn bad_keys_and_recordings_are_refused_and_nothing_is_added() {
     ));
     std::fs::remove_dir_all(&dir).unwrap();
 }
+
+#[test]
+fn an_empty_edit_cuts_what_a_plain_cut_cuts() {
+    let rec = crate::synthetic::road_recording();
+    let key = crate::synthetic::road_key(50);
+    let edit = RecordingEdit::default();
+    assert_eq!(
+        rec.cut_pair(&key).unwrap(),
+        rec.cut_pair_with(&key, Some(&edit)).unwrap()
+    );
+}
+
+#[test]
+fn an_edit_adds_hides_and_may_name_a_synthetic_ego() {
+    let rec = crate::synthetic::road_recording();
+    let key = crate::synthetic::road_key(50);
+    let mut added = crate::synthetic::recorded_car("x", 140.0, 0.0, 0.0, 120);
+    added.first_tick = 20;
+    let edit = RecordingEdit {
+        added: vec![added.clone()],
+        hidden: vec![1],
+        synthetic_ego: false,
+        note: "n".into(),
+    };
+    let (scene, previous) = rec.cut_pair_with(&key, Some(&edit)).unwrap();
+    let ids: Vec<&str> = scene.agents.iter().map(|a| a.id.as_str()).collect();
+    assert_eq!(ids, ["beside", "x"]);
+    assert!(previous.unwrap().agents.iter().any(|a| a.id == "x"));
+    let objects: Vec<(usize, &str)> = rec
+        .objects_with(Some(&edit))
+        .map(|(i, o)| (i, o.id.as_str()))
+        .collect();
+    assert_eq!(objects, [(0, "ego"), (2, "beside"), (3, "x")]);
+
+    // The added object as the ego, the recorded ego hidden: no recorded future.
+    let synthetic = RecordingEdit {
+        added: vec![added],
+        hidden: vec![0],
+        synthetic_ego: true,
+        note: String::new(),
+    };
+    let mut key3 = key.clone();
+    key3.ego = 3;
+    let (scene, _) = rec.cut_pair_with(&key3, Some(&synthetic)).unwrap();
+    assert_eq!(scene.ego.recorded_future, None);
+    assert_eq!(scene.source.ego_object_id.as_deref(), Some("x"));
+    assert!(scene.agents.iter().all(|a| a.id != "ego" && a.id != "x"));
+    assert_eq!(scene.ego.current.vx, 0.0);
+}
+
+#[test]
+fn a_bad_edit_is_refused_naming_the_field() {
+    let rec = crate::synthetic::road_recording();
+    let key = crate::synthetic::road_key(50);
+    let taken = RecordingEdit {
+        added: vec![crate::synthetic::recorded_car("lead", 0.0, 0.0, 1.0, 10)],
+        ..RecordingEdit::default()
+    };
+    let e = rec
+        .cut_pair_with(&key, Some(&taken))
+        .unwrap_err()
+        .to_string();
+    assert!(e.contains("edit.added[0].id") && e.contains("taken"), "{e}");
+    let hidden = RecordingEdit {
+        hidden: vec![9],
+        ..RecordingEdit::default()
+    };
+    let e = rec
+        .cut_pair_with(&key, Some(&hidden))
+        .unwrap_err()
+        .to_string();
+    assert!(e.contains("edit.hidden[0]"), "{e}");
+    let mut nan = crate::synthetic::recorded_car("n", 0.0, 0.0, 1.0, 10);
+    nan.states[3].x = f64::NAN;
+    let e = rec
+        .cut_pair_with(
+            &key,
+            Some(&RecordingEdit {
+                added: vec![nan],
+                ..RecordingEdit::default()
+            }),
+        )
+        .unwrap_err()
+        .to_string();
+    assert!(e.contains("edit.added[0] (n).states[3]"), "{e}");
+}
+
+#[test]
+fn edited_entries_round_trip_and_only_they_raise_the_version() {
+    let rec = Arc::new(crate::synthetic::road_recording());
+    let mut plain = Dataset::new();
+    plain
+        .push_recording(Arc::clone(&rec), vec![crate::synthetic::road_key(50)])
+        .unwrap();
+    assert_eq!(plain.format_version(), 2);
+    let mut edited = plain.clone();
+    let r = edited.add_recording(Arc::clone(&rec)).unwrap();
+    assert_eq!(r, 0, "the same recording is not stored twice");
+    let mut key = crate::synthetic::road_key(60);
+    key.scene.id = "edited".into();
+    key.previous.as_mut().unwrap().id = "edited/prev".into();
+    edited
+        .push_edited(
+            r,
+            key.clone(),
+            RecordingEdit {
+                hidden: vec![1],
+                note: "kept".into(),
+                ..RecordingEdit::default()
+            },
+        )
+        .unwrap();
+    assert_eq!(edited.format_version(), DATASET_FORMAT_VERSION);
+    assert!(
+        edited
+            .push_edited(r, key, RecordingEdit::default())
+            .is_err()
+    );
+    let dir = std::env::temp_dir().join(format!("ztrs-edit-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    for (name, dataset, version) in [("plain", &plain, 2u32), ("edited", &edited, 3)] {
+        let path = dir.join(name);
+        dataset.save(&path).unwrap();
+        let bytes = std::fs::read(&path).unwrap();
+        assert_eq!(
+            u32::from_le_bytes(bytes[8..12].try_into().unwrap()),
+            version
+        );
+        let back = Dataset::load(&path).unwrap();
+        assert_eq!(&back, dataset);
+    }
+    let back = Dataset::load(&dir.join("edited")).unwrap();
+    let Some(EntryOrigin::Recording { edit: Some(e), .. }) = back.origin(1) else {
+        panic!("the edit is kept");
+    };
+    assert_eq!(e.note, "kept");
+    assert!(
+        back.entries()[1]
+            .scene
+            .agents
+            .iter()
+            .all(|a| a.id != "lead")
+    );
+    std::fs::remove_dir_all(&dir).unwrap();
+}

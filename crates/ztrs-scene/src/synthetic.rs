@@ -1,12 +1,14 @@
 //! A small synthetic scene for tests of the crates above this one: a straight two-lane road far from the
 //! origin and not axis-aligned (as UTM coordinates are), the right lane on the route, an intersection
 //! ahead with a red-light connector, a car park with a hole, a car ahead, a pedestrian, a bicycle and a
-//! cone. Not used by any production path.
+//! cone; and [`road_recording`], a recording on a longer road of the same frame (two lanes one way, one
+//! the other) for the tests that cut scenes and edit recordings. Not used by any production path.
 
 use crate::{
-    Agent, AgentClass, AgentState, DrivingCommand, Ego, EgoState, Lane, LightState, Map, MapLayer,
-    MapPolygon, NUM_FRAMES, Point, Pose, Route, Scene, SceneSource, StopLine, TimedEgoState,
-    TrafficLight, TurnDirection, VehicleParameters,
+    Agent, AgentClass, AgentState, CutSettings, DrivingCommand, Ego, EgoAlignment, EgoState,
+    FrameKey, Lane, LightState, Map, MapLayer, MapPolygon, NUM_FRAMES, ObjectState, PREVIOUS_TICKS,
+    Point, Pose, RecordedObject, Recording, RecordingSource, Route, RouteKey, Scene, SceneKey,
+    SceneSource, StopLine, TimedEgoState, TrafficLight, TurnDirection, VehicleParameters,
 };
 use std::sync::Arc;
 
@@ -212,5 +214,92 @@ pub fn road_scene() -> Scene {
             states: vec![LightState::Red; NUM_FRAMES],
         }],
         reference_plan: Some((1..=40).map(|k| pose(0.3 * f64::from(k), -1.75)).collect()),
+    }
+}
+
+/// A car `length` × 1.9 m driving along the road `d` to its left at `speed` m/s, at `s0` at tick 0,
+/// for ticks `0..ticks`.
+pub fn recorded_car(id: &str, s0: f64, d: f64, speed: f64, ticks: usize) -> RecordedObject {
+    RecordedObject {
+        id: id.into(),
+        kind: "car".into(),
+        class: AgentClass::Vehicle,
+        length: 4.6,
+        width: 1.9,
+        first_tick: 0,
+        states: (0..ticks)
+            .map(|k| {
+                let p = at(s0 + speed * 0.1 * k as f64, d);
+                ObjectState {
+                    x: p[0],
+                    y: p[1],
+                    heading: ROAD_HEADING,
+                    speed,
+                    acceleration: 0.0,
+                    yaw_rate: 0.0,
+                }
+            })
+            .collect(),
+        gaps: vec![],
+    }
+}
+
+/// A recording on a straight road of 800 m in the frame of [`at`]: lanes `ego` (d = 0) and `right`
+/// (d = −3.5) one way, `oncoming` (d = +3.5) the other, one roadblock over all three. Objects: `ego`
+/// at s = 50 + 10 m/s · t, `lead` 60 m ahead of it in its lane and `beside` 20 m behind it in the right
+/// lane, all at 10 m/s for 20 s. [`road_key`] cuts the ego at a tick.
+pub fn road_recording() -> Recording {
+    let map = Map {
+        name: "synthetic-road".into(),
+        polygons: vec![polygon(
+            "rb",
+            MapLayer::Roadblock,
+            rect(0.0, 800.0, -5.25, 5.25),
+            vec![],
+        )],
+        lanes: vec![
+            lane("ego", false, 0.0, 800.0, 0.0),
+            lane("right", false, 0.0, 800.0, -3.5),
+            lane("oncoming", false, 800.0, 0.0, 3.5),
+        ],
+        stop_lines: vec![],
+    };
+    Recording {
+        name: "synthetic-road".into(),
+        source: RecordingSource {
+            file: "synthetic-road".into(),
+            group: "synthetic".into(),
+            lights_scorable: false,
+        },
+        map: Arc::new(map),
+        cut: CutSettings {
+            vehicle: VehicleParameters::pacifica(),
+            ego_alignment: EgoAlignment::Center,
+            agent_radius_m: 100.0,
+        },
+        objects: vec![
+            recorded_car("ego", 50.0, 0.0, 10.0, 200),
+            recorded_car("lead", 110.0, 0.0, 10.0, 200),
+            recorded_car("beside", 30.0, -3.5, 10.0, 200),
+        ],
+        lights: vec![],
+    }
+}
+
+/// The key of [`road_recording`]'s ego at tick `t0` (and its previous frame), route along lane `ego`.
+pub fn road_key(t0: i64) -> SceneKey {
+    let frame = |id: String, t0_tick: i64| FrameKey {
+        id,
+        t0_tick,
+        route: RouteKey {
+            chain: vec![0],
+            lanes: vec![0],
+        },
+        command: DrivingCommand::Straight,
+    };
+    SceneKey {
+        ego: 0,
+        scene: frame(format!("road/t{t0}"), t0),
+        previous: Some(frame(format!("road/t{t0}/prev"), t0 - PREVIOUS_TICKS)),
     }
 }
