@@ -75,6 +75,17 @@ const ALLOWED: &[(&str, Option<&[&str]>)] = &[
             "ztrs-eval",
         ]),
     ),
+    (
+        "ztrs-closedloop",
+        Some(&[
+            "ztrs-scene",
+            "ztrs-epdms",
+            "ztrs-planner",
+            "ztrs-rewards",
+            "ztrs-vocab",
+            "ztrs-eval",
+        ]),
+    ),
     ("ztrs-bench", None),
 ];
 
@@ -132,11 +143,12 @@ const FORBIDDEN: &[(&str, &[&Family])] = &[
     ("ztrs-eval", &[&CANDLE, &PARRY2D]),
     ("ztrs-epo", &[&TINY_SKIA, &XML]),
     ("ztrs-longtail", &[&CANDLE, &TINY_SKIA, &XML]),
+    ("ztrs-closedloop", &[&CANDLE, &TINY_SKIA, &XML]),
     ("ztrs-bench", &[]),
 ];
 
 /// The crates ARCHITECTURE.md says do no IO.
-const NO_IO: &[&str] = &["ztrs-epdms", "ztrs-planner", "ztrs-eval"];
+const NO_IO: &[&str] = &["ztrs-epdms", "ztrs-planner", "ztrs-eval", "ztrs-closedloop"];
 
 /// File-system, console, process and network IO, as it shows in source.
 const IO_PATTERNS: &[&str] = &[
@@ -649,7 +661,7 @@ fn no_io_in_the_crates_that_do_none() {
         &crates,
         IO_PATTERNS,
         "does IO through",
-        "ztrs-epdms, ztrs-planner and ztrs-eval do no IO (outside their tests)",
+        "ztrs-epdms, ztrs-planner, ztrs-eval and ztrs-closedloop do no IO (outside their tests)",
     );
 }
 

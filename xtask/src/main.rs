@@ -4,6 +4,7 @@
 mod bench;
 mod bench_model;
 mod bench_torch;
+mod closed_loop;
 mod conformance;
 mod import;
 mod longtail;
@@ -48,6 +49,9 @@ enum Command {
     /// Make long-tail scenes (a hazard inserted into recorded ones, with follow-ups for two-stage
     /// scoring) from a dataset.
     MakeLongtail(longtail::Args),
+    /// Drive recorded episodes in a closed loop (re-planning every 0.5 s, reactive traffic if asked)
+    /// and report HUGSIM's HD-Score.
+    ClosedLoop(closed_loop::Args),
     /// Put several eval-planner reports side by side (Markdown, overall and per group), or make a
     /// results document from a spec (`--spec xtask/configs/results/real.toml --out docs/results.md`).
     ComparePlanners(planner::CompareArgs),
@@ -92,7 +96,8 @@ fn reexecuted(cli: &Cli) -> Option<std::process::ExitCode> {
             &cli.command,
             Command::Train(_) | Command::Pipeline(_) | Command::ShowPlan(_)
         )
-        || matches!(&cli.command, Command::EvalPlanner(args) if args.runs_model());
+        || matches!(&cli.command, Command::EvalPlanner(args) if args.runs_model())
+        || matches!(&cli.command, Command::ClosedLoop(args) if args.runs_model());
     let mut env: Vec<(&str, String)> = Vec::new();
     if runs_model
         && cfg!(all(target_os = "linux", target_env = "gnu"))
@@ -134,6 +139,7 @@ fn main() -> std::process::ExitCode {
         Command::PlanReference(args) => planner::plan_reference(args),
         Command::EvalPlanner(args) => planner::eval_planner(args),
         Command::MakeLongtail(args) => longtail::run(args),
+        Command::ClosedLoop(args) => closed_loop::run(args),
         Command::ComparePlanners(args) => planner::compare_planners(args),
         Command::ShowScene(args) => show_scene::run(args),
         Command::ShowPlan(args) => show_plan::run(args),

@@ -37,7 +37,10 @@
 //! ```
 //!
 //! `scenes_title` (optional, default "Validation") names the section of the main table; for a
-//! two-stage report that table holds its stage-1 rows.
+//! two-stage report that table holds its stage-1 rows. `[[closed_loop]]` tables list `cargo xtask
+//! closed-loop` reports (`rows = [["label", "path.json"], ...]`; they are not `[[report]]`s, which a
+//! spec of closed-loop tables alone may leave out): HD-Score, route completion, the ends of the
+//! episodes and the per-plan sub-scores, overall and per group.
 
 use anyhow::{Context, Result};
 use serde::Deserialize;
@@ -54,6 +57,7 @@ struct Spec {
     intro: Option<PathBuf>,
     #[serde(default)]
     notes: Option<PathBuf>,
+    #[serde(default)]
     report: Vec<ReportSpec>,
     #[serde(default)]
     table: Vec<TableSpec>,
@@ -64,7 +68,18 @@ struct Spec {
     #[serde(default)]
     two_stage: Vec<TableSpec>,
     #[serde(default)]
+    closed_loop: Vec<ClosedLoopSpec>,
+    #[serde(default)]
     scenes_title: Option<String>,
+}
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct ClosedLoopSpec {
+    title: String,
+    #[serde(default)]
+    note: Option<String>,
+    rows: Vec<[String; 2]>,
 }
 
 /// The part of an `eval-planner --two-stage` JSON beyond its report.
@@ -502,6 +517,58 @@ fn two_stage_tables(
     Ok(())
 }
 
+/// A table of closed-loop reports, then one per data group.
+fn closed_loop_tables(md: &mut String, spec: &ClosedLoopSpec) -> Result<()> {
+    let _ = writeln!(md, "## {}\n", spec.title);
+    if let Some(note) = &spec.note {
+        let _ = writeln!(md, "{}\n", note.trim());
+    }
+    let mut rows = Vec::new();
+    for [label, json] in &spec.rows {
+        let report: ztrs_closedloop::ClosedLoopReport =
+            read_json(Path::new(json), "a closed-loop report")?;
+        rows.push((label, report));
+    }
+    let head = "| planner | agents | episodes | HD-Score | route completion | at-fault collision | any collision | off road | NC | DAC | TTC | C |\n|---|---|---|---|---|---|---|---|---|---|---|---|\n";
+    let line = |md: &mut String,
+                label: &str,
+                agents: &str,
+                s: &ztrs_closedloop::ClosedLoopSummary| {
+        let _ = writeln!(
+            md,
+            "| {label} | {agents} | {} | {:.4} | {:.3} | {:.3} | {:.3} | {:.3} | {:.3} | {:.3} | {:.3} | {:.3} |",
+            s.episodes,
+            s.hd_score,
+            s.route_completion,
+            s.collision_rate,
+            s.any_collision_rate,
+            s.offroad_rate,
+            s.nc,
+            s.dac,
+            s.ttc,
+            s.comfort
+        );
+    };
+    md.push_str(head);
+    for (label, r) in &rows {
+        line(md, label, &r.agents, &r.overall);
+    }
+    md.push('\n');
+    let groups: std::collections::BTreeSet<&String> =
+        rows.iter().flat_map(|(_, r)| r.groups.keys()).collect();
+    for g in groups {
+        let _ = writeln!(md, "### {g}\n");
+        md.push_str(head);
+        for (label, r) in &rows {
+            if let Some(s) = r.groups.get(g) {
+                line(md, label, &r.agents, s);
+            }
+        }
+        md.push('\n');
+    }
+    Ok(())
+}
+
 fn include(md: &mut String, path: &Path) -> Result<()> {
     let text = std::fs::read_to_string(path)
         .with_context(|| format!("{}: cannot read", path.display()))?;
@@ -526,37 +593,39 @@ pub(crate) fn document(spec_path: &Path, out: &Path) -> Result<String> {
     if let Some(intro) = &spec.intro {
         include(&mut md, intro)?;
     }
-    let datasets: std::collections::BTreeSet<&str> =
-        entries.iter().map(|e| e.report.dataset.as_str()).collect();
-    let _ = writeln!(
-        md,
-        "## {}\n\nEvery planner on the same scenes ({}). `steps`, `best step` and `train min` \
-         are the training run's (the evaluated checkpoint is its best validation).\n",
-        spec.scenes_title.as_deref().unwrap_or("Validation"),
-        datasets
-            .iter()
-            .map(|d| format!("`{d}`"))
-            .collect::<Vec<_>>()
-            .join(", ")
-    );
-    header(&mut md);
-    for e in &entries {
-        row(&mut md, e, &e.report.overall());
-    }
-    md.push('\n');
-    let groups: std::collections::BTreeSet<&String> = entries
-        .iter()
-        .flat_map(|e| e.report.groups.keys())
-        .collect();
-    for group in groups {
-        let _ = writeln!(md, "### {group}\n");
+    if !entries.is_empty() {
+        let datasets: std::collections::BTreeSet<&str> =
+            entries.iter().map(|e| e.report.dataset.as_str()).collect();
+        let _ = writeln!(
+            md,
+            "## {}\n\nEvery planner on the same scenes ({}). `steps`, `best step` and `train min` \
+             are the training run's (the evaluated checkpoint is its best validation).\n",
+            spec.scenes_title.as_deref().unwrap_or("Validation"),
+            datasets
+                .iter()
+                .map(|d| format!("`{d}`"))
+                .collect::<Vec<_>>()
+                .join(", ")
+        );
         header(&mut md);
         for e in &entries {
-            if let Some(s) = e.report.groups.get(group) {
-                row(&mut md, e, s);
-            }
+            row(&mut md, e, &e.report.overall());
         }
         md.push('\n');
+        let groups: std::collections::BTreeSet<&String> = entries
+            .iter()
+            .flat_map(|e| e.report.groups.keys())
+            .collect();
+        for group in groups {
+            let _ = writeln!(md, "### {group}\n");
+            header(&mut md);
+            for e in &entries {
+                if let Some(s) = e.report.groups.get(group) {
+                    row(&mut md, e, s);
+                }
+            }
+            md.push('\n');
+        }
     }
     for table in &spec.table {
         let _ = writeln!(md, "## {}\n", table.title);
@@ -575,6 +644,9 @@ pub(crate) fn document(spec_path: &Path, out: &Path) -> Result<String> {
     }
     for t in &spec.two_stage {
         two_stage_tables(&mut md, spec_path, &entries, t)?;
+    }
+    for c in &spec.closed_loop {
+        closed_loop_tables(&mut md, c)?;
     }
     // One row per run folder (several reports may come from one run), under its first label.
     let mut folders = std::collections::BTreeSet::new();
@@ -793,6 +865,44 @@ runs = ["EPO"]
             super::document(&spec, &dir.join("r.md")).unwrap_err()
         );
         assert!(e.contains("CV") && e.contains("--two-stage"), "{e}");
+        std::fs::remove_dir_all(&dir).unwrap();
+    }
+
+    #[test]
+    fn closed_loop_reports_make_their_table_without_any_report() {
+        let dir = std::env::temp_dir().join(format!("ztrs-results-cl-{}", std::process::id()));
+        let _ = std::fs::remove_dir_all(&dir);
+        std::fs::create_dir_all(&dir).unwrap();
+        let rec = ztrs_scene::synthetic::road_recording();
+        let config = ztrs_closedloop::ClosedLoopConfig {
+            duration_s: 2.0,
+            ..ztrs_closedloop::ClosedLoopConfig::default()
+        };
+        let episode = ztrs_closedloop::run_episode(
+            &rec,
+            &ztrs_scene::synthetic::road_key(50),
+            ztrs_closedloop::Driver::LogReplay,
+            &config,
+        )
+        .unwrap();
+        let report =
+            ztrs_closedloop::ClosedLoopReport::new("human", "road", "log-replay", &[episode]);
+        std::fs::write(dir.join("h.json"), serde_json::to_string(&report).unwrap()).unwrap();
+        let spec = dir.join("spec.toml");
+        std::fs::write(
+            &spec,
+            format!(
+                "title = \"T\"\n[[closed_loop]]\ntitle = \"Closed loop\"\nrows = [[\"human\", {:?}]]\n",
+                dir.join("h.json")
+            ),
+        )
+        .unwrap();
+        let md = super::document(&spec, &dir.join("r.md")).unwrap();
+        assert!(!md.contains("## Validation"), "{md}");
+        assert!(
+            md.contains("| human | log-replay | 1 | ") && md.contains("### synthetic"),
+            "{md}"
+        );
         std::fs::remove_dir_all(&dir).unwrap();
     }
 

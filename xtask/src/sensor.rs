@@ -254,7 +254,7 @@ pub(crate) fn render(
     })
 }
 
-fn pixmap_to_rgb(pixmap: &ztrs_viz::Pixmap) -> RgbImage {
+pub(crate) fn pixmap_to_rgb(pixmap: &ztrs_viz::Pixmap) -> RgbImage {
     let data = pixmap
         .pixels()
         .iter()

@@ -10,7 +10,7 @@
 //! has no recorded future. The recorded ego is hidden there, and the hazards stay. A start whose ego
 //! box touches an agent or a hazard at its t0, or whose rear axle is off the drivable area, is dropped.
 
-use crate::geometry::{Drivable, boxes_overlap};
+use ztrs_scene::{DrivableArea, boxes_overlap};
 use ztrs_scene::{ObjectState, Pose, RecordedObject, Recording, Scene, TICK_S, normalize_angle};
 
 /// Ticks from stage 1's t0 to the follow-up's t0 (4 s).
@@ -133,7 +133,7 @@ pub fn start_is_free<'a>(
     let Some(state) = recording.ego_state(ego, tick) else {
         return false;
     };
-    if !Drivable::new(scene.map.as_ref()).contains([state.pose.x, state.pose.y]) {
+    if !DrivableArea::new(scene.map.as_ref()).contains([state.pose.x, state.pose.y]) {
         return false;
     }
     let vehicle = scene.ego.vehicle;

@@ -25,12 +25,13 @@
 //! inserted box later (a lead car driving through the spot of a stopped car) are hidden from the scene,
 //! at most `max_hidden` of them.
 
-use crate::geometry::{Drivable, RouteFrame, boxes_overlap, side_lane};
+use crate::geometry::side_lane;
 use serde::{Deserialize, Serialize};
 use std::collections::BTreeMap;
 use ztrs_scene::{
     AgentClass, ObjectState, RecordedObject, Recording, Scene, TICK_S, normalize_angle,
 };
+use ztrs_scene::{DrivableArea, PolylineFrame, boxes_overlap};
 use ztrs_vocab::rng::SplitMix64;
 
 /// Ticks of an inserted track before t0 (2.5 s).
@@ -147,7 +148,7 @@ pub struct Context<'a> {
     /// The ego's index in the recording.
     pub ego: u32,
     /// The route frame.
-    pub frame: RouteFrame,
+    pub frame: PolylineFrame,
     /// The ego's front bumper's progress at t0.
     pub s_front: f64,
     /// The ego's speed at t0.
@@ -189,7 +190,7 @@ impl Track {
         kind: &'static str,
         class: AgentClass,
         size: (f64, f64),
-        frame: &RouteFrame,
+        frame: &PolylineFrame,
         sl: &dyn Fn(f64) -> (f64, f64),
         rest_heading: &dyn Fn(f64) -> f64,
     ) -> Track {
@@ -493,7 +494,7 @@ fn check(
     if !objects.iter().all(feasible) {
         return Err(Skip::Infeasible);
     }
-    let drivable = Drivable::new(ctx.scene.map.as_ref());
+    let drivable = DrivableArea::new(ctx.scene.map.as_ref());
     let t0 = ctx.t0_tick;
     for o in objects.iter().filter(|o| o.class != AgentClass::Pedestrian) {
         for tick in t0 - 20..=t0 + 40 {

@@ -31,7 +31,6 @@ pub use error::{Error, Result};
 pub use hazard::{Kind, Skip};
 
 use followup::{AnchorPath, STAGE2_OFFSET_TICKS, start_is_free, synthetic_ego};
-use geometry::RouteFrame;
 use hazard::{Context, Placement, place};
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
@@ -39,6 +38,7 @@ use std::collections::BTreeMap;
 use std::sync::Arc;
 use ztrs_eval::TwoStageGroup;
 use ztrs_planner::PdmClosedConfig;
+use ztrs_scene::PolylineFrame;
 use ztrs_scene::{
     Dataset, EntryOrigin, FrameKey, PREVIOUS_TICKS, Pose, Recording, RecordingEdit, SceneKey,
 };
@@ -94,12 +94,21 @@ impl LongtailRecord {
             return Ok(None);
         };
         let id = &dataset.entries()[index].scene.id;
-        serde_json::from_str(&edit.note)
-            .map(Some)
-            .map_err(|e| Error::Record {
+        let record: LongtailRecord =
+            serde_json::from_str(&edit.note).map_err(|e| Error::Record {
                 scene_id: id.clone(),
                 reason: e.to_string(),
-            })
+            })?;
+        if record.version != RECORD_VERSION {
+            return Err(Error::Record {
+                scene_id: id.clone(),
+                reason: format!(
+                    "record version {}, this build reads {RECORD_VERSION}",
+                    record.version
+                ),
+            });
+        }
+        Ok(Some(record))
     }
 }
 
@@ -220,7 +229,7 @@ fn make_one(
     if v < config.scenes.min_ego_speed_mps {
         return Err(skip(Skip::EgoTooSlow));
     }
-    let frame = RouteFrame::new(&scene.route.centerline).ok_or(skip(Skip::NoRoute))?;
+    let frame = PolylineFrame::new(&scene.route.centerline).ok_or(skip(Skip::NoRoute))?;
     let front = scene
         .ego
         .current

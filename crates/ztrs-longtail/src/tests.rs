@@ -147,7 +147,7 @@ fn every_kind_is_placed_where_its_rule_says() {
                 let s = o.frames[0].unwrap();
                 for other in scene.agents.iter().filter(|a| a.id != o.id) {
                     if let Some(Some(t)) = other.frames.first() {
-                        assert!(!geometry::boxes_overlap(
+                        assert!(!ztrs_scene::boxes_overlap(
                             (s.x, s.y, s.heading, o.length, o.width),
                             (t.x, t.y, t.heading, other.length, other.width)
                         ));
@@ -237,6 +237,24 @@ fn the_records_give_back_the_two_stage_groups() {
     }
     let made: usize = g.summary.stage2.values().sum();
     assert_eq!(made, groups.iter().map(|g| g.stage2.len()).sum::<usize>());
+    // A record of another version, or an edit whose note is not a record, is an error naming the scene.
+    let mut other = Dataset::new();
+    let r = other
+        .add_recording(Arc::clone(&g.dataset.recordings()[0]))
+        .unwrap();
+    let Some(EntryOrigin::Recording {
+        key,
+        edit: Some(edit),
+        ..
+    }) = g.dataset.origin(0)
+    else {
+        panic!("an edited entry");
+    };
+    let mut edit = (**edit).clone();
+    edit.note = edit.note.replace("\"version\":1", "\"version\":9");
+    other.push_edited(r, key.clone(), edit).unwrap();
+    let e = two_stage_groups(&other).unwrap_err().to_string();
+    assert!(e.contains(&key.scene.id) && e.contains("version 9"), "{e}");
     // Saved and loaded, the dataset keeps its records.
     let path = std::env::temp_dir().join(format!("ztrs-longtail-{}.ztrs", std::process::id()));
     g.dataset.save(&path).unwrap();

@@ -18,6 +18,9 @@
 //! poses are box centres and agent velocities are global-frame vectors. Box corners are ordered
 //! front-left, rear-left, rear-right, front-right ([`box_corners`]).
 //!
+//! [`PolylineFrame`], [`boxes_overlap`] and [`DrivableArea`] are the spatial queries that placement and
+//! driving checks share.
+//!
 //! [`synthetic`] builds a small scene in code for the tests of the crates above.
 //!
 //! What this crate does not do: parse source formats (that is `ztrs-import`), score anything (that is
@@ -28,6 +31,7 @@ mod error;
 mod geometry;
 mod recording;
 mod scene;
+mod spatial;
 pub mod synthetic;
 
 pub use dataset::{
@@ -46,6 +50,7 @@ pub use scene::{
     Map, MapLayer, MapPolygon, NUM_FRAMES, Route, Scene, SceneSource, StopLine, TimedEgoState,
     TrafficLight, TurnDirection, VehicleParameters,
 };
+pub use spatial::{DrivableArea, PolylineFrame, boxes_overlap};
 
 #[cfg(test)]
 mod recording_tests;
