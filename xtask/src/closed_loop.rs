@@ -56,6 +56,9 @@ pub(crate) struct Args {
     /// Where the strips go.
     #[arg(long)]
     pictures: Option<PathBuf>,
+    /// With `--picture`: also an animated GIF of each, one frame per plan (0.5 s, real time).
+    #[arg(long, requires = "pictures")]
+    gif: bool,
 }
 
 impl Args {
@@ -131,19 +134,48 @@ fn starts<'a>(
         .collect()
 }
 
-/// One strip: a bird's-eye view every second of the episode (every other key frame), side by side.
+/// Writes the frames (each `width × height` RGB) as an animated GIF, `delay_cs` hundredths of a second
+/// each, looping.
+fn write_gif(frames: &[ztrs_render::RgbImage], delay_cs: u16, out: &std::path::Path) -> Result<()> {
+    let Some(first) = frames.first() else {
+        bail!("{}: no frame to write", out.display());
+    };
+    let (w, h) = (
+        u16::try_from(first.width).context("GIF frames are at most 65535 px wide")?,
+        u16::try_from(first.height).context("GIF frames are at most 65535 px high")?,
+    );
+    let mut bytes = Vec::new();
+    {
+        let mut encoder = gif::Encoder::new(&mut bytes, w, h, &[])?;
+        encoder.set_repeat(gif::Repeat::Infinite)?;
+        for f in frames {
+            let mut frame = gif::Frame::from_rgb_speed(w, h, &f.data, 10);
+            frame.delay = delay_cs;
+            encoder.write_frame(&frame)?;
+        }
+    }
+    ztrs_scene::write_atomically(out, &bytes)?;
+    Ok(())
+}
+
+/// One strip: a bird's-eye view every second of the episode (every other key frame), side by side;
+/// with `gif`, also an animation of every key frame beside it (`.gif`).
 fn strip(
     recording: &Recording,
     key: &SceneKey,
     driver: Driver<'_>,
     config: &ClosedLoopConfig,
     out: &std::path::Path,
+    gif: bool,
 ) -> Result<()> {
     let mut panels: Vec<ztrs_viz::Pixmap> = Vec::new();
+    let mut animation: Vec<ztrs_render::RgbImage> = Vec::new();
     let mut frame = 0usize;
     let mut failure: Option<anyhow::Error> = None;
     let result = run_episode_watched(recording, key, driver, config, &mut |scene, plan, path| {
-        if frame.is_multiple_of(2) && panels.len() < 16 && failure.is_none() {
+        let wanted_panel = frame.is_multiple_of(2) && panels.len() < 16;
+        let wanted_frame = gif && animation.len() < 60;
+        if (wanted_panel || wanted_frame) && failure.is_none() {
             let overlay = Overlay {
                 trajectories: vec![
                     ScoredTrajectory {
@@ -158,7 +190,14 @@ fn strip(
             };
             match ztrs_viz::render_bev(scene, &BevOptions::ego_view(360, 360, 0.15), Some(&overlay))
             {
-                Ok(p) => panels.push(p),
+                Ok(p) => {
+                    if wanted_frame {
+                        animation.push(crate::sensor::pixmap_to_rgb(&p));
+                    }
+                    if wanted_panel {
+                        panels.push(p);
+                    }
+                }
                 Err(e) => failure = Some(e.into()),
             }
         }
@@ -175,6 +214,15 @@ fn strip(
         picture = picture.beside(&crate::sensor::pixmap_to_rgb(p), 4);
     }
     picture.save_png(out)?;
+    if gif {
+        let path = out.with_extension("gif");
+        write_gif(&animation, 50, &path)?;
+        println!(
+            "wrote {} ({} frames, 0.5 s each)",
+            path.display(),
+            animation.len()
+        );
+    }
     println!(
         "wrote {} ({} panels, 1 s apart; yellow: the path so far, green: the plan; {:?}, HD-Score {:.3})",
         out.display(),
@@ -305,7 +353,7 @@ pub(crate) fn run(args: Args) -> Result<()> {
                 args.planner,
                 key.scene.id.replace(['/', ' '], "_")
             ));
-            strip(recording, key, driver, &config, &file)?;
+            strip(recording, key, driver, &config, &file, args.gif)?;
         }
     }
     Ok(())
