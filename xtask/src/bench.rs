@@ -51,9 +51,13 @@ pub(crate) struct Args {
     /// `render`: sensor settings; `model`: the model config (default `xtask/configs/model/cpu.toml`).
     #[arg(long)]
     config: Option<PathBuf>,
-    /// `render`: a dataset file to render (instead of `--commonroad`).
+    /// `render`: a dataset file to render (instead of `--commonroad`); `epdms` with `--id`: the
+    /// dataset of the real scene to score with every entry of `--vocab` (instead of `--case`).
     #[arg(long)]
     dataset: Option<PathBuf>,
+    /// `epdms` with `--dataset`: the scene (`cargo xtask show-scene --dataset D --list` lists them).
+    #[arg(long, requires = "dataset")]
+    id: Option<String>,
     /// `render`: CommonRoad files or folders imported with `xtask/configs/import.toml`.
     #[arg(long, num_args = 1.., default_value = "data-fixtures/commonroad")]
     commonroad: Vec<PathBuf>,
@@ -201,8 +205,25 @@ fn viz(args: &Args) -> Result<()> {
     Ok(())
 }
 
-fn epdms(args: &Args) -> Result<()> {
-    let vocab = Vocabulary::load_npy(&args.vocab)?;
+/// The scene and plans `bench epdms` scores: a conformance case's proposals, or (`--dataset --id`) a
+/// real scene with every vocabulary entry, against its stored PDM-Closed plan (planned now with
+/// xtask/configs/pdm-closed.toml when it has none; planning is not timed).
+fn epdms_inputs(args: &Args, vocab: &Vocabulary) -> Result<(ztrs_scene::Scene, Vec<Vec<Pose>>)> {
+    if let (Some(path), Some(id)) = (&args.dataset, &args.id) {
+        let dataset = Dataset::load(path)?;
+        let mut scene = dataset
+            .get(id)
+            .with_context(|| format!("{}: no scene {id:?}", path.display()))?
+            .clone();
+        if scene.reference_plan.is_none() {
+            let config = crate::planner::load_config(Path::new("xtask/configs/pdm-closed.toml"))?;
+            scene.reference_plan = Some(ztrs_planner::plan(&scene, &config)?.poses);
+        }
+        let plans = (0..vocab.len())
+            .filter_map(|i| vocab.poses(i).map(|p| p.to_vec()))
+            .collect();
+        return Ok((scene, plans));
+    }
     let case = ztrs_conformance::read_scene_case(&args.case)?;
     let scene = case.to_scene(&args.case)?;
     let plans: Vec<Vec<Pose>> = case
@@ -213,6 +234,12 @@ fn epdms(args: &Args) -> Result<()> {
                 .with_context(|| format!("{} out of range", p.label()))
         })
         .collect::<Result<_>>()?;
+    Ok((scene, plans))
+}
+
+fn epdms(args: &Args) -> Result<()> {
+    let vocab = Vocabulary::load_npy(&args.vocab)?;
+    let (scene, plans) = epdms_inputs(args, &vocab)?;
     let refs: Vec<&[Pose]> = plans.iter().map(Vec::as_slice).collect();
     let config = ScoreConfig {
         progress_mode: ProgressMode::RewardGeneration,
@@ -236,10 +263,12 @@ fn epdms(args: &Args) -> Result<()> {
     }
     let per_s = plans.len() as f64 / best;
     println!(
-        "case: {}  trajectories: {}  threads: {}",
+        "case: {}  trajectories: {}  threads: {}  agents: {}  map polygons: {}",
         scene.id,
         plans.len(),
-        args.threads
+        args.threads,
+        scene.agents.len(),
+        scene.map.polygons.len()
     );
     println!(
         "best of {}: {:.3} ms per batch (scene preparation included)",
