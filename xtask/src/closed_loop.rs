@@ -248,6 +248,15 @@ pub(crate) fn run(args: Args) -> Result<()> {
             args.dataset.display()
         );
     }
+    for wanted in &args.picture {
+        if !matches!(wanted.as_str(), "first" | "worst")
+            && !episodes.iter().any(|(_, k)| k.scene.id == *wanted)
+        {
+            bail!(
+                "--picture {wanted}: not an episode of this run (`first`, `worst` or an episode id)"
+            );
+        }
+    }
     let traffic = ztrs_eval::Traffic::by_name(&args.agents)
         .with_context(|| format!("--agents {}: expected log-replay or idm", args.agents))?;
     let config = ClosedLoopConfig {
