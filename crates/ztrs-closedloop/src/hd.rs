@@ -9,7 +9,9 @@
 //! centre is on the drivable area.
 
 use serde::{Deserialize, Serialize};
-use ztrs_scene::{AgentClass, DrivableArea, Pose, Scene, boxes_overlap, normalize_angle};
+use ztrs_scene::{
+    AgentClass, DrivableArea, Pose, Scene, boxes_overlap, normalize_angle, vehicle_box,
+};
 
 /// The per-plan sub-scores and their aggregate.
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
@@ -37,12 +39,6 @@ const DT: f64 = 0.1;
 
 type Rect = (f64, f64, f64, f64, f64);
 
-fn ego_box(scene: &Scene, p: &Pose) -> Rect {
-    let v = scene.ego.vehicle;
-    let c = p.offset(v.rear_axle_to_center(), 0.0);
-    (c[0], c[1], p.heading, v.length(), v.width)
-}
-
 fn vehicles_at(scene: &Scene, step: usize) -> Vec<Rect> {
     scene
         .agents
@@ -61,7 +57,7 @@ fn vehicles_at(scene: &Scene, step: usize) -> Vec<Rect> {
 
 fn collides(scene: &Scene, poses: &[Pose]) -> bool {
     poses.iter().enumerate().any(|(k, p)| {
-        let ego = ego_box(scene, p);
+        let ego = vehicle_box(&scene.ego.vehicle, p);
         vehicles_at(scene, k)
             .into_iter()
             .any(|o| boxes_overlap(ego, o))
@@ -114,8 +110,9 @@ fn comfortable(poses: &[Pose]) -> bool {
         && yaw_rate.iter().all(|r| r.abs() <= MAX_YAW_RATE)
 }
 
-/// The score of `plan` (global poses at 0.1 s after the key frame) made in `scene` (module doc).
-pub fn score_plan(scene: &Scene, plan: &[Pose]) -> PlanScore {
+/// The score of `plan` (global poses at 0.1 s after the key frame) made in `scene` (module doc);
+/// `drivable` is the drivable area of the scene's map.
+pub fn score_plan(scene: &Scene, plan: &[Pose], drivable: &DrivableArea<'_>) -> PlanScore {
     let mut poses: Vec<Pose> = std::iter::once(scene.ego.current.pose)
         .chain(plan.iter().copied())
         .collect();
@@ -126,10 +123,9 @@ pub fn score_plan(scene: &Scene, plan: &[Pose]) -> PlanScore {
         }
     }
     let nc = if collides(scene, &poses) { 0.0 } else { 1.0 };
-    let drivable = DrivableArea::new(scene.map.as_ref());
     let worst = poses
         .iter()
-        .map(|p| drivable_share(scene, &drivable, p))
+        .map(|p| drivable_share(scene, drivable, p))
         .fold(1.0f64, f64::min);
     let dac = if worst < 0.3 {
         0.0

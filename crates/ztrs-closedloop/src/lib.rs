@@ -42,7 +42,7 @@ use ztrs_eval::{Planner, Traffic};
 use ztrs_scene::{
     DrivableArea, EgoState, FrameKey, HISTORY_TICKS, ObjectState, PREVIOUS_TICKS, Point, Pose,
     RecordedObject, Recording, RecordingEdit, Scene, SceneKey, TICK_S, boxes_overlap,
-    normalize_angle,
+    normalize_angle, vehicle_box,
 };
 
 /// What can go wrong running an episode.
@@ -293,55 +293,23 @@ fn delayed(
 ) -> RecordedObject {
     let first = from.max(o.first_tick);
     let last = to.min(o.last_tick());
-    let mut poses: Vec<(Point, f64)> = Vec::new();
+    let mut poses: Vec<Pose> = Vec::new();
     for tick in first..=last {
         let s = path.s_at_tick(tick).unwrap_or(0.0) - lag;
         let (p, heading) = path.at(s.max(0.0));
         let heading = heading
             .or_else(|| o.at(tick).map(|st| st.heading))
             .unwrap_or(0.0);
-        poses.push((p, heading));
+        poses.push(Pose::new(p[0], p[1], heading));
     }
-    let n = poses.len();
-    let speed = |i: usize| {
-        if n < 2 {
-            return 0.0;
-        }
-        let (a, b) = if i + 1 < n { (i, i + 1) } else { (i - 1, i) };
-        (poses[b].0[0] - poses[a].0[0]).hypot(poses[b].0[1] - poses[a].0[1]) / TICK_S
-    };
-    let mut speeds: Vec<f64> = (0..n).map(speed).collect();
+    let mut speeds = ObjectState::speeds(&poses);
     if let Some(v) = usize::try_from(now - first)
         .ok()
         .and_then(|i| speeds.get_mut(i))
     {
         *v = now_speed;
     }
-    let states = (0..n)
-        .map(|i| {
-            let (a, b) = if i + 1 < n {
-                (i, i + 1)
-            } else {
-                (i.saturating_sub(1), i)
-            };
-            ObjectState {
-                x: poses[i].0[0],
-                y: poses[i].0[1],
-                heading: poses[i].1,
-                speed: speeds[i],
-                acceleration: if n < 2 {
-                    0.0
-                } else {
-                    (speeds[b] - speeds[a]) / TICK_S
-                },
-                yaw_rate: if n < 2 {
-                    0.0
-                } else {
-                    normalize_angle(poses[b].1 - poses[a].1) / TICK_S
-                },
-            }
-        })
-        .collect();
+    let states = ObjectState::track(&poses, &speeds);
     RecordedObject {
         id: o.id.clone(),
         kind: o.kind.clone(),
@@ -352,10 +320,6 @@ fn delayed(
         states,
         gaps: Vec::new(),
     }
-}
-
-fn state_of(ego: &EgoState) -> State {
-    State::from_ego(ego)
 }
 
 fn axle_pose(s: &State) -> Pose {
@@ -416,11 +380,7 @@ pub fn run_episode_watched(
     let drivable = DrivableArea::new(recording.map.as_ref());
     let vehicle = recording.cut.vehicle;
     // As NAVSIM's log replay does: objects whose box touches the ego's at the start are left out.
-    let start_box = {
-        let p = first_scene.ego.current.pose;
-        let c = p.offset(vehicle.rear_axle_to_center(), 0.0);
-        (c[0], c[1], p.heading, vehicle.length(), vehicle.width)
-    };
+    let start_box = vehicle_box(&vehicle, &first_scene.ego.current.pose);
     let left_out: Vec<u32> = recording
         .objects
         .iter()
@@ -439,7 +399,7 @@ pub fn run_episode_watched(
     let mut ego_states: Vec<ObjectState> = (past_from..=start)
         .filter_map(|t| ego_object.at(t).copied())
         .collect();
-    let mut state = state_of(&first_scene.ego.current);
+    let mut state = State::from_ego(&first_scene.ego.current);
     let mut path = vec![axle_pose(&state)];
     // Per delayed vehicle: its lag along its path and its speed now.
     let mut lags: BTreeMap<usize, (f64, f64)> = BTreeMap::new();
@@ -512,7 +472,7 @@ pub fn run_episode_watched(
                     .chain((1..=40).map(|k| {
                         recording
                             .ego_state(ego_object, (tick + k).min(ego_object.last_tick()))
-                            .map_or(state, |e| state_of(&e))
+                            .map_or(state, |e| State::from_ego(&e))
                     }))
                     .collect();
                 (poses, states)
@@ -539,7 +499,7 @@ pub fn run_episode_watched(
             key_frames.push(KeyFrame {
                 tick,
                 plan: plan.clone(),
-                score: score_plan(&scene, &plan),
+                score: score_plan(&scene, &plan, &drivable),
             });
         }
         // The other road users over the next interval.
@@ -558,8 +518,7 @@ pub fn run_episode_watched(
             let next = states41.get(k).copied().unwrap_or(state);
             let t = tick + k as i64;
             let pose = axle_pose(&next);
-            let c = pose.offset(vehicle.rear_axle_to_center(), 0.0);
-            let ego_box = (c[0], c[1], pose.heading, vehicle.length(), vehicle.width);
+            let ego_box = vehicle_box(&vehicle, &pose);
             for a in &agents {
                 let Some(Some(s)) = a.frames.get(k) else {
                     continue;
@@ -587,15 +546,15 @@ pub fn run_episode_watched(
                 acceleration: next.ax,
                 yaw_rate: next.yaw_rate,
             });
-            best_progress = best_progress.max(progress(&pose) - s0);
             if let Some(r) = &route {
                 let (s, _) = r.project([pose.x, pose.y]);
+                best_progress = best_progress.max(s - s0);
                 if normalize_angle(pose.heading - r.heading(s)).abs() > std::f64::consts::FRAC_PI_2
                 {
                     wrong_way_ticks += 1;
                 }
             }
-            if drivable.distance(c) > config.offroad_end_m {
+            if drivable.distance([ego_box.0, ego_box.1]) > config.offroad_end_m {
                 ended = End::OffRoad { tick: t };
                 break 'episode;
             }

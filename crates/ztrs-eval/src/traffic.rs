@@ -37,7 +37,9 @@
 
 use std::collections::HashSet;
 use ztrs_epdms::SimulatedStates;
-use ztrs_scene::{Agent, AgentClass, AgentState, FRAME_DT_S, NUM_FRAMES, Scene, box_corners};
+use ztrs_scene::{
+    Agent, AgentClass, AgentState, FRAME_DT_S, NUM_FRAMES, PolylineFrame, Scene, box_corners,
+};
 
 /// The traffic policy of an evaluation.
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
@@ -105,75 +107,6 @@ impl Default for IdmTraffic {
     }
 }
 
-/// A polyline with cumulative arc length, extended straight past its last point.
-struct Path {
-    points: Vec<[f64; 2]>,
-    arc: Vec<f64>,
-}
-
-impl Path {
-    fn new(points: Vec<[f64; 2]>, last_heading: f64, extension_m: f64) -> Path {
-        let mut kept: Vec<[f64; 2]> = Vec::with_capacity(points.len() + 1);
-        for p in points {
-            if kept
-                .last()
-                .is_none_or(|q| (p[0] - q[0]).hypot(p[1] - q[1]) > 1e-6)
-            {
-                kept.push(p);
-            }
-        }
-        let last = kept[kept.len() - 1];
-        kept.push([
-            last[0] + extension_m * last_heading.cos(),
-            last[1] + extension_m * last_heading.sin(),
-        ]);
-        let mut arc = Vec::with_capacity(kept.len());
-        let mut s = 0.0;
-        for (i, p) in kept.iter().enumerate() {
-            if i > 0 {
-                s += (p[0] - kept[i - 1][0]).hypot(p[1] - kept[i - 1][1]);
-            }
-            arc.push(s);
-        }
-        Path { points: kept, arc }
-    }
-
-    /// Position and heading at progress `s` (clamped to the path).
-    fn at(&self, s: f64) -> ([f64; 2], f64) {
-        let n = self.points.len();
-        let i = self.arc.partition_point(|&a| a <= s).clamp(1, n - 1);
-        let (a, b) = (self.points[i - 1], self.points[i]);
-        let len = self.arc[i] - self.arc[i - 1];
-        let t = ((s - self.arc[i - 1]) / len).clamp(0.0, 1.0);
-        let heading = (b[1] - a[1]).atan2(b[0] - a[0]);
-        (
-            [a[0] + t * (b[0] - a[0]), a[1] + t * (b[1] - a[1])],
-            heading,
-        )
-    }
-
-    /// The progress and lateral distance of `p`'s closest point on the path within `[from, to]`.
-    fn project(&self, p: [f64; 2], from: f64, to: f64) -> Option<(f64, f64)> {
-        let mut best: Option<(f64, f64)> = None;
-        for i in 1..self.points.len() {
-            if self.arc[i] < from || self.arc[i - 1] > to {
-                continue;
-            }
-            let (a, b) = (self.points[i - 1], self.points[i]);
-            let (dx, dy) = (b[0] - a[0], b[1] - a[1]);
-            let len2 = dx * dx + dy * dy;
-            let t = (((p[0] - a[0]) * dx + (p[1] - a[1]) * dy) / len2).clamp(0.0, 1.0);
-            let (qx, qy) = (a[0] + t * dx, a[1] + t * dy);
-            let d = (p[0] - qx).hypot(p[1] - qy);
-            let s = self.arc[i - 1] + t * len2.sqrt();
-            if (from..=to).contains(&s) && best.is_none_or(|(_, bd)| d < bd) {
-                best = Some((s, d));
-            }
-        }
-        best
-    }
-}
-
 /// Nine points of a box: centre, corners, edge midpoints.
 fn box_points(x: f64, y: f64, heading: f64, length: f64, width: f64) -> [[f64; 2]; 9] {
     let c = box_corners(x, y, heading, length, width);
@@ -198,7 +131,7 @@ type Leader = (Option<usize>, [[f64; 2]; 9], f64, f64);
 /// One reacting agent.
 struct Follower {
     index: usize,
-    path: Path,
+    path: PolylineFrame,
     /// The log's progress per frame (`None` once the recording has ended).
     log: Vec<Option<f64>>,
     desired: f64,
@@ -232,7 +165,7 @@ impl IdmTraffic {
             let present: Vec<&AgentState> = agent.frames.iter().map_while(|f| f.as_ref()).collect();
             let points: Vec<[f64; 2]> = present.iter().map(|s| [s.x, s.y]).collect();
             let last = present[present.len() - 1];
-            let path = Path::new(points, last.heading, 200.0);
+            let path = PolylineFrame::extended(&points, last.heading, 200.0);
             let mut log = Vec::with_capacity(NUM_FRAMES);
             let mut s = 0.0;
             for k in 0..NUM_FRAMES {
@@ -306,7 +239,8 @@ impl IdmTraffic {
                         continue;
                     }
                     for p in points {
-                        let Some((s, lateral)) = f.path.project(*p, f.s, f.s + self.lookahead_m)
+                        let Some((s, lateral)) =
+                            f.path.project_within(*p, f.s, f.s + self.lookahead_m)
                         else {
                             continue;
                         };
@@ -314,7 +248,7 @@ impl IdmTraffic {
                             continue;
                         }
                         let g = s - f.s - agent.length / 2.0;
-                        let (_, path_heading) = f.path.at(s);
+                        let path_heading = f.path.heading(s);
                         let along = speed * (heading - path_heading).cos();
                         if gap.is_none_or(|(best, _)| g < best) {
                             gap = Some((g, along));
@@ -352,7 +286,8 @@ impl IdmTraffic {
                     f.s = s_idm;
                     f.v = v_next;
                     f.on_log = false;
-                    let ([x, y], heading) = f.path.at(s_idm);
+                    let [x, y] = f.path.point(s_idm);
+                    let heading = f.path.heading(s_idm);
                     agents[f.index].frames[k + 1] = Some(AgentState {
                         x,
                         y,

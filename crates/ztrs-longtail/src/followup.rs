@@ -10,7 +10,7 @@
 //! has no recorded future. The recorded ego is hidden there, and the hazards stay. A start whose ego
 //! box touches an agent or a hazard at its t0, or whose rear axle is off the drivable area, is dropped.
 
-use ztrs_scene::{DrivableArea, boxes_overlap};
+use ztrs_scene::{DrivableArea, boxes_overlap, vehicle_box};
 use ztrs_scene::{ObjectState, Pose, RecordedObject, Recording, Scene, TICK_S, normalize_angle};
 
 /// Ticks from stage 1's t0 to the follow-up's t0 (4 s).
@@ -93,21 +93,14 @@ pub fn synthetic_ego(
         })
         .collect();
     let speeds: Vec<f64> = path.speeds.iter().map(|v| v * factor).collect();
-    let n = moved.len();
-    let states = (0..n)
-        .map(|i| {
-            let (a, b) = if i + 1 < n { (i, i + 1) } else { (i - 1, i) };
-            let centre = recording.ego_centre(&moved[i], base_ego.length);
-            ObjectState {
-                x: centre[0],
-                y: centre[1],
-                heading: moved[i].heading,
-                speed: speeds[i],
-                acceleration: (speeds[b] - speeds[a]) / TICK_S,
-                yaw_rate: normalize_angle(moved[b].heading - moved[a].heading) / TICK_S,
-            }
+    let centres: Vec<Pose> = moved
+        .iter()
+        .map(|p| {
+            let c = recording.ego_centre(p, base_ego.length);
+            Pose::new(c[0], c[1], p.heading)
         })
         .collect();
+    let states = ObjectState::track(&centres, &speeds);
     RecordedObject {
         id,
         kind: base_ego.kind.clone(),
@@ -122,9 +115,10 @@ pub fn synthetic_ego(
 
 /// `true` when the synthetic ego's start is free (module doc): its ego-vehicle box at the follow-up's
 /// t0 touches none of `others` (objects of the recording and hazards present then) and its rear axle is
-/// on the drivable area.
+/// on `drivable` (the scene's drivable area).
 pub fn start_is_free<'a>(
     scene: &Scene,
+    drivable: &DrivableArea<'_>,
     ego: &RecordedObject,
     recording: &Recording,
     others: impl Iterator<Item = &'a RecordedObject>,
@@ -133,19 +127,11 @@ pub fn start_is_free<'a>(
     let Some(state) = recording.ego_state(ego, tick) else {
         return false;
     };
-    if !DrivableArea::new(scene.map.as_ref()).contains([state.pose.x, state.pose.y]) {
+    if !drivable.contains([state.pose.x, state.pose.y]) {
         return false;
     }
-    let vehicle = scene.ego.vehicle;
-    let c = state.pose.offset(vehicle.rear_axle_to_center(), 0.0);
-    let ego_box = (
-        c[0],
-        c[1],
-        state.pose.heading,
-        vehicle.length(),
-        vehicle.width,
-    );
-    let centre = [c[0], c[1]];
+    let ego_box = vehicle_box(&scene.ego.vehicle, &state.pose);
+    let centre = [ego_box.0, ego_box.1];
     for other in others {
         if let Some(s) = other.at(tick)
             && (s.x - centre[0]).hypot(s.y - centre[1]) < 30.0

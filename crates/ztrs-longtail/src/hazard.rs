@@ -28,10 +28,8 @@
 use crate::geometry::side_lane;
 use serde::{Deserialize, Serialize};
 use std::collections::BTreeMap;
-use ztrs_scene::{
-    AgentClass, ObjectState, RecordedObject, Recording, Scene, TICK_S, normalize_angle,
-};
-use ztrs_scene::{DrivableArea, PolylineFrame, boxes_overlap};
+use ztrs_scene::{AgentClass, ObjectState, Pose, RecordedObject, Recording, Scene, TICK_S};
+use ztrs_scene::{DrivableArea, PolylineFrame, boxes_overlap, vehicle_box};
 use ztrs_vocab::rng::SplitMix64;
 
 /// Ticks of an inserted track before t0 (2.5 s).
@@ -155,6 +153,8 @@ pub struct Context<'a> {
     pub v: f64,
     /// Most recorded objects that may be hidden.
     pub max_hidden: usize,
+    /// The scene's drivable area.
+    pub drivable: &'a DrivableArea<'a>,
 }
 
 /// A placed hazard: the tracks to add, the recorded objects to hide and the drawn parameters.
@@ -179,7 +179,7 @@ struct Track {
     kind: &'static str,
     class: AgentClass,
     size: (f64, f64),
-    poses: Vec<(f64, f64, f64)>,
+    poses: Vec<Pose>,
 }
 
 impl Track {
@@ -217,7 +217,7 @@ impl Track {
             } else {
                 rest_heading(sl(t).0)
             };
-            poses.push((points[i][0], points[i][1], heading));
+            poses.push(Pose::new(points[i][0], points[i][1], heading));
         }
         Track {
             id,
@@ -229,26 +229,7 @@ impl Track {
     }
 
     fn into_object(self, t0_tick: i64) -> RecordedObject {
-        let n = self.poses.len();
-        let speed_at = |i: usize| {
-            let (a, b) = if i + 1 < n { (i, i + 1) } else { (i - 1, i) };
-            let (pa, pb) = (self.poses[a], self.poses[b]);
-            (pb.0 - pa.0).hypot(pb.1 - pa.1) / TICK_S
-        };
-        let speeds: Vec<f64> = (0..n).map(speed_at).collect();
-        let states = (0..n)
-            .map(|i| {
-                let (a, b) = if i + 1 < n { (i, i + 1) } else { (i - 1, i) };
-                ObjectState {
-                    x: self.poses[i].0,
-                    y: self.poses[i].1,
-                    heading: self.poses[i].2,
-                    speed: speeds[i],
-                    acceleration: (speeds[b] - speeds[a]) / TICK_S,
-                    yaw_rate: normalize_angle(self.poses[b].2 - self.poses[a].2) / TICK_S,
-                }
-            })
-            .collect();
+        let states = ObjectState::track(&self.poses, &ObjectState::speeds(&self.poses));
         RecordedObject {
             id: self.id,
             kind: self.kind.into(),
@@ -494,7 +475,7 @@ fn check(
     if !objects.iter().all(feasible) {
         return Err(Skip::Infeasible);
     }
-    let drivable = DrivableArea::new(ctx.scene.map.as_ref());
+    let drivable = ctx.drivable;
     let t0 = ctx.t0_tick;
     for o in objects.iter().filter(|o| o.class != AgentClass::Pedestrian) {
         for tick in t0 - 20..=t0 + 40 {
@@ -511,10 +492,8 @@ fn check(
         return Err(Skip::OffDrivable);
     }
     // At t0: the ego, the scene's agents and each other.
-    let ego = ctx.scene.ego.current.pose;
     let vehicle = ctx.scene.ego.vehicle;
-    let c = ego.offset(vehicle.rear_axle_to_center(), 0.0);
-    let ego_box = (c[0], c[1], ego.heading, vehicle.length(), vehicle.width);
+    let ego_box = vehicle_box(&vehicle, &ctx.scene.ego.current.pose);
     for (i, o) in objects.iter().enumerate() {
         let Some(b) = footprint(o, t0) else { continue };
         if boxes_overlap(b, ego_box) {
@@ -542,19 +521,14 @@ fn check(
             if let (Some(b), Some(e)) = (
                 footprint(o, tick),
                 ctx.recording.ego_state(ego_object, tick),
-            ) {
-                let c = e.pose.offset(vehicle.rear_axle_to_center(), 0.0);
-                if boxes_overlap(
-                    b,
-                    (c[0], c[1], e.pose.heading, vehicle.length(), vehicle.width),
-                ) {
-                    return Err(Skip::MeetsEgoPast);
-                }
+            ) && boxes_overlap(b, vehicle_box(&vehicle, &e.pose))
+            {
+                return Err(Skip::MeetsEgoPast);
             }
         }
     }
     let mut hidden = Vec::new();
-    let (ex, ey) = (c[0], c[1]);
+    let (ex, ey) = (ego_box.0, ego_box.1);
     for (j, other) in ctx.recording.objects.iter().enumerate() {
         if j == ctx.ego as usize
             || other.last_tick() < t0 - PAST_TICKS

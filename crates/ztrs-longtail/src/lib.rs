@@ -38,10 +38,10 @@ use std::collections::BTreeMap;
 use std::sync::Arc;
 use ztrs_eval::TwoStageGroup;
 use ztrs_planner::PdmClosedConfig;
-use ztrs_scene::PolylineFrame;
 use ztrs_scene::{
     Dataset, EntryOrigin, FrameKey, PREVIOUS_TICKS, Pose, Recording, RecordingEdit, SceneKey,
 };
+use ztrs_scene::{DrivableArea, PolylineFrame};
 use ztrs_vocab::rng::SplitMix64;
 
 /// The version of [`LongtailRecord`] this build writes.
@@ -236,6 +236,7 @@ fn make_one(
         .pose
         .offset(scene.ego.vehicle.front_length, 0.0);
     let (s_front, _) = frame.project(front);
+    let drivable = DrivableArea::new(scene.map.as_ref());
     let ctx = Context {
         scene,
         recording,
@@ -245,6 +246,7 @@ fn make_one(
         s_front,
         v,
         max_hidden: config.scenes.max_hidden,
+        drivable: &drivable,
     };
     let Placement {
         objects,
@@ -317,7 +319,7 @@ fn make_one(
             .filter(|(j, _)| !hidden_now.contains(&(*j as u32)))
             .map(|(_, o)| o)
             .chain(objects.iter());
-        if !start_is_free(&stage1_scene, &ego, recording, others, t2) {
+        if !start_is_free(&stage1_scene, &drivable, &ego, recording, others, t2) {
             dropped += 1;
             continue;
         }

@@ -50,7 +50,7 @@ pub use scene::{
     Map, MapLayer, MapPolygon, NUM_FRAMES, Route, Scene, SceneSource, StopLine, TimedEgoState,
     TrafficLight, TurnDirection, VehicleParameters,
 };
-pub use spatial::{DrivableArea, PolylineFrame, boxes_overlap};
+pub use spatial::{DrivableArea, PolylineFrame, boxes_overlap, vehicle_box};
 
 #[cfg(test)]
 mod recording_tests;

@@ -29,7 +29,7 @@
 //! (the importer writes that into the keys), or read any file format.
 
 use crate::error::{Error, Result};
-use crate::geometry::{Point, Pose};
+use crate::geometry::{Point, Pose, normalize_angle};
 use crate::scene::{
     Agent, AgentClass, AgentState, DrivingCommand, Ego, EgoState, LightState, Map, NUM_FRAMES,
     Route, Scene, SceneSource, TimedEgoState, TrafficLight, VehicleParameters,
@@ -94,6 +94,47 @@ pub struct ObjectState {
     pub acceleration: f64,
     /// Yaw rate, rad/s.
     pub yaw_rate: f64,
+}
+
+impl ObjectState {
+    /// The speeds of a track of box poses, one per tick: the distance to the next pose over 0.1 s (to
+    /// the one before at the last tick; 0 for a single pose).
+    pub fn speeds(poses: &[Pose]) -> Vec<f64> {
+        (0..poses.len())
+            .map(|i| {
+                let (a, b) = forward_pair(i, poses.len());
+                (poses[b].x - poses[a].x).hypot(poses[b].y - poses[a].y) / TICK_S
+            })
+            .collect()
+    }
+
+    /// The states of a track from its box poses and speeds, one per tick: acceleration and yaw rate
+    /// (wrapped) by the same differences as [`ObjectState::speeds`].
+    pub fn track(poses: &[Pose], speeds: &[f64]) -> Vec<ObjectState> {
+        (0..poses.len().min(speeds.len()))
+            .map(|i| {
+                let (a, b) = forward_pair(i, poses.len().min(speeds.len()));
+                ObjectState {
+                    x: poses[i].x,
+                    y: poses[i].y,
+                    heading: poses[i].heading,
+                    speed: speeds[i],
+                    acceleration: (speeds[b] - speeds[a]) / TICK_S,
+                    yaw_rate: normalize_angle(poses[b].heading - poses[a].heading) / TICK_S,
+                }
+            })
+            .collect()
+    }
+}
+
+/// The pair of ticks a forward difference at `i` of `n` uses: `(i, i + 1)`, `(i − 1, i)` at the last,
+/// `(0, 0)` for a single tick.
+fn forward_pair(i: usize, n: usize) -> (usize, usize) {
+    if i + 1 < n {
+        (i, i + 1)
+    } else {
+        (i.saturating_sub(1), i)
+    }
 }
 
 /// A recorded object: its class, box and a state at every tick from `first_tick` to its last tick.

@@ -1,10 +1,11 @@
 //! Spatial queries on scenes that placement and driving checks share (the long-tail generator, the
-//! closed-loop simulator): a Frenet frame along a polyline, oriented-box overlap (separating axes;
+//! closed-loop simulator, reactive traffic): a Frenet frame along a polyline (also an agent's path),
+//! the box of the ego vehicle at a rear-axle pose, oriented-box overlap (separating axes;
 //! touching counts as overlap, as the metric's "intersects"), and point queries on a map's drivable
 //! area (inside, distance). They decide no sub-score: the metric has its own exact predicates.
 
-use crate::geometry::{Point, box_corners};
-use crate::scene::{Map, MapPolygon};
+use crate::geometry::{Point, Pose, box_corners};
+use crate::scene::{Map, MapPolygon, VehicleParameters};
 
 /// Arc length and left offset along a polyline, extended straight past both ends.
 #[derive(Clone, Debug)]
@@ -16,24 +17,29 @@ pub struct PolylineFrame {
 impl PolylineFrame {
     /// The frame of `centerline`; `None` with fewer than two distinct points.
     pub fn new(centerline: &[Point]) -> Option<PolylineFrame> {
-        let mut points: Vec<Point> = Vec::with_capacity(centerline.len());
-        for p in centerline {
-            if points
-                .last()
-                .is_none_or(|q| (p[0] - q[0]).hypot(p[1] - q[1]) > 1e-6)
-            {
-                points.push(*p);
-            }
-        }
-        if points.len() < 2 {
-            return None;
-        }
+        let points = distinct(centerline);
+        (points.len() >= 2).then(|| PolylineFrame::of(points))
+    }
+
+    /// The frame of `points` continued straight for `metres` past its last distinct point along
+    /// `heading` (a path that an object may run past its recorded end); never empty for `metres > 0`.
+    pub fn extended(points: &[Point], heading: f64, metres: f64) -> PolylineFrame {
+        let mut points = distinct(points);
+        let last = points.last().copied().unwrap_or([0.0, 0.0]);
+        points.push([
+            last[0] + metres * heading.cos(),
+            last[1] + metres * heading.sin(),
+        ]);
+        PolylineFrame::of(points)
+    }
+
+    fn of(points: Vec<Point>) -> PolylineFrame {
         let mut arc = vec![0.0];
         for w in points.windows(2) {
             let last = arc[arc.len() - 1];
             arc.push(last + (w[1][0] - w[0][0]).hypot(w[1][1] - w[0][1]));
         }
-        Some(PolylineFrame { points, arc })
+        PolylineFrame { points, arc }
     }
 
     /// The length of the centre line.
@@ -52,6 +58,36 @@ impl PolylineFrame {
         let i = self.segment(s);
         let (a, b) = (self.points[i - 1], self.points[i]);
         (b[1] - a[1]).atan2(b[0] - a[0])
+    }
+
+    /// The point on the line at progress `s` (on the first or last segment's extension outside it).
+    pub fn point(&self, s: f64) -> Point {
+        let i = self.segment(s);
+        let (a, b) = (self.points[i - 1], self.points[i]);
+        let t = (s - self.arc[i - 1]) / (self.arc[i] - self.arc[i - 1]);
+        [a[0] + t * (b[0] - a[0]), a[1] + t * (b[1] - a[1])]
+    }
+
+    /// Progress and (unsigned) distance of the closest point to `p` among the line's points with
+    /// progress in `[from, to]` (segments are not extended); `None` when no segment reaches there.
+    pub fn project_within(&self, p: Point, from: f64, to: f64) -> Option<(f64, f64)> {
+        let mut best: Option<(f64, f64)> = None;
+        for i in 1..self.points.len() {
+            if self.arc[i] < from || self.arc[i - 1] > to {
+                continue;
+            }
+            let (a, b) = (self.points[i - 1], self.points[i]);
+            let (dx, dy) = (b[0] - a[0], b[1] - a[1]);
+            let len2 = dx * dx + dy * dy;
+            let t = (((p[0] - a[0]) * dx + (p[1] - a[1]) * dy) / len2).clamp(0.0, 1.0);
+            let (qx, qy) = (a[0] + t * dx, a[1] + t * dy);
+            let d = (p[0] - qx).hypot(p[1] - qy);
+            let s = self.arc[i - 1] + t * len2.sqrt();
+            if (from..=to).contains(&s) && best.is_none_or(|(_, bd)| d < bd) {
+                best = Some((s, d));
+            }
+        }
+        best
     }
 
     /// The point at progress `s` and left offset `l`.
@@ -96,6 +132,27 @@ impl PolylineFrame {
         }
         (best.0, best.2)
     }
+}
+
+/// Points with every point within 1 µm of the one before it dropped.
+fn distinct(points: &[Point]) -> Vec<Point> {
+    let mut kept: Vec<Point> = Vec::with_capacity(points.len());
+    for p in points {
+        if kept
+            .last()
+            .is_none_or(|q| (p[0] - q[0]).hypot(p[1] - q[1]) > 1e-6)
+        {
+            kept.push(*p);
+        }
+    }
+    kept
+}
+
+/// The box (centre x, y, heading, length, width) of `vehicle` with its rear axle at `axle`, for
+/// [`boxes_overlap`].
+pub fn vehicle_box(vehicle: &VehicleParameters, axle: &Pose) -> (f64, f64, f64, f64, f64) {
+    let c = axle.offset(vehicle.rear_axle_to_center(), 0.0);
+    (c[0], c[1], axle.heading, vehicle.length(), vehicle.width)
 }
 
 /// `true` when two oriented boxes (centre x, y, heading, length, width) overlap or touch.
