@@ -8,6 +8,8 @@
 //!   trajectories drawn over it.
 //! - `model`: the scorer's inference frames per second at 8192 candidates and a batch-16 training step
 //!   (`bench_model`); with `--torch` also the same step in PyTorch (`bench_torch`).
+//! - `comfort`: EC verdicts from reward tables of several comfort encodings against the exact series
+//!   (bytes, time, recomputed share, mismatches; `bench_comfort`).
 //! - `render`: camera and BEV sensor frames per second on one core (`ztrs-render`, `--config`) over the
 //!   scenes of `--dataset`, or of the CommonRoad files `--commonroad` imported on the fly (default: the
 //!   real SinD / NGSIM / SUMO recordings in data-fixtures/).
@@ -24,8 +26,8 @@ use ztrs_vocab::Vocabulary;
 #[derive(clap::Args)]
 pub(crate) struct Args {
     /// What to measure: `epdms` (scorer throughput), `load` (dataset loading), `viz` (pictures),
-    /// `render` (sensor frames), `model` (the scorer).
-    #[arg(value_parser = ["epdms", "load", "viz", "render", "model"])]
+    /// `render` (sensor frames), `model` (the scorer), `comfort` (EC verdicts from reward tables).
+    #[arg(value_parser = ["epdms", "load", "viz", "render", "model", "comfort"])]
     target: String,
     /// The conformance case to score (`epdms`) or draw (`viz`).
     #[arg(
@@ -52,7 +54,8 @@ pub(crate) struct Args {
     #[arg(long)]
     config: Option<PathBuf>,
     /// `render`: a dataset file to render (instead of `--commonroad`); `epdms` with `--id`: the
-    /// dataset of the real scene to score with every entry of `--vocab` (instead of `--case`).
+    /// dataset of the real scene to score with every entry of `--vocab` (instead of `--case`);
+    /// `comfort`: the dataset the tables were built from (its previous frames give a_{t−1}).
     #[arg(long)]
     dataset: Option<PathBuf>,
     /// `epdms` with `--dataset`: the scene (`cargo xtask show-scene --dataset D --list` lists them).
@@ -61,7 +64,11 @@ pub(crate) struct Args {
     /// `render`: CommonRoad files or folders imported with `xtask/configs/import.toml`.
     #[arg(long, num_args = 1.., default_value = "data-fixtures/commonroad")]
     commonroad: Vec<PathBuf>,
-    /// `render`: render at most this many scenes (spread evenly over the dataset).
+    /// `comfort`: reward tables of the same scenes (any comfort encodings) to compare.
+    #[arg(long, num_args = 1..)]
+    table: Vec<PathBuf>,
+    /// `render`: render at most this many scenes (spread evenly over the dataset); `comfort`: the
+    /// first this many scenes with a previous frame.
     #[arg(long, default_value_t = 2000)]
     max_scenes: usize,
     /// `model`: also the same network and loss in PyTorch (`bench_torch`): a check against candle's
@@ -82,6 +89,12 @@ pub(crate) fn run(args: Args) -> Result<()> {
         "load" => load(&args),
         "viz" => viz(&args),
         "render" => render(&args),
+        "comfort" => {
+            let Some(dataset) = args.dataset.as_ref() else {
+                anyhow::bail!("bench comfort needs --dataset (the tables' dataset)");
+            };
+            crate::bench_comfort::run(dataset, &args.table, &args.vocab, args.max_scenes)
+        }
         "model" => {
             let config = args
                 .config

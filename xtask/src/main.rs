@@ -2,6 +2,7 @@
 //! configuration, calls the library crates and reports progress; no algorithm lives here.
 
 mod bench;
+mod bench_comfort;
 mod bench_model;
 mod bench_torch;
 mod closed_loop;

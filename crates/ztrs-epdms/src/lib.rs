@@ -13,6 +13,10 @@
 //!    frames' comfort, in the aggregator's and in ZTRS's variant).
 //! 4. [`score`]: EP in evaluation and reward-generation mode, the aggregates, and the batch API.
 //!
+//! Geometry is exact f64 with hand-written broad phases, not parry2d: parry2d is f32 only and, measured
+//! as the broad phase on real scenes, 4.4× slower for map points and 0.5–1.6 % slower per batch for
+//! agents; [`metrics`] gives the numbers and how to rerun them.
+//!
 //! What this crate does not do: read files (callers pass `ztrs_scene::Scene`s), plan (PDM-Closed is
 //! `ztrs-planner`), store rewards or know anything about the learned model.
 

@@ -29,8 +29,9 @@ pub fn head_metric(head: &str) -> Option<Metric> {
 /// scene b, or `None` where the scene has no previous frame (then Ψ is the reward).
 ///
 /// # Errors
-/// [`Error::Input`] when `previous` and `blocks` differ in length; the table's errors (a block out of
-/// range or corrupt); candle errors.
+/// [`Error::Input`] when `previous` and `blocks` differ in length, or when a compact table leaves an
+/// EC verdict undecided (use [`table_targets_exact`] with the scenes); the table's errors (a block out
+/// of range or corrupt); candle errors.
 pub fn table_targets(
     table: &RewardTable,
     blocks: &[usize],
@@ -38,6 +39,33 @@ pub fn table_targets(
     lambda: f32,
     device: &Device,
 ) -> Result<Targets> {
+    let no_scenes = |s: usize, k: usize| -> Result<ComfortSeries> {
+        Err(Error::Input {
+            what: "exact comfort series".into(),
+            reason: format!(
+                "the compact table leaves EC of entry {k} of sample {s} undecided, and no scene was \
+                 given to simulate it (table_targets_exact)"
+            ),
+        })
+    };
+    table_targets_exact(table, blocks, previous, lambda, device, &no_scenes).map(|(t, _)| t)
+}
+
+/// [`table_targets`], with `exact(s, k)` giving the exact comfort series of entry k of sample s
+/// (`ztrs_rewards::compute::entry_comfort` of that sample's scene) where a compact table's code
+/// leaves EC undecided ([`ztrs_rewards::SceneRewards::ec_violation`]); also returns how many entries
+/// were recomputed (0 for the other encodings).
+///
+/// # Errors
+/// As [`table_targets`], and `exact`'s errors.
+pub fn table_targets_exact(
+    table: &RewardTable,
+    blocks: &[usize],
+    previous: &[Option<ComfortSeries>],
+    lambda: f32,
+    device: &Device,
+    exact: &dyn Fn(usize, usize) -> Result<ComfortSeries>,
+) -> Result<(Targets, usize)> {
     if previous.len() != blocks.len() {
         return Err(Error::Input {
             what: "previous".into(),
@@ -59,6 +87,7 @@ pub fn table_targets(
     let reward_column = column(Metric::Reward);
     let mut sub_scores = vec![0.0f32; b * n * heads.len()];
     let mut all_psi = Vec::with_capacity(b * n);
+    let mut recomputed = 0usize;
     for (s, (&block, prev)) in blocks.iter().zip(previous).enumerate() {
         let scene = &decoded[s * METRICS.len() * n..][..METRICS.len() * n];
         for k in 0..n {
@@ -70,20 +99,21 @@ pub fn table_targets(
         let violations: Vec<bool> = match prev {
             Some(series) => {
                 let rewards = table.scene(block)?;
-                (0..n)
-                    .map(|k| {
-                        rewards
-                            .extended_comfort(series, k)
-                            .is_some_and(|ec| !ec.comfortable)
-                    })
-                    .collect()
+                let mut v = Vec::with_capacity(n);
+                for k in 0..n {
+                    let (broken, again) = rewards.ec_violation(series, k, |k| exact(s, k))?;
+                    recomputed += usize::from(again);
+                    v.push(broken);
+                }
+                v
             }
             None => vec![false; n],
         };
         all_psi.extend(psi(reward, &violations, lambda)?);
     }
-    Ok(Targets {
+    let targets = Targets {
         sub_scores: Tensor::from_vec(sub_scores, (b, n, heads.len()), device)?,
         psi: Tensor::from_vec(all_psi, (b, n), device)?,
-    })
+    };
+    Ok((targets, recomputed))
 }

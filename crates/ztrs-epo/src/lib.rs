@@ -41,7 +41,7 @@ pub mod step;
 pub mod train;
 
 pub use adam::{Adam, AdamConfig, grad_norm};
-pub use batch::{head_metric, table_targets};
+pub use batch::{head_metric, table_targets, table_targets_exact};
 pub use config::TrainConfig;
 pub use error::{Error, Mismatch, Result};
 pub use frames::{Frames, LearnedPlanner};

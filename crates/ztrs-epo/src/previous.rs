@@ -4,9 +4,7 @@
 //! like with like.
 
 use crate::error::{Error, Result};
-use ztrs_epdms::State;
-use ztrs_epdms::comfort::{ComfortSeries, comfort_series};
-use ztrs_epdms::simulation::{compose_plan, simulate};
+use ztrs_epdms::comfort::ComfortSeries;
 use ztrs_scene::{Pose, Scene};
 
 /// The comfort series of `local` (poses at 0.1 s steps in `previous`'s rear-axle frame at its t0, as a
@@ -30,7 +28,8 @@ pub fn chosen_series(previous: &Scene, local: &[Pose]) -> Result<ComfortSeries> 
             reason: format!("pose {i} is not finite (scene {})", previous.id),
         });
     }
-    let initial = State::from_ego(&previous.ego.current);
-    let states = simulate(&initial, &compose_plan(&initial.pose(), local, 0.1));
-    Ok(comfort_series(&states))
+    ztrs_rewards::compute::entry_comfort(previous, local).map_err(|e| Error::Input {
+        what: "a_(t-1)".into(),
+        reason: e.to_string(),
+    })
 }

@@ -6,7 +6,7 @@
 //! refusal of a non-finite loss or gradient before anything changes; backward and an Adam update.
 
 use crate::adam::{Adam, grad_norm};
-use crate::batch::table_targets;
+use crate::batch::table_targets_exact;
 use crate::error::{Error, Result};
 use crate::method::Method;
 use crate::objective::objective;
@@ -16,7 +16,7 @@ use ztrs_epdms::comfort::ComfortSeries;
 use ztrs_model::loss::HEAD_WEIGHTS;
 use ztrs_model::{Model, Outputs};
 use ztrs_rewards::{Metric, RewardTable};
-use ztrs_scene::{Pose, Scene};
+use ztrs_scene::Scene;
 use ztrs_vocab::rng::SplitMix64;
 
 /// One batch, ready for the network.
@@ -24,6 +24,8 @@ use ztrs_vocab::rng::SplitMix64;
 pub struct StepBatch<'a> {
     /// The table blocks of the samples.
     pub blocks: Vec<usize>,
+    /// The samples' scenes (a compact table's undecided EC verdicts are simulated again in them).
+    pub scenes: Vec<&'a Scene>,
     /// (B, C, H, W) current frames.
     pub image: Tensor,
     /// (B, 8) current ego statuses.
@@ -56,6 +58,9 @@ pub struct StepReport {
     pub chosen: Vec<usize>,
     /// How many samples had an a_{t−1}.
     pub with_previous: usize,
+    /// Entries whose EC verdict the compact table left undecided and that were simulated again
+    /// (always 0 for the other comfort encodings).
+    pub comfort_recomputed: usize,
 }
 
 /// The a_{t−1} comfort series of each sample (module doc); all `None` when the method has λ = 0.
@@ -79,7 +84,7 @@ fn previous_series(
     let outputs = model.forward_with_tokens(&tokens.detach(), image, status)?;
     check_finite(&outputs, "previous-frame logits")?;
     let chosen = Model::choose(&outputs)?;
-    let vocabulary = model.vocabulary().trajectories();
+    let vocabulary = model.vocabulary();
     batch
         .previous
         .iter()
@@ -91,10 +96,10 @@ fn previous_series(
                 what: "previous".into(),
                 reason: format!("row {row} of {} previous frames", chosen.len()),
             })?;
-            let local: Vec<Pose> = vocabulary[k]
-                .iter()
-                .map(|q| Pose::new(f64::from(q[0]), f64::from(q[1]), f64::from(q[2])))
-                .collect();
+            let local = vocabulary.poses(k).ok_or_else(|| Error::Input {
+                what: "previous".into(),
+                reason: format!("entry {k} of {}", vocabulary.len()),
+            })?;
             chosen_series(scene, &local).map(Some)
         })
         .collect()
@@ -139,12 +144,27 @@ pub fn train_step(
     let tokens = model.vocabulary_tokens()?;
     let previous = previous_series(model, &tokens, method, batch)?;
     let with_previous = previous.iter().filter(|p| p.is_some()).count();
-    let targets = table_targets(
+    let vocabulary = model.vocabulary();
+    let exact = |s: usize, k: usize| -> Result<ComfortSeries> {
+        let (Some(scene), Some(entry)) = (batch.scenes.get(s), vocabulary.poses(k)) else {
+            return Err(Error::Input {
+                what: "exact comfort series".into(),
+                reason: format!(
+                    "sample {s} entry {k}: {} scenes, {} entries",
+                    batch.scenes.len(),
+                    vocabulary.len()
+                ),
+            });
+        };
+        Ok(ztrs_rewards::compute::entry_comfort(scene, &entry)?)
+    };
+    let (targets, comfort_recomputed) = table_targets_exact(
         table,
         &batch.blocks,
         &previous,
         method.lambda() as f32,
         model.device(),
+        &exact,
     )?;
     let outputs = model.forward_with_tokens(&tokens, &batch.image, &batch.status)?;
     check_finite(&outputs, "logits")?;
@@ -204,5 +224,6 @@ pub fn train_step(
         grad_norm: norm,
         chosen,
         with_previous,
+        comfort_recomputed,
     })
 }

@@ -740,6 +740,7 @@ pub fn train(
             };
             let batch = StepBatch {
                 blocks: loaded.samples.iter().map(|&i| blocks[i]).collect(),
+                scenes: loaded.samples.iter().map(|&i| &entries[i].scene).collect(),
                 image,
                 status,
                 previous: loaded

@@ -19,7 +19,7 @@ fn fixtures() -> PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR")).join("../../data-fixtures")
 }
 
-fn table(dir: &Path) -> (RewardTable, Dataset, Vocabulary) {
+fn table(dir: &Path, encoding: ComfortEncoding) -> (RewardTable, Dataset, Vocabulary) {
     let files: Vec<PathBuf> = ztrs_conformance::list_cases(&[fixtures().join("conformance/epdms")])
         .unwrap()
         .into_iter()
@@ -44,12 +44,12 @@ fn table(dir: &Path) -> (RewardTable, Dataset, Vocabulary) {
         dataset_hash: &hash,
         vocabulary: &vocab,
     };
-    let out = dir.join("rewards.ztrt");
+    let out = dir.join(format!("rewards-{}.ztrt", encoding.name()));
     let options = Options {
         shard: Shard::ALL,
         threads: 2,
         chunk_scenes: 2,
-        comfort_encoding: ComfortEncoding::FixedI32,
+        comfort_encoding: encoding,
     };
     let _ = precompute(&inputs, &out, &options, &|_| {}).unwrap();
     (
@@ -77,7 +77,7 @@ fn targets_follow_the_table_in_the_models_order() {
     let dir = std::env::temp_dir().join(format!("ztrs-epo-table-{}", std::process::id()));
     let _ = std::fs::remove_dir_all(&dir);
     std::fs::create_dir_all(&dir).unwrap();
-    let (table, dataset, vocab) = table(&dir);
+    let (table, dataset, vocab) = table(&dir, ComfortEncoding::FixedI32);
     let n = table.vocabulary_len();
     // a_{t−1} held a steady 1 m/s² with no turning: entries that brake or turn hard break EC against it.
     let previous = ComfortSeries {
@@ -142,5 +142,69 @@ fn targets_follow_the_table_in_the_models_order() {
         }
     }
     assert!(ztrs_epo::chosen_series(scene, &[]).is_err());
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+/// A compact table gives the same targets as the default one: the entries its code leaves undecided
+/// are simulated again in their scene (`table_targets_exact`), and only those.
+#[test]
+fn compact_tables_give_the_same_targets() {
+    let dir = std::env::temp_dir().join(format!("ztrs-epo-compact-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(&dir).unwrap();
+    let (fixed, dataset, vocab) = table(&dir, ComfortEncoding::FixedI32);
+    let (compact, _, _) = table(&dir, ComfortEncoding::Compact);
+    let scenes: Vec<_> = dataset.scenes().collect();
+    let n = vocab.len();
+    let lambda = 0.3f32;
+    let mut total_recomputed = 0;
+    for base in [0, 3, n / 2] {
+        // a_(t-1): an entry of scene 1, and one whose acceleration is 0.7 m/s² above entry `base`'s
+        // series of scene 0 (so that EC of that entry lies on its threshold).
+        let a = ztrs_epo::chosen_series(scenes[1], &vocab.poses(base).unwrap()).unwrap();
+        let c =
+            ztrs_rewards::compute::entry_comfort(scenes[0], &vocab.poses(base).unwrap()).unwrap();
+        let mut b = c;
+        for t in 0..36 {
+            b.acceleration[t + 5] = c.acceleration[t] + 0.7;
+            b.jerk[t + 5] = c.jerk[t];
+            b.yaw_rate[t + 5] = c.yaw_rate[t];
+            b.yaw_accel[t + 5] = c.yaw_accel[t];
+        }
+        let blocks = [0, 1, 0];
+        let previous = [Some(b), Some(a), None];
+        let want =
+            ztrs_epo::table_targets(&fixed, &blocks, &previous, lambda, &Device::Cpu).unwrap();
+        let exact = |s: usize, k: usize| -> ztrs_epo::Result<ComfortSeries> {
+            Ok(ztrs_rewards::compute::entry_comfort(
+                scenes[blocks[s]],
+                &vocab.poses(k).unwrap(),
+            )?)
+        };
+        let (got, recomputed) = ztrs_epo::table_targets_exact(
+            &compact,
+            &blocks,
+            &previous,
+            lambda,
+            &Device::Cpu,
+            &exact,
+        )
+        .unwrap();
+        assert!(recomputed >= 1, "entry {base} lies on the threshold");
+        assert!(recomputed < n, "{recomputed} of {n} recomputed");
+        total_recomputed += recomputed;
+        let psi = |t: &ztrs_model::loss::Targets| t.psi.to_vec2::<f32>().unwrap();
+        assert_eq!(psi(&got), psi(&want), "a_(t-1) entry {base}");
+        assert_eq!(
+            got.sub_scores.to_vec3::<f32>().unwrap(),
+            want.sub_scores.to_vec3::<f32>().unwrap()
+        );
+        // Without the scenes, an undecided verdict is refused rather than guessed.
+        let err = ztrs_epo::table_targets(&compact, &blocks, &previous, lambda, &Device::Cpu)
+            .unwrap_err()
+            .to_string();
+        assert!(err.contains("undecided"), "{err}");
+    }
+    eprintln!("compact targets: {total_recomputed} entries recomputed over 3 batches of {n}");
     let _ = std::fs::remove_dir_all(&dir);
 }

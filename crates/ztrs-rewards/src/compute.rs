@@ -7,8 +7,10 @@
 
 use crate::error::{Error, Result};
 use crate::format::{COMFORT_SAMPLES, EntryScores, Metric, RowRecord, SceneRecord, SceneScores};
-use ztrs_epdms::NUM_STATES;
+use ztrs_epdms::comfort::{ComfortSeries, comfort_series};
 use ztrs_epdms::score::{HumanFilter, ProgressMode, ScoreConfig, Scorer, TrajectoryScore};
+use ztrs_epdms::simulation::{compose_plan, simulate};
+use ztrs_epdms::{NUM_STATES, State};
 use ztrs_scene::{Pose, Scene};
 
 /// Bump when a change of `ztrs-epdms` changes any value the table stores.
@@ -165,4 +167,29 @@ pub fn score_scene(scene: &Scene, plans: &[&[Pose]]) -> Result<SceneScores> {
         entries: batch.proposals.iter().map(entry).collect(),
         comfort,
     })
+}
+
+/// The comfort series of one plan (local poses at 0.1 s, as a vocabulary entry) driven in `scene`:
+/// bit for bit what [`score_scene`] stores for it (the same tracker, bicycle model and features), so
+/// that a compact table's undecided EC verdicts are recomputed exactly
+/// ([`crate::SceneRewards::ec_violation`]) and a_{t−1} is simulated as the table simulates every
+/// entry.
+///
+/// # Errors
+/// [`Error::Scene`] for an empty plan or a non-finite pose.
+pub fn entry_comfort(scene: &Scene, plan: &[Pose]) -> Result<ComfortSeries> {
+    let fail = |reason: String| Error::Scene {
+        scene_id: scene.id.clone(),
+        field: "plan".into(),
+        reason,
+    };
+    if plan.is_empty() {
+        return Err(fail("an empty plan".into()));
+    }
+    if let Some(i) = plan.iter().position(|p| !p.is_finite()) {
+        return Err(fail(format!("pose {i} is not finite")));
+    }
+    let initial = State::from_ego(&scene.ego.current);
+    let states = simulate(&initial, &compose_plan(&initial.pose(), plan, 0.1));
+    Ok(comfort_series(&states))
 }

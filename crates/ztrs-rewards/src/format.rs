@@ -148,14 +148,18 @@ pub enum ComfortEncoding {
     FixedI32,
     /// IEEE half precision: relative error ≤ 2⁻¹¹; 2 bytes.
     F16,
+    /// A 4-bit predictive code with a stored error bound, 25 bytes per feature (100 per entry); EC
+    /// verdicts stay exact through [`crate::compact::verdict`] and a recompute of the undecided entries.
+    Compact,
 }
 
 impl ComfortEncoding {
-    /// Bytes per sample.
-    pub fn sample_bytes(self) -> usize {
+    /// Bytes of one feature of one entry (its 36 samples, or their code).
+    pub fn feature_bytes(self) -> usize {
         match self {
-            ComfortEncoding::FixedI32 => 4,
-            ComfortEncoding::F16 => 2,
+            ComfortEncoding::FixedI32 => 4 * COMFORT_SAMPLES,
+            ComfortEncoding::F16 => 2 * COMFORT_SAMPLES,
+            ComfortEncoding::Compact => crate::compact::FEATURE_BYTES,
         }
     }
 
@@ -164,6 +168,7 @@ impl ComfortEncoding {
         match self {
             ComfortEncoding::FixedI32 => "fixed_i32",
             ComfortEncoding::F16 => "f16",
+            ComfortEncoding::Compact => "compact",
         }
     }
 
@@ -175,9 +180,10 @@ impl ComfortEncoding {
         match name {
             "fixed_i32" => Ok(ComfortEncoding::FixedI32),
             "f16" => Ok(ComfortEncoding::F16),
+            "compact" => Ok(ComfortEncoding::Compact),
             other => Err(Error::Argument {
                 field: "comfort_encoding".into(),
-                reason: format!("`{other}`: expected `fixed_i32` or `f16`"),
+                reason: format!("`{other}`: expected `fixed_i32`, `f16` or `compact`"),
             }),
         }
     }
@@ -266,7 +272,7 @@ impl Header {
             encoding,
             unit: match encoding {
                 ComfortEncoding::FixedI32 => 1.0 / COMFORT_FIXED_SCALE,
-                ComfortEncoding::F16 => 0.0,
+                ComfortEncoding::F16 | ComfortEncoding::Compact => 0.0,
             },
         }
     }
@@ -384,7 +390,7 @@ impl BlockLayout {
         let codes = std::array::from_fn(|_| take(n));
         let ep = take(4 * n);
         let reward = take(4 * n);
-        let comfort_bytes = n * COMFORT_SAMPLES * comfort_encoding.sample_bytes();
+        let comfort_bytes = n * comfort_encoding.feature_bytes();
         let comfort = std::array::from_fn(|_| take(comfort_bytes));
         BlockLayout {
             n,
@@ -399,7 +405,7 @@ impl BlockLayout {
 
     /// Bytes of one comfort feature array.
     pub fn comfort_bytes(&self) -> usize {
-        self.n * COMFORT_SAMPLES * self.comfort_encoding.sample_bytes()
+        self.n * self.comfort_encoding.feature_bytes()
     }
 }
 
@@ -615,6 +621,39 @@ fn code_or_error(value: f64, scene_id: &str, field: &str) -> Result<u8> {
     })
 }
 
+/// Writes one feature of one entry into `out` (`encoding.feature_bytes()` long); the failing step and
+/// sample when one cannot be stored (the step is `None` for the compact code, which refuses a series).
+fn encode_feature(
+    encoding: ComfortEncoding,
+    series: &[f64; COMFORT_SAMPLES],
+    out: &mut [u8],
+) -> std::result::Result<(), (Option<usize>, f64)> {
+    match encoding {
+        ComfortEncoding::Compact => {
+            let code = crate::compact::encode_feature(series).ok_or_else(|| {
+                let t = series.iter().position(|x| !x.is_finite());
+                (t, t.map_or(f64::NAN, |t| series[t]))
+            })?;
+            out.copy_from_slice(&code);
+        }
+        ComfortEncoding::FixedI32 => {
+            for (t, (&x, o)) in series.iter().zip(out.chunks_exact_mut(4)).enumerate() {
+                o.copy_from_slice(&encode_fixed(x).ok_or((Some(t), x))?.to_le_bytes());
+            }
+        }
+        ComfortEncoding::F16 => {
+            for (t, (&x, o)) in series.iter().zip(out.chunks_exact_mut(2)).enumerate() {
+                let v = f16::from_f64(x);
+                if !v.is_finite() {
+                    return Err((Some(t), x));
+                }
+                o.copy_from_slice(&v.to_bits().to_le_bytes());
+            }
+        }
+    }
+    Ok(())
+}
+
 /// Encodes one scene's scores into a block of `layout.len` bytes.
 ///
 /// # Errors
@@ -667,35 +706,28 @@ pub fn encode_block(scores: &SceneScores, layout: &BlockLayout, scene_id: &str) 
             block[at + 4 * k..at + 4 * k + 4].copy_from_slice(&v.to_le_bytes());
         }
     }
-    let bytes = layout.comfort_encoding.sample_bytes();
+    let width = layout.comfort_encoding.feature_bytes();
     for (f, name) in COMFORT_FEATURES.iter().enumerate() {
-        let base = layout.comfort[f];
         for (k, series) in scores.comfort.iter().enumerate() {
-            for (t, &x) in series[f].iter().enumerate() {
-                let at = base + (k * COMFORT_SAMPLES + t) * bytes;
-                let bad = || {
-                    fail(
-                        format!("comfort.{name}[{k}][{t}]"),
-                        format!(
-                            "{x} cannot be stored as {} (choose another comfort encoding)",
-                            layout.comfort_encoding.name()
-                        ),
-                    )
+            let at = layout.comfort[f] + k * width;
+            encode_feature(
+                layout.comfort_encoding,
+                &series[f],
+                &mut block[at..at + width],
+            )
+            .map_err(|(t, x)| {
+                let field = match t {
+                    Some(t) => format!("comfort.{name}[{k}][{t}]"),
+                    None => format!("comfort.{name}[{k}]"),
                 };
-                match layout.comfort_encoding {
-                    ComfortEncoding::FixedI32 => {
-                        let v = encode_fixed(x).ok_or_else(bad)?;
-                        block[at..at + 4].copy_from_slice(&v.to_le_bytes());
-                    }
-                    ComfortEncoding::F16 => {
-                        let v = f16::from_f64(x);
-                        if !v.is_finite() {
-                            return Err(bad());
-                        }
-                        block[at..at + 2].copy_from_slice(&v.to_bits().to_le_bytes());
-                    }
-                }
-            }
+                fail(
+                    field,
+                    format!(
+                        "{x} cannot be stored as {} (choose another comfort encoding)",
+                        layout.comfort_encoding.name()
+                    ),
+                )
+            })?;
         }
     }
     Ok(block)
@@ -708,7 +740,11 @@ mod tests {
     #[test]
     fn layouts_are_aligned() {
         for n in [1, 63, 64, 8192] {
-            for enc in [ComfortEncoding::FixedI32, ComfortEncoding::F16] {
+            for enc in [
+                ComfortEncoding::FixedI32,
+                ComfortEncoding::F16,
+                ComfortEncoding::Compact,
+            ] {
                 let l = BlockLayout::new(n, enc);
                 for at in l.codes.iter().chain(&[l.ep, l.reward]).chain(&l.comfort) {
                     assert_eq!(at % ALIGN, 0);

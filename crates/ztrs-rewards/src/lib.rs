@@ -4,7 +4,8 @@
 //! - [`format`]: the file format (versioned prefix, JSON header with the hashes of the vocabulary, the
 //!   dataset and the metric configuration, block checksums, one aligned block per scene) and the
 //!   encodings (discrete metrics as u8 codes, exact; EP and reward as f32; comfort series as i32 fixed
-//!   point in 1e-7 units or f16); docs/reward-table.md has the error bounds.
+//!   point in 1e-7 units, f16, or the 100-byte [`compact`] code whose stored bound keeps EC verdicts
+//!   exact); docs/reward-table.md has the error bounds.
 //! - [`compute`]: one scene through `ztrs-epdms`'s batch scorer in ZTRS's reward setting.
 //! - [`precompute`]: a dataset (or a shard) into a table, in parallel over scenes, crash-safe and
 //!   resumable with byte-identical output; [`precompute::merge`] joins shards.
@@ -15,11 +16,13 @@
 
 mod error;
 
+pub mod compact;
 pub mod compute;
 pub mod format;
 pub mod precompute;
 pub mod table;
 
+pub use compact::EcVerdict;
 pub use error::{Error, Result};
 pub use format::{ComfortEncoding, METRICS, Metric};
 pub use precompute::{Inputs, Options, Progress, Report, Shard, merge, precompute, write_table};

@@ -11,6 +11,7 @@
 //! machines (refused on open). The mapping assumes that nobody modifies the file while it is open:
 //! tables are only ever written to a temporary file and renamed, never changed in place.
 
+use crate::compact::{self, EcVerdict};
 use crate::error::{Error, Result, io};
 use crate::format::{
     BlockLayout, CHECKSUM_LEN, COMFORT_SAMPLES, ComfortEncoding, FORMAT_VERSION, FileLayout,
@@ -61,13 +62,17 @@ pub enum Column<'a> {
     Continuous(&'a [f32]),
 }
 
-/// One comfort feature of one scene, zero-copy: entry k's samples are `[k * 36 .. (k + 1) * 36]`.
+/// One comfort feature of one scene, zero-copy: entry k's samples are `[k * 36 .. (k + 1) * 36]` (or
+/// its code, for the compact encoding).
 #[derive(Clone, Copy, Debug)]
 pub enum ComfortColumn<'a> {
     /// i32 in units of 1e−7.
     FixedI32(&'a [i32]),
     /// Half precision.
     F16(&'a [f16]),
+    /// The compact code ([`crate::compact`]): entry k's [`crate::compact::FEATURE_BYTES`] bytes are
+    /// `[k * 25 .. (k + 1) * 25]`.
+    Compact(&'a [u8]),
 }
 
 /// The rows of one scene, zero-copy views into the mapping.
@@ -400,6 +405,7 @@ impl RewardTable {
                 ComfortEncoding::F16 => {
                     ComfortColumn::F16(cast_column(&self.path, i, scene, &name, raw)?)
                 }
+                ComfortEncoding::Compact => ComfortColumn::Compact(raw),
             });
         }
         let comfort: [ComfortColumn<'_>; 4] = comfort.try_into().map_err(|_| Error::Corrupt {
@@ -523,7 +529,9 @@ impl<'a> SceneRewards<'a> {
         self.comfort.get(f).copied()
     }
 
-    /// Entry `k`'s four comfort features, steps 0 … 35, decoded.
+    /// Entry `k`'s four comfort features, steps 0 … 35, decoded (for the compact encoding, the
+    /// reconstruction: within the stored bound in RMS, not exact; [`SceneRewards::ec_verdict`] says
+    /// when that decides EC).
     pub fn comfort(&self, k: usize) -> Option<[[f64; COMFORT_SAMPLES]; 4]> {
         if k >= self.len() {
             return None;
@@ -541,6 +549,13 @@ impl<'a> SceneRewards<'a> {
                     for (o, &v) in out.iter_mut().zip(&c[range.clone()]) {
                         *o = v.to_f64();
                     }
+                }
+                ComfortColumn::Compact(c) => {
+                    let mut code = [0u8; compact::FEATURE_BYTES];
+                    code.copy_from_slice(
+                        &c[k * compact::FEATURE_BYTES..(k + 1) * compact::FEATURE_BYTES],
+                    );
+                    out = compact::decode_feature(&code).0;
                 }
             }
             out
@@ -562,8 +577,65 @@ impl<'a> SceneRewards<'a> {
         })
     }
 
+    /// Whether entry `k` breaks EC against `previous`, exactly: for `fixed_i32` and `f16` the decoded
+    /// series decide (as [`SceneRewards::extended_comfort`]); for `compact`, the code decides where its
+    /// bound allows ([`compact::verdict`]) and `exact(k)` — the entry's exact series, simulated again
+    /// ([`crate::compute::entry_comfort`]) — where it does not. Returns the violation and whether
+    /// `exact` was called.
+    ///
+    /// # Errors
+    /// [`Error::OutOfRange`] for `k` (converted into the caller's error type); `exact`'s errors.
+    pub fn ec_violation<E: From<Error>>(
+        &self,
+        previous: &ComfortSeries,
+        k: usize,
+        exact: impl FnOnce(usize) -> std::result::Result<ComfortSeries, E>,
+    ) -> std::result::Result<(bool, bool), E> {
+        let out_of_range = || Error::OutOfRange {
+            what: "vocabulary entry",
+            index: k,
+            len: self.len(),
+        };
+        if k >= self.len() {
+            return Err(out_of_range().into());
+        }
+        let ComfortColumn::Compact(_) = self.comfort[0] else {
+            let ec = self
+                .extended_comfort(previous, k)
+                .ok_or_else(out_of_range)?;
+            return Ok((!ec.comfortable, false));
+        };
+        match self.ec_verdict(previous, k).ok_or_else(out_of_range)? {
+            EcVerdict::Comfortable => Ok((false, false)),
+            EcVerdict::Uncomfortable => Ok((true, false)),
+            EcVerdict::Undecided => {
+                let series = exact(k)?;
+                Ok((
+                    !extended_comfort_from_series(previous, &series).comfortable,
+                    true,
+                ))
+            }
+        }
+    }
+
+    /// The compact code's verdict for entry `k` ([`compact::verdict`]); `None` out of range or for
+    /// another encoding.
+    pub fn ec_verdict(&self, previous: &ComfortSeries, k: usize) -> Option<EcVerdict> {
+        let mut entry = [0u8; compact::ENTRY_BYTES];
+        for (f, column) in self.comfort.iter().enumerate() {
+            let ComfortColumn::Compact(c) = column else {
+                return None;
+            };
+            let w = compact::FEATURE_BYTES;
+            entry[f * w..(f + 1) * w].copy_from_slice(c.get(k * w..(k + 1) * w)?);
+        }
+        Some(compact::verdict(&entry, previous))
+    }
+
     /// ZTRS's EC of entry `k` against the previous frame's trajectory series `previous` (the online
-    /// simulation of a_{t−1}; its steps 5 … 40 are compared with this entry's 0 … 35).
+    /// simulation of a_{t−1}; its steps 5 … 40 are compared with this entry's 0 … 35). With the compact
+    /// encoding the RMS values are those of the reconstruction; use [`SceneRewards::ec_violation`] for
+    /// an exact verdict.
     pub fn extended_comfort(&self, previous: &ComfortSeries, k: usize) -> Option<ExtendedComfort> {
         Some(extended_comfort_from_series(
             previous,

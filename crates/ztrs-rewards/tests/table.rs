@@ -11,8 +11,8 @@ use ztrs_epdms::score::Scorer;
 use ztrs_rewards::compute::{SCORE_CONFIG, metric_config_hash};
 use ztrs_rewards::format::{COMFORT_SAMPLES, DISCRETE, METRICS, Metric};
 use ztrs_rewards::{
-    ComfortEncoding, Error, Expected, Inputs, Options, RewardTable, Shard, Verify, merge,
-    precompute,
+    ComfortColumn, ComfortEncoding, Error, Expected, Inputs, Options, RewardTable, Shard, Verify,
+    merge, precompute,
 };
 use ztrs_scene::{Dataset, DatasetEntry, Frame, Pose};
 use ztrs_vocab::Vocabulary;
@@ -160,6 +160,9 @@ fn values_equal_direct_metric_calls() {
                                 (stored[f][t] - full[t]).abs()
                                     <= full[t].abs() * 2f64.powi(-11) + 1e-7
                             ),
+                            ComfortEncoding::Compact => {
+                                unreachable!("compact_tables_keep_every_ec_verdict")
+                            }
                         }
                     }
                 }
@@ -453,5 +456,133 @@ fn killed_runs_resume_to_identical_bytes() {
     .err()
     .unwrap();
     assert!(err.to_string().contains("other inputs"), "{err}");
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+/// A previous-frame series against which `s`'s EC acceleration RMS is the threshold, to rounding (steps
+/// 5 … 40 are `s`'s 0 … 35, the acceleration raised by 0.7 m/s²), the other features equal.
+fn on_the_threshold(s: &ztrs_epdms::comfort::ComfortSeries) -> ztrs_epdms::comfort::ComfortSeries {
+    let mut p = *s;
+    for t in 0..COMFORT_SAMPLES {
+        p.acceleration[t + 5] = s.acceleration[t] + ztrs_epdms::comfort::EC_MAX_RMS_ACCELERATION;
+        p.jerk[t + 5] = s.jerk[t];
+        p.yaw_rate[t + 5] = s.yaw_rate[t];
+        p.yaw_accel[t + 5] = s.yaw_accel[t];
+    }
+    p
+}
+
+/// The compact encoding: 100 bytes per entry, the stored bound covers each reconstruction, the series
+/// recomputed for an undecided verdict are the stored ones bit for bit, and every EC verdict equals the
+/// exact series' — also for previous series placed right at a threshold, where the code cannot decide.
+#[test]
+fn compact_tables_keep_every_ec_verdict() {
+    use ztrs_rewards::compact::{self, EcVerdict};
+    use ztrs_rewards::compute::entry_comfort;
+    let dir = scratch("compact");
+    let (dataset, vocab) = inputs(6, 97);
+    let out = dir.join("compact.rwd");
+    let opts = Options {
+        comfort_encoding: ComfortEncoding::Compact,
+        ..options(2, 2, Shard::ALL)
+    };
+    build(&dataset, &vocab, &out, &opts);
+    let table = RewardTable::open(&out, Verify::Full).unwrap();
+    let fixed_out = dir.join("fixed.rwd");
+    build(&dataset, &vocab, &fixed_out, &options(2, 2, Shard::ALL));
+    let fixed = RewardTable::open(&fixed_out, Verify::Full).unwrap();
+    let layout = table.block_layout();
+    assert_eq!(
+        4 * layout.comfort_bytes(),
+        compact::ENTRY_BYTES * vocab.len()
+    );
+    assert!(layout.len < fixed.block_layout().len / 4);
+    let plans: Vec<[Pose; 40]> = (0..vocab.len()).map(|i| vocab.poses(i).unwrap()).collect();
+    let refs: Vec<&[Pose]> = plans.iter().map(|p| p.as_slice()).collect();
+    let (mut pairs, mut pass, mut recomputed, mut decided_by_code) = (0, 0, 0, 0);
+    for (i, scene) in dataset.scenes().enumerate() {
+        let view = table.scene(i).unwrap();
+        let fixed_view = fixed.scene(i).unwrap();
+        // Everything but the comfort series is the default table's, bit for bit.
+        for m in METRICS {
+            for k in 0..vocab.len() {
+                assert_eq!(view.value(m, k), fixed_view.value(m, k));
+            }
+        }
+        let reference = scene.reference_plan.as_deref().unwrap();
+        let series = Scorer::new(scene)
+            .unwrap()
+            .score_batch(reference, &refs, &SCORE_CONFIG)
+            .unwrap()
+            .proposal_comfort_series
+            .unwrap();
+        for (k, s) in series.iter().enumerate() {
+            assert_eq!(&entry_comfort(scene, &plans[k]).unwrap(), s, "entry {k}");
+            // The reconstruction is within its bound (RMS), feature by feature.
+            let stored = view.comfort(k).unwrap();
+            for (f, full) in [&s.acceleration, &s.jerk, &s.yaw_rate, &s.yaw_accel]
+                .iter()
+                .enumerate()
+            {
+                let ComfortColumn::Compact(c) = view.comfort_column(f).unwrap() else {
+                    panic!("not compact");
+                };
+                let w = compact::FEATURE_BYTES;
+                let (r, bound) = compact::decode_feature(c[k * w..(k + 1) * w].try_into().unwrap());
+                assert_eq!(r, stored[f]);
+                let rms = (r
+                    .iter()
+                    .zip(full.iter())
+                    .map(|(a, b)| (a - b).powi(2))
+                    .sum::<f64>()
+                    / COMFORT_SAMPLES as f64)
+                    .sqrt();
+                assert!(rms <= bound, "entry {k} feature {f}: {rms} > {bound}");
+            }
+            // Previous series: two other entries, and this entry with its acceleration moved by
+            // exactly the threshold (the RMS then lies on it; only the exact series decide).
+            let at_threshold = on_the_threshold(s);
+            for (which, previous) in [
+                &series[(k + 1) % series.len()],
+                &series[(k + 7) % series.len()],
+                &at_threshold,
+            ]
+            .into_iter()
+            .enumerate()
+            {
+                let want = extended_comfort_from_series(previous, s).comfortable;
+                let (broken, again) = view
+                    .ec_violation(previous, k, |k| entry_comfort(scene, &plans[k]))
+                    .unwrap();
+                assert_eq!(!broken, want, "entry {k}, previous {which}");
+                let verdict = view.ec_verdict(previous, k).unwrap();
+                assert_eq!(again, verdict == EcVerdict::Undecided);
+                if which == 2 {
+                    assert_eq!(verdict, EcVerdict::Undecided, "entry {k} at the threshold");
+                } else {
+                    decided_by_code += usize::from(!again);
+                }
+                recomputed += usize::from(again);
+                pairs += 1;
+                pass += usize::from(want);
+            }
+        }
+    }
+    assert!(pass > 0 && pass < pairs, "{pass} of {pairs}");
+    assert!(decided_by_code > 0);
+    eprintln!("compact: {pairs} EC pairs, {pass} comfortable, {recomputed} recomputed, identical");
+    // Without a way to simulate, an undecided entry is an error, not a guess.
+    let view = table.scene(0).unwrap();
+    let s = view.comfort_series(0).unwrap();
+    let at_threshold = on_the_threshold(&s);
+    let err = view
+        .ec_violation(&at_threshold, 0, |_| {
+            Err(Error::Argument {
+                field: "exact".into(),
+                reason: "no scene".into(),
+            })
+        })
+        .unwrap_err();
+    assert!(err.to_string().contains("no scene"), "{err}");
     let _ = std::fs::remove_dir_all(&dir);
 }

@@ -428,7 +428,7 @@ fn numpy_sum(x: &[f64]) -> f64 {
 }
 
 /// `sqrt(mean((a − b)²))` with numpy's summation order. `a` and `b` have `EC_SAMPLES` elements.
-fn rms_difference(a: &[f64], b: &[f64]) -> f64 {
+pub fn rms_difference(a: &[f64], b: &[f64]) -> f64 {
     let mut squares = [0.0; EC_SAMPLES];
     for ((s, x), y) in squares.iter_mut().zip(a).zip(b) {
         let d = x - y;

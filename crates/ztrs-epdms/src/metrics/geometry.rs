@@ -627,3 +627,36 @@ pub(crate) fn quad_centroid(c: &[Point; 4]) -> Point {
         ]
     }
 }
+
+#[cfg(test)]
+/// `x` as f32, rounded towards −∞ (`up = false`) or +∞ (`up = true`): the f32 box of a parry2d broad
+/// phase holds the f64 box it stands for, so the broad phase never drops a pair the exact test keeps.
+fn f32_outward(x: f64, up: bool) -> f32 {
+    let y = x as f32;
+    match (up, f64::from(y).partial_cmp(&x)) {
+        (true, Some(std::cmp::Ordering::Less)) => y.next_up(),
+        (false, Some(std::cmp::Ordering::Greater)) => y.next_down(),
+        _ => y,
+    }
+}
+
+#[cfg(test)]
+impl Aabb {
+    /// The parry2d (f32) box that contains this one; `None` for an empty or non-finite box.
+    pub(crate) fn to_parry(self) -> Option<parry2d::bounding_volume::Aabb> {
+        let finite = self.min.iter().chain(&self.max).all(|v| v.is_finite());
+        if !finite || self.min[0] > self.max[0] || self.min[1] > self.max[1] {
+            return None;
+        }
+        Some(parry2d::bounding_volume::Aabb::new(
+            parry2d::math::Vector::new(
+                f32_outward(self.min[0], false),
+                f32_outward(self.min[1], false),
+            ),
+            parry2d::math::Vector::new(
+                f32_outward(self.max[0], true),
+                f32_outward(self.max[1], true),
+            ),
+        ))
+    }
+}

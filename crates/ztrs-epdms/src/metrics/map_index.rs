@@ -311,6 +311,47 @@ impl MapIndex {
     }
 }
 
+/// The same question as [`MapIndex::contains_any`] asked through parry2d's BVH over the polygons'
+/// boxes (f32, rounded outward) with the exact ring test on each proposed polygon: the measured
+/// alternative to the grid (`parry_map_broad_phase` in tests.rs), kept for that measurement.
+#[cfg(test)]
+pub(crate) struct ParryMap<'a> {
+    index: &'a MapIndex,
+    bvh: parry2d::partitioning::Bvh,
+}
+
+#[cfg(test)]
+impl<'a> ParryMap<'a> {
+    pub(crate) fn new(index: &'a MapIndex) -> Self {
+        let leaves: Vec<_> = index
+            .polygons
+            .iter()
+            .map(|p| {
+                p.aabb
+                    .to_parry()
+                    .unwrap_or(parry2d::bounding_volume::Aabb::new_invalid())
+            })
+            .collect();
+        let bvh = parry2d::partitioning::Bvh::from_leaves(
+            parry2d::partitioning::BvhBuildStrategy::Binned,
+            &leaves,
+        );
+        ParryMap { index, bvh }
+    }
+
+    pub(crate) fn contains_any(&self, p: Point, mask: u8) -> bool {
+        let Some(query) = (Aabb { min: p, max: p }).to_parry() else {
+            return false;
+        };
+        self.bvh.intersect_aabb(&query).any(|i| {
+            let poly = &self.index.polygons[i as usize];
+            poly.flags & mask != 0
+                && poly.aabb.contains(p)
+                && geometry::point_in_rings(p, &poly.rings)
+        })
+    }
+}
+
 /// The strict point-in-polygon answer from the edges a +x ray from `p` may cross (all of them must be
 /// present; extra edges that the ray cannot cross are harmless).
 #[inline]

@@ -35,6 +35,25 @@
 //! candidate and ignore lists in a per-thread scratch that is reused. Inputs are assumed finite (the
 //! callers reject non-finite plans).
 //!
+//! **Why the broad phases are ours, not parry2d's** (issue 18, measured 2026-12-24 on this machine, 1
+//! thread). parry2d 0.31 is f32 only, so it can only ever propose candidates (its boxes rounded outward)
+//! for the exact f64 predicates to decide; it was measured in both places a broad phase sits:
+//! - *Map points* (DAC, DDC, LK, intersection masks): on NGSIM Lankershim (200 polygons), 200,000 points
+//!   within 60 m of the ego, parry2d's BVH over the polygon boxes plus the exact ring test takes 130 ns
+//!   per point, the grid of `map_index` 29.5 ns (4.4× faster), with identical answers for every point
+//!   (`metrics::tests::parry_map_broad_phase`, an ignored measurement test). The grid wins because most
+//!   of its cells are wholly inside or outside every polygon (answered without an edge test) and the
+//!   rest list only the edges a ray from that cell can cross.
+//! - *Objects per trajectory* ([`PreparedScene::collect_candidates`]): a BVH over the objects' all-frame
+//!   boxes, queried with the trajectory's swept box and sorted back into object order, gave identical
+//!   scores but made whole 8,192-entry batches 0.5–1.6 % slower on the four real benchmark scenes
+//!   (`cargo xtask bench epdms --dataset … --id …`: Lankershim 66,569 → 66,196 trajectories/s, US-101
+//!   57,983 → 57,070, SinD 63,228 → 62,487, Flensburg 77,547 → 76,984): with at most a few dozen
+//!   objects, a scan of their boxes is cheaper than a traversal.
+//! - *Box tests*: `shared/specs/rust-stack.md` §4 measured a hand-written separating-axis test at 21 ns
+//!   against parry2d's cuboid-cuboid 39–40 ns; ours is that test on the ideal rectangles, with the exact
+//!   quad predicate where the margin leaves it unsure.
+//!
 //! What this module does not do: simulate ([`crate::simulation`]), comfort ([`crate::comfort`]) or the EP
 //! normalisation and aggregation ([`crate::score`]); the reactive (IDM) traffic policy is out of scope.
 
@@ -512,6 +531,8 @@ impl PreparedScene {
         }
         let swept = swept.expand(self.margin);
         scratch.candidates.clear();
+        // A scan, not parry2d's BVH: with at most a few dozen objects the BVH query (plus the sort that
+        // keeps object order) made whole batches 0.5-1.6 % slower (module doc).
         for (i, object) in self.objects.iter().enumerate() {
             if object.aabb.overlaps(&swept) {
                 scratch.candidates.push(i as u32);

@@ -1096,3 +1096,64 @@ fn red_light_on_a_missing_polygon_is_an_error() {
         Err(Error::InvalidScene { .. })
     ));
 }
+
+/// The grid against parry2d's BVH as the map's broad phase, on the real scene with the most map
+/// polygons of the benchmark set (NGSIM Lankershim, 200 polygons): the same answer for every point,
+/// and the time per query. Needs out/real/val.ztrs (`ztrs_bench::REAL_SET_COMMANDS`); run with
+/// `cargo test --release -p ztrs-epdms parry_map_broad_phase -- --ignored --nocapture`.
+#[test]
+#[ignore = "a measurement on a dataset built from ../shared"]
+fn parry_map_broad_phase() {
+    use super::map_index::{DRIVABLE, LANE, ParryMap};
+    let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../../out/real/val.ztrs");
+    let Ok(dataset) = ztrs_scene::Dataset::load(&path) else {
+        eprintln!("skipped: {} is missing", path.display());
+        return;
+    };
+    let scene = dataset
+        .scenes()
+        .find(|s| s.id == "USA_Lanker-2_18_T-1/ego-2979/t2.0")
+        .unwrap();
+    let prepared = PreparedScene::new(scene).unwrap();
+    let parry = ParryMap::new(&prepared.map);
+    // Points where the metric asks: around the ego, within the 4 s reach of a vocabulary entry.
+    let c = scene.ego.current.pose;
+    let mut rng = 0x9e37_79b9_7f4a_7c15u64;
+    let mut next = || {
+        rng ^= rng << 13;
+        rng ^= rng >> 7;
+        rng ^= rng << 17;
+        (rng >> 11) as f64 / (1u64 << 53) as f64
+    };
+    let points: Vec<Point> = (0..200_000)
+        .map(|_| [c.x + (next() - 0.5) * 120.0, c.y + (next() - 0.5) * 120.0])
+        .collect();
+    for mask in [DRIVABLE, LANE] {
+        let time = |f: &dyn Fn(Point) -> bool| {
+            let mut best = f64::INFINITY;
+            let mut hits = 0;
+            for _ in 0..3 {
+                let start = std::time::Instant::now();
+                hits = points.iter().filter(|&&p| f(p)).count();
+                best = best.min(start.elapsed().as_secs_f64());
+            }
+            (best / points.len() as f64 * 1e9, hits)
+        };
+        let (grid_ns, grid_hits) = time(&|p| prepared.map.contains_any(p, mask));
+        let (bvh_ns, bvh_hits) = time(&|p| parry.contains_any(p, mask));
+        for &p in &points {
+            assert_eq!(
+                prepared.map.contains_any(p, mask),
+                parry.contains_any(p, mask),
+                "{p:?}"
+            );
+        }
+        assert_eq!(grid_hits, bvh_hits);
+        eprintln!(
+            "mask {mask}: grid {grid_ns:.1} ns per point, parry2d BVH + exact rings {bvh_ns:.1} ns \
+             ({:.1}x), {grid_hits} of {} inside, answers identical",
+            bvh_ns / grid_ns,
+            points.len()
+        );
+    }
+}
