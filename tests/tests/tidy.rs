@@ -87,6 +87,18 @@ const ALLOWED: &[(&str, Option<&[&str]>)] = &[
         ]),
     ),
     ("ztrs-bench", None),
+    (
+        "ztrs-fuzz",
+        Some(&[
+            "ztrs-scene",
+            "ztrs-import",
+            "ztrs-epdms",
+            "ztrs-planner",
+            "ztrs-rewards",
+            "ztrs-vocab",
+            "ztrs-conformance",
+        ]),
+    ),
 ];
 
 /// A family of external crates the Invariants name by one word.
@@ -145,6 +157,7 @@ const FORBIDDEN: &[(&str, &[&Family])] = &[
     ("ztrs-longtail", &[&CANDLE, &TINY_SKIA, &XML]),
     ("ztrs-closedloop", &[&CANDLE, &TINY_SKIA, &XML]),
     ("ztrs-bench", &[]),
+    ("ztrs-fuzz", &[&CANDLE, &TINY_SKIA]),
 ];
 
 /// The crates ARCHITECTURE.md says do no IO.

@@ -39,16 +39,16 @@ pub(crate) struct Args {
     #[arg(long, default_value = "data-fixtures/vocab/navsim_8192.npy")]
     vocab: PathBuf,
     /// Worker threads.
-    #[arg(long, default_value_t = 1)]
+    #[arg(long, default_value_t = 1, value_parser = crate::util::parse_threads)]
     threads: usize,
     /// Timed repetitions (the best is reported).
-    #[arg(long, default_value_t = 3)]
+    #[arg(long, default_value_t = 3, value_parser = crate::util::parse_repeats)]
     repeats: usize,
     /// The scene cases whose scenes make up the `load` dataset.
     #[arg(long, default_value = "data-fixtures/conformance/epdms")]
     cases: PathBuf,
     /// Scenes in the `load` dataset (at least).
-    #[arg(long, default_value_t = 1000)]
+    #[arg(long, default_value_t = 1000, value_parser = |t: &str| crate::util::parse_bounded(t, 1, 100_000))]
     scenes: usize,
     /// `render`: sensor settings; `model`: the model config (default `xtask/configs/model/cpu.toml`).
     #[arg(long)]

@@ -3,7 +3,7 @@
 //! episodes (one bird's-eye view per second: the ego's path so far and the plan it just made).
 
 use crate::planner::{load_config, selected_entries};
-use crate::util::{progress, write_json};
+use crate::util::{prepare_outputs, progress, write_json};
 use anyhow::{Context, Result, bail};
 use std::fmt::Write as _;
 use std::path::PathBuf;
@@ -234,6 +234,21 @@ fn strip(
 }
 
 pub(crate) fn run(args: Args) -> Result<()> {
+    let mut inputs: Vec<(&str, &std::path::Path)> =
+        vec![("--dataset", &args.dataset), ("--config", &args.config)];
+    inputs.extend(args.checkpoint.as_deref().map(|p| ("--checkpoint", p)));
+    inputs.extend(
+        args.validation_of
+            .as_deref()
+            .map(|p| ("--validation-of", p)),
+    );
+    prepare_outputs(
+        &inputs,
+        &[
+            ("--json", &args.json),
+            ("--json (beside it)", &args.json.with_extension("csv")),
+        ],
+    )?;
     let pdm = load_config(&args.config)?;
     let dataset = Dataset::load(&args.dataset)?;
     let indices = selected_entries(

@@ -1,7 +1,7 @@
 //! `cargo xtask conformance`: scores every case of the EPDMS conformance suite and compares with the
 //! reference's outputs under the tolerance rules of shared/conformance/README.md section 6.
 
-use crate::util::{progress, write_json};
+use crate::util::{prepare_outputs, progress, write_json};
 use anyhow::{Context, Result, bail};
 use serde::Serialize;
 use std::collections::BTreeMap;
@@ -549,6 +549,9 @@ fn check_ec_case(case: &EcCase, vocab: &Vocabulary, checker: &mut Checker) -> Re
 }
 
 pub(crate) fn run(args: Args) -> Result<()> {
+    if let Some(json) = &args.json {
+        prepare_outputs(&[("--vocab", &args.vocab)], &[("--json", json)])?;
+    }
     let vocab = Vocabulary::load_npy(&args.vocab)?;
     let files = ztrs_conformance::list_cases(&args.cases)?;
     if files.is_empty() {

@@ -1,6 +1,6 @@
 //! `cargo xtask import`: CommonRoad files and conformance cases into one dataset file.
 
-use crate::util::{commonroad_files, progress, write_json};
+use crate::util::{commonroad_files, prepare_outputs, progress, with_suffix, write_json};
 use anyhow::{Context, Result};
 use rayon::prelude::*;
 use serde::Serialize;
@@ -54,6 +54,19 @@ pub(crate) struct GroupCounts {
 }
 
 pub(crate) fn run(args: Args) -> Result<()> {
+    let report = args
+        .report
+        .clone()
+        .unwrap_or_else(|| with_suffix(&args.out, ".import.json"));
+    let mut inputs: Vec<(&str, &Path)> = vec![("--config", &args.config)];
+    let listed = commonroad_files(&args.commonroad).unwrap_or_default();
+    inputs.extend(listed.iter().map(|p| ("--commonroad", p.as_path())));
+    inputs.extend(
+        args.conformance
+            .iter()
+            .map(|p| ("--conformance", p.as_path())),
+    );
+    prepare_outputs(&inputs, &[("--out", &args.out), ("--report", &report)])?;
     let config = CommonRoadConfig::from_toml_file(&args.config)?;
     let (dataset, summary) = import(
         &args.commonroad,
@@ -62,10 +75,14 @@ pub(crate) fn run(args: Args) -> Result<()> {
         args.skip_bad_files,
     )?;
     print_summary(&summary);
+    if dataset.is_empty() {
+        anyhow::bail!(
+            "no scene was imported from {} file(s) (the skip reasons are above); nothing written to {}",
+            summary.files,
+            args.out.display()
+        );
+    }
     dataset.save(&args.out)?;
-    let report = args
-        .report
-        .unwrap_or_else(|| with_suffix(&args.out, ".import.json"));
     write_json(&report, &summary)?;
     println!(
         "wrote {} ({} scenes) and {}",
@@ -74,15 +91,6 @@ pub(crate) fn run(args: Args) -> Result<()> {
         report.display()
     );
     Ok(())
-}
-
-pub(crate) fn with_suffix(path: &Path, suffix: &str) -> PathBuf {
-    let mut name = path
-        .file_name()
-        .map(|n| n.to_os_string())
-        .unwrap_or_default();
-    name.push(suffix);
-    path.with_file_name(name)
 }
 
 /// Imports everything and returns the dataset and its summary.
@@ -201,5 +209,64 @@ pub(crate) fn print_summary(summary: &Summary) {
         for (reason, n) in &summary.skipped {
             println!("  {reason:<26} {n}");
         }
+    }
+}
+
+#[cfg(test)]
+mod refusal_tests {
+    use clap::Parser as _;
+
+    fn run(argv: &[&str]) -> anyhow::Result<()> {
+        let cli = crate::Cli::try_parse_from(std::iter::once("xtask").chain(argv.iter().copied()))?;
+        let crate::Command::Import(args) = cli.command else {
+            anyhow::bail!("not import");
+        };
+        super::run(args)
+    }
+
+    /// An import that finds no scene writes nothing and says so; an output that is an input is refused
+    /// before the import runs.
+    #[test]
+    fn empty_imports_and_inputs_as_outputs_are_refused() -> anyhow::Result<()> {
+        let root = crate::util::testing::root();
+        let dir = std::env::temp_dir().join(format!("ztrs-import-refusals-{}", std::process::id()));
+        let _ = std::fs::remove_dir_all(&dir);
+        std::fs::create_dir_all(dir.join("empty"))?;
+        let config = root.join("xtask/configs/import.toml");
+        let config = config.to_string_lossy();
+        let out = dir.join("out/d.ztrs");
+        let empty = dir.join("empty");
+        let err = run(&[
+            "import",
+            "--commonroad",
+            &empty.to_string_lossy(),
+            "--out",
+            &out.to_string_lossy(),
+            "--config",
+            &config,
+        ])
+        .expect_err("an empty import");
+        assert!(err.to_string().contains("no scene was imported"), "{err}");
+        assert!(!out.exists(), "nothing written");
+        let xml = dir.join("copy.xml.gz");
+        std::fs::copy(
+            root.join("data-fixtures/commonroad/ngsim/USA_Peach-4_4_T-1.xml.gz"),
+            &xml,
+        )?;
+        let before = std::fs::read(&xml)?;
+        let err = run(&[
+            "import",
+            "--commonroad",
+            &xml.to_string_lossy(),
+            "--out",
+            &xml.to_string_lossy(),
+            "--config",
+            &config,
+        ])
+        .expect_err("the input as output");
+        assert!(err.to_string().contains("would destroy the input"), "{err}");
+        assert_eq!(std::fs::read(&xml)?, before);
+        let _ = std::fs::remove_dir_all(&dir);
+        Ok(())
     }
 }

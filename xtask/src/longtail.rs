@@ -2,7 +2,7 @@
 //! with every frame's PDM-Closed reference plan, and their summary (JSON and Markdown).
 
 use crate::planner::{load_config, plan_dataset, print_plan_summary, selected_entries};
-use crate::util::{progress, write_json};
+use crate::util::{prepare_outputs, progress, write_json};
 use anyhow::{Context, Result};
 use std::fmt::Write as _;
 use std::path::PathBuf;
@@ -66,6 +66,24 @@ fn summary_markdown(summary: &LongtailSummary, args: &Args) -> String {
 }
 
 pub(crate) fn run(args: Args) -> Result<()> {
+    let mut inputs: Vec<(&str, &std::path::Path)> = vec![
+        ("--dataset", &args.dataset),
+        ("--config", &args.config),
+        ("--planner", &args.planner),
+    ];
+    inputs.extend(
+        args.validation_of
+            .as_deref()
+            .map(|p| ("--validation-of", p)),
+    );
+    prepare_outputs(
+        &inputs,
+        &[
+            ("--out", &args.out),
+            ("--out (summary)", &args.out.with_extension("summary.json")),
+            ("--out (summary)", &args.out.with_extension("summary.md")),
+        ],
+    )?;
     let config = LongtailConfig::load(&args.config)?;
     let planner = load_config(&args.planner)?;
     let base = Dataset::load(&args.dataset)?;

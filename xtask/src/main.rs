@@ -7,6 +7,7 @@ mod bench_model;
 mod bench_torch;
 mod closed_loop;
 mod conformance;
+mod fuzz;
 mod import;
 mod longtail;
 mod pipeline;
@@ -66,6 +67,8 @@ enum Command {
     Bench(bench::Args),
     /// Score the EPDMS conformance suite and compare with the reference's outputs.
     Conformance(conformance::Args),
+    /// Fuzz the importer, the readers and the scorer with mutated fixtures (`--minutes N`).
+    Fuzz(fuzz::Args),
     /// Score every vocabulary entry of every scene into a memory-mapped reward table (resumable).
     PrecomputeRewards(rewards::PrecomputeArgs),
     /// Join the shard tables of `precompute-rewards --shard i/n` into one table.
@@ -150,6 +153,7 @@ fn main() -> std::process::ExitCode {
         Command::ShowSensor(args) => sensor::show(args),
         Command::StopLines(args) => stop_lines::run(args),
         Command::Conformance(args) => conformance::run(args),
+        Command::Fuzz(args) => fuzz::run(args),
         Command::Bench(args) => bench::run(args),
         Command::PrecomputeRewards(args) => rewards::precompute(args),
         Command::MergeRewards(args) => rewards::merge(args),
@@ -157,7 +161,7 @@ fn main() -> std::process::ExitCode {
     match result {
         Ok(()) => std::process::ExitCode::SUCCESS,
         Err(error) => {
-            eprintln!("error: {error:#}");
+            eprintln!("error: {}", util::error_chain(&error));
             std::process::ExitCode::FAILURE
         }
     }

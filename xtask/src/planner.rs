@@ -3,13 +3,13 @@
 //! the learned planners will use too). The evaluation protocol and its report are `ztrs-eval`; this
 //! module parses the arguments, loads the dataset, calls it, writes the JSON and CSV and prints.
 
-use crate::util::{progress, write_json};
+use crate::util::{prepare_outputs, progress, write_json};
 use anyhow::{Context, Result};
 use rayon::prelude::*;
 use serde::Serialize;
 use std::collections::BTreeMap;
 use std::fmt::Write as _;
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 use ztrs_eval::{Column, EvalOptions, Evaluation, Summary, rows_csv};
 use ztrs_planner::PdmClosedConfig;
 use ztrs_scene::{Dataset, DatasetEntry, Frame, Scene};
@@ -163,12 +163,18 @@ pub(crate) fn print_plan_summary(summary: &PlanSummary, first_failure: Option<&s
 }
 
 pub(crate) fn plan_reference(args: PlanArgs) -> Result<()> {
+    let summary_path = args.out.with_extension("plan-reference.json");
+    // --out may be --dataset (the file is read whole, then replaced atomically); not the summary.
+    prepare_outputs(
+        &[("--config", &args.config), ("--dataset", &args.dataset)],
+        &[("--out (summary)", &summary_path)],
+    )?;
+    prepare_outputs(&[("--config", &args.config)], &[("--out", &args.out)])?;
     let config = load_config(&args.config)?;
     let mut dataset = Dataset::load(&args.dataset)?;
     let (summary, first_failure) = plan_dataset(&mut dataset, &config, args.force)?;
     dataset.save(&args.out)?;
     print_plan_summary(&summary, first_failure.as_deref());
-    let summary_path = args.out.with_extension("plan-reference.json");
     write_json(&summary_path, &summary)?;
     println!(
         "wrote {} and {}",
@@ -355,6 +361,21 @@ fn required<'a>(value: &'a Option<PathBuf>, flag: &str, planner: &str) -> Result
 }
 
 pub(crate) fn eval_planner(args: EvalArgs) -> Result<()> {
+    let mut inputs: Vec<(&str, &Path)> =
+        vec![("--dataset", &args.dataset), ("--config", &args.config)];
+    for (flag, p) in [
+        ("--checkpoint", &args.checkpoint),
+        ("--table", &args.table),
+        ("--vocab", &args.vocab),
+        ("--sensor", &args.sensor),
+        ("--validation-of", &args.validation_of),
+    ] {
+        inputs.extend(p.as_deref().map(|p| (flag, p)));
+    }
+    let derived = ["csv", "md", "groups.csv"].map(|e| args.json.with_extension(e));
+    let mut outputs: Vec<(&str, &Path)> = vec![("--json", &args.json)];
+    outputs.extend(derived.iter().map(|p| ("--json (beside it)", p.as_path())));
+    prepare_outputs(&inputs, &outputs)?;
     let config = load_config(&args.config)?;
     let dataset = Dataset::load(&args.dataset)?;
     let name = match &args.validation_of {
@@ -689,6 +710,15 @@ pub(crate) struct CompareArgs {
 
 /// `cargo xtask compare-planners`: reports side by side in Markdown, or the document of a spec.
 pub(crate) fn compare_planners(args: CompareArgs) -> Result<()> {
+    if let Some(out) = &args.out {
+        let mut inputs: Vec<(&str, &Path)> = args
+            .reports
+            .iter()
+            .map(|p| ("reports", p.as_path()))
+            .collect();
+        inputs.extend(args.spec.as_deref().map(|p| ("--spec", p)));
+        prepare_outputs(&inputs, &[("--out", out)])?;
+    }
     if let (Some(spec), Some(out)) = (&args.spec, &args.out) {
         let md = crate::results::document(spec, out)?;
         ztrs_scene::write_atomically(out, md.as_bytes())?;

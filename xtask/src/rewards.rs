@@ -9,7 +9,7 @@
 //! `Options` and calls [`write_table`] on the dataset and vocabulary in memory; `cargo xtask pipeline`
 //! calls the same function, and prints the settings back as a command line.
 
-use crate::util::{CommandLine, progress, write_json};
+use crate::util::{CommandLine, prepare_outputs, progress, with_suffix, write_json};
 use anyhow::{Context, Result};
 use serde::{Deserialize, Serialize};
 use std::path::{Path, PathBuf};
@@ -35,7 +35,7 @@ pub(crate) struct PrecomputeArgs {
     #[arg(long, default_value = "0/1")]
     shard: String,
     /// Worker threads (default: every core).
-    #[arg(long)]
+    #[arg(long, value_parser = crate::util::parse_threads)]
     threads: Option<usize>,
     /// Settings (TOML).
     #[arg(long, default_value = DEFAULT_CONFIG)]
@@ -181,6 +181,21 @@ fn load_config(path: &Path) -> Result<Config> {
 /// `cargo xtask precompute-rewards`: reads the settings, loads the dataset and the vocabulary and calls
 /// [`write_table`].
 pub(crate) fn precompute(args: PrecomputeArgs) -> Result<()> {
+    let out = &args.out;
+    prepare_outputs(
+        &[
+            ("--dataset", &args.dataset),
+            ("--vocab", &args.vocab),
+            ("--config", &args.config),
+        ],
+        &[
+            ("--out", out),
+            ("--out (.partial)", &with_suffix(out, ".partial")),
+            ("--out (.journal)", &with_suffix(out, ".journal")),
+            ("--out (summary)", &out.with_extension("summary.json")),
+            ("--out (summary)", &out.with_extension("summary.md")),
+        ],
+    )?;
     let options = args.settings()?.options()?;
     let dataset = Dataset::load(&args.dataset)?;
     let vocabulary = Vocabulary::load_npy(&args.vocab)?;
@@ -341,6 +356,12 @@ fn markdown(s: &Summary) -> String {
 }
 
 pub(crate) fn merge(args: MergeArgs) -> Result<()> {
+    let inputs: Vec<(&str, &Path)> = args
+        .shards
+        .iter()
+        .map(|s| ("--shards", s.as_path()))
+        .collect();
+    prepare_outputs(&inputs, &[("--out", &args.out)])?;
     let start = Instant::now();
     let report = ztrs_rewards::merge(&args.shards, &args.out)?;
     println!(

@@ -337,6 +337,10 @@ fn annotation(
 }
 
 pub(crate) fn show(args: ShowArgs) -> Result<()> {
+    crate::util::prepare_outputs(
+        &[("--dataset", &args.dataset), ("--config", &args.config)],
+        &[("--out", &args.out)],
+    )?;
     let config = SensorConfig::from_toml_file(&args.config)?;
     let dataset = Dataset::load(&args.dataset)?;
     let Some(index) = dataset.position(&args.id) else {

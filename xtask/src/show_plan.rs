@@ -192,6 +192,13 @@ impl PlanPictures<'_> {
 }
 
 pub(crate) fn run(args: Args) -> Result<()> {
+    crate::util::prepare_outputs(
+        &[
+            ("--dataset", &args.dataset),
+            ("--checkpoint", &args.checkpoint),
+        ],
+        &[("--out", &args.out)],
+    )?;
     let dataset = Dataset::load(&args.dataset)?;
     let scene = dataset.get(&args.id).with_context(|| {
         format!(

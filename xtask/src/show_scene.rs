@@ -38,6 +38,9 @@ pub(crate) struct Args {
 }
 
 pub(crate) fn run(args: Args) -> Result<()> {
+    if !args.list {
+        crate::util::prepare_outputs(&[("--dataset", &args.dataset)], &[("--out", &args.out)])?;
+    }
     let dataset = Dataset::load(&args.dataset)?;
     if args.list {
         use std::io::Write as _;

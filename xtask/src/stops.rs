@@ -4,7 +4,7 @@
 //! default the maps are imported with the stop-line table of `--config` (positions relative to the moved
 //! starts); `--unshifted` measures against the starts the files give.
 
-use crate::import::with_suffix;
+use crate::util::with_suffix;
 use crate::util::{commonroad_files, progress, write_json};
 use anyhow::{Context, Result};
 use rayon::prelude::*;

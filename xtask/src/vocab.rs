@@ -9,8 +9,8 @@
 //! [`measure_quality`]) that runs `ztrs_vocab` and writes the files and summaries; `cargo xtask
 //! pipeline` calls the same functions, and prints the settings back as a command line.
 
-use crate::import::with_suffix;
 use crate::util::{CommandLine, progress, write_json};
+use crate::util::{prepare_outputs, with_suffix};
 use anyhow::{Context, Result};
 use serde::Serialize;
 use std::collections::BTreeMap;
@@ -112,7 +112,7 @@ pub(crate) struct BuildArgs {
     #[arg(long)]
     init_out: Option<PathBuf>,
     /// Worker threads (default: every core). The vocabulary is the same for any count.
-    #[arg(long)]
+    #[arg(long, value_parser = crate::util::parse_threads)]
     threads: Option<usize>,
 }
 
@@ -309,6 +309,12 @@ fn check_fraction(fraction: f64) -> Result<()> {
 pub(crate) fn build(args: BuildArgs) -> Result<()> {
     let settings = args.settings();
     settings.validate()?;
+    let mut outputs: Vec<(&str, &Path)> = vec![("--out", &args.out)];
+    let summary = with_suffix(&args.out, ".json");
+    outputs.push(("--out (summary)", &summary));
+    outputs.extend(args.corpus_out.as_deref().map(|p| ("--corpus-out", p)));
+    outputs.extend(args.init_out.as_deref().map(|p| ("--init-out", p)));
+    prepare_outputs(&[("--dataset", &args.dataset)], &outputs)?;
     let data = load(&args.dataset)?;
     build_vocabulary(&data, &args.dataset, &settings, &args.out)?;
     Ok(())

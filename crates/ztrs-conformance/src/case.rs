@@ -610,13 +610,16 @@ pub(crate) fn check_len(
     }
 }
 
-/// Checks that every hand-made plan has [`PLAN_POSES`] poses; `element` names the list (`proposals`).
+/// Checks that the list is not empty and every hand-made plan has [`PLAN_POSES`] poses; `element` names
+/// the list (`proposals`).
 fn check_plans<'a>(
     path: &Path,
     element: &str,
     plans: impl IntoIterator<Item = &'a Proposal>,
 ) -> Result<()> {
+    let mut count = 0;
     for (i, plan) in plans.into_iter().enumerate() {
+        count += 1;
         if let Proposal::HandMade { id, poses } = plan {
             check_len(
                 path,
@@ -626,6 +629,16 @@ fn check_plans<'a>(
                 PLAN_POSES,
             )?;
         }
+    }
+    if count == 0 {
+        // A case checks what the metric says about its proposals: without one there is nothing to
+        // compare, which is a broken case, not a passed one.
+        return Err(invalid(
+            path,
+            "case file",
+            element,
+            "an empty list (a case scores at least one proposal)",
+        ));
     }
     Ok(())
 }

@@ -311,3 +311,23 @@ fn formats_are_told_apart() {
         Error::Io { .. }
     ));
 }
+
+#[test]
+fn an_empty_proposal_list_is_refused() {
+    let (_, err) = broken("empty", SCENE, |j| {
+        j["proposals"] = serde_json::json!([]);
+        for (_, v) in j["expected"]["proposals"].as_object_mut().unwrap() {
+            *v = serde_json::json!([]);
+        }
+        j["expected"]["simulated_states"] =
+            serde_json::json!({"proposal_indices": [], "states": []});
+    });
+    let (_, field, reason) = invalid_field(&err);
+    assert_eq!(field, "proposals");
+    assert!(reason.contains("empty"), "{reason}");
+    let (_, err) = broken("empty-ec", &ec_case_name(), |j| {
+        j["current"]["proposals"] = serde_json::json!([]);
+    });
+    let (_, field, _) = invalid_field(&err);
+    assert_eq!(field, "current.proposals");
+}

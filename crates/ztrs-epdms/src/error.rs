@@ -17,6 +17,21 @@ pub enum Error {
         /// Index of the trajectory in the batch.
         trajectory: usize,
     },
+    /// A score came out NaN or outside [0, 1] (a scene whose numbers overflow the geometry): refused
+    /// rather than passed on.
+    #[error(
+        "scene {scene_id}: trajectory {trajectory}: {field} = {value} is not a score in [0, 1]"
+    )]
+    NonFiniteScore {
+        /// The scene.
+        scene_id: String,
+        /// Index of the trajectory in the batch (`usize::MAX` for the reference).
+        trajectory: usize,
+        /// The sub-score.
+        field: &'static str,
+        /// Its value.
+        value: f64,
+    },
     /// The scene cannot be scored.
     #[error("scene {scene_id}: {field}: {reason}")]
     InvalidScene {

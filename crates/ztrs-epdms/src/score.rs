@@ -88,6 +88,28 @@ pub struct TrajectoryScore {
     pub history_comfort: HistoryComfort,
 }
 
+impl TrajectoryScore {
+    /// The first sub-score (or the aggregate, or the raw progress) that is NaN or outside its range:
+    /// scores in [0, 1], the raw progress finite.
+    pub fn out_of_range(&self) -> Option<(&'static str, f64)> {
+        [
+            ("nc", self.nc),
+            ("dac", self.dac),
+            ("ddc", self.ddc),
+            ("tlc", self.tlc),
+            ("ep", self.ep),
+            ("ttc", self.ttc),
+            ("lk", self.lk),
+            ("hc", self.hc),
+            ("multiplier", self.multiplier),
+            ("pdm_score", self.pdm_score),
+        ]
+        .into_iter()
+        .find(|(_, v)| !(0.0..=1.0).contains(v))
+        .or_else(|| (!self.progress_raw.is_finite()).then_some(("progress_raw", self.progress_raw)))
+    }
+}
+
 /// The scores of a batch.
 #[derive(Clone, Debug, PartialEq)]
 pub struct BatchScores {
@@ -285,6 +307,18 @@ impl<'a> Scorer<'a> {
         {
             apply_human_filter(&human, &mut batch.proposals);
         }
+        let scores = std::iter::once((usize::MAX, &batch.reference))
+            .chain(batch.proposals.iter().enumerate());
+        for (trajectory, score) in scores {
+            if let Some((field, value)) = score.out_of_range() {
+                return Err(Error::NonFiniteScore {
+                    scene_id: self.scene.id.clone(),
+                    trajectory,
+                    field,
+                    value,
+                });
+            }
+        }
         Ok(batch)
     }
 
@@ -426,6 +460,24 @@ mod tests {
             0.0
         );
         assert_eq!(ego_progress(ProgressMode::Evaluation, 20.0, 0.0, 10.0), 1.0);
+    }
+
+    /// A score that overflowed is named, not passed on.
+    #[test]
+    fn scores_out_of_range_are_named() {
+        let (scene, plans) = fixture_case();
+        let refs: Vec<&[Pose]> = plans.iter().take(2).map(Vec::as_slice).collect();
+        let batch = Scorer::new(&scene)
+            .unwrap()
+            .score_batch(scene.reference_plan.as_deref().unwrap(), &refs, &CONFIG)
+            .unwrap();
+        let mut s = batch.proposals[0].clone();
+        assert_eq!(s.out_of_range(), None);
+        s.ep = f64::NAN;
+        assert_eq!(s.out_of_range().map(|(f, _)| f), Some("ep"));
+        s.ep = 0.5;
+        s.progress_raw = f64::INFINITY;
+        assert_eq!(s.out_of_range().map(|(f, _)| f), Some("progress_raw"));
     }
 
     fn fixture_case() -> (Scene, Vec<Vec<Pose>>) {

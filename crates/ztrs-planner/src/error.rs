@@ -27,6 +27,20 @@ pub enum Error {
         /// The scene.
         scene_id: String,
     },
+    /// The route centre line is longer than any road a scene covers ([`crate::MAX_ROUTE_LENGTH_M`]):
+    /// resampling it every metre would allocate without bound, so the scene is refused.
+    #[error(
+        "scene {scene_id}: the route centre line is {length_m:.3e} m long, more than the {max_m} m a \
+         scene's route can be (absurd map coordinates?)"
+    )]
+    RouteTooLong {
+        /// The scene.
+        scene_id: String,
+        /// Its length, m.
+        length_m: f64,
+        /// The limit, m.
+        max_m: f64,
+    },
     /// The metric refused the scoring scene or a proposal.
     #[error("scene {scene_id}: scoring the proposals: {source}")]
     Scoring {

@@ -50,6 +50,11 @@ pub mod observation;
 pub mod path;
 
 pub use config::{IdmParams, PdmClosedConfig};
+
+/// The longest route centre line a scene may have, m: far beyond any real one (the importer's routes
+/// run a few hundred metres past the recorded future), and short enough that resampling it every
+/// metre stays small.
+pub const MAX_ROUTE_LENGTH_M: f64 = 100_000.0;
 pub use error::{Error, Result};
 pub use observation::Observation;
 pub use path::Path;
@@ -98,6 +103,24 @@ pub fn plan(scene: &Scene, config: &PdmClosedConfig) -> Result<Plan> {
         .fold(0.0, f64::max);
     let reach = speed_limit * max_fraction * config.trajectory_steps as f64 * 0.1;
 
+    // Non-finite points are left out, as the centre line itself leaves them out.
+    let finite: Vec<&ztrs_scene::Point> = scene
+        .route
+        .centerline
+        .iter()
+        .filter(|p| p[0].is_finite() && p[1].is_finite())
+        .collect();
+    let route_length: f64 = finite
+        .windows(2)
+        .map(|w| (w[1][0] - w[0][0]).hypot(w[1][1] - w[0][1]))
+        .sum();
+    if route_length.is_nan() || route_length > MAX_ROUTE_LENGTH_M {
+        return Err(Error::RouteTooLong {
+            scene_id: scene.id.clone(),
+            length_m: route_length,
+            max_m: MAX_ROUTE_LENGTH_M,
+        });
+    }
     let centre =
         Path::route_centerline(scene, reach + vehicle.length() + 10.0).ok_or_else(|| {
             Error::NoRoute {

@@ -270,6 +270,14 @@ fn bad_input_is_refused() {
         plan(&scene, &PdmClosedConfig::navsim()),
         Err(Error::InvalidScene { .. })
     ));
+    // A route point 50,000 km away is refused before the centre line is resampled (which
+    // would allocate gigabytes).
+    let mut scene = road(5.0, 2.0);
+    scene.route.centerline.push([5e7, 0.0]);
+    let started = std::time::Instant::now();
+    let err = plan(&scene, &PdmClosedConfig::navsim()).unwrap_err();
+    assert!(matches!(err, Error::RouteTooLong { .. }), "{err}");
+    assert!(started.elapsed().as_secs_f64() < 1.0);
 }
 
 #[test]

@@ -575,6 +575,13 @@ fn encode_row(row: &RowRecord, present: bool, out: &mut [u8], scene_id: &str) ->
     .iter()
     .enumerate()
     {
+        if present && !v.is_finite() {
+            return Err(Error::Scene {
+                scene_id: scene_id.into(),
+                field: ["ep", "pdm_score", "progress_raw", "multiplier"][k].into(),
+                reason: format!("{v} in a record row is not finite"),
+            });
+        }
         let v = if present { *v as f32 } else { 0.0 };
         out[8 + 4 * k..12 + 4 * k].copy_from_slice(&v.to_le_bytes());
     }
@@ -702,7 +709,15 @@ pub fn encode_block(scores: &SceneScores, layout: &BlockLayout, scene_id: &str) 
     }
     for (metric, at) in [(Metric::Ep, layout.ep), (Metric::Reward, layout.reward)] {
         for (k, e) in scores.entries.iter().enumerate() {
-            let v = e.get(metric) as f32;
+            let x = e.get(metric);
+            if !(0.0..=1.0).contains(&x) {
+                // NaN included: a score the metric could not compute is refused, not stored.
+                return Err(fail(
+                    format!("{}[{k}]", metric.name()),
+                    format!("{x} is not a score in [0, 1]"),
+                ));
+            }
+            let v = x as f32;
             block[at + 4 * k..at + 4 * k + 4].copy_from_slice(&v.to_le_bytes());
         }
     }
@@ -736,6 +751,44 @@ pub fn encode_block(scores: &SceneScores, layout: &BlockLayout, scene_id: &str) 
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// A score the metric could not compute (NaN, or outside [0, 1]) is refused, naming the field,
+    /// instead of being stored.
+    #[test]
+    fn non_finite_scores_are_refused() {
+        let ones = EntryScores { values: [1.0; 9] };
+        let row = RowRecord {
+            scores: ones,
+            progress_raw: 3.0,
+            multiplier: 1.0,
+        };
+        let good = SceneScores {
+            record: SceneRecord {
+                reference: row,
+                human: None,
+            },
+            entries: vec![ones; 2],
+            comfort: vec![[[0.0; COMFORT_SAMPLES]; 4]; 2],
+        };
+        let layout = BlockLayout::new(2, ComfortEncoding::FixedI32);
+        assert!(encode_block(&good, &layout, "s").is_ok());
+        let mut nan_ep = good.clone();
+        nan_ep.entries[1].values[Metric::Ep as usize] = f64::NAN;
+        let err = encode_block(&nan_ep, &layout, "s").unwrap_err().to_string();
+        assert!(
+            err.contains("ego_progress[1]") || err.contains("[1]"),
+            "{err}"
+        );
+        let mut big = good.clone();
+        big.entries[0].values[Metric::Reward as usize] = 1.5;
+        assert!(encode_block(&big, &layout, "s").is_err());
+        let mut bad_row = good;
+        bad_row.record.reference.progress_raw = f64::INFINITY;
+        let err = encode_block(&bad_row, &layout, "s")
+            .unwrap_err()
+            .to_string();
+        assert!(err.contains("progress_raw"), "{err}");
+    }
 
     #[test]
     fn layouts_are_aligned() {

@@ -236,6 +236,14 @@ pub fn precompute(
             reason: "must be at least 1".into(),
         });
     }
+    if inputs.dataset.is_empty() {
+        // A table of no scene would only hide the mistake that made the dataset empty. (An empty
+        // shard of a non-empty dataset is fine: merging needs it.)
+        return Err(Error::Argument {
+            field: "dataset".into(),
+            reason: "it has no scenes, so there is nothing to score (was the import empty?)".into(),
+        });
+    }
     let header = table_header(inputs, options)?;
     let range = header.block_range();
     let scenes: Vec<_> = inputs.dataset.scenes().collect();
@@ -378,12 +386,29 @@ fn sync_parent(path: &Path) -> Result<()> {
         .map_err(io(&parent))
 }
 
+/// The first difference of two scene-id lists, as (field, found, expected).
+fn scene_ids_difference(found: &[String], expected: &[String]) -> (&'static str, String, String) {
+    match found.iter().zip(expected).position(|(a, b)| a != b) {
+        Some(i) => (
+            "scene_ids (the dataset)",
+            format!("scene {i} = {}", found[i]),
+            format!("scene {i} = {}", expected[i]),
+        ),
+        None => (
+            "scene_ids (the dataset)",
+            format!("{} scene ids", found.len()),
+            format!("{} scene ids", expected.len()),
+        ),
+    }
+}
+
 /// Joins shard tables (any order) into `out`, byte-identical to the table a single run writes. Every
 /// shard is fully verified first.
 ///
 /// # Errors
 /// [`Error::Mismatch`] if the shards were built from different inputs or do not cover every scene once;
-/// the errors of [`RewardTable::open`]; [`Error::Io`].
+/// the errors of [`RewardTable::open`]; [`Error::Io`]. A mismatch names the first input that differs
+/// (dataset, vocabulary, metric build, comfort encoding) with both values.
 pub fn merge(shards: &[PathBuf], out: &Path) -> Result<Report> {
     let mut tables = shards
         .iter()
@@ -408,10 +433,45 @@ pub fn merge(shards: &[PathBuf], out: &Path) -> Result<Report> {
                 .into(),
         };
         if h != whole {
+            // Name the first input that differs, with both values.
+            let differing: [(&str, String, String); 6] = [
+                (
+                    "dataset_hash (the dataset)",
+                    h.dataset_hash.clone(),
+                    whole.dataset_hash.clone(),
+                ),
+                (
+                    "vocabulary_hash (the vocabulary)",
+                    h.vocabulary_hash.clone(),
+                    whole.vocabulary_hash.clone(),
+                ),
+                (
+                    "metric_config_hash (the metric build)",
+                    h.metric_config_hash.clone(),
+                    whole.metric_config_hash.clone(),
+                ),
+                (
+                    "comfort encoding",
+                    h.comfort.encoding.name().into(),
+                    whole.comfort.encoding.name().into(),
+                ),
+                (
+                    "vocabulary_len",
+                    h.vocabulary_len.to_string(),
+                    whole.vocabulary_len.to_string(),
+                ),
+                scene_ids_difference(&h.scene_ids, &whole.scene_ids),
+            ];
+            let (field, found, expected) =
+                differing.into_iter().find(|(_, a, b)| a != b).unwrap_or((
+                    "header",
+                    "another header".into(),
+                    format!("the header of {}", shards[0].display()),
+                ));
             return Err(mismatch(
-                "header",
-                "other inputs".into(),
-                format!("those of {}", shards[0].display()),
+                field,
+                found,
+                format!("{expected} (as in {})", shards[0].display()),
             ));
         }
         if shard.map_or(1, |s| s.count) != count {

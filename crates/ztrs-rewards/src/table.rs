@@ -161,12 +161,43 @@ impl RewardTable {
             ));
         }
         let header_json = &bytes[PREFIX_LEN..header_end];
+        // The checksum first: a damaged header must read as damage, not as a table of another build.
+        let table_at = crate::format::align_up(header_end, crate::format::ALIGN);
+        let table_end = blocks
+            .checked_mul(CHECKSUM_LEN)
+            .and_then(|n| n.checked_add(table_at))
+            .filter(|&end| end <= bytes.len())
+            .ok_or_else(|| {
+                corrupt(
+                    "prefix",
+                    format!(
+                        "{blocks} block checksums at offset {table_at} do not fit in the file's {} \
+                         bytes",
+                        bytes.len()
+                    ),
+                )
+            })?;
+        let checksums: Vec<[u8; 32]> = bytes[table_at..table_end]
+            .chunks_exact(CHECKSUM_LEN)
+            .map(|c| {
+                let mut out = [0u8; 32];
+                out.copy_from_slice(c);
+                out
+            })
+            .collect();
+        if head_digest(&bytes[..40], header_json, &checksums)[..] != bytes[40..PREFIX_LEN] {
+            return Err(corrupt(
+                "header",
+                "checksum mismatch (the prefix, the header or the checksum table is damaged)"
+                    .into(),
+            ));
+        }
         let header: Header = serde_json::from_slice(header_json)
             .map_err(|e| corrupt("header", format!("unreadable JSON: {e}")))?;
         header.validate(path)?;
         let block = BlockLayout::new(header.vocabulary_len, header.comfort.encoding);
         let layout = FileLayout::new(header_len, blocks, block.len);
-        if blocks != header.block_range().len() || data != layout.data {
+        if blocks != header.block_range().len() || data != layout.data || layout.table != table_at {
             return Err(corrupt(
                 "prefix",
                 format!(
@@ -186,17 +217,6 @@ impl RewardTable {
                     block.len
                 ),
             ));
-        }
-        let checksums: Vec<[u8; 32]> = (0..blocks)
-            .map(|i| {
-                let at = layout.table + i * CHECKSUM_LEN;
-                let mut c = [0u8; 32];
-                c.copy_from_slice(&bytes[at..at + CHECKSUM_LEN]);
-                c
-            })
-            .collect();
-        if head_digest(&bytes[..40], header_json, &checksums)[..] != bytes[40..PREFIX_LEN] {
-            return Err(corrupt("header", "checksum mismatch".into()));
         }
         let table = RewardTable {
             path: path.to_path_buf(),

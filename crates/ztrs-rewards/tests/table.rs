@@ -245,6 +245,31 @@ fn output_is_identical_for_threads_chunks_and_shards() {
         merge(&dup, &dir.join("bad.rwd")),
         Err(Error::Mismatch { .. })
     ));
+    // A shard of another vocabulary, or with another comfort encoding, is refused naming what differs.
+    let other_vocab =
+        Vocabulary::new(vocab.trajectories().iter().rev().copied().collect()).unwrap();
+    let foreign = dir.join("foreign.rwd");
+    build(
+        &dataset,
+        &other_vocab,
+        &foreign,
+        &options(2, 2, Shard { index: 1, count: 3 }),
+    );
+    let mixed = vec![shards[0].clone(), foreign.clone(), shards[2].clone()];
+    let err = merge(&mixed, &dir.join("bad.rwd")).unwrap_err().to_string();
+    assert!(err.contains("vocabulary"), "{err}");
+    let compact = dir.join("compact.rwd");
+    let opts = Options {
+        comfort_encoding: ComfortEncoding::Compact,
+        ..options(2, 2, Shard { index: 1, count: 3 })
+    };
+    build(&dataset, &vocab, &compact, &opts);
+    let mixed = vec![shards[0].clone(), compact, shards[2].clone()];
+    let err = merge(&mixed, &dir.join("bad.rwd")).unwrap_err().to_string();
+    assert!(
+        err.contains("comfort encoding") && err.contains("compact"),
+        "{err}"
+    );
     let _ = std::fs::remove_dir_all(&dir);
 }
 
@@ -318,6 +343,17 @@ fn corrupt_truncated_and_mismatched_tables_are_refused() {
         RewardTable::open(&p, Verify::Header),
         Err(Error::Corrupt { .. })
     ));
+    // Every byte of the header: a flip reads as damage (the checksum), never as a table of another
+    // build or format, and the header's fields are not interpreted before the checksum holds.
+    let header_len = u64::from_le_bytes(bytes[16..24].try_into().unwrap()) as usize;
+    for at in (72..72 + header_len).step_by(7) {
+        let p = write("header-flip.rwd", &flip(at));
+        let err = RewardTable::open(&p, Verify::Header).err().unwrap();
+        assert!(
+            matches!(&err, Error::Corrupt { field, .. } if field == "header"),
+            "byte {at}: {err}"
+        );
+    }
     let p = write("block.rwd", &flip(bytes.len() - block1 / 2));
     let err = RewardTable::open(&p, Verify::Full).err().unwrap();
     assert!(
@@ -584,5 +620,31 @@ fn compact_tables_keep_every_ec_verdict() {
         })
         .unwrap_err();
     assert!(err.to_string().contains("no scene"), "{err}");
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+#[test]
+fn an_empty_dataset_gives_no_table() {
+    let dir = scratch("empty");
+    let (_, vocab) = inputs(1, 512);
+    let empty = Dataset::new();
+    let hash = empty.content_hash().unwrap();
+    let out = dir.join("t.rwd");
+    let err = precompute(
+        &Inputs {
+            dataset: &empty,
+            dataset_hash: &hash,
+            vocabulary: &vocab,
+        },
+        &out,
+        &options(1, 1, Shard::ALL),
+        &|_| {},
+    )
+    .unwrap_err();
+    assert!(
+        matches!(&err, Error::Argument { field, .. } if field == "dataset"),
+        "{err}"
+    );
+    assert!(!out.exists(), "nothing is written");
     let _ = std::fs::remove_dir_all(&dir);
 }

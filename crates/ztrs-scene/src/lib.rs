@@ -47,8 +47,9 @@ pub use recording::{
 };
 pub use scene::{
     Agent, AgentClass, AgentState, DrivingCommand, Ego, EgoState, FRAME_DT_S, Lane, LightState,
-    Map, MapLayer, MapPolygon, NUM_FRAMES, Route, Scene, SceneSource, StopLine, TimedEgoState,
-    TrafficLight, TurnDirection, VehicleParameters,
+    MAX_ABS_ANGLE_RAD, MAX_ABS_POSITION_M, MAX_ABS_RATE, MAX_ABS_TIME_S, MAX_SIZE_M, Map, MapLayer,
+    MapPolygon, NUM_FRAMES, Route, Scene, SceneSource, StopLine, TimedEgoState, TrafficLight,
+    TurnDirection, VehicleParameters,
 };
 pub use spatial::{DrivableArea, PolylineFrame, boxes_overlap, vehicle_box};
 

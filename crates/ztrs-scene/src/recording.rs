@@ -589,18 +589,27 @@ fn check_object(object: &RecordedObject) -> std::result::Result<(), (String, &'s
     if object.states.is_empty() {
         return Err(("states".into(), "no state"));
     }
-    if !(object.length.is_finite() && object.width.is_finite())
+    use crate::scene::{
+        MAX_ABS_ANGLE_RAD, MAX_ABS_POSITION_M, MAX_ABS_RATE, MAX_SIZE_M, OUT_OF_RANGE, within,
+    };
+    if !(within(object.length, MAX_SIZE_M) && within(object.width, MAX_SIZE_M))
         || object.length <= 0.0
         || object.width <= 0.0
     {
-        return Err(("length/width".into(), "not a positive size"));
+        return Err((
+            "length/width".into(),
+            "not a positive size of at most 1e3 m",
+        ));
     }
     for (k, s) in object.states.iter().enumerate() {
-        let finite = [s.x, s.y, s.heading, s.speed, s.acceleration, s.yaw_rate]
-            .iter()
-            .all(|v| v.is_finite());
-        if !finite {
-            return Err((format!("states[{k}]"), "non-finite value"));
+        let sane = within(s.x, MAX_ABS_POSITION_M)
+            && within(s.y, MAX_ABS_POSITION_M)
+            && within(s.heading, MAX_ABS_ANGLE_RAD)
+            && [s.speed, s.acceleration, s.yaw_rate]
+                .iter()
+                .all(|&v| within(v, MAX_ABS_RATE));
+        if !sane {
+            return Err((format!("states[{k}]"), OUT_OF_RANGE));
         }
     }
     if object.gaps.iter().any(|&(a, b)| a >= b) {

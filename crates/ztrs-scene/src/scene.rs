@@ -435,8 +435,43 @@ pub struct Scene {
     pub reference_plan: Option<Vec<Pose>>,
 }
 
+/// The physical range of a scene's numbers ([`Scene::validate`]): positions, m. No map reaches it
+/// (UTM coordinates stay below 1e7 m); beyond it f64 geometry loses the centimetre and the metric's
+/// areas and progress overflow.
+pub const MAX_ABS_POSITION_M: f64 = 1e8;
+/// Headings, rad (a few turns at most in any file).
+pub const MAX_ABS_ANGLE_RAD: f64 = 1e3;
+/// Speeds (m/s) and accelerations (m/s²).
+pub const MAX_ABS_RATE: f64 = 1e3;
+/// Object sizes, m.
+pub const MAX_SIZE_M: f64 = 1e3;
+/// Times, s.
+pub const MAX_ABS_TIME_S: f64 = 1e9;
+
+/// `v` is finite and |v| ≤ `limit`.
+pub(crate) fn within(v: f64, limit: f64) -> bool {
+    v.is_finite() && v.abs() <= limit
+}
+
+/// A pose within the physical range.
+fn pose_ok(p: &Pose) -> bool {
+    within(p.x, MAX_ABS_POSITION_M)
+        && within(p.y, MAX_ABS_POSITION_M)
+        && within(p.heading, MAX_ABS_ANGLE_RAD)
+}
+
+/// A point within the physical range.
+fn point_ok(p: &Point) -> bool {
+    within(p[0], MAX_ABS_POSITION_M) && within(p[1], MAX_ABS_POSITION_M)
+}
+
+/// What [`Scene::validate`] says of a number outside the range.
+pub(crate) const OUT_OF_RANGE: &str = "non-finite, or beyond the physical range (|position| <= 1e8 m, |heading| \
+     <= 1e3 rad, |speed|, |acceleration| <= 1e3, |time| <= 1e9 s)";
+
 impl Scene {
-    /// Checks the invariants of the model: frame counts, finite numbers, ids that resolve.
+    /// Checks the invariants of the model: frame counts, finite numbers within the physical range
+    /// ([`MAX_ABS_POSITION_M`] and the others), ids that resolve.
     ///
     /// # Errors
     /// [`Error::InvalidScene`] naming the field.
@@ -447,27 +482,23 @@ impl Scene {
             reason: reason.to_string(),
         };
         let ego_ok = |s: &EgoState| {
-            s.pose.is_finite()
-                && s.vx.is_finite()
-                && s.vy.is_finite()
-                && s.ax.is_finite()
-                && s.ay.is_finite()
+            pose_ok(&s.pose)
+                && [s.vx, s.vy, s.ax, s.ay]
+                    .iter()
+                    .all(|&v| within(v, MAX_ABS_RATE))
         };
         if !ego_ok(&self.ego.current) {
-            return Err(fail("ego.current".into(), "non-finite value"));
+            return Err(fail("ego.current".into(), OUT_OF_RANGE));
         }
         for (i, h) in self.ego.history.iter().enumerate() {
-            if !ego_ok(&h.state) || !h.t.is_finite() {
-                return Err(fail(format!("ego.history[{i}]"), "non-finite value"));
+            if !ego_ok(&h.state) || !within(h.t, MAX_ABS_TIME_S) {
+                return Err(fail(format!("ego.history[{i}]"), OUT_OF_RANGE));
             }
         }
         if let Some(future) = &self.ego.recorded_future {
             for (i, h) in future.iter().enumerate() {
-                if !ego_ok(&h.state) || !h.t.is_finite() {
-                    return Err(fail(
-                        format!("ego.recorded_future[{i}]"),
-                        "non-finite value",
-                    ));
+                if !ego_ok(&h.state) || !within(h.t, MAX_ABS_TIME_S) {
+                    return Err(fail(format!("ego.recorded_future[{i}]"), OUT_OF_RANGE));
                 }
             }
         }
@@ -478,24 +509,26 @@ impl Scene {
                     "expected 41 frames",
                 ));
             }
-            if !(agent.length.is_finite() && agent.width.is_finite())
+            if !(within(agent.length, MAX_SIZE_M) && within(agent.width, MAX_SIZE_M))
                 || agent.length <= 0.0
                 || agent.width <= 0.0
             {
                 return Err(fail(
                     format!("agents[{}].length/width", agent.id),
-                    "not a positive size",
+                    "not a positive size of at most 1e3 m",
                 ));
             }
             for (k, s) in agent.frames.iter().enumerate() {
                 if let Some(s) = s {
-                    let finite = [s.x, s.y, s.heading, s.vx, s.vy]
-                        .iter()
-                        .all(|v| v.is_finite());
-                    if !finite {
+                    let sane = within(s.x, MAX_ABS_POSITION_M)
+                        && within(s.y, MAX_ABS_POSITION_M)
+                        && within(s.heading, MAX_ABS_ANGLE_RAD)
+                        && within(s.vx, MAX_ABS_RATE)
+                        && within(s.vy, MAX_ABS_RATE);
+                    if !sane {
                         return Err(fail(
                             format!("agents[{}].frames[{k}]", agent.id),
-                            "non-finite value",
+                            OUT_OF_RANGE,
                         ));
                     }
                 }
@@ -516,30 +549,22 @@ impl Scene {
                     "fewer than 3 points",
                 ));
             }
-            let finite = polygon
+            let sane = polygon
                 .exterior
                 .iter()
                 .chain(polygon.holes.iter().flatten())
-                .all(|p| p[0].is_finite() && p[1].is_finite());
-            if !finite {
-                return Err(fail(
-                    format!("map.polygons[{}]", polygon.id),
-                    "non-finite point",
-                ));
+                .all(point_ok);
+            if !sane {
+                return Err(fail(format!("map.polygons[{}]", polygon.id), OUT_OF_RANGE));
             }
         }
-        if self
-            .route
-            .centerline
-            .iter()
-            .any(|p| !(p[0].is_finite() && p[1].is_finite()))
-        {
-            return Err(fail("route.centerline".into(), "non-finite point"));
+        if !self.route.centerline.iter().all(point_ok) {
+            return Err(fail("route.centerline".into(), OUT_OF_RANGE));
         }
         if let Some(plan) = &self.reference_plan
-            && plan.iter().any(|p| !p.is_finite())
+            && !plan.iter().all(pose_ok)
         {
-            return Err(fail("reference_plan".into(), "non-finite pose"));
+            return Err(fail("reference_plan".into(), OUT_OF_RANGE));
         }
         Ok(())
     }

@@ -182,7 +182,7 @@ fn invalid_scenes_are_refused_with_the_field() {
         .unwrap_err();
     assert_eq!(
         err.to_string(),
-        "scene bad: field `agents[a].frames[3]`: non-finite value"
+        "scene bad: field `agents[a].frames[3]`: non-finite, or beyond the physical range (|position| <= 1e8 m, |heading| <= 1e3 rad, |speed|, |acceleration| <= 1e3, |time| <= 1e9 s)"
     );
     let ok = scene("ok", &map());
     dataset
@@ -198,4 +198,56 @@ fn invalid_scenes_are_refused_with_the_field() {
         }),
         Err(Error::DuplicateId(_))
     ));
+}
+
+/// Finite but absurd numbers are refused like non-finite ones, naming the field: they would overflow
+/// the metric's geometry (an ego at 1e300 m scored DAC 0 everywhere; a route point at -1e300 m gave
+/// progress NaN).
+#[test]
+fn numbers_beyond_the_physical_range_are_refused() {
+    let map = map();
+    let good = scene("s", &map);
+    good.validate().unwrap();
+    type Edit = Box<dyn Fn(&mut Scene)>;
+    let cases: Vec<(&str, Edit)> = vec![
+        ("ego.current", Box::new(|s| s.ego.current.pose.x = 1e300)),
+        ("ego.current", Box::new(|s| s.ego.current.vx = 1e5)),
+        (
+            "ego.current",
+            Box::new(|s| s.ego.current.pose.heading = -1e12),
+        ),
+        (
+            "route.centerline",
+            Box::new(|s| s.route.centerline[1][1] = -1e300),
+        ),
+        (
+            "agents[a].frames[3]",
+            Box::new(|s| s.agents[0].frames[3].as_mut().unwrap().heading = -1e300),
+        ),
+        (
+            "agents[a].length/width",
+            Box::new(|s| s.agents[0].length = 1e9),
+        ),
+    ];
+    for (field, edit) in cases {
+        let mut bad = good.clone();
+        edit(&mut bad);
+        match bad.validate() {
+            Err(Error::InvalidScene {
+                field: f, reason, ..
+            }) => {
+                assert_eq!(f, field);
+                assert!(
+                    reason.contains("range") || reason.contains("1e3"),
+                    "{reason}"
+                );
+            }
+            other => panic!("{field}: {other:?}"),
+        }
+    }
+    // Within the range everything still validates: a UTM northing, a heading of a few turns.
+    let mut far = good.clone();
+    far.ego.current.pose.y = 5.6e6;
+    far.ego.current.pose.heading = 20.0;
+    far.validate().unwrap();
 }

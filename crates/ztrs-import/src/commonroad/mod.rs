@@ -89,10 +89,60 @@ pub struct CommonRoadConfig {
     pub ignore_lights_on_right_turns: Vec<String>,
     /// The stop-line table (`crate::stop_lines`), relative to the configuration file; empty: none.
     pub stop_line_table: String,
+    /// The physical range every number of a file must lie in (`[commonroad.envelope]`).
+    pub envelope: Envelope,
     /// The table itself, read by [`CommonRoadConfig::from_toml_file`] / [`CommonRoadConfig::from_toml_str`]
     /// from `stop_line_table` (or set in code); `None` imports the maps as the files give them.
     #[serde(skip)]
     pub stop_lines: Option<Arc<StopLineTable>>,
+}
+
+/// The physical range of every number a CommonRoad file gives (`[commonroad.envelope]`). A value
+/// outside is refused where it is read, naming the file, line, element and field: a map point or a
+/// file header outside fails the file (with `--skip-bad-files`, a counted skip), an obstacle state or
+/// size outside skips that obstacle (`obstacle-bad-state`, `obstacle-bad-shape`). Finite but absurd
+/// numbers (a coordinate of 1e200, a time step of 1e9) would otherwise reach the geometry and the
+/// planner, where they overflow, allocate without bound or silently score 0.
+#[derive(Clone, Copy, Debug, PartialEq, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Envelope {
+    /// |x|, |y| of every point and state, m (UTM northings reach 1e7).
+    pub max_abs_coordinate_m: f64,
+    /// |orientation| of every state, rad (files give headings within a few turns).
+    pub max_abs_orientation_rad: f64,
+    /// The largest time step of a state or a light cycle (time steps start at 0).
+    pub max_time_step: f64,
+    /// `timeStepSize`, s.
+    pub max_time_step_size_s: f64,
+    /// |velocity| of a state and a speed limit, m/s.
+    pub max_speed_mps: f64,
+    /// |acceleration| of a state, m/s².
+    pub max_abs_acceleration_mps2: f64,
+    /// Length and width of an obstacle, m.
+    pub max_object_size_m: f64,
+}
+
+impl Envelope {
+    fn validate(&self, path: &Path) -> Result<()> {
+        for (field, value) in [
+            ("max_abs_coordinate_m", self.max_abs_coordinate_m),
+            ("max_abs_orientation_rad", self.max_abs_orientation_rad),
+            ("max_time_step", self.max_time_step),
+            ("max_time_step_size_s", self.max_time_step_size_s),
+            ("max_speed_mps", self.max_speed_mps),
+            ("max_abs_acceleration_mps2", self.max_abs_acceleration_mps2),
+            ("max_object_size_m", self.max_object_size_m),
+        ] {
+            if !(value.is_finite() && value > 0.0) {
+                return Err(Error::Config {
+                    path: path.to_path_buf(),
+                    field: format!("commonroad.envelope.{field}"),
+                    reason: "expected a finite number > 0".into(),
+                });
+            }
+        }
+        Ok(())
+    }
 }
 
 /// The part of an import configuration file this importer reads.
@@ -176,6 +226,7 @@ impl CommonRoadConfig {
                 return fail(field, "expected a finite number >= 0");
             }
         }
+        self.envelope.validate(path)?;
         for group in &self.ignore_lights_on_right_turns {
             if !["sind", "ngsim", "sumo", "commonroad"].contains(&group.as_str()) {
                 return fail(
@@ -236,7 +287,7 @@ pub fn import_str(text: &str, path: &Path, config: &CommonRoadConfig) -> Result<
         files: 1,
         ..ImportReport::default()
     };
-    let raw = xml::parse(text, path, &mut report)?;
+    let raw = xml::parse(text, path, &config.envelope, &mut report)?;
     samples::build(&raw, path, config, report)
 }
 

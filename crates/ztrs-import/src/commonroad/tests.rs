@@ -103,7 +103,7 @@ fn the_ego_box_shares_the_recorded_front_bumper() {
     let scene = scene(&import, "CHN_SIND-8021_1_T-75/ego-10009/t4.5");
     let text = crate::read_text(&fixture(SIND)).unwrap();
     let mut report = ImportReport::default();
-    let raw = xml::parse(&text, &fixture(SIND), &mut report).unwrap();
+    let raw = xml::parse(&text, &fixture(SIND), &config().envelope, &mut report).unwrap();
     let car = raw.obstacles.iter().find(|o| o.id == "10009").unwrap();
     let state = car.states.iter().find(|s| s.step == 9).unwrap(); // 4.5 s
     let pose = scene.ego.current.pose;
@@ -711,4 +711,162 @@ fn the_stop_line_table_moves_the_connector_starts_of_a_sind_approach() {
     assert!((position + 1.37).abs() < 0.005, "{position}");
     let (_, moved_position) = stop_of(&moved);
     assert!((position - moved_position - shift).abs() < 1e-6);
+}
+
+/// Finite but absurd numbers are refused where they are read, with the element, the field and the
+/// envelope setting: a map point skips its lanelet, a state or a size skips its obstacle, a header
+/// fails the file. The sane car of the file still gives its samples.
+#[test]
+fn numbers_outside_the_envelope_are_refused_where_they_are_read() {
+    let far_lanelet = r#"<lanelet id="9"><leftBound><point><x>1e200</x><y>5</y></point><point><x>1</x><y>5</y></point></leftBound>
+        <rightBound><point><x>0</x><y>9</y></point><point><x>5</x><y>9</y></point></rightBound></lanelet>"#;
+    let far_state = car("21", 0.0, 5.0, 10).replacen("<x>0.5</x>", "<x>1e300</x>", 1);
+    let late =
+        car("22", 0.0, 5.0, 10).replacen("<exact>3</exact></time>", "<exact>1e9</exact></time>", 1);
+    let negative =
+        car("23", 0.0, 5.0, 10).replacen("<exact>0</exact></time>", "<exact>-4</exact></time>", 1);
+    let huge = car("24", 0.0, 5.0, 10).replacen("<length>4.0</length>", "<length>1e9</length>", 1);
+    let fast = car("25", 0.0, 5.0, 10).replacen(
+        "<exact>5</exact></velocity>",
+        "<exact>1e5</exact></velocity>",
+        1,
+    );
+    let spun = car("26", 0.0, 5.0, 10).replacen(
+        "<exact>0.0</exact></orientation>",
+        "<exact>1e12</exact></orientation>",
+        1,
+    );
+    for (what, needle) in [
+        (&far_state, "1e300"),
+        (&late, "1e9"),
+        (&negative, "-4"),
+        (&huge, "1e9"),
+        (&fast, "1e5"),
+        (&spun, "1e12"),
+    ] {
+        assert!(what.contains(needle), "the mutation of {needle} took");
+    }
+    let extra = format!("{far_lanelet}{far_state}{late}{negative}{huge}{fast}{spun}");
+    let import = import_text(&document(&car("7", 5.0, 10.0, 80), &extra)).unwrap();
+    let skip = |element: &str| {
+        import
+            .report
+            .skips
+            .iter()
+            .find(|s| s.element == element)
+            .unwrap_or_else(|| panic!("{element} not skipped: {:?}", import.report.skips))
+    };
+    for (element, reason, words) in [
+        ("lanelet 9", "lanelet-bad-point", "max_abs_coordinate_m"),
+        (
+            "dynamicObstacle 21",
+            "obstacle-bad-state",
+            "max_abs_coordinate_m",
+        ),
+        ("dynamicObstacle 22", "obstacle-bad-state", "max_time_step"),
+        ("dynamicObstacle 23", "obstacle-bad-state", "negative"),
+        (
+            "dynamicObstacle 24",
+            "obstacle-bad-shape",
+            "max_object_size_m",
+        ),
+        ("dynamicObstacle 25", "obstacle-bad-state", "max_speed_mps"),
+        (
+            "dynamicObstacle 26",
+            "obstacle-bad-state",
+            "max_abs_orientation_rad",
+        ),
+    ] {
+        let s = skip(element);
+        assert_eq!(s.reason, reason, "{element}");
+        assert!(s.detail.contains(words), "{element}: {}", s.detail);
+    }
+    assert!(!import.entries().is_empty(), "car 7 still gives samples");
+    assert!(
+        import.entries().iter().all(|e| e
+            .scene
+            .agents
+            .iter()
+            .all(|a| a.id == "7" || a.id.parse::<u32>().is_ok_and(|n| n < 21))),
+        "no refused obstacle reaches a scene"
+    );
+    // The longest recording the envelope allows (a state at its last time step) imports in bounded
+    // time and with a bounded report.
+    let long = car("30", 0.0, 5.0, 10).replacen(
+        "<exact>10</exact></time>",
+        "<exact>1000000</exact></time>",
+        1,
+    );
+    assert!(long.contains("1000000"));
+    let started = std::time::Instant::now();
+    let import = import_text(&document(&(car("7", 5.0, 10.0, 80) + &long), "")).unwrap();
+    assert!(
+        started.elapsed().as_secs_f64() < 10.0,
+        "{:?}",
+        started.elapsed()
+    );
+    assert!(
+        import.report.skips.len() < 100_000,
+        "{} skips",
+        import.report.skips.len()
+    );
+    // A header outside the envelope fails the file, naming the field.
+    let slow_clock = document(&car("7", 5.0, 10.0, 80), "").replacen(
+        "timeStepSize=\"0.1\"",
+        "timeStepSize=\"1e9\"",
+        1,
+    );
+    match import_text(&slow_clock) {
+        Err(Error::Invalid { field, reason, .. }) => {
+            assert_eq!(field, "timeStepSize");
+            assert!(reason.contains("max_time_step_size_s"), "{reason}");
+        }
+        other => panic!("expected a refusal, got {:?}", other.err()),
+    }
+}
+
+/// Structural faults are counted skips with their reasons, not silently accepted: a duplicate lanelet
+/// or obstacle id (the first is kept), an obstacle id equal to a lanelet id, a reference to a lanelet
+/// the file does not have (the reference is dropped), two different states at one time step.
+#[test]
+fn structural_faults_are_counted_skips() {
+    let twin_lanelet = r#"<lanelet id="2"><leftBound><point><x>0</x><y>50</y></point><point><x>5</x><y>50</y></point></leftBound>
+        <rightBound><point><x>0</x><y>45</y></point><point><x>5</x><y>45</y></point></rightBound></lanelet>"#;
+    let dangling = r#"<lanelet id="3"><leftBound><point><x>0</x><y>80</y></point><point><x>5</x><y>80</y></point></leftBound>
+        <rightBound><point><x>0</x><y>75</y></point><point><x>5</x><y>75</y></point></rightBound><successor ref="99"/><adjacentLeft ref="98" drivingDir="same"/></lanelet>"#;
+    let extra = format!("{twin_lanelet}{dangling}");
+    let twice_at_two =
+        car("8", 40.0, 8.0, 30).replacen("<exact>3</exact></time>", "<exact>2</exact></time>", 1);
+    let obstacles = car("7", 5.0, 10.0, 80)
+        + &car("7", 40.0, 8.0, 30)
+        + &car("1", 60.0, 8.0, 30)
+        + &twice_at_two;
+    let import = import_text(&document(&obstacles, &extra)).unwrap();
+    let reasons: Vec<(&str, &str)> = import
+        .report
+        .skips
+        .iter()
+        .map(|s| (s.element.as_str(), s.reason.as_str()))
+        .collect();
+    for want in [
+        ("lanelet 2", "lanelet-duplicate-id"),
+        ("lanelet 3", "lanelet-missing-reference"),
+        ("obstacle 7", "obstacle-duplicate-id"),
+        ("obstacle 1", "obstacle-id-conflict"),
+        ("dynamicObstacle 8", "obstacle-bad-state"),
+    ] {
+        assert!(reasons.contains(&want), "{want:?} not in {reasons:?}");
+    }
+    assert_eq!(
+        import.report.skipped.get("lanelet-missing-reference"),
+        Some(&2),
+        "successor 99 and adjacentLeft 98"
+    );
+    // The first car 7 is kept and still gives its samples on the first lanelet 2.
+    assert!(
+        import
+            .entries()
+            .iter()
+            .any(|e| e.scene.id == "TEST-1/ego-7/t2.0")
+    );
 }

@@ -1,6 +1,7 @@
 //! CommonRoad XML (2018b and 2020a) into plain records, with line numbers for error messages.
 //! Child-element order is never relied on; numbers are parsed as f64.
 
+use crate::commonroad::Envelope;
 use crate::error::{Error, Result};
 use crate::report::ImportReport;
 use roxmltree::{Document, Node};
@@ -113,9 +114,32 @@ struct Ctx<'a> {
     path: &'a Path,
     file: String,
     doc: &'a Document<'a>,
+    envelope: &'a Envelope,
 }
 
 impl Ctx<'_> {
+    /// `value` of `field` if |value| ≤ `limit` (the envelope's `name`), else the located refusal.
+    fn within(
+        &self,
+        node: Node<'_, '_>,
+        element: &str,
+        field: &str,
+        value: f64,
+        limit: f64,
+        name: &str,
+    ) -> Result<f64> {
+        if value.abs() <= limit {
+            Ok(value)
+        } else {
+            Err(self.invalid(
+                node,
+                element,
+                field,
+                format!("{value} is outside ±{limit} (commonroad.envelope.{name})"),
+            ))
+        }
+    }
+
     fn line(&self, node: Node<'_, '_>) -> u32 {
         self.doc.text_pos_at(node.range().start).row
     }
@@ -185,11 +209,15 @@ fn exact_value(
 
 fn points(ctx: &Ctx<'_>, parent: Node<'_, '_>, element: &str, field: &str) -> Result<Vec<Point>> {
     let mut out = Vec::new();
+    let limit = ctx.envelope.max_abs_coordinate_m;
     for point in children(parent, "point") {
         let x = exact_value(ctx, point, "x", element)?;
         let y = exact_value(ctx, point, "y", element)?;
         match (x, y) {
-            (Some(x), Some(y)) => out.push([x, y]),
+            (Some(x), Some(y)) => out.push([
+                ctx.within(point, element, "x", x, limit, "max_abs_coordinate_m")?,
+                ctx.within(point, element, "y", y, limit, "max_abs_coordinate_m")?,
+            ]),
             _ => return Err(ctx.invalid(point, element, field, "point without x or y")),
         }
     }
@@ -227,7 +255,12 @@ const KNOWN_TOP_LEVEL: &[&str] = &[
 
 /// Parses a CommonRoad document. Lanelets and obstacles that cannot be used are skipped and counted in
 /// `report`; malformed XML and values that make the whole file unusable are errors.
-pub(crate) fn parse(text_in: &str, path: &Path, report: &mut ImportReport) -> Result<RawScenario> {
+pub(crate) fn parse(
+    text_in: &str,
+    path: &Path,
+    envelope: &Envelope,
+    report: &mut ImportReport,
+) -> Result<RawScenario> {
     let doc = Document::parse(text_in).map_err(|e| {
         let pos = e.pos();
         Error::Xml {
@@ -241,6 +274,7 @@ pub(crate) fn parse(text_in: &str, path: &Path, report: &mut ImportReport) -> Re
         path,
         file: path.display().to_string(),
         doc: &doc,
+        envelope,
     };
     let root = doc.root_element();
     if root.tag_name().name() != "commonRoad" {
@@ -275,6 +309,14 @@ pub(crate) fn parse(text_in: &str, path: &Path, report: &mut ImportReport) -> Re
                 "missing or not a positive number",
             )
         })?;
+    let header_dt = ctx.within(
+        root,
+        "commonRoad",
+        "timeStepSize",
+        header_dt,
+        envelope.max_time_step_size_s,
+        "max_time_step_size_s",
+    )?;
     let mut scenario = RawScenario {
         benchmark_id: root.attribute("benchmarkID").unwrap_or("").to_string(),
         version,
@@ -321,14 +363,18 @@ pub(crate) fn parse(text_in: &str, path: &Path, report: &mut ImportReport) -> Re
                     if sign == "R2-1" || sign == "274" {
                         let value = child(element, "additionalValue").map(text).unwrap_or("");
                         match value.parse::<f64>() {
-                            Ok(v) if v.is_finite() && v > 0.0 => {
+                            Ok(v) if v.is_finite() && v > 0.0 && v <= envelope.max_speed_mps => {
                                 scenario.speed_signs.push((id.clone(), v))
                             }
                             _ => report.skip(
                                 &ctx.file,
                                 format!("trafficSign {id}"),
                                 "bad-speed-limit",
-                                format!("speed limit value `{value}` is not a positive number"),
+                                format!(
+                                    "speed limit value `{value}` is not a positive number up to \
+                                     {} m/s (commonroad.envelope.max_speed_mps)",
+                                    envelope.max_speed_mps
+                                ),
                             ),
                         }
                     }
@@ -343,7 +389,89 @@ pub(crate) fn parse(text_in: &str, path: &Path, report: &mut ImportReport) -> Re
             ),
         }
     }
+    check_structure(&mut scenario, &ctx.file, report);
     Ok(scenario)
+}
+
+/// The faults of a file's structure, each a counted skip: a second lanelet or obstacle with an id
+/// already used (the first is kept), an obstacle whose id is a lanelet's (CommonRoad ids are unique
+/// across elements; the obstacle is dropped), and a lanelet reference (predecessor, successor,
+/// adjacent) to no lanelet of the file (the reference is dropped).
+fn check_structure(scenario: &mut RawScenario, file: &str, report: &mut ImportReport) {
+    let mut seen = std::collections::HashSet::new();
+    scenario.lanelets.retain(|l| {
+        let first = seen.insert(l.id.clone());
+        if !first {
+            report.skip(
+                file,
+                format!("lanelet {}", l.id),
+                "lanelet-duplicate-id",
+                format!(
+                    "line {}: a second lanelet with this id (the first is kept)",
+                    l.line
+                ),
+            );
+        }
+        first
+    });
+    let lanelets = seen;
+    for l in &mut scenario.lanelets {
+        let element = format!("lanelet {}", l.id);
+        let mut dangling = |kind: &str, r: &str| {
+            report.skip(
+                file,
+                element.clone(),
+                "lanelet-missing-reference",
+                format!(
+                    "line {}: {kind} {r} is not a lanelet of the file (the reference is dropped)",
+                    l.line
+                ),
+            );
+        };
+        l.predecessors.retain(|r| {
+            lanelets.contains(r) || {
+                dangling("predecessor", r);
+                false
+            }
+        });
+        l.successors.retain(|r| {
+            lanelets.contains(r) || {
+                dangling("successor", r);
+                false
+            }
+        });
+        for (kind, side) in [
+            ("adjacentLeft", &mut l.adjacent_left),
+            ("adjacentRight", &mut l.adjacent_right),
+        ] {
+            if let Some((r, _)) = side.as_ref()
+                && !lanelets.contains(r)
+            {
+                dangling(kind, r);
+                *side = None;
+            }
+        }
+    }
+    let mut obstacles = std::collections::HashSet::new();
+    scenario.obstacles.retain(|o| {
+        let (reason, detail) = if lanelets.contains(&o.id) {
+            ("obstacle-id-conflict", "its id is also a lanelet's")
+        } else if !obstacles.insert(o.id.clone()) {
+            (
+                "obstacle-duplicate-id",
+                "a second obstacle with this id (the first is kept)",
+            )
+        } else {
+            return true;
+        };
+        report.skip(
+            file,
+            format!("obstacle {}", o.id),
+            reason,
+            format!("line {}: {detail}", o.line),
+        );
+        false
+    });
 }
 
 fn parse_lanelet(
@@ -445,6 +573,7 @@ fn parse_state(ctx: &Ctx<'_>, node: Node<'_, '_>, element: &str) -> Result<RawSt
         exact_value(ctx, parent, name, element)?
             .ok_or_else(|| ctx.invalid(parent, element, name, "missing"))
     };
+    let e = ctx.envelope;
     let step = require(node, "time")?;
     if step.fract() != 0.0 {
         return Err(ctx.invalid(
@@ -454,13 +583,55 @@ fn parse_state(ctx: &Ctx<'_>, node: Node<'_, '_>, element: &str) -> Result<RawSt
             format!("time step {step} is not an integer"),
         ));
     }
+    if step < 0.0 {
+        return Err(ctx.invalid(
+            node,
+            element,
+            "time",
+            format!("time step {step} is negative (time steps start at 0)"),
+        ));
+    }
+    let step = ctx.within(
+        node,
+        element,
+        "time",
+        step,
+        e.max_time_step,
+        "max_time_step",
+    )?;
+    let coordinate = |name: &str| -> Result<f64> {
+        ctx.within(
+            point,
+            element,
+            name,
+            require(point, name)?,
+            e.max_abs_coordinate_m,
+            "max_abs_coordinate_m",
+        )
+    };
+    let optional = |name: &str, limit: f64, limit_name: &str| -> Result<Option<f64>> {
+        exact_value(ctx, node, name, element)?
+            .map(|v| ctx.within(node, element, name, v, limit, limit_name))
+            .transpose()
+    };
     Ok(RawState {
         step: step as i64,
-        x: require(point, "x")?,
-        y: require(point, "y")?,
-        heading: require(node, "orientation")?,
-        velocity: exact_value(ctx, node, "velocity", element)?,
-        acceleration: exact_value(ctx, node, "acceleration", element)?,
+        x: coordinate("x")?,
+        y: coordinate("y")?,
+        heading: ctx.within(
+            node,
+            element,
+            "orientation",
+            require(node, "orientation")?,
+            e.max_abs_orientation_rad,
+            "max_abs_orientation_rad",
+        )?,
+        velocity: optional("velocity", e.max_speed_mps, "max_speed_mps")?,
+        acceleration: optional(
+            "acceleration",
+            e.max_abs_acceleration_mps2,
+            "max_abs_acceleration_mps2",
+        )?,
     })
 }
 
@@ -501,6 +672,18 @@ fn parse_obstacle(
         );
         return Ok(None);
     };
+    let largest = ctx.envelope.max_object_size_m;
+    if length > largest || width > largest {
+        report.skip(
+            &ctx.file,
+            element,
+            "obstacle-bad-shape",
+            format!(
+                "{length} x {width} m is larger than {largest} m (commonroad.envelope.max_object_size_m)"
+            ),
+        );
+        return Ok(None);
+    }
     let mut states = Vec::new();
     let initial = child(node, "initialState");
     let trajectory_states: Vec<Node<'_, '_>> = child(node, "trajectory")
@@ -525,7 +708,22 @@ fn parse_obstacle(
         return Ok(None);
     }
     // Some files repeat the initial state's time step as the first trajectory state: keep the first.
+    // Two different states at one time step are a fault of the file, not a gap.
     states.sort_by_key(|s| s.step);
+    if let Some(w) = states.windows(2).find(|w| {
+        w[0].step == w[1].step && (w[0].x, w[0].y, w[0].heading) != (w[1].x, w[1].y, w[1].heading)
+    }) {
+        report.skip(
+            &ctx.file,
+            element,
+            "obstacle-bad-state",
+            format!(
+                "two different states at time step {} ({}, {} and {}, {})",
+                w[0].step, w[0].x, w[0].y, w[1].x, w[1].y
+            ),
+        );
+        return Ok(None);
+    }
     states.dedup_by_key(|s| s.step);
     Ok(Some(RawObstacle {
         id,
@@ -561,6 +759,14 @@ fn parse_light(ctx: &Ctx<'_>, node: Node<'_, '_>) -> Result<RawLight> {
                     "expected a whole number of time steps",
                 ));
             }
+            let duration = ctx.within(
+                entry,
+                &element,
+                "duration",
+                duration,
+                ctx.envelope.max_time_step,
+                "max_time_step",
+            )?;
             let color = child(entry, "color").map(text).unwrap_or("");
             let state = match color {
                 "red" => LightState::Red,
@@ -581,7 +787,7 @@ fn parse_light(ctx: &Ctx<'_>, node: Node<'_, '_>) -> Result<RawLight> {
         }
         if let Some(off) = child(cycle_node, "timeOffset") {
             let raw = text(off);
-            offset = raw
+            let value = raw
                 .parse::<f64>()
                 .ok()
                 .filter(|v| v.is_finite() && v.fract() == 0.0)
@@ -592,7 +798,15 @@ fn parse_light(ctx: &Ctx<'_>, node: Node<'_, '_>) -> Result<RawLight> {
                         "timeOffset",
                         format!("`{raw}` is not a whole number"),
                     )
-                })? as i64;
+                })?;
+            offset = ctx.within(
+                off,
+                &element,
+                "timeOffset",
+                value,
+                ctx.envelope.max_time_step,
+                "max_time_step",
+            )? as i64;
         }
     }
     let active = child(node, "active").map(text) != Some("false");
