@@ -445,8 +445,9 @@ pub const MAX_ABS_ANGLE_RAD: f64 = 1e3;
 pub const MAX_ABS_RATE: f64 = 1e3;
 /// Object sizes, m.
 pub const MAX_SIZE_M: f64 = 1e3;
-/// Times, s.
-pub const MAX_ABS_TIME_S: f64 = 1e9;
+/// Times relative to t0 (history and recorded future), s: an hour either way (NAVSIM's history is 1.5 s;
+/// the comfort metric resamples the history every 0.1 s, so this also bounds that work).
+pub const MAX_ABS_TIME_S: f64 = 3600.0;
 
 /// `v` is finite and |v| ≤ `limit`.
 pub(crate) fn within(v: f64, limit: f64) -> bool {
@@ -467,7 +468,7 @@ fn point_ok(p: &Point) -> bool {
 
 /// What [`Scene::validate`] says of a number outside the range.
 pub(crate) const OUT_OF_RANGE: &str = "non-finite, or beyond the physical range (|position| <= 1e8 m, |heading| \
-     <= 1e3 rad, |speed|, |acceleration| <= 1e3, |time| <= 1e9 s)";
+     <= 1e3 rad, |speed|, |acceleration| <= 1e3, |time from t0| <= 3600 s)";
 
 impl Scene {
     /// Checks the invariants of the model: frame counts, finite numbers within the physical range
@@ -489,6 +490,14 @@ impl Scene {
         };
         if !ego_ok(&self.ego.current) {
             return Err(fail("ego.current".into(), OUT_OF_RANGE));
+        }
+        let v = &self.ego.vehicle;
+        let sizes = [v.width, v.front_length, v.rear_length, v.wheel_base];
+        if !sizes.iter().all(|&x| within(x, MAX_SIZE_M) && x > 0.0) {
+            return Err(fail(
+                "ego.vehicle".into(),
+                "width, front and rear length and wheel base must be in (0, 1e3] m",
+            ));
         }
         for (i, h) in self.ego.history.iter().enumerate() {
             if !ego_ok(&h.state) || !within(h.t, MAX_ABS_TIME_S) {
@@ -539,6 +548,22 @@ impl Scene {
                 return Err(fail(
                     format!("traffic_lights[{}].states", light.lane_connector_id),
                     "expected 41 states",
+                ));
+            }
+        }
+        for lane in &self.map.lanes {
+            if let Some(v) = lane.speed_limit_mps
+                && !(within(v, MAX_ABS_RATE) && v > 0.0)
+            {
+                return Err(fail(
+                    format!("map.lanes[{}].speed_limit_mps", lane.id),
+                    "not a speed in (0, 1e3] m/s",
+                ));
+            }
+            if !lane.centerline.iter().all(point_ok) {
+                return Err(fail(
+                    format!("map.lanes[{}].centerline", lane.id),
+                    OUT_OF_RANGE,
                 ));
             }
         }

@@ -182,7 +182,7 @@ fn invalid_scenes_are_refused_with_the_field() {
         .unwrap_err();
     assert_eq!(
         err.to_string(),
-        "scene bad: field `agents[a].frames[3]`: non-finite, or beyond the physical range (|position| <= 1e8 m, |heading| <= 1e3 rad, |speed|, |acceleration| <= 1e3, |time| <= 1e9 s)"
+        "scene bad: field `agents[a].frames[3]`: non-finite, or beyond the physical range (|position| <= 1e8 m, |heading| <= 1e3 rad, |speed|, |acceleration| <= 1e3, |time from t0| <= 3600 s)"
     );
     let ok = scene("ok", &map());
     dataset

@@ -510,7 +510,11 @@ fn parse_lanelet(
         );
         return Ok(None);
     }
-    let speed_limit = match exact_value(ctx, node, "speedLimit", &element) {
+    let max_speed = ctx.envelope.max_speed_mps;
+    let speed_limit = match exact_value(ctx, node, "speedLimit", &element).and_then(|v| {
+        v.map(|v| ctx.within(node, &element, "speedLimit", v, max_speed, "max_speed_mps"))
+            .transpose()
+    }) {
         Ok(v) => v.filter(|v| *v > 0.0),
         Err(e) => {
             report.skip(&ctx.file, element.clone(), "bad-speed-limit", e.to_string());
