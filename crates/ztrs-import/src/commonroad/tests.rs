@@ -746,7 +746,10 @@ fn numbers_outside_the_envelope_are_refused_where_they_are_read() {
     ] {
         assert!(what.contains(needle), "the mutation of {needle} took");
     }
-    let extra = format!("{far_lanelet}{far_state}{late}{negative}{huge}{fast}{spun}");
+    let racing_lanelet = r#"<lanelet id="11"><leftBound><point><x>0</x><y>25</y></point><point><x>5</x><y>25</y></point></leftBound>
+        <rightBound><point><x>0</x><y>20</y></point><point><x>5</x><y>20</y></point></rightBound><speedLimit>1e20</speedLimit></lanelet>"#;
+    let extra =
+        format!("{far_lanelet}{racing_lanelet}{far_state}{late}{negative}{huge}{fast}{spun}");
     let import = import_text(&document(&car("7", 5.0, 10.0, 80), &extra)).unwrap();
     let skip = |element: &str| {
         import
@@ -758,6 +761,7 @@ fn numbers_outside_the_envelope_are_refused_where_they_are_read() {
     };
     for (element, reason, words) in [
         ("lanelet 9", "lanelet-bad-point", "max_abs_coordinate_m"),
+        ("lanelet 11", "bad-speed-limit", "max_speed_mps"),
         (
             "dynamicObstacle 21",
             "obstacle-bad-state",
