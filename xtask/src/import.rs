@@ -59,7 +59,8 @@ pub(crate) fn run(args: Args) -> Result<()> {
         .clone()
         .unwrap_or_else(|| with_suffix(&args.out, ".import.json"));
     let mut inputs: Vec<(&str, &Path)> = vec![("--config", &args.config)];
-    let listed = commonroad_files(&args.commonroad).unwrap_or_default();
+    // Listed once: checked against the outputs here, then imported.
+    let listed = commonroad_files(&args.commonroad)?;
     inputs.extend(listed.iter().map(|p| ("--commonroad", p.as_path())));
     inputs.extend(
         args.conformance
@@ -68,12 +69,7 @@ pub(crate) fn run(args: Args) -> Result<()> {
     );
     prepare_outputs(&inputs, &[("--out", &args.out), ("--report", &report)])?;
     let config = CommonRoadConfig::from_toml_file(&args.config)?;
-    let (dataset, summary) = import(
-        &args.commonroad,
-        &args.conformance,
-        &config,
-        args.skip_bad_files,
-    )?;
+    let (dataset, summary) = import(&listed, &args.conformance, &config, args.skip_bad_files)?;
     print_summary(&summary);
     if dataset.is_empty() {
         anyhow::bail!(

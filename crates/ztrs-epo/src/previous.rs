@@ -13,21 +13,7 @@ use ztrs_scene::{Pose, Scene};
 /// # Errors
 /// [`Error::Input`] for an empty plan or a non-finite pose.
 pub fn chosen_series(previous: &Scene, local: &[Pose]) -> Result<ComfortSeries> {
-    if local.is_empty() {
-        return Err(Error::Input {
-            what: "a_(t-1)".into(),
-            reason: format!("an empty plan for scene {}", previous.id),
-        });
-    }
-    if let Some(i) = local
-        .iter()
-        .position(|p| !(p.x.is_finite() && p.y.is_finite() && p.heading.is_finite()))
-    {
-        return Err(Error::Input {
-            what: "a_(t-1)".into(),
-            reason: format!("pose {i} is not finite (scene {})", previous.id),
-        });
-    }
+    // `entry_comfort` refuses an empty plan or a non-finite pose, naming the scene.
     ztrs_rewards::compute::entry_comfort(previous, local).map_err(|e| Error::Input {
         what: "a_(t-1)".into(),
         reason: e.to_string(),

@@ -295,35 +295,35 @@ impl Fixtures {
     /// The mutated input as a file would hold it (XML, JSON or the binary bytes) and the extension
     /// of such a file: what `cargo xtask fuzz` writes beside a finding, to rerun it by hand.
     pub fn mutated(&self, input: &Input) -> (Vec<u8>, &'static str) {
-        let binary = |base: &[u8], ext| {
-            let mut bytes = base.to_vec();
-            for &m in &input.mutations {
-                mutate::binary(&mut bytes, m);
-            }
-            (bytes, ext)
-        };
-        let json = |base: &serde_json::Value| {
-            let mut value = base.clone();
-            for &m in &input.mutations {
-                mutate::json(&mut value, m);
-            }
-            (value.to_string().into_bytes(), "json")
-        };
         match input.target {
-            Target::CommonRoad => {
-                let text = &self.commonroad[input.file % self.commonroad.len()].1;
-                let text = input
-                    .mutations
-                    .iter()
-                    .fold(text.clone(), |t, &m| mutate::xml(&t, m));
-                (text.into_bytes(), "xml")
-            }
-            Target::Dataset => binary(&self.dataset, "ztrs"),
-            Target::SceneValues => json(&self.scenes[input.file % self.scenes.len()]),
-            Target::Table => binary(&self.table, "rwd"),
-            Target::Vocabulary => binary(&self.vocabulary_npy, "npy"),
-            Target::Conformance => json(&self.cases[input.file % self.cases.len()].1),
+            Target::CommonRoad => (self.xml(input).1.into_bytes(), "xml"),
+            Target::Dataset => (bytes(&self.dataset, input), "ztrs"),
+            Target::SceneValues => (self.scene_value(input).to_string().into_bytes(), "json"),
+            Target::Table => (bytes(&self.table, input), "rwd"),
+            Target::Vocabulary => (bytes(&self.vocabulary_npy, input), "npy"),
+            Target::Conformance => (self.case(input).1.to_string().into_bytes(), "json"),
         }
+    }
+
+    /// The CommonRoad file of `input`, mutated, with its path.
+    fn xml(&self, input: &Input) -> (&Path, String) {
+        let (path, text) = &self.commonroad[input.file % self.commonroad.len()];
+        let text = input
+            .mutations
+            .iter()
+            .fold(text.clone(), |t, &m| mutate::xml(&t, m));
+        (path, text)
+    }
+
+    /// The scene values of `input`, mutated.
+    fn scene_value(&self, input: &Input) -> serde_json::Value {
+        json(&self.scenes[input.file % self.scenes.len()], input)
+    }
+
+    /// The conformance case of `input`, mutated, with its path.
+    fn case(&self, input: &Input) -> (&Path, serde_json::Value) {
+        let (path, value) = &self.cases[input.file % self.cases.len()];
+        (path, json(value, input))
     }
 
     /// The unmutated form of [`Fixtures::mutated`].
@@ -333,6 +333,24 @@ impl Fixtures {
             ..input.clone()
         })
     }
+}
+
+/// `base` with the input's mutations (binary files).
+fn bytes(base: &[u8], input: &Input) -> Vec<u8> {
+    let mut bytes = base.to_vec();
+    for &m in &input.mutations {
+        mutate::binary(&mut bytes, m);
+    }
+    bytes
+}
+
+/// `base` with the input's mutations (JSON documents).
+fn json(base: &serde_json::Value, input: &Input) -> serde_json::Value {
+    let mut value = base.clone();
+    for &m in &input.mutations {
+        mutate::json(&mut value, m);
+    }
+    value
 }
 
 /// Runs `input` and checks the property: `Ok` with how it ended, or the [`Finding`] (a panic, more
@@ -375,11 +393,7 @@ fn run(f: &Fixtures, input: &Input) -> Result<Verdict, String> {
     let refused = |e: &dyn std::fmt::Display| Ok(Verdict::Refused(e.to_string()));
     match input.target {
         Target::CommonRoad => {
-            let (path, text) = &f.commonroad[input.file % f.commonroad.len()];
-            let text = input
-                .mutations
-                .iter()
-                .fold(text.clone(), |t, &m| mutate::xml(&t, m));
+            let (path, text) = f.xml(input);
             let import = match ztrs_import::commonroad::import_str(&text, path, &f.config) {
                 Ok(i) => i,
                 Err(e) => return refused(&e),
@@ -397,14 +411,11 @@ fn run(f: &Fixtures, input: &Input) -> Result<Verdict, String> {
             Ok(Verdict::Accepted(scored))
         }
         Target::Dataset => {
-            let mut bytes = f.dataset.clone();
-            for &m in &input.mutations {
-                mutate::binary(&mut bytes, m);
-            }
-            let dataset = match Dataset::from_bytes(&bytes, Path::new("fuzz.ztrs")) {
-                Ok(d) => d,
-                Err(e) => return refused(&e),
-            };
+            let dataset =
+                match Dataset::from_bytes(&bytes(&f.dataset, input), Path::new("fuzz.ztrs")) {
+                    Ok(d) => d,
+                    Err(e) => return refused(&e),
+                };
             for scene in dataset.scenes() {
                 scene
                     .validate()
@@ -419,11 +430,7 @@ fn run(f: &Fixtures, input: &Input) -> Result<Verdict, String> {
             Ok(Verdict::Accepted(scored))
         }
         Target::SceneValues => {
-            let mut value = f.scenes[input.file % f.scenes.len()].clone();
-            for &m in &input.mutations {
-                mutate::json(&mut value, m);
-            }
-            let scene: Scene = match serde_json::from_value(value) {
+            let scene: Scene = match serde_json::from_value(f.scene_value(input)) {
                 Ok(s) => s,
                 Err(e) => return refused(&e),
             };
@@ -451,24 +458,19 @@ fn run(f: &Fixtures, input: &Input) -> Result<Verdict, String> {
             Ok(Verdict::Accepted(scored))
         }
         Target::Table => {
-            let mut bytes = f.table.clone();
-            for &m in &input.mutations {
-                mutate::binary(&mut bytes, m);
-            }
             let path = f
                 .scratch
                 .join(format!("fuzz-{:?}.rwd", std::thread::current().id()));
-            std::fs::write(&path, &bytes).map_err(|e| format!("scratch: {e}"))?;
+            std::fs::write(&path, bytes(&f.table, input)).map_err(|e| format!("scratch: {e}"))?;
             let result = read_table(&path);
             let _ = std::fs::remove_file(&path);
             result
         }
         Target::Vocabulary => {
-            let mut bytes = f.vocabulary_npy.clone();
-            for &m in &input.mutations {
-                mutate::binary(&mut bytes, m);
-            }
-            match Vocabulary::from_npy_bytes(&bytes, Path::new("fuzz.npy")) {
+            match Vocabulary::from_npy_bytes(
+                &bytes(&f.vocabulary_npy, input),
+                Path::new("fuzz.npy"),
+            ) {
                 Ok(v) => {
                     let finite = v
                         .trajectories()
@@ -485,11 +487,7 @@ fn run(f: &Fixtures, input: &Input) -> Result<Verdict, String> {
             }
         }
         Target::Conformance => {
-            let (name, value) = &f.cases[input.file % f.cases.len()];
-            let mut value = value.clone();
-            for &m in &input.mutations {
-                mutate::json(&mut value, m);
-            }
+            let (name, value) = f.case(input);
             let path = f.scratch.join(format!(
                 "fuzz-{:?}-{}",
                 std::thread::current().id(),
@@ -548,24 +546,14 @@ fn score_scene(
     else {
         return Ok(0);
     };
+    // The scorer refuses such a score itself (`NonFiniteScore`, counted above as a refusal); this is
+    // the property's own check, in case it ever passed one on.
     for (k, s) in batch.proposals.iter().enumerate() {
-        for (name, v) in [
-            ("nc", s.nc),
-            ("dac", s.dac),
-            ("ddc", s.ddc),
-            ("tlc", s.tlc),
-            ("ep", s.ep),
-            ("ttc", s.ttc),
-            ("lk", s.lk),
-            ("hc", s.hc),
-            ("pdm_score", s.pdm_score),
-        ] {
-            if !(0.0..=1.0).contains(&v) {
-                return Err(format!(
-                    "scene {}: proposal {k} scored {name} = {v}",
-                    scene.id
-                ));
-            }
+        if let Some((name, v)) = s.out_of_range() {
+            return Err(format!(
+                "scene {}: proposal {k} scored {name} = {v}",
+                scene.id
+            ));
         }
     }
     Ok(1)

@@ -103,18 +103,14 @@ pub fn plan(scene: &Scene, config: &PdmClosedConfig) -> Result<Plan> {
         .fold(0.0, f64::max);
     let reach = speed_limit * max_fraction * config.trajectory_steps as f64 * 0.1;
 
-    // Non-finite points are left out, as the centre line itself leaves them out.
-    let finite: Vec<&ztrs_scene::Point> = scene
+    // The points are finite and within the physical range (`Scene::validate` above).
+    let route_length: f64 = scene
         .route
         .centerline
-        .iter()
-        .filter(|p| p[0].is_finite() && p[1].is_finite())
-        .collect();
-    let route_length: f64 = finite
         .windows(2)
         .map(|w| (w[1][0] - w[0][0]).hypot(w[1][1] - w[0][1]))
         .sum();
-    if route_length.is_nan() || route_length > MAX_ROUTE_LENGTH_M {
+    if route_length > MAX_ROUTE_LENGTH_M {
         return Err(Error::RouteTooLong {
             scene_id: scene.id.clone(),
             length_m: route_length,

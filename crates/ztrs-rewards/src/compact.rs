@@ -31,7 +31,7 @@ use half::f16;
 use ztrs_epdms::NUM_STATES;
 use ztrs_epdms::comfort::{
     ComfortSeries, EC_MAX_RMS_ACCELERATION, EC_MAX_RMS_JERK, EC_MAX_RMS_YAW_ACCEL,
-    EC_MAX_RMS_YAW_RATE, EC_OVERLAP, EC_SAMPLES,
+    EC_MAX_RMS_YAW_RATE, EC_OVERLAP, EC_SAMPLES, rms_difference,
 };
 
 /// Bytes of one feature of one entry.
@@ -189,12 +189,6 @@ pub fn decode_feature(bytes: &[u8; FEATURE_BYTES]) -> ([f64; SAMPLES], f64) {
     (r, half(5))
 }
 
-/// `sqrt(mean((a − b)²))` in the metric's summation order (`ztrs_epdms::comfort`).
-fn rms_difference(a: &[f64], b: &[f64]) -> f64 {
-    // The same arithmetic as the metric: one shared implementation decides both sides of a verdict.
-    ztrs_epdms::comfort::rms_difference(a, b)
-}
-
 /// The verdict of one entry from its code (four features of [`FEATURE_BYTES`] each) against the
 /// previous frame's `previous` (its steps 5 … 40 against the entry's 0 … 35).
 pub fn verdict(entry: &[u8; ENTRY_BYTES], previous: &ComfortSeries) -> EcVerdict {
@@ -209,6 +203,7 @@ pub fn verdict(entry: &[u8; ENTRY_BYTES], previous: &ComfortSeries) -> EcVerdict
         let mut bytes = [0u8; FEATURE_BYTES];
         bytes.copy_from_slice(&entry[f * FEATURE_BYTES..(f + 1) * FEATURE_BYTES]);
         let (r, bound) = decode_feature(&bytes);
+        // The metric's own RMS (its summation order): one implementation decides both sides.
         let rms = rms_difference(&r, &p[EC_OVERLAP..NUM_STATES]);
         if rms - bound - VERDICT_MARGIN > threshold {
             return EcVerdict::Uncomfortable;
