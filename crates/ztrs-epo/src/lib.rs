@@ -15,7 +15,8 @@
 //! - [`chosen_series`]: a_{t−1}'s comfort series, the chosen entry tracked in the previous frame as the
 //!   reward table tracks every entry;
 //! - [`table_targets`]: a batch's targets read from an open reward table (the 8 sub-scores in the
-//!   model's head order and Ψ), as the model's `loss::Targets`;
+//!   model's head order and Ψ), as the model's `loss::Targets`; [`table_targets_exact`] also takes the
+//!   samples' scenes, where a compact table's EC verdict is undecided and the entry is simulated again;
 //! - the trainer: [`Adam`] (its state saved and restored), [`config`] (the training TOML,
 //!   [`TrainConfig`]), [`data`] (the validation split, each step's batch from the seed and the step
 //!   alone, the `il` target), [`frames`] (the [`Frames`] trait a renderer implements; [`LearnedPlanner`],
