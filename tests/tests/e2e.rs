@@ -7,6 +7,7 @@
     reason = "a broken fixture should fail the test loudly"
 )]
 
+mod examples;
 mod pipeline;
 mod planner;
 mod tidy;

@@ -1,8 +1,9 @@
 //! The workspace's written rules, checked: the layering and the forbidden crates of ARCHITECTURE.md
 //! ("Invariants"), no IO in the crates it says do none, no environment variable read by a library
 //! crate, no `anyhow` in a library crate, one `thiserror` enum per library crate, a `//!` doc at the top
-//! of every Rust file, every crate in the codemap and in the Invariants, and CI running the README's
-//! test command.
+//! of every Rust file, every crate in the codemap and in the Invariants, CI running the README's
+//! test command, and every library crate's README showing, verbatim, the one example that
+//! tests/tests/examples.rs compiles and runs.
 //!
 //! Every failure names the crate, the file and line, and the rule; each test collects all violations
 //! before failing.
@@ -907,5 +908,79 @@ fn ci_runs_the_readme_test_command() {
         ci.lines().any(|l| l.trim() == command),
         "workspace (README.md:{}): .ci/run must run the README's test command `{command}`",
         line + 1
+    );
+}
+
+#[test]
+fn every_library_crate_has_a_readme_showing_its_tested_example() {
+    let examples_test =
+        std::fs::read_to_string(repo_root().join("tests/tests/examples.rs")).unwrap();
+    let index = std::fs::read_to_string(repo_root().join("crates/README.md")).unwrap();
+    let mut violations = Vec::new();
+    for dir in crate_dirs() {
+        let name = crate_name(&dir);
+        let readme_path = dir.join("README.md");
+        let Ok(readme) = std::fs::read_to_string(&readme_path) else {
+            violations.push(format!("{name} ({}): no README.md", shown(&dir)));
+            continue;
+        };
+        let at = shown(&readme_path);
+        if !readme.starts_with(&format!("# {name}\n")) {
+            violations.push(format!("{name} ({at}:1): does not start with \"# {name}\""));
+        }
+        let manifest = std::fs::read_to_string(dir.join("Cargo.toml")).unwrap();
+        if !manifest
+            .lines()
+            .any(|l| l.trim() == "readme = \"README.md\"")
+        {
+            violations.push(format!(
+                "{name} ({}): no readme = \"README.md\"",
+                shown(&dir.join("Cargo.toml"))
+            ));
+        }
+        if !index.contains(&format!("[`{name}`]({name}/README.md)")) {
+            violations.push(format!(
+                "{name} (crates/README.md): no [`{name}`]({name}/README.md) line"
+            ));
+        }
+        let mut examples: Vec<PathBuf> = std::fs::read_dir(dir.join("examples"))
+            .map(|d| d.map(|e| e.unwrap().path()).collect())
+            .unwrap_or_default();
+        examples.retain(|p| p.extension().is_some_and(|e| e == "rs"));
+        let [example] = examples.as_slice() else {
+            violations.push(format!(
+                "{name} ({}/examples): {} examples, expected one",
+                shown(&dir),
+                examples.len()
+            ));
+            continue;
+        };
+        let stem = example.file_stem().unwrap().to_string_lossy();
+        let code = std::fs::read_to_string(example).unwrap();
+        let blocks = readme.matches("```rust\n").count();
+        if blocks != 1 || !readme.contains(&format!("```rust\n{code}```\n")) {
+            violations.push(format!(
+                "{name} ({at}): its one ```rust block must be {} as it is ({blocks} blocks)",
+                shown(example)
+            ));
+        }
+        if !readme.contains(&format!("cargo run -p {name} --example {stem}")) {
+            violations.push(format!(
+                "{name} ({at}): does not say `cargo run -p {name} --example {stem}`"
+            ));
+        }
+        if !examples_test.contains(&format!(
+            "#[path = \"../../crates/{name}/examples/{stem}.rs\"]"
+        )) || !examples_test.contains(&format!("    {stem}::main().unwrap();"))
+        {
+            violations.push(format!(
+                "{name} (tests/tests/examples.rs): does not run {}",
+                shown(example)
+            ));
+        }
+    }
+    report(
+        "every library crate has a README whose example is the one tests/tests/examples.rs runs",
+        &violations,
     );
 }

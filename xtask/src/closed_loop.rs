@@ -158,13 +158,15 @@ fn write_gif(frames: &[ztrs_render::RgbImage], delay_cs: u16, out: &std::path::P
     Ok(())
 }
 
-/// One strip: a bird's-eye view every second of the episode (every other key frame), side by side;
-/// with `gif`, also an animation of every key frame beside it (`.gif`).
+/// One strip: a bird's-eye view every second of the episode (every other key frame), side by side,
+/// over a band of words (who drives, what the colours are, how it ended); with `gif`, also an animation
+/// of every key frame beside it (`.gif`).
 fn strip(
     recording: &Recording,
     key: &SceneKey,
     driver: Driver<'_>,
     config: &ClosedLoopConfig,
+    who: &str,
     out: &std::path::Path,
     gif: bool,
 ) -> Result<()> {
@@ -206,14 +208,28 @@ fn strip(
     if let Some(e) = failure {
         return Err(e);
     }
-    let Some(first) = panels.first() else {
+    if panels.is_empty() {
         bail!("episode {} has no key frame to draw", key.scene.id);
-    };
-    let mut picture = crate::sensor::pixmap_to_rgb(first);
-    for p in &panels[1..] {
-        picture = picture.beside(&crate::sensor::pixmap_to_rgb(p), 4);
     }
-    picture.save_png(out)?;
+    let words = ztrs_viz::Annotation {
+        lines: vec![
+            format!(
+                "{who} driving {} in a closed loop: one panel per second, left to right",
+                key.scene.id
+            ),
+            format!(
+                "ended: {:?}; HD-Score {:.3}, route completion {:.3}",
+                result.end, result.hd_score, result.route_completion
+            ),
+        ],
+        keys: vec![
+            (ztrs_viz::score_rgb(0.5), "the path driven so far".into()),
+            (ztrs_viz::score_rgb(1.0), "the plan at that moment".into()),
+        ],
+    };
+    let refs: Vec<&ztrs_viz::Pixmap> = panels.iter().collect();
+    let picture = ztrs_viz::side_by_side(&refs, 64, &words)?;
+    ztrs_viz::save_png(&picture, out)?;
     if gif {
         let path = out.with_extension("gif");
         write_gif(&animation, 50, &path)?;
@@ -377,7 +393,12 @@ pub(crate) fn run(args: Args) -> Result<()> {
                 args.planner,
                 key.scene.id.replace(['/', ' '], "_")
             ));
-            strip(recording, key, driver, &config, &file, args.gif)?;
+            let who = match &args.checkpoint {
+                Some(c) if args.planner == "model" => format!("model {}", c.display()),
+                _ => args.planner.clone(),
+            };
+            let who = format!("{who} ({} traffic)", args.agents);
+            strip(recording, key, driver, &config, &who, &file, args.gif)?;
         }
     }
     Ok(())

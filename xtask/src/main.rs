@@ -136,7 +136,19 @@ fn main() -> std::process::ExitCode {
     if let Some(code) = reexecuted(&cli) {
         return code;
     }
-    let result = match cli.command {
+    let result = dispatch(cli.command);
+    match result {
+        Ok(()) => std::process::ExitCode::SUCCESS,
+        Err(error) => {
+            eprintln!("error: {}", util::error_chain(&error));
+            std::process::ExitCode::FAILURE
+        }
+    }
+}
+
+/// Runs one command (what `main` does after parsing and the re-execution).
+fn dispatch(command: Command) -> anyhow::Result<()> {
+    match command {
         Command::Import(args) => import::run(args),
         Command::BuildVocab(args) => vocab::build(args),
         Command::VocabQuality(args) => vocab::quality(args),
@@ -157,12 +169,14 @@ fn main() -> std::process::ExitCode {
         Command::Bench(args) => bench::run(args),
         Command::PrecomputeRewards(args) => rewards::precompute(args),
         Command::MergeRewards(args) => rewards::merge(args),
-    };
-    match result {
-        Ok(()) => std::process::ExitCode::SUCCESS,
-        Err(error) => {
-            eprintln!("error: {}", util::error_chain(&error));
-            std::process::ExitCode::FAILURE
-        }
     }
+}
+
+/// Runs `cargo xtask <args>` in this process, as the shell would (the pipeline runs its stages so,
+/// and shows exactly those command lines). The environment of [`reexecuted`] is this process's.
+pub(crate) fn run_command(args: &[String]) -> anyhow::Result<()> {
+    let cli =
+        Cli::try_parse_from(std::iter::once("cargo xtask").chain(args.iter().map(String::as_str)))
+            .map_err(|e| anyhow::anyhow!("`cargo xtask {}`: {}", args.join(" "), e.render()))?;
+    dispatch(cli.command)
 }

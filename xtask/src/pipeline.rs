@@ -1,33 +1,26 @@
-//! `cargo xtask pipeline`: the main job on the embedded default data (data-fixtures/), as far as the
-//! pipeline exists: import -> reference plans (PDM-Closed) -> planner evaluation (PDM-Closed, the
-//! recorded human, constant velocity) -> vocabulary (k-means over the fixtures' vehicle windows, and its
-//! quality next to the reference vocabulary) -> reward table -> training (EPO and IL on
-//! `xtask/configs/train/tiny.toml`, run folders `<out>/checkpoints/{epo,il}/`) -> evaluation of the
-//! trained checkpoints next to the rule-based planners, with the vocabulary's oracle and random-entry
-//! rows -> pictures -> summary.
+//! `cargo xtask pipeline`: the main job on the embedded default data (data-fixtures/), from the
+//! recordings to one report a newcomer can read:
 //!
-//! Every stage works on the dataset in memory (saved once, after the reference plans): the vocabulary
-//! stage calls `vocab::build_vocabulary` and `vocab::measure_quality`, the reward stage
-//! `rewards::write_table`, the typed functions behind `build-vocab`, `vocab-quality` and
-//! `precompute-rewards`, so that the files and summaries are those the commands write. Each stage row
-//! of the summary shows the equivalent command line, formatted from the stage's typed settings, to
-//! rerun the stage by hand.
+//! import -> reference plans (PDM-Closed) -> vocabulary (k-means, and its quality next to the reference
+//! vocabulary) -> reward table -> training (EPO and IL on `xtask/configs/train/tiny.toml`) -> open-loop
+//! evaluation -> long-tail scenes in two stages -> closed-loop episodes -> pictures -> the report
+//! (`<out>/report.md`, made by `compare-planners --spec <out>/report.toml`).
+//!
+//! Every stage is a list of ordinary `cargo xtask` command lines, run in this process
+//! ([`crate::run_command`]) and printed before they run, so that the report shows exactly what ran and
+//! each stage can be rerun by hand. The planners evaluated are PDM-Closed, constant velocity, the
+//! recorded human, the two checkpoints trained here and the two shipped models of
+//! `data-fixtures/models/` (and in open loop the vocabulary's oracle and random entry, the bounds of any
+//! scorer over it). A failing stage names itself, the report says which stages ran, and the job exits
+//! non-zero. `<out>/summary.json` has the stages (commands, seconds, status) and the headline figures.
 
-use crate::import::{Summary, import, print_summary};
-use crate::planner::{PlanSummary, load_config, plan_dataset, print_plan_summary};
-use crate::rewards::{PrecomputeSettings, write_table};
-use crate::show_scene::save_scene_png;
 use crate::util::write_json;
-use crate::vocab::{BuildSettings, QualitySettings, build_vocabulary, measure_quality};
 use anyhow::{Context, Result};
 use serde::Serialize;
 use std::fmt::Write as _;
-use std::path::PathBuf;
-use ztrs_epdms::SubScore;
-use ztrs_eval::{EvalOptions, PLANNER_NAMES, Report};
-use ztrs_import::commonroad::CommonRoadConfig;
-use ztrs_scene::Scene;
-use ztrs_vocab::Vocabulary;
+use std::path::{Path, PathBuf};
+use std::time::Instant;
+use ztrs_eval::{Column, Report};
 
 /// The embedded CommonRoad recordings.
 pub(crate) const FIXTURE_COMMONROAD: &str = "data-fixtures/commonroad";
@@ -36,16 +29,44 @@ pub(crate) const FIXTURE_CONFORMANCE: &str = "data-fixtures/conformance";
 /// The import settings.
 pub(crate) const IMPORT_CONFIG: &str = "xtask/configs/import.toml";
 
+/// The shipped models: (report key, label, checkpoint).
+const SHIPPED: [(&str, &str, &str); 2] = [
+    (
+        "epo-shipped",
+        "EPO λ 0.2 (shipped)",
+        "data-fixtures/models/ztrs-cpu-epo.safetensors",
+    ),
+    (
+        "il-shipped",
+        "IL (shipped)",
+        "data-fixtures/models/ztrs-cpu-il.safetensors",
+    ),
+];
+
+/// The stages, in order (the report lists those that did not run as well).
+const STAGES: [&str; 10] = [
+    "import",
+    "reference plans",
+    "vocabulary",
+    "reward table",
+    "training",
+    "open-loop evaluation",
+    "long-tail evaluation",
+    "closed-loop evaluation",
+    "pictures",
+    "report",
+];
+
 #[derive(clap::Args)]
 pub(crate) struct Args {
     /// Output folder.
     #[arg(long, default_value = "out/pipeline")]
     out: PathBuf,
     /// CommonRoad input (files or folders).
-    #[arg(long, default_value = FIXTURE_COMMONROAD)]
+    #[arg(long, num_args = 1.., default_value = FIXTURE_COMMONROAD)]
     commonroad: Vec<PathBuf>,
     /// Conformance cases.
-    #[arg(long, default_value = FIXTURE_CONFORMANCE)]
+    #[arg(long, num_args = 1.., default_value = FIXTURE_CONFORMANCE)]
     conformance: Vec<PathBuf>,
     /// Import settings.
     #[arg(long, default_value = IMPORT_CONFIG)]
@@ -62,389 +83,1203 @@ pub(crate) struct Args {
     /// The reference vocabulary the k-means one is compared with.
     #[arg(long, default_value = "data-fixtures/vocab/navsim_8192.npy")]
     reference_vocab: PathBuf,
+    /// Closed-loop episodes per planner.
+    #[arg(long, default_value_t = 12, value_parser = clap::value_parser!(u16).range(1..=1000))]
+    episodes: u16,
+}
+
+#[derive(Serialize, Clone)]
+struct StageRecord {
+    stage: &'static str,
+    /// `done`, `failed` or `not run`.
+    status: &'static str,
+    seconds: f64,
+    commands: Vec<String>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    error: Option<String>,
+}
+
+/// One planner of the evaluation tables.
+struct Planner {
+    key: &'static str,
+    label: String,
+    /// The `eval-planner` / `closed-loop` arguments naming it (`model --checkpoint x`, ...).
+    args: Vec<String>,
+    /// Trained here: its run folder.
+    run: Option<PathBuf>,
+    /// Also in the long-tail and closed-loop tables (the oracle and random entry are open-loop only).
+    everywhere: bool,
+}
+
+fn words(text: &str) -> Vec<String> {
+    text.split_whitespace().map(str::to_string).collect()
+}
+
+fn path(p: &Path) -> String {
+    p.display().to_string()
+}
+
+/// The pipeline's files, all under `out`.
+struct Files {
+    out: PathBuf,
+}
+
+impl Files {
+    fn at(&self, name: &str) -> PathBuf {
+        self.out.join(name)
+    }
+    fn s(&self, name: &str) -> String {
+        path(&self.at(name))
+    }
+    /// A link from `<out>/report.md` to a file of the repository (relative to the working folder).
+    fn link_to_repo(&self, target: &str) -> String {
+        let target = if self.out.is_absolute() {
+            std::env::current_dir()
+                .map(|d| d.join(target))
+                .unwrap_or_else(|_| PathBuf::from(target))
+        } else {
+            PathBuf::from(target)
+        };
+        crate::results::relative(&target, &self.at("report.md"))
+    }
+    /// A link from `<out>/report.md` to a file under `out`.
+    fn link(&self, target: &Path) -> String {
+        crate::results::relative(target, &self.at("report.md"))
+    }
+}
+
+/// Runs the stages one by one, recording what each ran and how long it took.
+struct Runner {
+    records: Vec<StageRecord>,
+}
+
+impl Runner {
+    fn stage(&mut self, f: impl FnOnce(&mut Vec<String>) -> Result<()>) -> Result<()> {
+        let index = self.records.len();
+        let name = STAGES[index];
+        println!("[{}/{}] {name}", index + 1, STAGES.len());
+        let started = Instant::now();
+        let mut commands = Vec::new();
+        let result = f(&mut commands);
+        let seconds = started.elapsed().as_secs_f64();
+        let error = result
+            .as_ref()
+            .err()
+            .map(|e| crate::util::error_chain(e).to_string());
+        self.records.push(StageRecord {
+            stage: name,
+            status: if error.is_some() { "failed" } else { "done" },
+            seconds,
+            commands,
+            error,
+        });
+        result.with_context(|| {
+            format!(
+                "pipeline stage {}/{} ({name}) failed after {seconds:.1} s",
+                index + 1,
+                STAGES.len()
+            )
+        })
+    }
+
+    /// Every stage, those that did not run marked so.
+    fn all(&self) -> Vec<StageRecord> {
+        let mut all = self.records.clone();
+        for name in &STAGES[all.len()..] {
+            all.push(StageRecord {
+                stage: name,
+                status: "not run",
+                seconds: 0.0,
+                commands: Vec::new(),
+                error: None,
+            });
+        }
+        all
+    }
+}
+
+/// Prints and runs `cargo xtask <line>`, and records it in `commands`.
+fn xtask(commands: &mut Vec<String>, args: Vec<String>) -> Result<()> {
+    let line = format!("cargo xtask {}", args.join(" "));
+    println!("$ {line}");
+    commands.push(line);
+    crate::run_command(&args)
 }
 
 #[derive(Serialize)]
-struct StageReport {
-    stage: &'static str,
-    status: &'static str,
-    detail: String,
+struct Headline {
+    planner: String,
+    open_loop_epdms: Option<f64>,
+    two_stage_epdms: Option<f64>,
+    hd_score: Option<f64>,
 }
 
 #[derive(Serialize)]
 struct PipelineSummary {
-    dataset: String,
-    import: Summary,
-    reference_plans: PlanSummary,
-    /// Planner evaluations (the `eval-planner` report of each, `ztrs_eval::Report`).
-    planners: Vec<Report>,
-    scene_stats: SceneStats,
-    pictures: Vec<String>,
-    /// The training runs (method, run folder, first and best validation EPDMS).
-    training: Vec<TrainingRun>,
-    stages: Vec<StageReport>,
-}
-
-#[derive(Serialize)]
-struct TrainingRun {
-    method: String,
-    folder: String,
-    steps: usize,
+    out: String,
+    report: Option<String>,
+    ok: bool,
     seconds: f64,
-    val_epdms_start: Option<f64>,
-    val_epdms_last: Option<f64>,
-    best: Option<(usize, f64)>,
-}
-
-#[derive(Serialize, Default)]
-struct SceneStats {
-    agents_mean: f64,
-    lights_mean: f64,
-    route_lanes_mean: f64,
-    ego_speed_mean_mps: f64,
-    commands: std::collections::BTreeMap<String, usize>,
-}
-
-fn stats<'a>(scenes: impl ExactSizeIterator<Item = &'a Scene>) -> SceneStats {
-    let n = scenes.len().max(1) as f64;
-    let mut s = SceneStats::default();
-    for scene in scenes {
-        s.agents_mean += scene.agents.len() as f64 / n;
-        s.lights_mean += scene.traffic_lights.len() as f64 / n;
-        s.route_lanes_mean += scene.route.lane_ids.len() as f64 / n;
-        s.ego_speed_mean_mps += scene.ego.current.vx.hypot(scene.ego.current.vy) / n;
-        *s.commands
-            .entry(format!("{:?}", scene.ego.command))
-            .or_insert(0) += 1;
-    }
-    s
+    stages: Vec<StageRecord>,
+    headline: Vec<Headline>,
 }
 
 pub(crate) fn run(args: Args) -> Result<()> {
     std::fs::create_dir_all(&args.out)
         .with_context(|| format!("{}: cannot create folder", args.out.display()))?;
-    let config = CommonRoadConfig::from_toml_file(&args.config)?;
-    let planner_config = load_config(&args.planner_config)?;
-    println!("[1/9] import");
-    let (mut dataset, import_summary) =
-        import(&args.commonroad, &args.conformance, &config, false)?;
-    print_summary(&import_summary);
-
-    println!("[2/9] reference plans (PDM-Closed)");
-    // The conformance cases carry the reference's own PDM-Closed plans; they are kept.
-    let (plan_summary, first_failure) = plan_dataset(&mut dataset, &planner_config, false)?;
-    print_plan_summary(&plan_summary, first_failure.as_deref());
-    let dataset_path = args.out.join("dataset.ztrs");
-    dataset.save(&dataset_path)?;
-
-    println!("[3/9] planners");
+    let started = Instant::now();
+    let files = Files {
+        out: args.out.clone(),
+    };
+    let mut runner = Runner {
+        records: Vec::new(),
+    };
     let mut planners = Vec::new();
-    let options = EvalOptions {
-        reference_config: &planner_config,
-        group: None,
-        traffic: ztrs_eval::Traffic::LogReplay,
-    };
-    for name in PLANNER_NAMES {
-        let planner = ztrs_eval::planner_by_name(name, &planner_config)?;
-        let report = ztrs_eval::evaluate(
-            planner.as_ref(),
-            &dataset,
-            &dataset_path.display().to_string(),
-            &options,
-        )?
-        .report;
-        println!(
-            "  {name:<18} EPDMS {:.4} over {} scenes",
-            report.epdms, report.scenes
-        );
-        planners.push(report);
-    }
-
-    println!("[4/9] vocabulary");
-    let vocab_path = args.out.join("vocab.npy");
-    let build_settings = BuildSettings {
-        k: args.vocab_k,
-        ..BuildSettings::DEFAULT
-    };
-    let vocabulary = build_vocabulary(&dataset, &dataset_path, &build_settings, &vocab_path)?;
-    let reference_vocabulary = Vocabulary::load_npy(&args.reference_vocab)?;
-    let quality_settings = QualitySettings::DEFAULT;
-    let quality_path = args.out.join("vocab-quality.json");
-    measure_quality(
-        &dataset,
-        &dataset_path,
-        &[
-            (&vocab_path, &vocabulary),
-            (&args.reference_vocab, &reference_vocabulary),
-        ],
-        &quality_settings,
-        Some(&quality_path),
-    )?;
-
-    println!("[5/9] rewards");
-    let reward_settings = PrecomputeSettings::default();
-    let table_path = args.out.join("rewards.rwd");
-    write_table(
-        &dataset,
-        &vocabulary,
-        &reward_settings.options()?,
-        &table_path,
-    )?;
-
-    println!(
-        "[6/9] training (EPO and IL, {})",
-        args.train_config.display()
-    );
-    let mut training = Vec::new();
-    let mut train_config = ztrs_epo::TrainConfig::from_toml_file(&args.train_config)?;
-    train_config.data.dataset = dataset_path.clone();
-    train_config.data.vocabulary = vocab_path.clone();
-    train_config.data.rewards = table_path.clone();
-    train_config.data.prepare = None;
-    for method in [train_config.method.clone(), ztrs_epo::Method::Il] {
-        let mut config = train_config.clone();
-        config.method = method;
-        let folder = args.out.join("checkpoints").join(config.method.name());
-        if folder.exists() {
-            std::fs::remove_dir_all(&folder)
-                .with_context(|| format!("{}: cannot clear the old run", folder.display()))?;
-        }
-        let outcome = crate::train::train_with(&args.train_config, &config, &folder, false)?;
-        let validations: Vec<f64> = outcome
-            .rows
-            .iter()
-            .filter_map(|r| match r {
-                ztrs_epo::LogRow::Validation(v) => Some(v.val_epdms),
-                ztrs_epo::LogRow::Train(_) => None,
-            })
-            .collect();
-        println!(
-            "  {:<10} val_epdms {} -> {} ({} steps, {:.1} s) in {}",
-            config.method.name(),
-            validations
-                .first()
-                .map_or("-".into(), |v| format!("{v:.4}")),
-            validations.last().map_or("-".into(), |v| format!("{v:.4}")),
-            outcome.total_steps,
-            outcome.seconds,
-            folder.display()
-        );
-        training.push(TrainingRun {
-            method: config.method.name().to_string(),
-            folder: folder.display().to_string(),
-            steps: outcome.total_steps,
-            seconds: outcome.seconds,
-            val_epdms_start: validations.first().copied(),
-            val_epdms_last: validations.last().copied(),
-            best: outcome.best,
-        });
-    }
-
-    // The learned planners and the vocabulary's bounds, in the same protocol as the rule-based ones.
-    println!("[7/9] learned planners, the vocabulary's oracle and random entry");
-    let table = ztrs_rewards::RewardTable::open(&table_path, ztrs_rewards::Verify::Header)?;
-    let dataset_name = dataset_path.display().to_string();
-    let frames_to_plan = ztrs_epo::frames::planned_frames(dataset.entries());
-    for run in &training {
-        let checkpoint = PathBuf::from(&run.folder).join("best.safetensors");
-        let model = ztrs_model::Model::load(
-            &checkpoint,
-            ztrs_model::Weights::Constant,
-            &candle_core::Device::Cpu,
-        )?;
-        let frames =
-            crate::sensor::SensorFrames::for_checkpoint(None, &checkpoint, model.config())?;
-        let planner =
-            ztrs_epo::LearnedPlanner::new(&format!("{} (tiny)", run.method), &model, &frames)?;
-        planner.precompute(&frames_to_plan, 16, &|_| {})?;
-        let report = ztrs_eval::evaluate(&planner, &dataset, &dataset_name, &options)?.report;
-        println!(
-            "  {:<18} EPDMS {:.4} over {} scenes ({})",
-            report.planner,
-            report.epdms,
-            report.scenes,
-            checkpoint.display()
-        );
-        planners.push(report);
-    }
-    let oracle = ztrs_eval::Oracle::new(&table, &vocabulary)?;
-    let random = ztrs_eval::RandomEntry::new(&vocabulary, 0);
-    for planner in [&oracle as &dyn ztrs_eval::Planner, &random] {
-        let report = ztrs_eval::evaluate(planner, &dataset, &dataset_name, &options)?.report;
-        println!(
-            "  {:<18} EPDMS {:.4} over {} scenes (vocab.npy)",
-            report.planner, report.epdms, report.scenes
-        );
-        planners.push(report);
-    }
-
-    println!("[8/9] pictures");
-    let mut pictures = Vec::new();
-    let mut seen_groups = Vec::new();
-    for scene in dataset.scenes() {
-        if seen_groups.contains(&scene.source.group) {
-            continue;
-        }
-        seen_groups.push(scene.source.group.clone());
-        let path = args.out.join(format!("scene-{}.png", scene.source.group));
-        let options = if scene.source.group == "conformance" {
-            ztrs_viz::BevOptions::fit(1000, 1000)
-        } else {
-            ztrs_viz::BevOptions::ego_view(1000, 1000, 0.1)
-        };
-        save_scene_png(scene, &options, &path)?;
-        println!("  {} -> {}", scene.id, path.display());
-        pictures.push(path.display().to_string());
-    }
-
-    println!("[9/9] summary");
-    let stages = vec![
-        StageReport {
-            stage: "import",
-            status: "done",
-            detail: format!("{} scenes", dataset.len()),
-        },
-        StageReport {
-            stage: "reference plans (PDM-Closed)",
-            status: "done",
-            detail: format!(
-                "{} frames planned, {} kept, {} failed",
-                plan_summary.planned,
-                plan_summary.kept,
-                plan_summary.failed.values().sum::<usize>()
-            ),
-        },
-        StageReport {
-            stage: "planner evaluation (rule-based, learned, the vocabulary's oracle and random entry)",
-            status: "done",
-            detail: planners
-                .iter()
-                .map(|r| format!("{} {:.4}", r.planner, r.epdms))
-                .collect::<Vec<_>>()
-                .join(", "),
-        },
-        StageReport {
-            stage: "vocabulary",
-            status: "done",
-            detail: format!(
-                "{} (summary vocab.npy.json); {} (vocab-quality.json)",
-                build_settings.command_line(&dataset_path, &vocab_path),
-                quality_settings.command_line(
-                    &dataset_path,
-                    &[&vocab_path, &args.reference_vocab],
-                    Some(&quality_path)
-                )
-            ),
-        },
-        StageReport {
-            stage: "rewards",
-            status: "done",
-            detail: format!(
-                "{} (summary rewards.summary.md)",
-                reward_settings.command_line(&dataset_path, &vocab_path, &table_path)
-            ),
-        },
-        StageReport {
-            stage: "training",
-            status: "done",
-            detail: training
-                .iter()
-                .map(|t| {
-                    format!(
-                        "{}: val_epdms {} -> {} in {} steps (train --config {} --out {})",
-                        t.method,
-                        t.val_epdms_start.map_or("-".into(), |v| format!("{v:.4}")),
-                        t.val_epdms_last.map_or("-".into(), |v| format!("{v:.4}")),
-                        t.steps,
-                        args.train_config.display(),
-                        t.folder
-                    )
-                })
-                .collect::<Vec<_>>()
-                .join("; "),
-        },
-    ];
+    let result = stages(&args, &files, &mut runner, &mut planners);
+    let seconds = started.elapsed().as_secs_f64();
+    let stages = runner.all();
     let summary = PipelineSummary {
-        dataset: dataset_path.display().to_string(),
-        scene_stats: stats(dataset.scenes()),
-        import: import_summary,
-        reference_plans: plan_summary,
-        planners,
-        pictures,
-        training,
+        out: path(&args.out),
+        report: result.is_ok().then(|| files.s("report.md")),
+        ok: result.is_ok(),
+        seconds,
+        headline: if result.is_ok() {
+            headline(&files, &planners)
+        } else {
+            Vec::new()
+        },
         stages,
     };
-    write_json(&args.out.join("summary.json"), &summary)?;
-    let markdown = markdown(&summary);
-    ztrs_scene::write_atomically(&args.out.join("summary.md"), markdown.as_bytes())?;
-    println!("wrote {}/summary.json and summary.md", args.out.display());
+    write_json(&files.at("summary.json"), &summary)?;
+    match result {
+        Ok(()) => {
+            println!(
+                "pipeline done in {seconds:.0} s: {} (and {})",
+                files.s("report.md"),
+                files.s("summary.json")
+            );
+            Ok(())
+        }
+        Err(error) => {
+            // The report of a failed run: which stages ran, and the error.
+            let md = failed_report(&summary.stages, &error);
+            ztrs_scene::write_atomically(&files.at("report.md"), md.as_bytes())?;
+            eprintln!(
+                "the pipeline stopped; {} says which stages ran",
+                files.s("report.md")
+            );
+            Err(error)
+        }
+    }
+}
+
+fn stages(
+    args: &Args,
+    files: &Files,
+    runner: &mut Runner,
+    planners: &mut Vec<Planner>,
+) -> Result<()> {
+    let dataset = files.s("dataset.ztrs");
+    let vocab = files.s("vocab.npy");
+    let table = files.s("rewards.rwd");
+    let planner_config = path(&args.planner_config);
+    runner.stage(|c| {
+        let mut line = vec!["import".to_string(), "--commonroad".into()];
+        line.extend(args.commonroad.iter().map(|p| path(p)));
+        line.push("--conformance".into());
+        line.extend(args.conformance.iter().map(|p| path(p)));
+        line.extend(words(&format!(
+            "--out {dataset} --config {}",
+            args.config.display()
+        )));
+        xtask(c, line)
+    })?;
+    runner.stage(|c| {
+        xtask(
+            c,
+            words(&format!(
+                "plan-reference --dataset {dataset} --out {dataset} --config {planner_config}"
+            )),
+        )
+    })?;
+    runner.stage(|c| {
+        xtask(
+            c,
+            words(&format!(
+                "build-vocab --dataset {dataset} --k {} --seed 0 --out {vocab}",
+                args.vocab_k
+            )),
+        )?;
+        xtask(
+            c,
+            words(&format!(
+                "vocab-quality --dataset {dataset} --vocab {vocab} {} --json {}",
+                args.reference_vocab.display(),
+                files.s("vocab-quality.json")
+            )),
+        )
+    })?;
+    runner.stage(|c| {
+        xtask(
+            c,
+            words(&format!(
+                "precompute-rewards --dataset {dataset} --vocab {vocab} --out {table}"
+            )),
+        )
+    })?;
+    // Training: the tiny config on this run's files, once as written (EPO) and once as imitation.
+    let train_configs = [
+        ("epo", "EPO (tiny, trained here)"),
+        ("il", "IL (tiny, trained here)"),
+    ];
+    runner.stage(|c| {
+        let base = std::fs::canonicalize(&args.train_config)
+            .with_context(|| format!("{}: cannot read", args.train_config.display()))?;
+        let base_config = ztrs_epo::TrainConfig::from_toml_file(&args.train_config)?;
+        for (method, _) in train_configs {
+            let config_path = files.at(&format!("train-{method}.toml"));
+            let method_table = if method == "il" {
+                "[method]\nname = \"il\"\n".to_string()
+            } else {
+                String::new()
+            };
+            let text = format!(
+                "# Written by `cargo xtask pipeline`: {} on this run's dataset, vocabulary and table{}.\n\
+                 base = {:?}\n\n[data]\ndataset = {dataset:?}\nvocabulary = {vocab:?}\nrewards = {table:?}\n\n{method_table}",
+                args.train_config.display(),
+                if method == "il" {
+                    ", trained by imitation of the recorded human"
+                } else {
+                    ""
+                },
+                path(&base),
+            );
+            ztrs_scene::write_atomically(&config_path, text.as_bytes())?;
+            // The written config must be what it says: the base's settings on these files.
+            let written = ztrs_epo::TrainConfig::from_toml_file(&config_path)?;
+            anyhow::ensure!(
+                written.schedule == base_config.schedule,
+                "{}: its schedule differs from {}",
+                config_path.display(),
+                args.train_config.display()
+            );
+            let folder = files.at(&format!("checkpoints/{method}"));
+            if folder.exists() {
+                std::fs::remove_dir_all(&folder)
+                    .with_context(|| format!("{}: cannot clear the old run", folder.display()))?;
+            }
+            xtask(
+                c,
+                words(&format!(
+                    "train --config {} --out {}",
+                    config_path.display(),
+                    folder.display()
+                )),
+            )?;
+        }
+        Ok(())
+    })?;
+    planners.extend(
+        [
+            ("pdm-closed", "PDM-Closed", "pdm-closed"),
+            (
+                "constant-velocity",
+                "constant velocity",
+                "constant-velocity",
+            ),
+            ("human", "human (recorded)", "human"),
+        ]
+        .map(|(key, label, args)| Planner {
+            key,
+            label: label.to_string(),
+            args: words(args),
+            run: None,
+            everywhere: true,
+        }),
+    );
+    for (method, label) in train_configs {
+        let folder = files.at(&format!("checkpoints/{method}"));
+        planners.push(Planner {
+            key: if method == "epo" {
+                "epo-tiny"
+            } else {
+                "il-tiny"
+            },
+            label: label.to_string(),
+            args: words(&format!(
+                "model --checkpoint {}",
+                folder.join("best.safetensors").display()
+            )),
+            run: Some(folder),
+            everywhere: true,
+        });
+    }
+    for (key, label, checkpoint) in SHIPPED {
+        planners.push(Planner {
+            key,
+            label: label.to_string(),
+            args: words(&format!("model --checkpoint {checkpoint}")),
+            run: None,
+            everywhere: true,
+        });
+    }
+    planners.push(Planner {
+        key: "oracle",
+        label: "oracle (best vocabulary entry)".into(),
+        args: words(&format!("oracle --table {table} --vocab {vocab}")),
+        run: None,
+        everywhere: false,
+    });
+    planners.push(Planner {
+        key: "random-entry",
+        label: "random vocabulary entry".into(),
+        args: words(&format!("random-entry --vocab {vocab} --seed 0")),
+        run: None,
+        everywhere: false,
+    });
+    let validation_of = files.s("train-epo.toml");
+    runner.stage(|c| {
+        for p in planners.iter() {
+            let mut line = vec!["eval-planner".to_string()];
+            line.extend(p.args.iter().cloned());
+            line.extend(words(&format!(
+                "--dataset {dataset} --validation-of {validation_of} --config {planner_config} --json {}",
+                files.s(&format!("open-loop/{}.json", p.key))
+            )));
+            xtask(c, line)?;
+        }
+        Ok(())
+    })?;
+    let longtail = files.s("longtail.ztrs");
+    runner.stage(|c| {
+        xtask(
+            c,
+            words(&format!(
+                "make-longtail --dataset {dataset} --out {longtail} --seed 0 --planner {planner_config}"
+            )),
+        )?;
+        for p in planners.iter().filter(|p| p.everywhere) {
+            let mut line = vec!["eval-planner".to_string()];
+            line.extend(p.args.iter().cloned());
+            line.extend(words(&format!(
+                "--dataset {longtail} --two-stage --agents idm --config {planner_config} --json {}",
+                files.s(&format!("long-tail/{}.json", p.key))
+            )));
+            xtask(c, line)?;
+        }
+        Ok(())
+    })?;
+    let strip_dir = files.at("closed-loop/pictures");
+    runner.stage(|c| {
+        if strip_dir.exists() {
+            std::fs::remove_dir_all(&strip_dir)
+                .with_context(|| format!("{}: cannot clear", strip_dir.display()))?;
+        }
+        for p in planners.iter().filter(|p| p.everywhere) {
+            let mut line = vec!["closed-loop".to_string()];
+            line.extend(p.args.iter().cloned());
+            line.extend(words(&format!(
+                "--dataset {dataset} --episodes {} --agents idm --config {planner_config} --json {}",
+                args.episodes,
+                files.s(&format!("closed-loop/{}.json", p.key))
+            )));
+            if p.key == "epo-shipped" {
+                line.extend(words(&format!(
+                    "--picture first --pictures {}",
+                    strip_dir.display()
+                )));
+            }
+            xtask(c, line)?;
+        }
+        Ok(())
+    })?;
+    let mut plan_pictures = Vec::new();
+    let mut scene_pictures = Vec::new();
+    runner.stage(|c| {
+        // One bird's-eye view per data group: the first scene of each.
+        let loaded = ztrs_scene::Dataset::load(Path::new(&dataset))?;
+        let mut groups: Vec<(String, String)> = Vec::new();
+        for scene in loaded.scenes() {
+            if !groups.iter().any(|(g, _)| *g == scene.source.group) {
+                groups.push((scene.source.group.clone(), scene.id.clone()));
+            }
+        }
+        for (group, id) in groups {
+            let out = files.at(&format!("pictures/scene-{group}.png"));
+            let mut line = words(&format!("show-scene --dataset {dataset} --id"));
+            line.push(id.clone());
+            line.extend(words(&format!("--out {}", out.display())));
+            if group == "conformance" {
+                line.push("--fit".into());
+            }
+            xtask(c, line)?;
+            scene_pictures.push((group, id, out));
+        }
+        // What the EPO models think of their best and worst held-out scenes.
+        for (key, checkpoint, with_table) in [
+            (
+                "epo-tiny",
+                path(&files.at("checkpoints/epo/best.safetensors")),
+                true,
+            ),
+            ("epo-shipped", SHIPPED[0].2.to_string(), false),
+        ] {
+            let scores = crate::results::scene_scores(&files.at(&format!("open-loop/{key}.json")))?;
+            // Real scenes when there are any: a conformance case is a synthetic test of the metric.
+            let real: Vec<(String, f64)> = scores
+                .iter()
+                .filter(|(id, _)| {
+                    loaded
+                        .position(id)
+                        .is_some_and(|i| loaded.entries()[i].scene.source.group != "conformance")
+                })
+                .cloned()
+                .collect();
+            let scores = if real.is_empty() { scores } else { real };
+            let (best, worst) = best_and_worst(&scores)
+                .with_context(|| format!("open-loop/{key}.csv: no scene to draw"))?;
+            for (which, (id, epdms)) in [("best", best), ("worst", worst)] {
+                let out = files.at(&format!("pictures/plan-{key}-{which}.png"));
+                let mut line = words(&format!(
+                    "show-plan --checkpoint {checkpoint} --dataset {dataset} --id"
+                ));
+                line.push(id.clone());
+                line.extend(words(&format!("--out {}", out.display())));
+                if with_table {
+                    line.extend(words(&format!("--table {table}")));
+                }
+                xtask(c, line)?;
+                plan_pictures.push((key, which, id, epdms, out));
+            }
+        }
+        Ok(())
+    })?;
+    runner.stage(|c| {
+        let spec = files.at("report.toml");
+        let prose = Prose::read(files, planners)?;
+        write_spec(files, planners, &prose, &spec)?;
+        let intro = intro(args, files, &prose, &scene_pictures)?;
+        ztrs_scene::write_atomically(&files.at("report-intro.md"), intro.as_bytes())?;
+        let notes = notes(files, &plan_pictures);
+        ztrs_scene::write_atomically(&files.at("report-notes.md"), notes.as_bytes())?;
+        xtask(
+            c,
+            words(&format!(
+                "compare-planners --spec {} --out {}",
+                spec.display(),
+                files.s("report.md")
+            )),
+        )
+    })?;
+    // The stage table goes in last: it holds every stage's time, the report's own included.
+    let stages_md = stages_markdown(&runner.all());
+    let report = std::fs::read_to_string(files.at("report.md"))
+        .with_context(|| format!("{}: cannot read", files.s("report.md")))?;
+    let report = report.replacen(STAGES_MARKER, &stages_md, 1);
+    ztrs_scene::write_atomically(&files.at("report.md"), report.as_bytes())?;
     Ok(())
 }
 
-fn markdown(summary: &PipelineSummary) -> String {
-    let mut md = String::from("# ztrs pipeline summary\n\n");
-    let i = &summary.import;
-    let _ = writeln!(
-        md,
-        "Dataset `{}`: {} files, {} scenes, {} egos (hash `{}`).\n",
-        summary.dataset,
-        i.files,
-        i.scenes,
-        i.egos,
-        &i.dataset_hash[..16]
-    );
-    md.push_str("| group | files | scenes | egos |\n|---|---|---|---|\n");
-    for (group, c) in &i.by_group {
-        let _ = writeln!(md, "| {group} | {} | {} | {} |", c.files, c.scenes, c.egos);
-    }
-    md.push_str("\n| skipped because | count |\n|---|---|\n");
-    for (reason, n) in &i.skipped {
-        let _ = writeln!(md, "| {reason} | {n} |");
-    }
-    let s = &summary.scene_stats;
-    let _ = writeln!(
-        md,
-        "\nPer scene: {:.1} agents, {:.1} lights, {:.1} route lanes, ego speed {:.2} m/s; commands {:?}.\n",
-        s.agents_mean, s.lights_mean, s.route_lanes_mean, s.ego_speed_mean_mps, s.commands
-    );
-    md.push_str("| planner | scenes | EPDMS |");
-    for m in SubScore::ALL {
-        let _ = write!(md, " {} |", m.key().to_uppercase());
-    }
-    md.push_str("\n|---|---|---|");
-    for _ in SubScore::ALL {
-        md.push_str("---|");
-    }
-    md.push('\n');
-    for r in &summary.planners {
-        let _ = write!(md, "| {} | {} | {:.4} |", r.planner, r.scenes, r.epdms);
-        for m in SubScore::ALL {
-            let _ = write!(
-                md,
-                " {:.3} |",
-                r.metrics.get(m.key()).copied().unwrap_or(f64::NAN)
-            );
+/// Where the stage table goes in the generated intro (filled once every stage has run).
+const STAGES_MARKER: &str = "<!-- stages -->";
+
+/// The scene with the highest EPDMS and the one with the lowest (the first in file order on ties).
+fn best_and_worst(scores: &[(String, f64)]) -> Option<((String, f64), (String, f64))> {
+    let mut best = scores.first()?;
+    let mut worst = best;
+    for s in scores {
+        if s.1 > best.1 {
+            best = s;
         }
-        md.push('\n');
+        if s.1 < worst.1 {
+            worst = s;
+        }
     }
-    md.push('\n');
-    md.push_str("| stage | status | detail |\n|---|---|---|\n");
-    for stage in &summary.stages {
-        let _ = writeln!(
-            md,
-            "| {} | {} | {} |",
-            stage.stage, stage.status, stage.detail
+    Some((best.clone(), worst.clone()))
+}
+
+/// The reports the evaluation stages wrote, read back for the report's paragraphs.
+struct Prose {
+    open: Vec<(String, Report)>,
+    longtail: Vec<(String, Option<ztrs_eval::TwoStageReport>)>,
+    closed: Vec<(String, ztrs_closedloop::ClosedLoopReport)>,
+    runs: Vec<RunFigures>,
+    train: ztrs_epo::TrainConfig,
+    made: serde_json::Value,
+}
+
+fn read_json<T: serde::de::DeserializeOwned>(path: &Path) -> Result<T> {
+    let text = std::fs::read_to_string(path)
+        .with_context(|| format!("{}: cannot read", path.display()))?;
+    serde_json::from_str(&text).with_context(|| format!("{}: unexpected contents", path.display()))
+}
+
+/// A training run's validation EPDMS at its first and last validation, and its best step.
+struct RunFigures {
+    key: String,
+    first: Option<f64>,
+    last: Option<f64>,
+    best: Option<usize>,
+}
+
+/// The part of a two-stage report the paragraphs need.
+#[derive(serde::Deserialize)]
+struct TwoStageJson {
+    #[serde(default)]
+    two_stage: Option<ztrs_eval::TwoStageReport>,
+}
+
+impl Prose {
+    fn read(files: &Files, planners: &[Planner]) -> Result<Prose> {
+        let mut prose = Prose {
+            open: Vec::new(),
+            longtail: Vec::new(),
+            closed: Vec::new(),
+            runs: Vec::new(),
+            train: ztrs_epo::TrainConfig::from_toml_file(&files.at("train-epo.toml"))?,
+            made: read_json(&files.at("longtail.summary.json"))?,
+        };
+        for p in planners {
+            let json = |dir: &str| files.at(&format!("{dir}/{}.json", p.key));
+            prose
+                .open
+                .push((p.key.to_string(), read_json(&json("open-loop"))?));
+            if p.everywhere {
+                let two: TwoStageJson = read_json(&json("long-tail"))?;
+                prose.longtail.push((p.key.to_string(), two.two_stage));
+                prose
+                    .closed
+                    .push((p.key.to_string(), read_json(&json("closed-loop"))?));
+            }
+            if let Some(run) = &p.run {
+                let rows = ztrs_epo::train::read_log(&run.join("log.jsonl"))?;
+                let val: Vec<f64> = rows
+                    .iter()
+                    .filter_map(|r| match r {
+                        ztrs_epo::LogRow::Validation(v) => Some(v.val_epdms),
+                        ztrs_epo::LogRow::Train(_) => None,
+                    })
+                    .collect();
+                let summary: serde_json::Value = read_json(&run.join("summary.json"))?;
+                let best = summary["outcome"]["best"][0].as_u64().map(|s| s as usize);
+                prose.runs.push(RunFigures {
+                    key: p.key.to_string(),
+                    first: val.first().copied(),
+                    last: val.last().copied(),
+                    best,
+                });
+            }
+        }
+        Ok(prose)
+    }
+
+    fn open(&self, key: &str) -> Option<&Report> {
+        self.open.iter().find(|(k, _)| k == key).map(|(_, r)| r)
+    }
+
+    fn epdms(&self, key: &str) -> String {
+        self.open(key).map_or("-".into(), |r| f3(r.epdms))
+    }
+
+    fn two_stage(&self, key: &str) -> Option<&ztrs_eval::TwoStageReport> {
+        self.longtail
+            .iter()
+            .find(|(k, _)| k == key)
+            .and_then(|(_, r)| r.as_ref())
+    }
+
+    fn hd(&self, key: &str) -> Option<&ztrs_closedloop::ClosedLoopSummary> {
+        self.closed
+            .iter()
+            .find(|(k, _)| k == key)
+            .map(|(_, r)| &r.overall)
+    }
+
+    /// The open-loop paragraph.
+    fn open_loop(&self, planners: &[Planner]) -> String {
+        let Some(pdm) = self.open("pdm-closed") else {
+            return String::new();
+        };
+        let groups = pdm
+            .groups
+            .iter()
+            .map(|(g, s)| format!("{} {g}", s.scenes))
+            .collect::<Vec<_>>()
+            .join(", ");
+        let gap = |key: &str| -> String {
+            match (
+                self.open(key),
+                self.open("oracle"),
+                self.open("random-entry"),
+            ) {
+                (Some(m), Some(o), Some(r)) if o.epdms > r.epdms => {
+                    format!("{:.0} %", 100.0 * (m.epdms - r.epdms) / (o.epdms - r.epdms))
+                }
+                _ => "-".into(),
+            }
+        };
+        let weakest = |key: &str| -> String {
+            let Some(r) = self.open(key) else {
+                return "-".into();
+            };
+            let s = r.overall();
+            Column::ALL
+                .iter()
+                // EC only exists where a scene has a previous frame: left out here.
+                .filter(|c| matches!(c, Column::Sub(s) if *s != ztrs_epdms::SubScore::Ec))
+                .filter_map(|c| s.mean(*c).map(|v| (c.key(), v)))
+                .min_by(|a, b| a.1.total_cmp(&b.1))
+                .map_or("-".into(), |(k, v)| {
+                    format!("{} ({})", k.to_uppercase(), f3(v))
+                })
+        };
+        let label = |key: &str| {
+            planners
+                .iter()
+                .find(|p| p.key == key)
+                .map_or(key.to_string(), |p| p.label.clone())
+        };
+        let human_scenes = self.open("human").map_or(0, |r| r.scenes);
+        let human_note = if human_scenes < pdm.scenes {
+            format!(
+                " (on {human_scenes} scenes: the conformance cases have no recorded future to replay)"
+            )
+        } else {
+            String::new()
+        };
+        let steps = self.train.schedule.steps.unwrap_or(0);
+        format!(
+            "**What it shows.** Each planner makes one 4 s plan per scene; EPDMS scores it against the \
+             recorded traffic, which replays as recorded. EPDMS multiplies the hard rules (NC: no \
+             collision, DAC: drivable area, DDC: driving direction, TLC: traffic lights) with a weighted \
+             mean of the soft ones (EP: progress against PDM-Closed's, TTC: time to collision, LK: lane \
+             keeping, HC and EC: comfort, EC only where the scene has a previous frame); 1 is best in \
+             every column. These are the {n} scenes that the two training runs held out ({groups}); \
+             the conformance scenes are synthetic test cases of the metric, the others are cut from \
+             real recordings.\n\n**What it says.** The rule-based PDM-Closed scores {pdm}, the \
+             recorded human {human}{human_note} and constant velocity {cv}. The vocabulary bounds any \
+             scorer that picks one of its entries: its best entry per scene (the oracle) scores \
+             {oracle}, a random entry {random}. The tiny networks trained here for {steps} steps reach \
+             {epo} ({epo_label}, from rewards alone) and {il} ({il_label}, by imitation of the human): \
+             {epo_gap} and {il_gap} of the way from the random entry to the oracle. Their weakest \
+             sub-scores are {epo_weak} and {il_weak} (PDM-Closed's: {pdm_weak}). The shipped models are \
+             the `cpu` network trained for 3,000 steps on real SinD, NGSIM and SUMO recordings; all but \
+             one fixture recording (US-101) were among their training data, so their rows check that \
+             they load and plan here, while their held-out figures are in [docs/results.md]({results}).",
+            n = pdm.scenes,
+            pdm = f3(pdm.epdms),
+            human = self.epdms("human"),
+            cv = self.epdms("constant-velocity"),
+            oracle = self.epdms("oracle"),
+            random = self.epdms("random-entry"),
+            epo = self.epdms("epo-tiny"),
+            il = self.epdms("il-tiny"),
+            epo_label = label("epo-tiny"),
+            il_label = label("il-tiny"),
+            epo_gap = gap("epo-tiny"),
+            il_gap = gap("il-tiny"),
+            epo_weak = weakest("epo-tiny"),
+            il_weak = weakest("il-tiny"),
+            pdm_weak = weakest("pdm-closed"),
+            results = "RESULTS_LINK",
+        )
+    }
+
+    /// The long-tail paragraph.
+    fn long_tail(&self, planners: &[Planner]) -> String {
+        let kinds = self.made["made"]
+            .as_object()
+            .map(|m| {
+                m.iter()
+                    .map(|(k, v)| format!("{} {k}", v.as_u64().unwrap_or(0)))
+                    .collect::<Vec<_>>()
+                    .join(", ")
+            })
+            .unwrap_or_default();
+        let groups: u64 = self.made["made"]
+            .as_object()
+            .map(|m| m.values().filter_map(serde_json::Value::as_u64).sum())
+            .unwrap_or(0);
+        let two = |key: &str| {
+            self.two_stage(key)
+                .and_then(|t| t.overall.epdms)
+                .map_or("-".into(), f3)
+        };
+        let stage1 = |key: &str| {
+            self.two_stage(key)
+                .map_or("-".into(), |t| f3(t.overall.stage1.epdms))
+        };
+        let learned = planners
+            .iter()
+            .filter(|p| p.args.first().is_some_and(|a| a == "model"))
+            .filter_map(|p| {
+                self.two_stage(p.key)
+                    .and_then(|t| t.overall.epdms)
+                    .map(|v| (p.label.as_str(), v))
+            })
+            .max_by(|a, b| a.1.total_cmp(&b.1));
+        format!(
+            "**What it shows.** A long-tail group is a recorded scene with one hazard inserted, where \
+             the recording had none; {groups} groups were made from the {tried} fixture scenes \
+             ({kinds}). As in NAVSIM's navhard, stage 1 scores the plan at the hazard and stage 2 about \
+             a dozen follow-up scenes 4 s later from perturbed starts, weighted by where stage 1 left \
+             the ego; the two-stage EPDMS combines them. The other traffic reacts (IDM).\n\n**What it says.** PDM-Closed \
+             scores {pdm} in two stages ({pdm1} in stage 1). The recorded human drives as if the hazard \
+             were not there ({human1} in stage 1; it has no stage 2), constant velocity reaches {cv}. \
+             No model was trained on a hazard; the best of them here is {learned}. So few groups make \
+             these figures rough; [docs/results-longtail.md]({longtail}) has the same evaluation on 355 \
+             groups from held-out recordings.",
+            tried = self.made["tried"].as_u64().unwrap_or(0),
+            pdm = two("pdm-closed"),
+            pdm1 = stage1("pdm-closed"),
+            human1 = stage1("human"),
+            cv = two("constant-velocity"),
+            learned = learned.map_or("-".into(), |(l, v)| format!("{l} with {}", f3(v))),
+            longtail = "LONGTAIL_LINK",
+        )
+    }
+
+    /// The closed-loop paragraph.
+    fn closed_loop(&self, planners: &[Planner], episodes: u16) -> String {
+        let mut ranked: Vec<(&str, f64, f64)> = planners
+            .iter()
+            .filter_map(|p| {
+                self.hd(p.key)
+                    .map(|s| (p.label.as_str(), s.hd_score, s.collision_rate))
+            })
+            .collect();
+        ranked.sort_by(|a, b| b.1.total_cmp(&a.1));
+        let ranking = ranked
+            .iter()
+            .map(|(l, hd, c)| format!("{l} {} ({:.0} % at-fault collisions)", f3(*hd), 100.0 * c))
+            .collect::<Vec<_>>()
+            .join(", ");
+        format!(
+            "**What it shows.** Each planner drives the same {episodes} episodes of 15 s that start \
+             in the fixture recordings. It plans every 0.5 s; the metric's LQR tracker and bicycle model \
+             follow the plan, and the other traffic reacts to the ego (IDM). HUGSIM's HD-Score \
+             ([docs/closed-loop.md]({doc})) multiplies route completion with the per-plan no-collision, \
+             drivable-area, time-to-collision and comfort scores, so one collision weighs more than a \
+             slow drive.\n\n**What it says.** From the highest HD-Score down: {ranking}. The recorded \
+             human replays its recording, so the traffic that reacts to it can still run into it; with \
+             {episodes} episodes, one collision moves a planner's HD-Score by several points.",
+            doc = "CLOSED_LOOP_LINK",
+        )
+    }
+
+    /// The training paragraph (under the curves).
+    fn training(&self) -> String {
+        let run = |key: &str| {
+            self.runs
+                .iter()
+                .find(|r| r.key == key)
+                .map_or("-".into(), |r| {
+                    format!(
+                        "from {} to {} (best at step {})",
+                        r.first.map_or("-".into(), f3),
+                        r.last.map_or("-".into(), f3),
+                        r.best.map_or("-".into(), |s| s.to_string())
+                    )
+                })
+        };
+        let schedule = &self.train.schedule;
+        format!(
+            "**What it shows.** Both runs train the tiny network (`{model}`) for {steps} steps of {batch} \
+             scenes, with the same seed, data and schedule; EPO learns from the reward table alone, IL \
+             from the recorded human's trajectory.\n\n**What it says.** The EPDMS of the chosen \
+             trajectory on the held-out scenes (top panel) went {epo} for EPO and {il} for IL. This shows the trainer \
+             working end to end in seconds, not a trained planner: the shipped models took 3,000 steps \
+             of a larger network ([docs/training.md]({doc})). Each run folder also has its own \
+             `curves.png` (losses, reward of the chosen entry) and `log.jsonl`.",
+            model = self.train.data.model.display(),
+            steps = schedule.steps.unwrap_or(0),
+            batch = schedule.batch_size,
+            epo = run("epo-tiny"),
+            il = run("il-tiny"),
+            doc = "TRAINING_LINK",
+        )
+    }
+}
+
+fn f3(v: f64) -> String {
+    if v.is_finite() {
+        format!("{v:.3}")
+    } else {
+        "-".into()
+    }
+}
+
+/// The compare-planners spec of the report.
+fn write_spec(files: &Files, planners: &[Planner], prose: &Prose, spec_path: &Path) -> Result<()> {
+    use crate::results::{ClosedLoopSpec, CurvesSpec, ReportSpec, Spec, TableSpec};
+    let links = |text: String| {
+        text.replace("RESULTS_LINK", &files.link_to_repo("docs/results.md"))
+            .replace(
+                "LONGTAIL_LINK",
+                &files.link_to_repo("docs/results-longtail.md"),
+            )
+            .replace(
+                "CLOSED_LOOP_LINK",
+                &files.link_to_repo("docs/closed-loop.md"),
+            )
+            .replace("TRAINING_LINK", &files.link_to_repo("docs/training.md"))
+    };
+    let json = |dir: &str, p: &Planner| files.s(&format!("{dir}/{}.json", p.key));
+    let everywhere: Vec<&Planner> = planners.iter().filter(|p| p.everywhere).collect();
+    let strip = std::fs::read_dir(files.at("closed-loop/pictures"))
+        .ok()
+        .and_then(|d| {
+            let mut pngs: Vec<PathBuf> = d
+                .filter_map(|e| e.ok().map(|e| e.path()))
+                .filter(|p| p.extension().is_some_and(|x| x == "png"))
+                .collect();
+            pngs.sort();
+            pngs.into_iter().next()
+        });
+    let mut closed_note = links(prose.closed_loop(planners, prose_episodes(prose)));
+    if let Some(strip) = &strip {
+        let _ = write!(
+            closed_note,
+            "\n\n![The shipped EPO model driving its first closed-loop episode, one panel per second]({})\n\n\
+             *The shipped EPO model in its first episode, one bird's-eye view per second from left to \
+             right: the ego in magenta, the path it has driven in yellow, its plan at that moment in \
+             green, the other agents in blue; the words under the strip say how the episode ended.*",
+            files.link(strip)
         );
     }
-    for picture in &summary.pictures {
+    let spec = Spec {
+        title: "ztrs pipeline report: from recordings to a trained planner, on data-fixtures/"
+            .into(),
+        intro: Some(files.at("report-intro.md")),
+        notes: Some(files.at("report-notes.md")),
+        report: planners
+            .iter()
+            .map(|p| ReportSpec {
+                label: p.label.clone(),
+                json: PathBuf::from(json("open-loop", p)),
+                run: p.run.clone(),
+            })
+            .collect(),
+        scenes_title: Some("Open loop: the held-out fixture scenes".into()),
+        scenes_note: Some(links(prose.open_loop(planners))),
+        two_stage: vec![TableSpec {
+            title: "Long-tail scenes in two stages".into(),
+            reports: everywhere
+                .iter()
+                .map(|p| [p.label.clone(), json("long-tail", p)])
+                .collect(),
+            note: Some(links(prose.long_tail(planners))),
+            ..TableSpec::default()
+        }],
+        closed_loop: vec![ClosedLoopSpec {
+            title: "Closed loop: driving with reactive traffic".into(),
+            note: Some(closed_note),
+            rows: everywhere
+                .iter()
+                .map(|p| [p.label.clone(), json("closed-loop", p)])
+                .collect(),
+        }],
+        curves: vec![CurvesSpec {
+            title: "Tiny runs".into(),
+            png: files.at("pictures/training.png"),
+            runs: planners
+                .iter()
+                .filter(|p| p.run.is_some())
+                .map(|p| p.label.clone())
+                .collect(),
+            note: Some(links(prose.training())),
+        }],
+        ..Spec::default()
+    };
+    let text = format!(
+        "# The spec of report.md, written by `cargo xtask pipeline`; `cargo xtask compare-planners --spec {} --out {}` makes the report again.\n{}",
+        spec_path.display(),
+        files.s("report.md"),
+        toml::to_string(&spec).context("the report spec")?
+    );
+    ztrs_scene::write_atomically(spec_path, text.as_bytes())?;
+    Ok(())
+}
+
+/// The closed-loop episode count the reports have (the first report's).
+fn prose_episodes(prose: &Prose) -> u16 {
+    prose.closed.first().map_or(0, |(_, r)| {
+        u16::try_from(r.overall.episodes).unwrap_or(u16::MAX)
+    })
+}
+
+/// The report's first part: what ran, on what data.
+fn intro(
+    args: &Args,
+    files: &Files,
+    prose: &Prose,
+    scene_pictures: &[(String, String, PathBuf)],
+) -> Result<String> {
+    let import: serde_json::Value = read_json(&files.at("dataset.ztrs.import.json"))?;
+    let mut md = String::new();
+    let _ = writeln!(
+        md,
+        "This report was written by `cargo xtask pipeline`, the main job of ztrs, on the small data that \
+         ships with the repository. ztrs learns to drive without demonstrations: a fixed vocabulary of \
+         4 s trajectories is scored from a front camera image and the ego's state, and the scorer is \
+         trained on rewards that the rule-based EPDMS metric gives every vocabulary entry in every \
+         training scene. The job imports real recorded traffic, gives every scene the rule-based \
+         PDM-Closed plan, builds a vocabulary by k-means, precomputes the reward table, trains two tiny \
+         scorers (EPO, from rewards alone, and imitation learning as the baseline), and evaluates them \
+         in open loop, on long-tail scenes and in closed loop next to PDM-Closed, constant velocity, the \
+         recorded human and the two models shipped in [data-fixtures/models/]({models}).\n",
+        models = files.link_to_repo("data-fixtures/models/README.md")
+    );
+    md.push_str("## What was run\n\n");
+    md.push_str(STAGES_MARKER);
+    md.push_str("\n\n");
+    let _ = writeln!(
+        md,
+        "Settings: [`{import}`]({import_link}) (import), [`{pdm}`]({pdm_link}) (PDM-Closed), the \
+         defaults of `precompute-rewards` (`xtask/configs/rewards.toml`), `{train_epo}` and \
+         `{train_il}` ([`{tiny}`]({tiny_link}) on this run's files; network `{model}`, camera \
+         `{sensor}`), `xtask/configs/longtail.toml` (the hazards). The spec of this document is \
+         `{spec}`.\n",
+        import = args.config.display(),
+        import_link = files.link_to_repo(&path(&args.config)),
+        pdm = args.planner_config.display(),
+        pdm_link = files.link_to_repo(&path(&args.planner_config)),
+        train_epo = files.s("train-epo.toml"),
+        train_il = files.s("train-il.toml"),
+        tiny = args.train_config.display(),
+        tiny_link = files.link_to_repo(&path(&args.train_config)),
+        model = prose.train.data.model.display(),
+        sensor = prose.train.data.sensor.display(),
+        spec = files.s("report.toml"),
+    );
+    md.push_str("## The data\n\n");
+    let _ = writeln!(
+        md,
+        "{} scenes from {} files ([data-fixtures/]({}): origins and licences); a scene is 2 s of history \
+         and 4 s of future of one ego vehicle, cut from a recording every 0.5 s or given by a \
+         conformance case.\n",
+        import["scenes"],
+        import["files"],
+        files.link_to_repo("data-fixtures/README.md")
+    );
+    md.push_str("| group | what | files | scenes | ego vehicles |\n|---|---|---|---|---|\n");
+    if let Some(groups) = import["by_group"].as_object() {
+        for (group, c) in groups {
+            let what = match group.as_str() {
+                "sind" => "drone recording of a signalised intersection (Tianjin)",
+                "ngsim" => "US highway and urban arterial recordings (NGSIM)",
+                "sumo" => "SUMO traffic on a real road map",
+                "conformance" => "synthetic test cases of the EPDMS metric",
+                _ => "",
+            };
+            let _ = writeln!(
+                md,
+                "| {group} | {what} | {} | {} | {} |",
+                c["files"], c["scenes"], c["egos"]
+            );
+        }
+    }
+    if let Some(skipped) = import["skipped"].as_object().filter(|s| !s.is_empty()) {
         let _ = writeln!(
             md,
-            "\n![{picture}]({})",
-            std::path::Path::new(picture)
-                .file_name()
-                .map(|n| n.to_string_lossy())
-                .unwrap_or_default()
+            "\nLeft out at import (reason: count): {}.",
+            skipped
+                .iter()
+                .map(|(k, v)| format!("{k}: {v}"))
+                .collect::<Vec<_>>()
+                .join(", ")
+        );
+    }
+    md.push_str(
+        "\nThe first scene of each group, from above: lanes and the drivable area in grey, the ego's route \
+         in blue, the ego in magenta with its recorded past and future, the other agents with their 4 s \
+         futures; the legend in each picture names every colour.\n\n",
+    );
+    for (group, id, png) in scene_pictures {
+        let _ = write!(md, "![{group}: {id}]({}) ", files.link(png));
+    }
+    md.push_str("\n\n");
+    Ok(md)
+}
+
+/// The report's last part: what the EPO models think of their best and worst scenes.
+fn notes(files: &Files, plan_pictures: &[(&str, &str, String, f64, PathBuf)]) -> String {
+    let mut md = String::from(
+        "## What the EPO models think\n\nEach picture is `cargo xtask show-plan` of one held-out scene: \
+         the 64 candidates the model rates highest, coloured by its fused score (red 0 to green 1), the \
+         one it chooses, PDM-Closed's plan and the human's recorded future. For the model trained here, \
+         the panel on the right shows the same candidates by their true reward from the table; under \
+         the pictures are the chosen trajectory's predicted and true sub-scores. The shipped model \
+         scores another vocabulary than the table's, so its pictures have the left panel only.\n\n",
+    );
+    for (key, which, id, epdms, png) in plan_pictures {
+        let who = if *key == "epo-tiny" {
+            "EPO trained here"
+        } else {
+            "EPO shipped"
+        };
+        let _ = writeln!(
+            md,
+            "**{who}, its {which} held-out scene**: `{id}`, EPDMS {}.\n\n![{who}: {which} scene {id}]({})\n",
+            f3(*epdms),
+            files.link(png)
         );
     }
     md
+}
+
+/// The stage table and the command lines, in order.
+fn stages_markdown(stages: &[StageRecord]) -> String {
+    let mut md = String::from(
+        "Every stage is a list of ordinary `cargo xtask` commands, run in this order (each can be run \
+         again by hand, from the repository's root):\n\n| # | stage | status | seconds | commands |\n|---|---|---|---|---|\n",
+    );
+    let total: f64 = stages.iter().map(|s| s.seconds).sum();
+    for (i, s) in stages.iter().enumerate() {
+        let _ = writeln!(
+            md,
+            "| {} | {} | {} | {:.1} | {} |",
+            i + 1,
+            s.stage,
+            s.status,
+            s.seconds,
+            s.commands.len()
+        );
+    }
+    let _ = writeln!(
+        md,
+        "| | all | | {total:.1} | {} |\n\n<details><summary>The commands</summary>\n\n```sh",
+        stages.iter().map(|s| s.commands.len()).sum::<usize>()
+    );
+    for s in stages {
+        let _ = writeln!(md, "# {}", s.stage);
+        for c in &s.commands {
+            let _ = writeln!(md, "{c}");
+        }
+    }
+    md.push_str("```\n\n</details>");
+    md
+}
+
+/// The report of a run that stopped: which stages ran, and why it stopped.
+fn failed_report(stages: &[StageRecord], error: &anyhow::Error) -> String {
+    let failed = stages
+        .iter()
+        .position(|s| s.status == "failed")
+        .map_or("?".into(), |i| format!("{} ({})", i + 1, stages[i].stage));
+    let mut md = format!(
+        "# ztrs pipeline report: stopped\n\nThe pipeline stopped at stage {failed}:\n\n```text\n{}\n```\n\n## What was run\n\n",
+        crate::util::error_chain(error)
+    );
+    md.push_str(&stages_markdown(stages));
+    md.push('\n');
+    md
+}
+
+/// The headline figures of summary.json: each planner's open-loop, two-stage and closed-loop score.
+fn headline(files: &Files, planners: &[Planner]) -> Vec<Headline> {
+    let Ok(prose) = Prose::read(files, planners) else {
+        return Vec::new();
+    };
+    planners
+        .iter()
+        .map(|p| Headline {
+            planner: p.label.clone(),
+            open_loop_epdms: prose.open(p.key).map(|r| r.epdms),
+            two_stage_epdms: prose.two_stage(p.key).and_then(|t| t.overall.epdms),
+            hd_score: prose.hd(p.key).map(|s| s.hd_score),
+        })
+        .collect()
+}
+
+#[cfg(test)]
+mod tests {
+    use crate::util::testing::root;
+
+    /// The `cargo xtask` lines of README.md's code blocks (`sh` ones, which CI runs as written, and
+    /// `text` ones, which need ../shared), a line continued with `\` joined.
+    fn readme_commands() -> Vec<(usize, String)> {
+        let text = std::fs::read_to_string(root().join("README.md")).unwrap_or_default();
+        let mut commands = Vec::new();
+        let mut in_block = false;
+        let mut pending: Option<(usize, String)> = None;
+        for (i, line) in text.lines().enumerate() {
+            if line.starts_with("```") {
+                in_block = matches!(line, "```sh" | "```text");
+                continue;
+            }
+            if !in_block {
+                continue;
+            }
+            let (number, mut joined) = pending.take().unwrap_or((i + 1, String::new()));
+            joined.push_str(line.trim_end_matches('\\').trim());
+            joined.push(' ');
+            if line.ends_with('\\') {
+                pending = Some((number, joined));
+            } else if joined.starts_with("cargo xtask ") {
+                commands.push((number, joined.trim().to_string()));
+            }
+        }
+        commands
+    }
+
+    #[test]
+    fn every_command_the_readme_shows_parses() -> anyhow::Result<()> {
+        use clap::Parser as _;
+        let commands = readme_commands();
+        assert!(commands.len() > 30, "{commands:?}");
+        for (line, command) in commands {
+            let words = command.split_whitespace().skip(1);
+            if let Err(e) = crate::Cli::try_parse_from(words) {
+                anyhow::bail!("README.md:{line}: `{command}` does not parse: {e}");
+            }
+        }
+        Ok(())
+    }
+
+    #[test]
+    fn a_failing_stage_names_itself_and_the_report_says_which_stages_ran() -> anyhow::Result<()> {
+        use clap::Parser as _;
+        let out = std::env::temp_dir().join(format!("ztrs-pipeline-fail-{}", std::process::id()));
+        let _ = std::fs::remove_dir_all(&out);
+        let at = |p: &str| root().join(p).display().to_string();
+        let argv = [
+            "xtask".to_string(),
+            "pipeline".into(),
+            "--out".into(),
+            out.display().to_string(),
+            "--commonroad".into(),
+            at("data-fixtures/commonroad/sumo"),
+            "--conformance".into(),
+            at("data-fixtures/conformance"),
+            "--config".into(),
+            at("xtask/configs/import.toml"),
+            "--planner-config".into(),
+            at("xtask/configs/no-such-planner.toml"),
+        ];
+        let crate::Command::Pipeline(args) = crate::Cli::try_parse_from(argv)?.command else {
+            anyhow::bail!("not the pipeline command");
+        };
+        let error = format!("{:#}", super::run(args).unwrap_err());
+        assert!(
+            error.contains("pipeline stage 2/10 (reference plans) failed")
+                && error.contains("no-such-planner.toml"),
+            "{error}"
+        );
+        let report = std::fs::read_to_string(out.join("report.md"))?;
+        assert!(
+            report.contains("stopped at stage 2 (reference plans)")
+                && report.contains("| 1 | import | done |")
+                && report.contains("| 2 | reference plans | failed |")
+                && report.contains("| 10 | report | not run |")
+                && report.contains("cargo xtask import --commonroad"),
+            "{report}"
+        );
+        let summary: serde_json::Value =
+            serde_json::from_str(&std::fs::read_to_string(out.join("summary.json"))?)?;
+        assert_eq!(summary["ok"], false);
+        assert_eq!(summary["stages"][1]["status"], "failed");
+        std::fs::remove_dir_all(&out)?;
+        Ok(())
+    }
 }

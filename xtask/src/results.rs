@@ -36,50 +36,55 @@
 //! rows = ["PDM-Closed", "EPO λ 0.2, seed 0"]
 //! ```
 //!
-//! `scenes_title` (optional, default "Validation") names the section of the main table; for a
-//! two-stage report that table holds its stage-1 rows. `[[closed_loop]]` tables list `cargo xtask
+//! `scenes_title` (optional, default "Validation") names the section of the main table and
+//! `scenes_note` (optional) is a paragraph under its heading; for a two-stage report that table holds
+//! its stage-1 rows. A `[[two_stage]]` table may list its reports itself, `reports = [["label",
+//! "path.json"], ...]` instead of `rows`, to keep them out of the main table (long-tail reports in a
+//! document of open-loop ones, say). A `[[curves]]` may have a `note` under its picture. `[[closed_loop]]` tables list `cargo xtask
 //! closed-loop` reports (`rows = [["label", "path.json"], ...]`; they are not `[[report]]`s, which a
 //! spec of closed-loop tables alone may leave out): HD-Score, route completion, the ends of the
 //! episodes and the per-plan sub-scores, overall and per group.
 
 use anyhow::{Context, Result};
-use serde::Deserialize;
+use serde::{Deserialize, Serialize};
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
 use ztrs_epo::LogRow;
 use ztrs_eval::{Column, Report, Summary};
 
-#[derive(Deserialize)]
+#[derive(Deserialize, Serialize, Default)]
 #[serde(deny_unknown_fields)]
-struct Spec {
-    title: String,
+pub(crate) struct Spec {
+    pub(crate) title: String,
     #[serde(default)]
-    intro: Option<PathBuf>,
+    pub(crate) intro: Option<PathBuf>,
     #[serde(default)]
-    notes: Option<PathBuf>,
+    pub(crate) notes: Option<PathBuf>,
     #[serde(default)]
-    report: Vec<ReportSpec>,
+    pub(crate) report: Vec<ReportSpec>,
     #[serde(default)]
-    table: Vec<TableSpec>,
+    pub(crate) table: Vec<TableSpec>,
     #[serde(default)]
-    paired: Vec<PairedSpec>,
+    pub(crate) paired: Vec<PairedSpec>,
     #[serde(default)]
-    curves: Vec<CurvesSpec>,
+    pub(crate) curves: Vec<CurvesSpec>,
     #[serde(default)]
-    two_stage: Vec<TableSpec>,
+    pub(crate) two_stage: Vec<TableSpec>,
     #[serde(default)]
-    closed_loop: Vec<ClosedLoopSpec>,
+    pub(crate) closed_loop: Vec<ClosedLoopSpec>,
     #[serde(default)]
-    scenes_title: Option<String>,
+    pub(crate) scenes_title: Option<String>,
+    #[serde(default)]
+    pub(crate) scenes_note: Option<String>,
 }
 
-#[derive(Deserialize)]
+#[derive(Deserialize, Serialize, Default)]
 #[serde(deny_unknown_fields)]
-struct ClosedLoopSpec {
-    title: String,
+pub(crate) struct ClosedLoopSpec {
+    pub(crate) title: String,
     #[serde(default)]
-    note: Option<String>,
-    rows: Vec<[String; 2]>,
+    pub(crate) note: Option<String>,
+    pub(crate) rows: Vec<[String; 2]>,
 }
 
 /// The part of an `eval-planner --two-stage` JSON beyond its report.
@@ -91,39 +96,45 @@ struct TwoStagePart {
     two_stage: Option<ztrs_eval::TwoStageReport>,
 }
 
-#[derive(Deserialize)]
+#[derive(Deserialize, Serialize, Default)]
 #[serde(deny_unknown_fields)]
-struct PairedSpec {
-    title: String,
-    pairs: Vec<[String; 2]>,
+pub(crate) struct PairedSpec {
+    pub(crate) title: String,
+    pub(crate) pairs: Vec<[String; 2]>,
     #[serde(default)]
-    note: Option<String>,
+    pub(crate) note: Option<String>,
 }
 
-#[derive(Deserialize)]
+#[derive(Deserialize, Serialize, Default)]
 #[serde(deny_unknown_fields)]
-struct ReportSpec {
-    label: String,
-    json: PathBuf,
+pub(crate) struct ReportSpec {
+    pub(crate) label: String,
+    pub(crate) json: PathBuf,
     #[serde(default)]
-    run: Option<PathBuf>,
+    pub(crate) run: Option<PathBuf>,
 }
 
-#[derive(Deserialize)]
+#[derive(Deserialize, Serialize, Default)]
 #[serde(deny_unknown_fields)]
-struct TableSpec {
-    title: String,
-    rows: Vec<String>,
+pub(crate) struct TableSpec {
+    pub(crate) title: String,
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub(crate) rows: Vec<String>,
+    /// Reports named here rather than by label (`[[two_stage]]` only).
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub(crate) reports: Vec<[String; 2]>,
     #[serde(default)]
-    note: Option<String>,
+    pub(crate) note: Option<String>,
 }
 
-#[derive(Deserialize)]
+#[derive(Deserialize, Serialize, Default)]
 #[serde(deny_unknown_fields)]
-struct CurvesSpec {
-    title: String,
-    png: PathBuf,
-    runs: Vec<String>,
+pub(crate) struct CurvesSpec {
+    pub(crate) title: String,
+    pub(crate) png: PathBuf,
+    pub(crate) runs: Vec<String>,
+    #[serde(default)]
+    pub(crate) note: Option<String>,
 }
 
 /// What a run folder's `summary.json` says (the fields used here; older runs lack `signal`).
@@ -172,28 +183,31 @@ fn load(spec_path: &Path, spec: &Spec) -> Result<Vec<Entry>> {
             if !seen.insert(r.label.as_str()) {
                 anyhow::bail!("{}: report label {:?} twice", spec_path.display(), r.label);
             }
-            let report: Report = read_json(&r.json, "an eval-planner report")?;
-            let two_stage: TwoStagePart = read_json(&r.json, "an eval-planner report")?;
-            let run = r
-                .run
-                .as_ref()
-                .map(|dir| -> Result<Run> {
-                    Ok(Run {
-                        summary: read_json(&dir.join("summary.json"), "a training summary")?,
-                        rows: ztrs_epo::train::read_log(&dir.join("log.jsonl"))?,
-                    })
-                })
-                .transpose()?;
-            Ok(Entry {
-                label: r.label.clone(),
-                report,
-                two_stage,
-                json: r.json.clone(),
-                run,
-                run_dir: r.run.clone(),
-            })
+            entry(&r.label, &r.json, r.run.as_deref())
         })
         .collect()
+}
+
+/// The report at `json` under `label`, with its training run if it has one.
+fn entry(label: &str, json: &Path, run_dir: Option<&Path>) -> Result<Entry> {
+    let report: Report = read_json(json, "an eval-planner report")?;
+    let two_stage: TwoStagePart = read_json(json, "an eval-planner report")?;
+    let run = run_dir
+        .map(|dir| -> Result<Run> {
+            Ok(Run {
+                summary: read_json(&dir.join("summary.json"), "a training summary")?,
+                rows: ztrs_epo::train::read_log(&dir.join("log.jsonl"))?,
+            })
+        })
+        .transpose()?;
+    Ok(Entry {
+        label: label.to_string(),
+        report,
+        two_stage,
+        json: json.to_path_buf(),
+        run,
+        run_dir: run_dir.map(Path::to_path_buf),
+    })
 }
 
 fn header(md: &mut String) {
@@ -239,7 +253,7 @@ fn row(md: &mut String, entry: &Entry, summary: &Summary) {
 }
 
 /// The `(scene id, EPDMS)` rows of the per-scene CSV that `eval-planner` writes beside `json`.
-fn scene_scores(json: &Path) -> Result<Vec<(String, f64)>> {
+pub(crate) fn scene_scores(json: &Path) -> Result<Vec<(String, f64)>> {
     let path = json.with_extension("csv");
     let text = std::fs::read_to_string(&path).with_context(|| {
         format!(
@@ -324,7 +338,7 @@ fn by_label<'a>(entries: &'a [Entry], label: &str, spec_path: &Path) -> Result<&
 }
 
 /// Where `target` is seen from the folder of `from` (both relative to the working directory).
-fn relative(target: &Path, from: &Path) -> String {
+pub(crate) fn relative(target: &Path, from: &Path) -> String {
     let base: Vec<_> = from
         .parent()
         .map(|p| p.components().collect())
@@ -428,9 +442,24 @@ fn two_stage_tables(
     if let Some(note) = &table.note {
         let _ = writeln!(md, "{}\n", note.trim());
     }
-    let mut rows = Vec::new();
+    anyhow::ensure!(
+        table.rows.is_empty() != table.reports.is_empty(),
+        "{}: two-stage table {:?}: give `rows` (labels of reports) or `reports` ([label, path] pairs), one of the two",
+        spec_path.display(),
+        table.title
+    );
+    let own: Vec<Entry> = table
+        .reports
+        .iter()
+        .map(|[label, json]| entry(label, Path::new(json), None))
+        .collect::<Result<_>>()?;
+    let mut chosen: Vec<&Entry> = own.iter().collect();
     for label in &table.rows {
-        let e = by_label(entries, label, spec_path)?;
+        chosen.push(by_label(entries, label, spec_path)?);
+    }
+    let mut rows = Vec::new();
+    for e in chosen {
+        let label = &e.label;
         let two = e.two_stage.two_stage.as_ref().with_context(|| {
             format!(
                 "{}: report {label:?} ({}) has no two_stage part (eval-planner --two-stage)",
@@ -607,6 +636,9 @@ pub(crate) fn document(spec_path: &Path, out: &Path) -> Result<String> {
                 .collect::<Vec<_>>()
                 .join(", ")
         );
+        if let Some(note) = &spec.scenes_note {
+            let _ = writeln!(md, "{}\n", note.trim());
+        }
         header(&mut md);
         for e in &entries {
             row(&mut md, e, &e.report.overall());
@@ -685,6 +717,9 @@ pub(crate) fn document(spec_path: &Path, out: &Path) -> Result<String> {
         for curves in &spec.curves {
             curves_png(spec_path, &entries, curves)?;
             let _ = writeln!(md, "![{}]({})\n", curves.title, relative(&curves.png, out));
+            if let Some(note) = &curves.note {
+                let _ = writeln!(md, "{}\n", note.trim());
+            }
         }
     }
     if let Some(notes) = &spec.notes {

@@ -9,7 +9,7 @@
 //! `Options` and calls [`write_table`] on the dataset and vocabulary in memory; `cargo xtask pipeline`
 //! calls the same function, and prints the settings back as a command line.
 
-use crate::util::{CommandLine, prepare_outputs, progress, with_suffix, write_json};
+use crate::util::{prepare_outputs, progress, with_suffix, write_json};
 use anyhow::{Context, Result};
 use serde::{Deserialize, Serialize};
 use std::path::{Path, PathBuf};
@@ -84,24 +84,6 @@ impl PrecomputeSettings {
             chunk_scenes: config.chunk_scenes,
             comfort_encoding,
         })
-    }
-
-    /// The `precompute-rewards` command line that writes `out` from `dataset` and `vocab` with these
-    /// settings: `--dataset`, `--vocab` and `--out` always, the other flags where they differ from the
-    /// defaults.
-    pub(crate) fn command_line(&self, dataset: &Path, vocab: &Path, out: &Path) -> CommandLine {
-        let d = Self::default();
-        CommandLine::new("precompute-rewards")
-            .value("dataset", dataset.display())
-            .value("vocab", vocab.display())
-            .value("out", out.display())
-            .value_if(
-                "shard",
-                format_args!("{}/{}", self.shard.index, self.shard.count),
-                self.shard != d.shard,
-            )
-            .value_if_some("threads", self.threads)
-            .value_if("config", self.config.display(), self.config != d.config)
     }
 }
 
@@ -374,45 +356,4 @@ pub(crate) fn merge(args: MergeArgs) -> Result<()> {
         args.out.display()
     );
     Ok(())
-}
-
-#[cfg(test)]
-mod tests {
-    use super::*;
-    use clap::Parser as _;
-
-    #[test]
-    fn precompute_command_lines_parse_back_to_their_settings() -> Result<()> {
-        let (dataset, vocab, out) = (Path::new("d.ztrs"), Path::new("v.npy"), Path::new("r.rwd"));
-        let every_flag = PrecomputeSettings {
-            shard: Shard { index: 1, count: 4 },
-            threads: Some(3),
-            config: "other.toml".into(),
-        };
-        for settings in [PrecomputeSettings::default(), every_flag] {
-            let line = settings.command_line(dataset, vocab, out);
-            let text = line.to_string();
-            let argv = std::iter::once("xtask").chain(text.split(' '));
-            let crate::Command::PrecomputeRewards(args) = crate::Cli::try_parse_from(argv)?.command
-            else {
-                anyhow::bail!("`{line}` is not precompute-rewards");
-            };
-            assert_eq!(args.settings()?, settings, "{line}");
-            assert_eq!(
-                (
-                    args.dataset.as_path(),
-                    args.vocab.as_path(),
-                    args.out.as_path()
-                ),
-                (dataset, vocab, out)
-            );
-        }
-        assert_eq!(
-            PrecomputeSettings::default()
-                .command_line(dataset, vocab, out)
-                .to_string(),
-            "precompute-rewards --dataset d.ztrs --vocab v.npy --out r.rwd"
-        );
-        Ok(())
-    }
 }

@@ -3,7 +3,6 @@
 
 use anyhow::{Context, Result};
 use indicatif::{ProgressBar, ProgressStyle};
-use std::fmt::Display;
 use std::path::{Path, PathBuf};
 
 /// A progress bar with a count, a rate and an ETA (drawn only on a terminal).
@@ -75,69 +74,6 @@ pub(crate) fn write_json(path: &Path, value: &impl serde::Serialize) -> Result<(
     bytes.push(b'\n');
     ztrs_scene::write_atomically(path, &bytes)?;
     Ok(())
-}
-
-/// The command line of one `cargo xtask` command (`build-vocab --dataset d.ztrs --k 256 ...`), built flag
-/// by flag from typed settings and shown in summaries so that a step can be rerun by hand. Values are
-/// written with `Display`, unquoted.
-pub(crate) struct CommandLine {
-    words: Vec<String>,
-}
-
-impl CommandLine {
-    /// The command's name, without flags yet.
-    pub(crate) fn new(command: &str) -> Self {
-        CommandLine {
-            words: vec![command.to_string()],
-        }
-    }
-
-    /// `--name`, a flag without a value, when `include`.
-    pub(crate) fn flag_if(mut self, name: &str, include: bool) -> Self {
-        if include {
-            self.words.push(format!("--{name}"));
-        }
-        self
-    }
-
-    /// `--name value`.
-    pub(crate) fn value(self, name: &str, value: impl Display) -> Self {
-        self.values(name, [value])
-    }
-
-    /// `--name v1 v2 ...`, a flag taking several values.
-    pub(crate) fn values<T: Display>(
-        mut self,
-        name: &str,
-        values: impl IntoIterator<Item = T>,
-    ) -> Self {
-        self.words.push(format!("--{name}"));
-        self.words.extend(values.into_iter().map(|v| v.to_string()));
-        self
-    }
-
-    /// `--name value` when `include` (e.g. when the value is not the command's default).
-    pub(crate) fn value_if(self, name: &str, value: impl Display, include: bool) -> Self {
-        if include {
-            self.value(name, value)
-        } else {
-            self
-        }
-    }
-
-    /// `--name value` when there is a value.
-    pub(crate) fn value_if_some(self, name: &str, value: Option<impl Display>) -> Self {
-        match value {
-            Some(value) => self.value(name, value),
-            None => self,
-        }
-    }
-}
-
-impl Display for CommandLine {
-    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        f.write_str(&self.words.join(" "))
-    }
 }
 
 /// Test helpers shared by the driver's modules.

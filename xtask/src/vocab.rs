@@ -9,8 +9,8 @@
 //! [`measure_quality`]) that runs `ztrs_vocab` and writes the files and summaries; `cargo xtask
 //! pipeline` calls the same functions, and prints the settings back as a command line.
 
-use crate::util::{CommandLine, progress, write_json};
 use crate::util::{prepare_outputs, with_suffix};
+use crate::util::{progress, write_json};
 use anyhow::{Context, Result};
 use serde::Serialize;
 use std::collections::BTreeMap;
@@ -55,27 +55,6 @@ impl BuildSettings {
         init_out: None,
         threads: None,
     };
-
-    /// The `build-vocab` command line that builds `out` from `dataset` with these settings: `--dataset`,
-    /// `--k`, `--seed` and `--out` always, the other flags where they differ from the defaults.
-    pub(crate) fn command_line(&self, dataset: &Path, out: &Path) -> CommandLine {
-        let d = Self::DEFAULT;
-        CommandLine::new("build-vocab")
-            .value("dataset", dataset.display())
-            .value("k", self.k)
-            .value("seed", self.seed)
-            .value("out", out.display())
-            .value_if("max-iter", self.max_iter, self.max_iter != d.max_iter)
-            .value_if("tol", self.tol, self.tol != d.tol)
-            .value_if(
-                "holdout-fraction",
-                self.holdout_fraction,
-                self.holdout_fraction != d.holdout_fraction,
-            )
-            .value_if_some("corpus-out", self.corpus_out.as_ref().map(|p| p.display()))
-            .value_if_some("init-out", self.init_out.as_ref().map(|p| p.display()))
-            .value_if_some("threads", self.threads)
-    }
 
     fn validate(&self) -> Result<()> {
         check_fraction(self.holdout_fraction)
@@ -149,33 +128,6 @@ impl QualitySettings {
         all: false,
         stationary_radius_m: 1.0,
     };
-
-    /// The `vocab-quality` command line that measures `vocabs` on `dataset` with these settings:
-    /// `--dataset`, `--vocab` and `--json` (when given) always, the other flags where they differ from
-    /// the defaults.
-    pub(crate) fn command_line(
-        &self,
-        dataset: &Path,
-        vocabs: &[&Path],
-        json: Option<&Path>,
-    ) -> CommandLine {
-        let d = Self::DEFAULT;
-        CommandLine::new("vocab-quality")
-            .value("dataset", dataset.display())
-            .values("vocab", vocabs.iter().map(|p| p.display()))
-            .value_if_some("json", json.map(Path::display))
-            .value_if(
-                "holdout-fraction",
-                self.holdout_fraction,
-                self.holdout_fraction != d.holdout_fraction,
-            )
-            .flag_if("all", self.all)
-            .value_if(
-                "stationary-radius-m",
-                self.stationary_radius_m,
-                self.stationary_radius_m != d.stationary_radius_m,
-            )
-    }
 
     fn validate(&self) -> Result<()> {
         check_fraction(self.holdout_fraction)
@@ -592,78 +544,4 @@ pub(crate) fn measure_quality(
         println!("wrote {}", json.display());
     }
     Ok(())
-}
-
-#[cfg(test)]
-mod tests {
-    use super::*;
-    use clap::Parser as _;
-
-    fn parse(line: &CommandLine) -> Result<crate::Command> {
-        let text = line.to_string();
-        let argv = std::iter::once("xtask").chain(text.split(' '));
-        Ok(crate::Cli::try_parse_from(argv)?.command)
-    }
-
-    #[test]
-    fn build_command_lines_parse_back_to_their_settings() -> Result<()> {
-        let (dataset, out) = (Path::new("d.ztrs"), Path::new("v.npy"));
-        let every_flag = BuildSettings {
-            k: 64,
-            seed: 7,
-            max_iter: 20,
-            tol: 0.0,
-            holdout_fraction: 0.5,
-            corpus_out: Some("c.npy".into()),
-            init_out: Some("i.npy".into()),
-            threads: Some(3),
-        };
-        let toy = BuildSettings {
-            k: 256,
-            ..BuildSettings::DEFAULT
-        };
-        for settings in [BuildSettings::DEFAULT, toy.clone(), every_flag] {
-            let line = settings.command_line(dataset, out);
-            let crate::Command::BuildVocab(args) = parse(&line)? else {
-                anyhow::bail!("`{line}` is not build-vocab");
-            };
-            assert_eq!(args.settings(), settings, "{line}");
-            assert_eq!((args.dataset.as_path(), args.out.as_path()), (dataset, out));
-        }
-        assert_eq!(
-            toy.command_line(dataset, out).to_string(),
-            "build-vocab --dataset d.ztrs --k 256 --seed 0 --out v.npy"
-        );
-        Ok(())
-    }
-
-    #[test]
-    fn quality_command_lines_parse_back_to_their_settings() -> Result<()> {
-        let dataset = Path::new("d.ztrs");
-        let vocabs = [Path::new("a.npy"), Path::new("b.npy")];
-        let every_flag = QualitySettings {
-            holdout_fraction: 0.3,
-            all: true,
-            stationary_radius_m: 2.5,
-        };
-        for settings in [QualitySettings::DEFAULT, every_flag] {
-            for json in [None, Some(Path::new("q.json"))] {
-                let line = settings.command_line(dataset, &vocabs, json);
-                let crate::Command::VocabQuality(args) = parse(&line)? else {
-                    anyhow::bail!("`{line}` is not vocab-quality");
-                };
-                assert_eq!(args.settings(), settings, "{line}");
-                assert_eq!(args.dataset, dataset);
-                assert_eq!(args.vocab, vocabs);
-                assert_eq!(args.json.as_deref(), json);
-            }
-        }
-        assert_eq!(
-            QualitySettings::DEFAULT
-                .command_line(dataset, &vocabs, Some(Path::new("q.json")))
-                .to_string(),
-            "vocab-quality --dataset d.ztrs --vocab a.npy b.npy --json q.json"
-        );
-        Ok(())
-    }
 }

@@ -284,7 +284,7 @@ impl PairedDifference {
     /// The difference of `a` and `b`, each `(scene id, EPDMS)` for one set of scenes.
     ///
     /// # Errors
-    /// [`Error::Input`] if a set is empty, names a scene twice, or the two sets differ (naming the
+    /// [`crate::Error::Input`] if a set is empty, names a scene twice, or the two sets differ (naming the
     /// first scene that only one has).
     pub fn of(a: &[(String, f64)], b: &[(String, f64)], seed: u64) -> crate::Result<Self> {
         let index = |rows: &[(String, f64)], which: &str| -> crate::Result<BTreeMap<String, f64>> {

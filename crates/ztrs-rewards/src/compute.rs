@@ -3,7 +3,7 @@
 //! recorded future as a separate row; plus the metric configuration string and hash the header carries.
 //!
 //! What this module does not do: plan (scenes must carry their PDM-Closed `reference_plan`; `cargo xtask
-//! plan-reference` computes it), encode or write (that is [`crate::format`] and [`crate::precompute`]).
+//! plan-reference` computes it), encode or write (that is [`crate::format`] and [`mod@crate::precompute`]).
 
 use crate::error::{Error, Result};
 use crate::format::{COMFORT_SAMPLES, EntryScores, Metric, RowRecord, SceneRecord, SceneScores};

@@ -14,7 +14,7 @@
 //! ```
 //!
 //! What this module does not do: score (that is [`crate::compute`]), touch files (that is
-//! [`crate::table`] and [`crate::precompute`]).
+//! [`crate::table`] and [`mod@crate::precompute`]).
 
 use crate::error::{Error, Result};
 use half::f16;

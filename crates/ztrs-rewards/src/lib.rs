@@ -1,13 +1,13 @@
 //! The reward table: the EPDMS sub-scores, the reward and the EC comfort series of every (scene,
 //! vocabulary entry), precomputed once into one memory-mapped file that training reads without copying.
 //!
-//! - [`format`]: the file format (versioned prefix, JSON header with the hashes of the vocabulary, the
+//! - [`mod@format`]: the file format (versioned prefix, JSON header with the hashes of the vocabulary, the
 //!   dataset and the metric configuration, block checksums, one aligned block per scene) and the
 //!   encodings (discrete metrics as u8 codes, exact; EP and reward as f32; comfort series as i32 fixed
 //!   point in 1e-7 units, f16, or the 100-byte [`compact`] code whose stored bound keeps EC verdicts
 //!   exact); docs/reward-table.md has the error bounds.
 //! - [`compute`]: one scene through `ztrs-epdms`'s batch scorer in ZTRS's reward setting.
-//! - [`precompute`]: a dataset (or a shard) into a table, in parallel over scenes, crash-safe and
+//! - [`mod@precompute`]: a dataset (or a shard) into a table, in parallel over scenes, crash-safe and
 //!   resumable with byte-identical output; [`precompute::merge`] joins shards.
 //! - [`table`]: the memmap2 reader with typed zero-copy views and batch decoding.
 //!

@@ -7,7 +7,7 @@
 //! to [`RewardTable::verify_block`]. [`RewardTable::open_expecting`] refuses a table built with another
 //! vocabulary, metric configuration or dataset.
 //!
-//! What this module does not do: write tables (that is [`crate::precompute`]), or support big-endian
+//! What this module does not do: write tables (that is [`mod@crate::precompute`]), or support big-endian
 //! machines (refused on open). The mapping assumes that nobody modifies the file while it is open:
 //! tables are only ever written to a temporary file and renamed, never changed in place.
 

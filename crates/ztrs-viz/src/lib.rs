@@ -67,6 +67,7 @@ pub use curves::{Line, Panel, render_panels};
 pub use error::{Error, Result};
 pub use histogram::{Histogram, Series, render_histogram};
 pub use legend::{Annotation, Corner, annotate};
+pub use palette::score_rgb;
 pub use tiny_skia::Pixmap;
 pub use view::ViewTransform;
 use ztrs_scene::{Pose, Scene};

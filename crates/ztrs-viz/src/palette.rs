@@ -75,6 +75,12 @@ pub(crate) fn light(state: LightState) -> Rgba {
     }
 }
 
+/// The colour a trajectory of `score` is drawn in, as RGB (for a legend drawn elsewhere).
+pub fn score_rgb(score: f32) -> [u8; 3] {
+    let Rgba(r, g, b, _) = self::score(score);
+    [r, g, b]
+}
+
 /// The colour of a trajectory score: red at 0, yellow at 0.5, green at 1 (clamped to 0..1).
 pub(crate) fn score(score: f32) -> Rgba {
     const RED: [f32; 3] = [232.0, 48.0, 40.0];

@@ -44,7 +44,7 @@
 //!   (`metrics::tests::parry_map_broad_phase`, an ignored measurement test). The grid wins because most
 //!   of its cells are wholly inside or outside every polygon (answered without an edge test) and the
 //!   rest list only the edges a ray from that cell can cross.
-//! - *Objects per trajectory* ([`PreparedScene::collect_candidates`]): a BVH over the objects' all-frame
+//! - *Objects per trajectory* (`PreparedScene::collect_candidates`): a BVH over the objects' all-frame
 //!   boxes, queried with the trajectory's swept box and sorted back into object order, gave identical
 //!   scores but made whole 8,192-entry batches 0.5–1.6 % slower on the four real benchmark scenes
 //!   (`cargo xtask bench epdms --dataset … --id …`: Lankershim 66,569 → 66,196 trajectories/s, US-101

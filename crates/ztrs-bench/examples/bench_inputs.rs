@@ -1,0 +1,81 @@
+//! What the benchmarks run on: the full-vocabulary conformance scene with its 8192 proposals (the
+//! input of `benches/epdms.rs`), a slice of it scored once on one thread as the batch-scorer
+//! benchmark scores it, and the real benchmark set of `cargo xtask bench epdms --dataset --id`, with
+//! whether its datasets have been built here. It prints scores, not timings: for those run
+//! `cargo bench -p ztrs-bench` or `cargo xtask bench`.
+//!
+//! Run it with `cargo run -p ztrs-bench --example bench_inputs`.
+
+use std::path::{Path, PathBuf};
+use ztrs_bench::{REAL_SET, REAL_SET_COMMANDS, full_vocabulary_case};
+use ztrs_epdms::score::{HumanFilter, ProgressMode, ScoreConfig, Scorer};
+use ztrs_scene::Pose;
+
+/// The first ancestor of this crate's folder that holds `data-fixtures/`.
+fn repository_root() -> Result<PathBuf, Box<dyn std::error::Error>> {
+    Path::new(env!("CARGO_MANIFEST_DIR"))
+        .ancestors()
+        .find(|dir| dir.join("data-fixtures").is_dir())
+        .map(Path::to_path_buf)
+        .ok_or_else(|| "no data-fixtures folder above this crate".into())
+}
+
+/// Runs the example (`pub` so that the workspace tests can run it too).
+pub fn main() -> Result<(), Box<dyn std::error::Error>> {
+    let root = repository_root()?;
+
+    // The benchmark's scene and proposals (read from data-fixtures/; this call panics without them).
+    let (scene, plans) = full_vocabulary_case();
+    println!(
+        "full-vocabulary case {}: {} agents, {} map polygons, {} proposals",
+        scene.id,
+        scene.agents.len(),
+        scene.map.polygons.len(),
+        plans.len()
+    );
+
+    // The first 512 proposals through the batch scorer, on one thread, in the benchmark's settings.
+    let config = ScoreConfig {
+        progress_mode: ProgressMode::RewardGeneration,
+        human_filter: HumanFilter::Off,
+        keep_states: false,
+        keep_comfort_series: false,
+    };
+    let scorer = Scorer::new(&scene)?;
+    let slice: Vec<&[Pose]> = plans.iter().take(512).map(Vec::as_slice).collect();
+    let pool = rayon::ThreadPoolBuilder::new().num_threads(1).build()?;
+    let scores = pool.install(|| scorer.score_batch_with_scene_reference(&slice, &config))?;
+    // The first proposal of the highest reward.
+    let (best, score) = scores
+        .proposals
+        .iter()
+        .enumerate()
+        .reduce(|a, b| if b.1.pdm_score > a.1.pdm_score { b } else { a })
+        .ok_or("no proposal was scored")?;
+    let collisions = scores.proposals.iter().filter(|s| s.nc == 0.0).count();
+    println!(
+        "scored {}: best proposal {best} with reward {:.3} (NC {}, DAC {}, EP {:.3}); {collisions} at-fault collisions",
+        scores.proposals.len(),
+        score.pdm_score,
+        score.nc,
+        score.dac,
+        score.ep
+    );
+    println!("reference plan: reward {:.3}", scores.reference.pdm_score);
+
+    // The real benchmark set: scenes of datasets imported from ../shared (not in the repository).
+    println!("real benchmark set ({} scenes):", REAL_SET.len());
+    for real in REAL_SET {
+        let state = if root.join(real.dataset).is_file() {
+            "built"
+        } else {
+            "not built"
+        };
+        println!("  {} in {} ({state}): {}", real.id, real.dataset, real.why);
+    }
+    println!("built from the repository root, ../shared present, with:");
+    for line in REAL_SET_COMMANDS.lines() {
+        println!("  {line}");
+    }
+    Ok(())
+}
