@@ -111,6 +111,16 @@ struct Planner {
     everywhere: bool,
 }
 
+impl Planner {
+    /// `<command> <the planner's arguments> <rest>`, as words.
+    fn line(&self, command: &str, rest: &str) -> Vec<String> {
+        let mut line = vec![command.to_string()];
+        line.extend(self.args.iter().cloned());
+        line.extend(words(rest));
+        line
+    }
+}
+
 fn words(text: &str) -> Vec<String> {
     text.split_whitespace().map(str::to_string).collect()
 }
@@ -440,13 +450,11 @@ fn stages(
     let validation_of = files.s("train-epo.toml");
     runner.stage(|c| {
         for p in planners.iter() {
-            let mut line = vec!["eval-planner".to_string()];
-            line.extend(p.args.iter().cloned());
-            line.extend(words(&format!(
+            let rest = format!(
                 "--dataset {dataset} --validation-of {validation_of} --config {planner_config} --json {}",
                 files.s(&format!("open-loop/{}.json", p.key))
-            )));
-            xtask(c, line)?;
+            );
+            xtask(c, p.line("eval-planner", &rest))?;
         }
         Ok(())
     })?;
@@ -459,13 +467,11 @@ fn stages(
             )),
         )?;
         for p in planners.iter().filter(|p| p.everywhere) {
-            let mut line = vec!["eval-planner".to_string()];
-            line.extend(p.args.iter().cloned());
-            line.extend(words(&format!(
+            let rest = format!(
                 "--dataset {longtail} --two-stage --agents idm --config {planner_config} --json {}",
                 files.s(&format!("long-tail/{}.json", p.key))
-            )));
-            xtask(c, line)?;
+            );
+            xtask(c, p.line("eval-planner", &rest))?;
         }
         Ok(())
     })?;
@@ -476,20 +482,15 @@ fn stages(
                 .with_context(|| format!("{}: cannot clear", strip_dir.display()))?;
         }
         for p in planners.iter().filter(|p| p.everywhere) {
-            let mut line = vec!["closed-loop".to_string()];
-            line.extend(p.args.iter().cloned());
-            line.extend(words(&format!(
+            let mut rest = format!(
                 "--dataset {dataset} --episodes {} --agents idm --config {planner_config} --json {}",
                 args.episodes,
                 files.s(&format!("closed-loop/{}.json", p.key))
-            )));
+            );
             if p.key == "epo-shipped" {
-                line.extend(words(&format!(
-                    "--picture first --pictures {}",
-                    strip_dir.display()
-                )));
+                let _ = write!(rest, " --picture first --pictures {}", strip_dir.display());
             }
-            xtask(c, line)?;
+            xtask(c, p.line("closed-loop", &rest))?;
         }
         Ok(())
     })?;
@@ -822,9 +823,9 @@ impl Prose {
             "**What it shows.** A long-tail group is a recorded scene with one hazard inserted, where \
              the recording had none; {groups} groups were made from the {tried} fixture scenes \
              ({kinds}). As in NAVSIM's navhard, stage 1 scores the plan at the hazard and stage 2 about \
-             a dozen follow-up scenes 4 s later from perturbed starts, weighted by where stage 1 left \
-             the ego; the two-stage EPDMS combines them. The other traffic reacts (IDM).\n\n**What it says.** PDM-Closed \
-             scores {pdm} in two stages ({pdm1} in stage 1). The recorded human drives as if the hazard \
+             a dozen follow-up scenes 4 s later from perturbed starts, each weighted by how close the \
+             stage-1 plan ends to its start; the two-stage EPDMS combines the two. The other traffic \
+             reacts (IDM).\n\n**What it says.** PDM-Closed scores {pdm} in two stages ({pdm1} in stage 1). The recorded human drives as if the hazard \
              were not there ({human1} in stage 1; it has no stage 2), constant velocity reaches {cv}. \
              No model was trained on a hazard; the best of them here is {learned}. So few groups make \
              these figures rough; [docs/results-longtail.md]({longtail}) has the same evaluation on 355 \
@@ -858,9 +859,9 @@ impl Prose {
             "**What it shows.** Each planner drives the same {episodes} episodes of 15 s that start \
              in the fixture recordings. It plans every 0.5 s; the metric's LQR tracker and bicycle model \
              follow the plan, and the other traffic reacts to the ego (IDM). HUGSIM's HD-Score \
-             ([docs/closed-loop.md]({doc})) multiplies route completion with the per-plan no-collision, \
-             drivable-area, time-to-collision and comfort scores, so one collision weighs more than a \
-             slow drive.\n\n**What it says.** From the highest HD-Score down: {ranking}. The recorded \
+             ([docs/closed-loop.md]({doc})) is route completion times the mean score of the plans, \
+             NC × DAC × (5 TTC + 2 C) / 7 each; an episode ends early at a collision or more than 5 m \
+             off the drivable area, so one collision weighs more than a slow drive.\n\n**What it says.** From the highest HD-Score down: {ranking}. The recorded \
              human replays its recording, so the traffic that reacts to it can still run into it; with \
              {episodes} episodes, one collision moves a planner's HD-Score by several points.",
             doc = "CLOSED_LOOP_LINK",
@@ -1136,13 +1137,17 @@ fn stages_markdown(stages: &[StageRecord]) -> String {
     );
     let total: f64 = stages.iter().map(|s| s.seconds).sum();
     for (i, s) in stages.iter().enumerate() {
+        let seconds = if s.status == "not run" {
+            "-".to_string()
+        } else {
+            format!("{:.1}", s.seconds)
+        };
         let _ = writeln!(
             md,
-            "| {} | {} | {} | {:.1} | {} |",
+            "| {} | {} | {} | {seconds} | {} |",
             i + 1,
             s.stage,
             s.status,
-            s.seconds,
             s.commands.len()
         );
     }
