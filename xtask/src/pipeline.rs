@@ -755,9 +755,10 @@ impl Prose {
              collision, DAC: drivable area, DDC: driving direction, TLC: traffic lights) with a weighted \
              mean of the soft ones (EP: progress against PDM-Closed's, TTC: time to collision, LK: lane \
              keeping, HC and EC: comfort, EC only where the scene has a previous frame); 1 is best in \
-             every column. These are the {n} scenes that the two training runs held out ({groups}); \
-             the conformance scenes are synthetic test cases of the metric, the others are cut from \
-             real recordings.\n\n**What it says.** The rule-based PDM-Closed scores {pdm}, the \
+             every column. These are the {n} scenes that the two training runs held out ({groups}), \
+             scene by scene, so they come from the same recordings as the training scenes; the \
+             conformance scenes are synthetic test cases of the metric, the others are cut from real \
+             recordings.\n\n**What it says.** The rule-based PDM-Closed scores {pdm}, the \
              recorded human {human}{human_note} and constant velocity {cv}. The vocabulary bounds any \
              scorer that picks one of its entries: its best entry per scene (the oracle) scores \
              {oracle}, a random entry {random}. The tiny networks trained here for {steps} steps reach \
@@ -1100,13 +1101,71 @@ fn intro(
         let _ = write!(md, "![{group}: {id}]({}) ", files.link(png));
     }
     md.push_str("\n\n");
+    vocabulary_and_rewards(files, &mut md)?;
     Ok(md)
+}
+
+/// What the vocabulary and reward stages made, from their summaries.
+fn vocabulary_and_rewards(files: &Files, md: &mut String) -> Result<()> {
+    let quality: serde_json::Value = read_json(&files.at("vocab-quality.json"))?;
+    let rewards: serde_json::Value = read_json(&files.at("rewards.summary.json"))?;
+    let rows = quality["rows"].as_array().cloned().unwrap_or_default();
+    let row = |i: usize, key: &str| {
+        rows.get(i)
+            .and_then(|r| r[key].as_f64())
+            .unwrap_or(f64::NAN)
+    };
+    let number = |v: &serde_json::Value| v.as_f64().unwrap_or(f64::NAN);
+    md.push_str(
+        "## The vocabulary and the reward table
+
+",
+    );
+    let _ = writeln!(
+        md,
+        "The vocabulary is {k} trajectories of 4 s, the k-means centres of the vehicles' recorded \
+         4 s paths (in each one's own frame) outside the held-out files. On the {n} held-out paths \
+         ({held}) the nearest entry is {ade} m away on average (mean min-ADE; {ref_ade} m for the reference's \
+         8,192-entry vocabulary), {fde} m at the end point ({ref_fde} m). The reward table holds \
+         every sub-score of every entry in every scene, their single-frame EPDMS and what EC needs \
+         against a previous plan: {trajectories} trajectories \
+         simulated and scored in {seconds:.1} s on {threads} threads ({per_core:.0} per second per \
+         core), {mib:.1} MiB. The mean reward of an entry is {mean:.3}; in {constant} of {scenes} \
+         scenes every entry gets the same reward, and those teach EPO nothing. This table is all EPO \
+         learns from: no demonstration is involved.\n",
+        k = rows
+            .first()
+            .map_or(0, |r| r["entries"].as_u64().unwrap_or(0)),
+        n = quality["corpus"]["windows"],
+        held = quality["corpus"]["by_group"]
+            .as_object()
+            .map(|g| {
+                g.iter()
+                    .map(|(k, v)| format!("{v} {k}"))
+                    .collect::<Vec<_>>()
+                    .join(", ")
+            })
+            .unwrap_or_default(),
+        ade = f3(row(0, "mean_min_ade_m")),
+        ref_ade = f3(row(1, "mean_min_ade_m")),
+        fde = f3(row(0, "mean_fde_m")),
+        ref_fde = f3(row(1, "mean_fde_m")),
+        trajectories = rewards["trajectories"],
+        seconds = number(&rewards["seconds"]),
+        threads = rewards["threads"],
+        per_core = number(&rewards["trajectories_per_s_per_core"]),
+        mib = number(&rewards["table_bytes"]) / (1024.0 * 1024.0),
+        mean = number(&rewards["mean_reward"]),
+        constant = rewards["constant_reward_scenes"],
+        scenes = rewards["scenes"],
+    );
+    Ok(())
 }
 
 /// The report's last part: what the EPO models think of their best and worst scenes.
 fn notes(files: &Files, plan_pictures: &[(&str, &str, String, f64, PathBuf)]) -> String {
     let mut md = String::from(
-        "## What the EPO models think\n\nEach picture is `cargo xtask show-plan` of one held-out scene: \
+        "## What the EPO models think\n\nEach picture is `cargo xtask show-plan` of one scene of the open-loop table (its best and its worst recorded scene by EPDMS): \
          the 64 candidates the model rates highest, coloured by its fused score (red 0 to green 1), the \
          one it chooses, PDM-Closed's plan and the human's recorded future. For the model trained here, \
          the panel on the right shows the same candidates by their true reward from the table; under \
@@ -1121,7 +1180,7 @@ fn notes(files: &Files, plan_pictures: &[(&str, &str, String, f64, PathBuf)]) ->
         };
         let _ = writeln!(
             md,
-            "**{who}, its {which} held-out scene**: `{id}`, EPDMS {}.\n\n![{who}: {which} scene {id}]({})\n",
+            "**{who}, its {which} recorded scene in the open-loop table**: `{id}`, EPDMS {}.\n\n![{who}: {which} scene {id}]({})\n",
             f3(*epdms),
             files.link(png)
         );
