@@ -43,14 +43,27 @@ pub(crate) fn parse<T: DeserializeOwned>(text: &str, path: &Path) -> Result<T> {
     serde_json::from_str(text).map_err(|e| json_error(text, path, &e))
 }
 
-/// The [`Error::Json`] of a serde_json error in `text`.
+/// The [`Error::Json`] of a serde_json error in `text`. serde_json calls an element beyond a
+/// fixed-length array's end "trailing characters"; that one is said in words and named by its array.
 pub(crate) fn json_error(text: &str, path: &Path, e: &serde_json::Error) -> Error {
+    let mut field = json_path_at(text, e.line(), e.column());
+    let mut message = e.to_string();
+    if message.starts_with("trailing characters")
+        && let Some(open) = field.rfind('[').filter(|_| field.ends_with(']'))
+        && let Ok(index) = field[open + 1..field.len() - 1].parse::<usize>()
+    {
+        message = format!(
+            "the array has more than {index} elements, its fixed length: element {index} is one \
+             too many"
+        );
+        field.truncate(open);
+    }
     Error::Json {
         path: path.to_path_buf(),
         line: e.line(),
         column: e.column(),
-        field: json_path_at(text, e.line(), e.column()),
-        message: e.to_string(),
+        field,
+        message,
     }
 }
 

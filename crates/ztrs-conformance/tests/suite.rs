@@ -331,3 +331,19 @@ fn an_empty_proposal_list_is_refused() {
     let (_, field, _) = invalid_field(&err);
     assert_eq!(field, "current.proposals");
 }
+
+#[test]
+fn an_array_longer_than_its_fixed_length_is_named() {
+    let (_, err) = broken("long-array", SCENE, |j| {
+        j["agents"][0]["frames"][3]
+            .as_array_mut()
+            .unwrap()
+            .push(Value::from(1.0));
+    });
+    let (field, message) = json_field(&err);
+    assert_eq!(field, "$.agents[0].frames[3]");
+    assert!(
+        message.contains("more than 5 elements") && message.contains("element 5 is one too many"),
+        "{message}"
+    );
+}
