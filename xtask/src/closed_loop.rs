@@ -252,12 +252,10 @@ fn strip(
 pub(crate) fn run(args: Args) -> Result<()> {
     let mut inputs: Vec<(&str, &std::path::Path)> =
         vec![("--dataset", &args.dataset), ("--config", &args.config)];
-    inputs.extend(args.checkpoint.as_deref().map(|p| ("--checkpoint", p)));
-    inputs.extend(
-        args.validation_of
-            .as_deref()
-            .map(|p| ("--validation-of", p)),
-    );
+    inputs.extend(crate::util::given(&[
+        ("--checkpoint", &args.checkpoint),
+        ("--validation-of", &args.validation_of),
+    ]));
     prepare_outputs(
         &inputs,
         &[

@@ -71,11 +71,10 @@ pub(crate) fn run(args: Args) -> Result<()> {
         ("--config", &args.config),
         ("--planner", &args.planner),
     ];
-    inputs.extend(
-        args.validation_of
-            .as_deref()
-            .map(|p| ("--validation-of", p)),
-    );
+    inputs.extend(crate::util::given(&[(
+        "--validation-of",
+        &args.validation_of,
+    )]));
     prepare_outputs(
         &inputs,
         &[

@@ -216,7 +216,7 @@ fn xtask(commands: &mut Vec<String>, args: Vec<String>) -> Result<()> {
     crate::run_command(&args)
 }
 
-#[derive(Serialize)]
+#[derive(Serialize, Clone)]
 struct Headline {
     planner: String,
     open_loop_epdms: Option<f64>,
@@ -244,8 +244,7 @@ pub(crate) fn run(args: Args) -> Result<()> {
     let mut runner = Runner {
         records: Vec::new(),
     };
-    let mut planners = Vec::new();
-    let result = stages(&args, &files, &mut runner, &mut planners);
+    let result = stages(&args, &files, &mut runner);
     let seconds = started.elapsed().as_secs_f64();
     let stages = runner.all();
     let summary = PipelineSummary {
@@ -253,16 +252,12 @@ pub(crate) fn run(args: Args) -> Result<()> {
         report: result.is_ok().then(|| files.s("report.md")),
         ok: result.is_ok(),
         seconds,
-        headline: if result.is_ok() {
-            headline(&files, &planners)
-        } else {
-            Vec::new()
-        },
+        headline: result.as_ref().map_or_else(|_| Vec::new(), |h| h.clone()),
         stages,
     };
     write_json(&files.at("summary.json"), &summary)?;
     match result {
-        Ok(()) => {
+        Ok(_) => {
             println!(
                 "pipeline done in {seconds:.0} s: {} (and {})",
                 files.s("report.md"),
@@ -283,12 +278,9 @@ pub(crate) fn run(args: Args) -> Result<()> {
     }
 }
 
-fn stages(
-    args: &Args,
-    files: &Files,
-    runner: &mut Runner,
-    planners: &mut Vec<Planner>,
-) -> Result<()> {
+/// Runs every stage; the headline figures of the evaluations.
+fn stages(args: &Args, files: &Files, runner: &mut Runner) -> Result<Vec<Headline>> {
+    let mut planners = Vec::new();
     let dataset = files.s("dataset.ztrs");
     let vocab = files.s("vocab.npy");
     let table = files.s("rewards.rwd");
@@ -555,10 +547,12 @@ fn stages(
         }
         Ok(())
     })?;
+    let mut headlines = Vec::new();
     runner.stage(|c| {
         let spec = files.at("report.toml");
-        let prose = Prose::read(files, planners)?;
-        write_spec(files, planners, &prose, &spec)?;
+        let prose = Prose::read(files, &planners)?;
+        headlines = headline(&prose, &planners);
+        write_spec(files, &planners, &prose, &spec)?;
         let intro = intro(args, files, &prose, &scene_pictures)?;
         ztrs_scene::write_atomically(&files.at("report-intro.md"), intro.as_bytes())?;
         let notes = notes(files, &plan_pictures);
@@ -572,13 +566,19 @@ fn stages(
             )),
         )
     })?;
-    // The stage table goes in last: it holds every stage's time, the report's own included.
+    // The stage table goes in last: it holds every stage's time, the report's own included. It goes
+    // into the intro too, so that the spec makes this same report again.
     let stages_md = stages_markdown(&runner.all());
-    let report = std::fs::read_to_string(files.at("report.md"))
-        .with_context(|| format!("{}: cannot read", files.s("report.md")))?;
-    let report = report.replacen(STAGES_MARKER, &stages_md, 1);
-    ztrs_scene::write_atomically(&files.at("report.md"), report.as_bytes())?;
-    Ok(())
+    for name in ["report-intro.md", "report.md"] {
+        let path = files.at(name);
+        let text = std::fs::read_to_string(&path)
+            .with_context(|| format!("{}: cannot read", path.display()))?;
+        ztrs_scene::write_atomically(
+            &path,
+            text.replacen(STAGES_MARKER, &stages_md, 1).as_bytes(),
+        )?;
+    }
+    Ok(headlines)
 }
 
 /// Where the stage table goes in the generated intro (filled once every stage has run).
@@ -607,12 +607,20 @@ struct Prose {
     runs: Vec<RunFigures>,
     train: ztrs_epo::TrainConfig,
     made: serde_json::Value,
+    links: Links,
 }
 
-fn read_json<T: serde::de::DeserializeOwned>(path: &Path) -> Result<T> {
-    let text = std::fs::read_to_string(path)
-        .with_context(|| format!("{}: cannot read", path.display()))?;
-    serde_json::from_str(&text).with_context(|| format!("{}: unexpected contents", path.display()))
+/// Links from the report to the docs its paragraphs point to.
+struct Links {
+    results: String,
+    longtail: String,
+    closed_loop: String,
+    training: String,
+}
+
+/// `path` read as JSON, `what` naming the expected contents in the error.
+fn read_json<T: serde::de::DeserializeOwned>(path: &Path, what: &str) -> Result<T> {
+    crate::results::read_json(path, what)
 }
 
 /// A training run's validation EPDMS at its first and last validation, and its best step.
@@ -623,13 +631,6 @@ struct RunFigures {
     best: Option<usize>,
 }
 
-/// The part of a two-stage report the paragraphs need.
-#[derive(serde::Deserialize)]
-struct TwoStageJson {
-    #[serde(default)]
-    two_stage: Option<ztrs_eval::TwoStageReport>,
-}
-
 impl Prose {
     fn read(files: &Files, planners: &[Planner]) -> Result<Prose> {
         let mut prose = Prose {
@@ -638,19 +639,31 @@ impl Prose {
             closed: Vec::new(),
             runs: Vec::new(),
             train: ztrs_epo::TrainConfig::from_toml_file(&files.at("train-epo.toml"))?,
-            made: read_json(&files.at("longtail.summary.json"))?,
+            made: read_json(
+                &files.at("longtail.summary.json"),
+                "a make-longtail summary",
+            )?,
+            links: Links {
+                results: files.link_to_repo("docs/results.md"),
+                longtail: files.link_to_repo("docs/results-longtail.md"),
+                closed_loop: files.link_to_repo("docs/closed-loop.md"),
+                training: files.link_to_repo("docs/training.md"),
+            },
         };
         for p in planners {
             let json = |dir: &str| files.at(&format!("{dir}/{}.json", p.key));
-            prose
-                .open
-                .push((p.key.to_string(), read_json(&json("open-loop"))?));
+            prose.open.push((
+                p.key.to_string(),
+                read_json(&json("open-loop"), "an eval-planner report")?,
+            ));
             if p.everywhere {
-                let two: TwoStageJson = read_json(&json("long-tail"))?;
+                let two: crate::results::TwoStagePart =
+                    read_json(&json("long-tail"), "an eval-planner report")?;
                 prose.longtail.push((p.key.to_string(), two.two_stage));
-                prose
-                    .closed
-                    .push((p.key.to_string(), read_json(&json("closed-loop"))?));
+                prose.closed.push((
+                    p.key.to_string(),
+                    read_json(&json("closed-loop"), "a closed-loop report")?,
+                ));
             }
             if let Some(run) = &p.run {
                 let rows = ztrs_epo::train::read_log(&run.join("log.jsonl"))?;
@@ -661,7 +674,8 @@ impl Prose {
                         ztrs_epo::LogRow::Train(_) => None,
                     })
                     .collect();
-                let summary: serde_json::Value = read_json(&run.join("summary.json"))?;
+                let summary: serde_json::Value =
+                    read_json(&run.join("summary.json"), "a training summary")?;
                 let best = summary["outcome"]["best"][0].as_u64().map(|s| s as usize);
                 prose.runs.push(RunFigures {
                     key: p.key.to_string(),
@@ -783,7 +797,7 @@ impl Prose {
             epo_weak = weakest("epo-tiny"),
             il_weak = weakest("il-tiny"),
             pdm_weak = weakest("pdm-closed"),
-            results = "RESULTS_LINK",
+            results = self.links.results,
         )
     }
 
@@ -837,12 +851,14 @@ impl Prose {
             human1 = stage1("human"),
             cv = two("constant-velocity"),
             learned = learned.map_or("-".into(), |(l, v)| format!("{l} with {}", f3(v))),
-            longtail = "LONGTAIL_LINK",
+            longtail = self.links.longtail,
         )
     }
 
     /// The closed-loop paragraph.
-    fn closed_loop(&self, planners: &[Planner], episodes: u16) -> String {
+    fn closed_loop(&self, planners: &[Planner]) -> String {
+        // The episodes the reports have (every planner drives the same ones).
+        let episodes = self.closed.first().map_or(0, |(_, r)| r.overall.episodes);
         let mut ranked: Vec<(&str, f64, f64)> = planners
             .iter()
             .filter_map(|p| {
@@ -865,7 +881,7 @@ impl Prose {
              off the drivable area, so one collision weighs more than a slow drive.\n\n**What it says.** From the highest HD-Score down: {ranking}. The recorded \
              human replays its recording, so the traffic that reacts to it can still run into it; with \
              {episodes} episodes, one collision moves a planner's HD-Score by several points.",
-            doc = "CLOSED_LOOP_LINK",
+            doc = self.links.closed_loop,
         )
     }
 
@@ -898,7 +914,7 @@ impl Prose {
             batch = schedule.batch_size,
             epo = run("epo-tiny"),
             il = run("il-tiny"),
-            doc = "TRAINING_LINK",
+            doc = self.links.training,
         )
     }
 }
@@ -914,18 +930,6 @@ fn f3(v: f64) -> String {
 /// The compare-planners spec of the report.
 fn write_spec(files: &Files, planners: &[Planner], prose: &Prose, spec_path: &Path) -> Result<()> {
     use crate::results::{ClosedLoopSpec, CurvesSpec, ReportSpec, Spec, TableSpec};
-    let links = |text: String| {
-        text.replace("RESULTS_LINK", &files.link_to_repo("docs/results.md"))
-            .replace(
-                "LONGTAIL_LINK",
-                &files.link_to_repo("docs/results-longtail.md"),
-            )
-            .replace(
-                "CLOSED_LOOP_LINK",
-                &files.link_to_repo("docs/closed-loop.md"),
-            )
-            .replace("TRAINING_LINK", &files.link_to_repo("docs/training.md"))
-    };
     let json = |dir: &str, p: &Planner| files.s(&format!("{dir}/{}.json", p.key));
     let everywhere: Vec<&Planner> = planners.iter().filter(|p| p.everywhere).collect();
     let strip = std::fs::read_dir(files.at("closed-loop/pictures"))
@@ -938,7 +942,7 @@ fn write_spec(files: &Files, planners: &[Planner], prose: &Prose, spec_path: &Pa
             pngs.sort();
             pngs.into_iter().next()
         });
-    let mut closed_note = links(prose.closed_loop(planners, prose_episodes(prose)));
+    let mut closed_note = prose.closed_loop(planners);
     if let Some(strip) = &strip {
         let _ = write!(
             closed_note,
@@ -963,14 +967,14 @@ fn write_spec(files: &Files, planners: &[Planner], prose: &Prose, spec_path: &Pa
             })
             .collect(),
         scenes_title: Some("Open loop: the held-out fixture scenes".into()),
-        scenes_note: Some(links(prose.open_loop(planners))),
+        scenes_note: Some(prose.open_loop(planners)),
         two_stage: vec![TableSpec {
             title: "Long-tail scenes in two stages".into(),
             reports: everywhere
                 .iter()
                 .map(|p| [p.label.clone(), json("long-tail", p)])
                 .collect(),
-            note: Some(links(prose.long_tail(planners))),
+            note: Some(prose.long_tail(planners)),
             ..TableSpec::default()
         }],
         closed_loop: vec![ClosedLoopSpec {
@@ -989,7 +993,7 @@ fn write_spec(files: &Files, planners: &[Planner], prose: &Prose, spec_path: &Pa
                 .filter(|p| p.run.is_some())
                 .map(|p| p.label.clone())
                 .collect(),
-            note: Some(links(prose.training())),
+            note: Some(prose.training()),
         }],
         ..Spec::default()
     };
@@ -1003,13 +1007,6 @@ fn write_spec(files: &Files, planners: &[Planner], prose: &Prose, spec_path: &Pa
     Ok(())
 }
 
-/// The closed-loop episode count the reports have (the first report's).
-fn prose_episodes(prose: &Prose) -> u16 {
-    prose.closed.first().map_or(0, |(_, r)| {
-        u16::try_from(r.overall.episodes).unwrap_or(u16::MAX)
-    })
-}
-
 /// The report's first part: what ran, on what data.
 fn intro(
     args: &Args,
@@ -1017,7 +1014,8 @@ fn intro(
     prose: &Prose,
     scene_pictures: &[(String, String, PathBuf)],
 ) -> Result<String> {
-    let import: serde_json::Value = read_json(&files.at("dataset.ztrs.import.json"))?;
+    let import: serde_json::Value =
+        read_json(&files.at("dataset.ztrs.import.json"), "an import summary")?;
     let mut md = String::new();
     let _ = writeln!(
         md,
@@ -1107,8 +1105,12 @@ fn intro(
 
 /// What the vocabulary and reward stages made, from their summaries.
 fn vocabulary_and_rewards(files: &Files, md: &mut String) -> Result<()> {
-    let quality: serde_json::Value = read_json(&files.at("vocab-quality.json"))?;
-    let rewards: serde_json::Value = read_json(&files.at("rewards.summary.json"))?;
+    let quality: serde_json::Value =
+        read_json(&files.at("vocab-quality.json"), "a vocab-quality summary")?;
+    let rewards: serde_json::Value = read_json(
+        &files.at("rewards.summary.json"),
+        "a precompute-rewards summary",
+    )?;
     let rows = quality["rows"].as_array().cloned().unwrap_or_default();
     let row = |i: usize, key: &str| {
         rows.get(i)
@@ -1241,10 +1243,7 @@ fn failed_report(stages: &[StageRecord], error: &anyhow::Error) -> String {
 }
 
 /// The headline figures of summary.json: each planner's open-loop, two-stage and closed-loop score.
-fn headline(files: &Files, planners: &[Planner]) -> Vec<Headline> {
-    let Ok(prose) = Prose::read(files, planners) else {
-        return Vec::new();
-    };
+fn headline(prose: &Prose, planners: &[Planner]) -> Vec<Headline> {
     planners
         .iter()
         .map(|p| Headline {

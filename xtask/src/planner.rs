@@ -363,15 +363,13 @@ fn required<'a>(value: &'a Option<PathBuf>, flag: &str, planner: &str) -> Result
 pub(crate) fn eval_planner(args: EvalArgs) -> Result<()> {
     let mut inputs: Vec<(&str, &Path)> =
         vec![("--dataset", &args.dataset), ("--config", &args.config)];
-    for (flag, p) in [
+    inputs.extend(crate::util::given(&[
         ("--checkpoint", &args.checkpoint),
         ("--table", &args.table),
         ("--vocab", &args.vocab),
         ("--sensor", &args.sensor),
         ("--validation-of", &args.validation_of),
-    ] {
-        inputs.extend(p.as_deref().map(|p| (flag, p)));
-    }
+    ]));
     let derived = ["csv", "md", "groups.csv"].map(|e| args.json.with_extension(e));
     let mut outputs: Vec<(&str, &Path)> = vec![("--json", &args.json)];
     outputs.extend(derived.iter().map(|p| ("--json (beside it)", p.as_path())));
@@ -716,7 +714,7 @@ pub(crate) fn compare_planners(args: CompareArgs) -> Result<()> {
             .iter()
             .map(|p| ("reports", p.as_path()))
             .collect();
-        inputs.extend(args.spec.as_deref().map(|p| ("--spec", p)));
+        inputs.extend(crate::util::given(&[("--spec", &args.spec)]));
         prepare_outputs(&inputs, &[("--out", out)])?;
     }
     if let (Some(spec), Some(out)) = (&args.spec, &args.out) {

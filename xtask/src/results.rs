@@ -89,11 +89,11 @@ pub(crate) struct ClosedLoopSpec {
 
 /// The part of an `eval-planner --two-stage` JSON beyond its report.
 #[derive(Deserialize)]
-struct TwoStagePart {
+pub(crate) struct TwoStagePart {
     #[serde(default)]
-    agents: Option<String>,
+    pub(crate) agents: Option<String>,
     #[serde(default)]
-    two_stage: Option<ztrs_eval::TwoStageReport>,
+    pub(crate) two_stage: Option<ztrs_eval::TwoStageReport>,
 }
 
 #[derive(Deserialize, Serialize, Default)]
@@ -169,7 +169,8 @@ struct Entry {
     run_dir: Option<PathBuf>,
 }
 
-fn read_json<T: serde::de::DeserializeOwned>(path: &Path, what: &str) -> Result<T> {
+/// `path` read as JSON, `what` naming the expected contents in the error.
+pub(crate) fn read_json<T: serde::de::DeserializeOwned>(path: &Path, what: &str) -> Result<T> {
     let text = std::fs::read_to_string(path)
         .with_context(|| format!("{}: cannot read", path.display()))?;
     serde_json::from_str(&text).with_context(|| format!("{}: not {what}", path.display()))

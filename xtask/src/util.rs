@@ -106,6 +106,14 @@ pub(crate) mod testing {
     }
 }
 
+/// The (flag, path) pairs of the optional inputs or outputs that were given, for [`prepare_outputs`].
+pub(crate) fn given<'a>(optional: &[(&'a str, &'a Option<PathBuf>)]) -> Vec<(&'a str, &'a Path)> {
+    optional
+        .iter()
+        .filter_map(|&(flag, p)| p.as_deref().map(|p| (flag, p)))
+        .collect()
+}
+
 /// Before any work: refuses an output that would replace one of the command's inputs (the same path,
 /// or a link — symbolic or hard — to the same file), and creates the folder each output goes into.
 /// `inputs` and `outputs` are (flag, path) pairs, named in the error; inputs that do not exist are

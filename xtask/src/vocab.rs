@@ -264,8 +264,10 @@ pub(crate) fn build(args: BuildArgs) -> Result<()> {
     let mut outputs: Vec<(&str, &Path)> = vec![("--out", &args.out)];
     let summary = with_suffix(&args.out, ".json");
     outputs.push(("--out (summary)", &summary));
-    outputs.extend(args.corpus_out.as_deref().map(|p| ("--corpus-out", p)));
-    outputs.extend(args.init_out.as_deref().map(|p| ("--init-out", p)));
+    outputs.extend(crate::util::given(&[
+        ("--corpus-out", &args.corpus_out),
+        ("--init-out", &args.init_out),
+    ]));
     prepare_outputs(&[("--dataset", &args.dataset)], &outputs)?;
     let data = load(&args.dataset)?;
     build_vocabulary(&data, &args.dataset, &settings, &args.out)?;
