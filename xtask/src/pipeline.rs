@@ -14,6 +14,7 @@
 //! scorer over it). A failing stage names itself, the report says which stages ran, and the job exits
 //! non-zero. `<out>/summary.json` has the stages (commands, seconds, status) and the headline figures.
 
+use crate::results::read_json;
 use crate::util::write_json;
 use anyhow::{Context, Result};
 use serde::Serialize;
@@ -616,11 +617,6 @@ struct Links {
     longtail: String,
     closed_loop: String,
     training: String,
-}
-
-/// `path` read as JSON, `what` naming the expected contents in the error.
-fn read_json<T: serde::de::DeserializeOwned>(path: &Path, what: &str) -> Result<T> {
-    crate::results::read_json(path, what)
 }
 
 /// A training run's validation EPDMS at its first and last validation, and its best step.
