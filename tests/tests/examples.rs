@@ -3,6 +3,10 @@
 //! keeps `pub fn main` for this; `cargo run -p <crate> --example <name>` runs it alone.
 
 #[allow(unreachable_pub)]
+#[path = "../../crates/ztrs-agent/examples/shipped_model_plans.rs"]
+mod shipped_model_plans;
+
+#[allow(unreachable_pub)]
 #[path = "../../crates/ztrs-bench/examples/bench_inputs.rs"]
 mod bench_inputs;
 
@@ -43,12 +47,20 @@ mod insert_hazard;
 mod plan_one_frame;
 
 #[allow(unreachable_pub)]
+#[path = "../../crates/ztrs-pipeline/examples/fixture_commands.rs"]
+mod fixture_commands;
+
+#[allow(unreachable_pub)]
 #[path = "../../crates/ztrs-planner/examples/plan_red_light.rs"]
 mod plan_red_light;
 
 #[allow(unreachable_pub)]
 #[path = "../../crates/ztrs-render/examples/render_sensors.rs"]
 mod render_sensors;
+
+#[allow(unreachable_pub)]
+#[path = "../../crates/ztrs-report/examples/compare_reports.rs"]
+mod compare_reports;
 
 #[allow(unreachable_pub)]
 #[path = "../../crates/ztrs-rewards/examples/reward_table.rs"]
@@ -65,6 +77,11 @@ mod draw_scene;
 #[allow(unreachable_pub)]
 #[path = "../../crates/ztrs-vocab/examples/vocabulary_kmeans.rs"]
 mod vocabulary_kmeans;
+
+#[test]
+fn agent_example_runs() {
+    shipped_model_plans::main().unwrap();
+}
 
 #[test]
 fn bench_example_runs() {
@@ -117,6 +134,11 @@ fn model_example_runs() {
 }
 
 #[test]
+fn pipeline_example_runs() {
+    fixture_commands::main().unwrap();
+}
+
+#[test]
 fn planner_example_runs() {
     plan_red_light::main().unwrap();
 }
@@ -124,6 +146,11 @@ fn planner_example_runs() {
 #[test]
 fn render_example_runs() {
     render_sensors::main().unwrap();
+}
+
+#[test]
+fn report_example_runs() {
+    compare_reports::main().unwrap();
 }
 
 #[test]

@@ -14,7 +14,7 @@
 //! workspace crates it allows (their manifests) and through external crates (`Cargo.lock`), so a
 //! forbidden crate cannot come in one layer down. `[dev-dependencies]` are test code: they may add any
 //! workspace crate that does not itself depend on the crate under test (ztrs-epdms's tests read
-//! fixtures through ztrs-conformance and ztrs-vocab), but never a forbidden external crate and never
+//! fixtures through ztrs-vocab), but never a forbidden external crate and never
 //! `anyhow`.
 //!
 //! Source scans ("does no IO", no environment variables, one error enum) read a crate's `src/**/*.rs`
@@ -37,7 +37,7 @@ const ALLOWED: &[(&str, Option<&[&str]>)] = &[
     ("ztrs-render", Some(&["ztrs-scene"])),
     ("ztrs-model", Some(&["ztrs-scene", "ztrs-vocab"])),
     ("ztrs-vocab", Some(&["ztrs-scene"])),
-    ("ztrs-epdms", Some(&["ztrs-scene"])),
+    ("ztrs-epdms", Some(&["ztrs-scene", "ztrs-conformance"])),
     ("ztrs-planner", Some(&["ztrs-scene", "ztrs-epdms"])),
     (
         "ztrs-rewards",
@@ -85,6 +85,46 @@ const ALLOWED: &[(&str, Option<&[&str]>)] = &[
             "ztrs-rewards",
             "ztrs-vocab",
             "ztrs-eval",
+        ]),
+    ),
+    (
+        "ztrs-report",
+        Some(&["ztrs-scene", "ztrs-eval", "ztrs-viz", "ztrs-closedloop"]),
+    ),
+    (
+        "ztrs-agent",
+        Some(&[
+            "ztrs-scene",
+            "ztrs-render",
+            "ztrs-model",
+            "ztrs-epo",
+            "ztrs-eval",
+            "ztrs-planner",
+            "ztrs-epdms",
+            "ztrs-rewards",
+            "ztrs-vocab",
+            "ztrs-viz",
+            "ztrs-longtail",
+            "ztrs-closedloop",
+            "ztrs-report",
+        ]),
+    ),
+    (
+        "ztrs-pipeline",
+        Some(&[
+            "ztrs-scene",
+            "ztrs-import",
+            "ztrs-vocab",
+            "ztrs-rewards",
+            "ztrs-epdms",
+            "ztrs-planner",
+            "ztrs-eval",
+            "ztrs-model",
+            "ztrs-epo",
+            "ztrs-longtail",
+            "ztrs-closedloop",
+            "ztrs-viz",
+            "ztrs-report",
         ]),
     ),
     ("ztrs-bench", None),
@@ -157,6 +197,9 @@ const FORBIDDEN: &[(&str, &[&Family])] = &[
     ("ztrs-epo", &[&TINY_SKIA, &XML]),
     ("ztrs-longtail", &[&CANDLE, &TINY_SKIA, &XML]),
     ("ztrs-closedloop", &[&CANDLE, &TINY_SKIA, &XML]),
+    ("ztrs-report", &[&CANDLE, &PARRY2D, &XML]),
+    ("ztrs-agent", &[&PARRY2D, &XML]),
+    ("ztrs-pipeline", &[&PARRY2D]),
     ("ztrs-bench", &[]),
     ("ztrs-fuzz", &[&CANDLE, &TINY_SKIA]),
 ];
@@ -188,9 +231,6 @@ const IO_PATTERNS: &[&str] = &[
 
 /// Reading the environment at run time (`env!` and `option_env!` are compile time and allowed).
 const ENV_PATTERNS: &[&str] = &["std::env", "env::"];
-
-/// The library crates without an error type of their own.
-const NO_ERROR_TYPE: &[&str] = &["ztrs-bench"];
 
 fn crate_dirs() -> Vec<PathBuf> {
     let mut dirs: Vec<PathBuf> = std::fs::read_dir(repo_root().join("crates"))
@@ -696,7 +736,7 @@ fn each_library_crate_has_one_error_enum() {
     for dir in crate_dirs() {
         let name = crate_name(&dir);
         let manifest = dir.join("Cargo.toml");
-        let expected = usize::from(!NO_ERROR_TYPE.contains(&name.as_str()));
+        let expected = 1;
         let derives: Vec<SourceLine> = library_source(&dir, &mut violations)
             .into_iter()
             .filter(|l| {
@@ -729,10 +769,7 @@ fn each_library_crate_has_one_error_enum() {
             ));
         }
     }
-    report(
-        "each library crate (but ztrs-bench) has one thiserror enum",
-        &violations,
-    );
+    report("each library crate has one thiserror enum", &violations);
 }
 
 /// The text of `## {title}` in ARCHITECTURE.md, up to the next `## `, and the line of its heading.

@@ -1,15 +1,12 @@
-//! `cargo xtask import`: CommonRoad files and conformance cases into one dataset file.
+//! `cargo xtask import`: CommonRoad files and conformance cases into one dataset file
+//! (`ztrs_import::import`; the cases are read by `ztrs-conformance` and handed over as snapshots).
 
-use crate::util::{commonroad_files, prepare_outputs, progress, with_suffix, write_json};
-use anyhow::{Context, Result};
-use rayon::prelude::*;
-use serde::Serialize;
-use std::collections::BTreeMap;
+use crate::util::prepare_outputs;
+use ztrs_scene::files::{with_suffix, write_json};
+use anyhow::Result;
 use std::path::{Path, PathBuf};
-use std::time::Instant;
-use ztrs_import::ImportReport;
-use ztrs_import::commonroad::{self, CommonRoadConfig};
-use ztrs_scene::{Dataset, DatasetEntry};
+use ztrs_import::commonroad::CommonRoadConfig;
+use ztrs_import::{ImportOptions, Skip, Snapshot};
 
 #[derive(clap::Args)]
 pub(crate) struct Args {
@@ -33,26 +30,6 @@ pub(crate) struct Args {
     skip_bad_files: bool,
 }
 
-/// What the import saw, for the JSON report.
-#[derive(Serialize)]
-pub(crate) struct Summary {
-    pub(crate) files: usize,
-    pub(crate) scenes: usize,
-    pub(crate) egos: usize,
-    pub(crate) skipped: BTreeMap<String, usize>,
-    pub(crate) by_group: BTreeMap<String, GroupCounts>,
-    pub(crate) dataset_hash: String,
-    pub(crate) seconds: f64,
-    pub(crate) skips: Vec<ztrs_import::Skip>,
-}
-
-#[derive(Serialize, Default)]
-pub(crate) struct GroupCounts {
-    pub(crate) files: usize,
-    pub(crate) scenes: usize,
-    pub(crate) egos: usize,
-}
-
 pub(crate) fn run(args: Args) -> Result<()> {
     let report = args
         .report
@@ -60,7 +37,7 @@ pub(crate) fn run(args: Args) -> Result<()> {
         .unwrap_or_else(|| with_suffix(&args.out, ".import.json"));
     let mut inputs: Vec<(&str, &Path)> = vec![("--config", &args.config)];
     // Listed once: checked against the outputs here, then imported.
-    let listed = commonroad_files(&args.commonroad)?;
+    let listed = ztrs_import::commonroad_files(&args.commonroad)?;
     inputs.extend(listed.iter().map(|p| ("--commonroad", p.as_path())));
     inputs.extend(
         args.conformance
@@ -68,9 +45,14 @@ pub(crate) fn run(args: Args) -> Result<()> {
             .map(|p| ("--conformance", p.as_path())),
     );
     prepare_outputs(&inputs, &[("--out", &args.out), ("--report", &report)])?;
-    let config = CommonRoadConfig::from_toml_file(&args.config)?;
-    let (dataset, summary) = import(&listed, &args.conformance, &config, args.skip_bad_files)?;
-    print_summary(&summary);
+    let options = ImportOptions {
+        commonroad: listed,
+        config: CommonRoadConfig::from_toml_file(&args.config)?,
+        snapshots: conformance_snapshots(&args.conformance)?,
+        skip_bad_files: args.skip_bad_files,
+    };
+    let (dataset, summary) = ztrs_import::import(options, &crate::util::Bars)?;
+    print!("{summary}");
     if dataset.is_empty() {
         anyhow::bail!(
             "no scene was imported from {} file(s) (the skip reasons are above); nothing written to {}",
@@ -89,123 +71,29 @@ pub(crate) fn run(args: Args) -> Result<()> {
     Ok(())
 }
 
-/// Imports everything and returns the dataset and its summary.
-pub(crate) fn import(
-    commonroad_inputs: &[PathBuf],
-    conformance_inputs: &[PathBuf],
-    config: &CommonRoadConfig,
-    skip_bad_files: bool,
-) -> Result<(Dataset, Summary)> {
-    let start = Instant::now();
-    let files = commonroad_files(commonroad_inputs)?;
-    let bar = progress(files.len() as u64, "import");
-    let results: Vec<_> = files
-        .par_iter()
-        .map(|path| {
-            let result = commonroad::import_file(path, config);
-            bar.inc(1);
-            result
-        })
-        .collect();
-    bar.finish_and_clear();
-
-    let mut dataset = Dataset::new();
-    let mut report = ImportReport::default();
-    let mut by_group: BTreeMap<String, GroupCounts> = BTreeMap::new();
-    let mut failures = Vec::new();
-    for (path, result) in files.iter().zip(results) {
-        match result {
-            Ok(file) => {
-                let counts = by_group.entry(file.group.clone()).or_default();
-                counts.files += 1;
-                counts.scenes += file.report.scenes;
-                counts.egos += file.report.egos;
-                report.merge(file.report);
-                dataset
-                    .push_cut(file.cut)
-                    .with_context(|| format!("{}", path.display()))?;
-            }
-            Err(error) if skip_bad_files => {
-                report.files += 1;
-                report.skip(
-                    &path.display().to_string(),
-                    "file".into(),
-                    "file-error",
-                    error.to_string(),
-                );
-            }
-            Err(error) => failures.push(error.to_string()),
-        }
-    }
-    if !failures.is_empty() {
-        for failure in &failures {
-            eprintln!("error: {failure}");
-        }
-        anyhow::bail!(
-            "{} of {} files could not be imported (use --skip-bad-files to count them as skips)",
-            failures.len(),
-            files.len()
-        );
-    }
-
-    let case_files = ztrs_conformance::list_cases(conformance_inputs)?;
-    for path in &case_files {
-        match ztrs_conformance::read_case_scene(path) {
-            Ok(scene) => {
-                let counts = by_group.entry("conformance".into()).or_default();
-                counts.files += 1;
-                counts.scenes += 1;
-                counts.egos += 1;
-                report.files += 1;
-                report.scenes += 1;
-                report.egos += 1;
-                dataset.push(DatasetEntry {
-                    scene,
-                    previous: None,
-                })?;
-            }
+/// The scene cases under `inputs` as snapshots for the dataset (`ztrs_conformance` reads them); a case
+/// of another kind is a counted skip (`not-a-scene-case`).
+pub(crate) fn conformance_snapshots(inputs: &[PathBuf]) -> Result<Vec<Snapshot>> {
+    let mut snapshots = Vec::new();
+    for path in ztrs_conformance::list_cases(inputs)? {
+        snapshots.push(match ztrs_conformance::read_case_scene(&path) {
+            Ok(scene) => Snapshot::Scene {
+                path,
+                group: "conformance".into(),
+                scene: Box::new(scene),
+            },
             Err(ztrs_conformance::Error::Invalid { field, reason, .. }) if field == "format" => {
-                report.files += 1;
-                report.skip(
-                    &path.display().to_string(),
-                    "case".into(),
-                    "not-a-scene-case",
-                    reason,
-                );
+                Snapshot::Skipped(Skip {
+                    file: path.display().to_string(),
+                    element: "case".into(),
+                    reason: "not-a-scene-case".into(),
+                    detail: reason,
+                })
             }
             Err(error) => return Err(error.into()),
-        }
+        });
     }
-    let summary = Summary {
-        files: report.files,
-        scenes: report.scenes,
-        egos: report.egos,
-        skipped: report.skipped,
-        by_group,
-        dataset_hash: dataset.content_hash()?,
-        seconds: start.elapsed().as_secs_f64(),
-        skips: report.skips,
-    };
-    Ok((dataset, summary))
-}
-
-pub(crate) fn print_summary(summary: &Summary) {
-    println!(
-        "files: {}  scenes: {}  egos: {}  ({:.1} s)",
-        summary.files, summary.scenes, summary.egos, summary.seconds
-    );
-    for (group, counts) in &summary.by_group {
-        println!(
-            "  {group:<12} files {:>4}  scenes {:>6}  egos {:>5}",
-            counts.files, counts.scenes, counts.egos
-        );
-    }
-    if !summary.skipped.is_empty() {
-        println!("skipped:");
-        for (reason, n) in &summary.skipped {
-            println!("  {reason:<26} {n}");
-        }
-    }
+    Ok(snapshots)
 }
 
 #[cfg(test)]
@@ -263,6 +151,25 @@ mod refusal_tests {
         assert!(err.to_string().contains("would destroy the input"), "{err}");
         assert_eq!(std::fs::read(&xml)?, before);
         let _ = std::fs::remove_dir_all(&dir);
+        Ok(())
+    }
+
+    /// The fixture cases: scene cases become snapshots, the EC cases counted skips.
+    #[test]
+    fn conformance_cases_become_snapshots_or_skips() -> anyhow::Result<()> {
+        let root = crate::util::testing::root();
+        let snapshots = super::conformance_snapshots(&[root.join("data-fixtures/conformance")])?;
+        let scenes = snapshots
+            .iter()
+            .filter(|s| matches!(s, ztrs_import::Snapshot::Scene { group, .. } if group == "conformance"))
+            .count();
+        let skips = snapshots.len() - scenes;
+        assert!(scenes > 0, "scene cases");
+        assert!(snapshots.iter().all(|s| match s {
+            ztrs_import::Snapshot::Skipped(skip) => skip.reason == "not-a-scene-case",
+            ztrs_import::Snapshot::Scene { .. } => true,
+        }));
+        println!("{scenes} scene cases, {skips} others");
         Ok(())
     }
 }

@@ -1,12 +1,13 @@
-//! `cargo xtask make-longtail`: long-tail scenes made from a dataset of recorded ones (ztrs-longtail),
-//! with every frame's PDM-Closed reference plan, and their summary (JSON and Markdown).
+//! `cargo xtask make-longtail`: long-tail scenes made from a dataset of recorded ones, with every
+//! frame's PDM-Closed reference plan, and their summary (JSON and Markdown); the generation, the
+//! summary and the report are `ztrs_longtail::command`'s.
 
 use crate::planner::{load_config, plan_dataset, print_plan_summary, selected_entries};
-use crate::util::{prepare_outputs, progress, write_json};
-use anyhow::{Context, Result};
-use std::fmt::Write as _;
+use crate::util::{Bars, prepare_outputs};
+use anyhow::Result;
 use std::path::PathBuf;
-use ztrs_longtail::{LongtailConfig, LongtailSummary};
+use ztrs_longtail::LongtailConfig;
+use ztrs_longtail::command::{self, Invocation};
 use ztrs_scene::Dataset;
 
 #[derive(clap::Args)]
@@ -34,41 +35,18 @@ pub(crate) struct Args {
     planner: PathBuf,
 }
 
-fn summary_markdown(summary: &LongtailSummary, args: &Args) -> String {
-    let mut md = format!(
-        "# Long-tail scenes\n\n`cargo xtask make-longtail --dataset {} --out {} --seed {} --config {}`: \
-         {} base scenes tried.\n\n| kind | stage-1 scenes | stage-2 scenes | hidden objects |\n|---|---|---|---|\n",
-        args.dataset.display(),
-        args.out.display(),
-        args.seed,
-        args.config.display(),
-        summary.tried
-    );
-    for (kind, n) in &summary.made {
-        let _ = writeln!(
-            md,
-            "| {kind} | {n} | {} | {} |",
-            summary.stage2.get(kind).unwrap_or(&0),
-            summary.hidden.get(kind).unwrap_or(&0)
-        );
-    }
-    let _ = writeln!(
-        md,
-        "\nFollow-up starts dropped (not free): {}.\n\n| kind | skipped because | scenes |\n|---|---|---|",
-        summary.stage2_dropped
-    );
-    for (kind, reasons) in &summary.skipped {
-        for (reason, n) in reasons {
-            let _ = writeln!(md, "| {kind} | {reason} | {n} |");
-        }
-    }
-    md
-}
-
+/// `cargo xtask make-longtail`.
 pub(crate) fn run(args: Args) -> Result<()> {
+    let run = Invocation {
+        dataset: args.dataset,
+        out: args.out,
+        seed: args.seed,
+        config: args.config,
+    };
+    let (json, md) = run.summary_paths();
     let mut inputs: Vec<(&str, &std::path::Path)> = vec![
-        ("--dataset", &args.dataset),
-        ("--config", &args.config),
+        ("--dataset", &run.dataset),
+        ("--config", &run.config),
         ("--planner", &args.planner),
     ];
     inputs.extend(crate::util::given(&[(
@@ -78,47 +56,21 @@ pub(crate) fn run(args: Args) -> Result<()> {
     prepare_outputs(
         &inputs,
         &[
-            ("--out", &args.out),
-            ("--out (summary)", &args.out.with_extension("summary.json")),
-            ("--out (summary)", &args.out.with_extension("summary.md")),
+            ("--out", &run.out),
+            ("--out (summary)", &json),
+            ("--out (summary)", &md),
         ],
     )?;
-    let config = LongtailConfig::load(&args.config)?;
+    let config = LongtailConfig::load(&run.config)?;
     let planner = load_config(&args.planner)?;
-    let base = Dataset::load(&args.dataset)?;
+    let base = Dataset::load(&run.dataset)?;
     let indices = selected_entries(&base, args.group.as_deref(), args.validation_of.as_deref())?;
-    let bar = progress(indices.len() as u64, "long-tail scenes");
     let started = std::time::Instant::now();
-    let generated =
-        ztrs_longtail::generate(&base, &indices, &config, &planner, args.seed, &|| {
-            bar.inc(1)
-        })?;
-    bar.finish_and_clear();
+    let generated = command::make(&base, &indices, &config, &planner, run.seed, &Bars)?;
     let mut dataset = generated.dataset;
-    if dataset.is_empty() {
-        anyhow::bail!(
-            "no long-tail scene could be made from {} base scenes: {:?}",
-            indices.len(),
-            generated.summary.skipped
-        );
-    }
     let (plans, first_failure) = plan_dataset(&mut dataset, &planner, false)?;
     print_plan_summary(&plans, first_failure.as_deref());
-    if let Some(parent) = args.out.parent() {
-        std::fs::create_dir_all(parent)
-            .with_context(|| format!("{}: cannot create folder", parent.display()))?;
-    }
-    dataset.save(&args.out)?;
-    let summary = &generated.summary;
-    write_json(&args.out.with_extension("summary.json"), summary)?;
-    let md = summary_markdown(summary, &args);
-    ztrs_scene::write_atomically(&args.out.with_extension("summary.md"), md.as_bytes())?;
-    print!("{md}");
-    println!(
-        "wrote {} ({} entries) in {:.1} s",
-        args.out.display(),
-        dataset.len(),
-        started.elapsed().as_secs_f64()
-    );
+    let written = command::write(&dataset, &generated.summary, &run, started)?;
+    println!("{written}");
     Ok(())
 }

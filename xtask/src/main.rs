@@ -2,9 +2,6 @@
 //! configuration, calls the library crates and reports progress; no algorithm lives here.
 
 mod bench;
-mod bench_comfort;
-mod bench_model;
-mod bench_torch;
 mod closed_loop;
 mod conformance;
 mod fuzz;
@@ -12,7 +9,6 @@ mod import;
 mod longtail;
 mod pipeline;
 mod planner;
-mod results;
 mod rewards;
 mod sensor;
 mod show_plan;

@@ -1,9 +1,10 @@
-//! `cargo xtask show-scene`: a bird's-eye-view PNG of one scene of a dataset.
+//! `cargo xtask show-scene`: a bird's-eye-view PNG of one scene of a dataset (`ztrs_viz::show_scene`),
+//! or its scene ids (`Dataset::write_ids`) or digest (`Dataset::digest`).
 
-use anyhow::{Context, Result};
+use anyhow::Result;
 use std::path::PathBuf;
 use ztrs_scene::Dataset;
-use ztrs_viz::{BevOptions, render_bev, save_png};
+use ztrs_viz::{ShowOptions, show_scene};
 
 #[derive(clap::Args)]
 pub(crate) struct Args {
@@ -37,74 +38,24 @@ pub(crate) struct Args {
     fit: bool,
 }
 
+/// `cargo xtask show-scene`.
 pub(crate) fn run(args: Args) -> Result<()> {
     if !args.list {
         crate::util::prepare_outputs(&[("--dataset", &args.dataset)], &[("--out", &args.out)])?;
     }
     let dataset = Dataset::load(&args.dataset)?;
     if args.list {
-        use std::io::Write as _;
-        let mut out = std::io::stdout().lock();
-        for scene in dataset.scenes() {
-            // A reader that stops early (`| head`) ends the listing, not the program with a panic.
-            if let Err(e) = writeln!(out, "{}", scene.id) {
-                if e.kind() == std::io::ErrorKind::BrokenPipe {
-                    return Ok(());
-                }
-                return Err(e.into());
-            }
-        }
-        return Ok(());
-    }
-    if args.digest {
+        dataset.write_ids(&mut std::io::stdout().lock())?;
+    } else if args.digest {
+        println!("{}", dataset.digest()?);
+    } else {
+        let id = args.id.as_deref().unwrap_or_default();
+        let options =
+            ShowOptions::square(id, args.previous, args.size, args.metres_per_px, args.fit);
         println!(
-            "{} samples, {} recordings, scenes digest {}",
-            dataset.len(),
-            dataset.recordings().len(),
-            dataset.scenes_digest()?
+            "{}",
+            show_scene(&dataset, &args.dataset, &options, &args.out)?
         );
-        return Ok(());
     }
-    let id = args.id.as_deref().unwrap_or_default();
-    let index = dataset.position(id).with_context(|| {
-        format!(
-            "{}: no scene `{id}` (use --list to see the {} ids)",
-            args.dataset.display(),
-            dataset.len()
-        )
-    })?;
-    let scene = if args.previous {
-        dataset
-            .previous(index)
-            .with_context(|| format!("scene `{id}` has no previous frame"))?
-    } else {
-        &dataset.entries()[index].scene
-    };
-    let options = if args.fit {
-        BevOptions::fit(args.size, args.size)
-    } else {
-        BevOptions::ego_view(args.size, args.size, args.metres_per_px)
-    };
-    save_scene_png(scene, &options, &args.out)?;
-    println!(
-        "wrote {} ({}: {} agents, {} lanes, {} lights, command {:?})",
-        args.out.display(),
-        scene.id,
-        scene.agents.len(),
-        scene.map.lanes.len(),
-        scene.traffic_lights.len(),
-        scene.ego.command
-    );
-    Ok(())
-}
-
-/// Renders and writes one picture.
-pub(crate) fn save_scene_png(
-    scene: &ztrs_scene::Scene,
-    options: &BevOptions,
-    out: &std::path::Path,
-) -> Result<()> {
-    let pixmap = render_bev(scene, options, None).with_context(|| format!("scene {}", scene.id))?;
-    save_png(&pixmap, out)?;
     Ok(())
 }

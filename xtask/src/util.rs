@@ -1,4 +1,4 @@
-//! Shared helpers of the driver: progress bars, file discovery, atomic JSON output, and the command
+//! Shared helpers of the driver: progress bars, atomic JSON output, and the command
 //! lines that summaries print for people to reproduce a step.
 
 use anyhow::{Context, Result};
@@ -17,63 +17,41 @@ pub(crate) fn progress(len: u64, what: &str) -> ProgressBar {
     bar
 }
 
-/// Files under `inputs` (files as given, folders walked recursively, sorted) whose name satisfies `keep`.
-pub(crate) fn collect_files(
-    inputs: &[PathBuf],
-    keep: &dyn Fn(&str) -> bool,
-) -> Result<Vec<PathBuf>> {
-    let mut out = Vec::new();
-    for input in inputs {
-        if input.is_dir() {
-            walk(input, keep, &mut out)?;
-        } else if input.is_file() {
-            out.push(input.clone());
-        } else {
-            anyhow::bail!("{}: no such file or folder", input.display());
-        }
+/// Progress as bars on the terminal: the driver's [`ztrs_scene::Progress`] (one bar per task, drawn
+/// only on a terminal, as [`progress`] draws them).
+#[derive(Debug, Clone, Copy, Default)]
+pub(crate) struct Bars;
+
+struct Bar(ProgressBar);
+
+impl ztrs_scene::Progress for Bars {
+    fn task(&self, what: &str, len: u64) -> Box<dyn ztrs_scene::Task> {
+        Box::new(Bar(progress(len, what)))
     }
-    Ok(out)
-}
 
-/// The CommonRoad scenario files under `inputs` (`*.xml`, `*.xml.gz`; `*.solution.*` files are left
-/// out, also when named one by one).
-pub(crate) fn commonroad_files(inputs: &[PathBuf]) -> Result<Vec<PathBuf>> {
-    let files = collect_files(inputs, &|name: &str| {
-        (name.ends_with(".xml") || name.ends_with(".xml.gz")) && !name.contains(".solution.")
-    })?;
-    // Solution files named one by one (a shell glob) are left out as in a folder walk.
-    Ok(files
-        .into_iter()
-        .filter(|p| {
-            !p.file_name()
-                .is_some_and(|n| n.to_string_lossy().contains(".solution."))
-        })
-        .collect())
-}
-
-fn walk(dir: &Path, keep: &dyn Fn(&str) -> bool, out: &mut Vec<PathBuf>) -> Result<()> {
-    let mut entries: Vec<PathBuf> = std::fs::read_dir(dir)
-        .with_context(|| format!("{}: cannot list folder", dir.display()))?
-        .map(|e| e.map(|e| e.path()))
-        .collect::<std::result::Result<_, _>>()
-        .with_context(|| format!("{}: cannot list folder", dir.display()))?;
-    entries.sort();
-    for path in entries {
-        if path.is_dir() {
-            walk(&path, keep, out)?;
-        } else if path.file_name().and_then(|n| n.to_str()).is_some_and(keep) {
-            out.push(path);
-        }
+    fn note(&self, line: &str) {
+        println!("{line}");
     }
-    Ok(())
 }
 
-/// Writes pretty JSON atomically.
-pub(crate) fn write_json(path: &Path, value: &impl serde::Serialize) -> Result<()> {
-    let mut bytes = serde_json::to_vec_pretty(value)?;
-    bytes.push(b'\n');
-    ztrs_scene::write_atomically(path, &bytes)?;
-    Ok(())
+impl ztrs_scene::Task for Bar {
+    fn advance(&self, n: u64) {
+        self.0.inc(n);
+    }
+    fn message(&self, text: &str) {
+        self.0.set_message(text.to_string());
+    }
+    fn finish(&self) {
+        self.0.finish_and_clear();
+    }
+    fn restart(&self, len: u64, done: u64) {
+        self.0.set_length(len);
+        self.0.set_position(done);
+        self.0.reset_eta();
+    }
+    fn note(&self, line: &str) {
+        self.0.println(line);
+    }
 }
 
 /// Test helpers shared by the driver's modules.
@@ -151,30 +129,9 @@ pub(crate) fn prepare_outputs(inputs: &[(&str, &Path)], outputs: &[(&str, &Path)
     Ok(())
 }
 
-/// `path` with `suffix` appended to its file name (`out.rwd` → `out.rwd.partial`).
-pub(crate) fn with_suffix(path: &Path, suffix: &str) -> PathBuf {
-    let mut name = path
-        .file_name()
-        .map(|n| n.to_os_string())
-        .unwrap_or_default();
-    name.push(suffix);
-    path.with_file_name(name)
-}
-
-/// An error and its causes, each cause left out where the message before already says it (library
-/// errors carry their source's text, so anyhow's `{:#}` would print an OS error twice).
+/// An error and its causes, each said once (`ztrs_scene::error_chain`).
 pub(crate) fn error_chain(error: &anyhow::Error) -> String {
-    let mut out = String::new();
-    for cause in error.chain() {
-        let text = cause.to_string();
-        if !out.contains(&text) {
-            if !out.is_empty() {
-                out.push_str(": ");
-            }
-            out.push_str(&text);
-        }
-    }
-    out
+    ztrs_scene::error_chain(error.as_ref())
 }
 
 /// The most worker threads a command accepts (more would only spawn threads that wait).

@@ -1,10 +1,11 @@
 //! Criterion benchmarks of the EPDMS scorer on the full-vocabulary conformance scene: simulation alone,
-//! scene preparation, and the whole batch (composition, simulation, every sub-score) on one thread.
+//! scene preparation, and the whole batch (composition, simulation, every sub-score) on one thread, in
+//! the settings of `cargo xtask bench epdms` (`ztrs_bench::SCORE_CONFIG`).
 
 use criterion::{BenchmarkId, Criterion, Throughput, criterion_group, criterion_main};
 use std::hint::black_box;
 use ztrs_epdms::State;
-use ztrs_epdms::score::{HumanFilter, ProgressMode, ScoreConfig, Scorer};
+use ztrs_epdms::score::Scorer;
 use ztrs_epdms::simulation::{compose_plan, simulate};
 use ztrs_scene::Pose;
 
@@ -29,12 +30,7 @@ fn bench(c: &mut Criterion) {
     });
 
     let pool = rayon::ThreadPoolBuilder::new().num_threads(1).build();
-    let config = ScoreConfig {
-        progress_mode: ProgressMode::RewardGeneration,
-        human_filter: HumanFilter::Off,
-        keep_states: false,
-        keep_comfort_series: false,
-    };
+    let config = ztrs_bench::SCORE_CONFIG;
     if let (Ok(pool), Ok(scorer)) = (pool, Scorer::new(&scene)) {
         for n in [1024usize, 8192] {
             let refs: Vec<&[Pose]> = plans.iter().take(n).map(Vec::as_slice).collect();

@@ -6,23 +6,13 @@
 //!
 //! Run it with `cargo run -p ztrs-bench --example bench_inputs`.
 
-use std::path::{Path, PathBuf};
-use ztrs_bench::{REAL_SET, REAL_SET_COMMANDS, full_vocabulary_case};
-use ztrs_epdms::score::{HumanFilter, ProgressMode, ScoreConfig, Scorer};
+use ztrs_bench::{REAL_SET, REAL_SET_COMMANDS, SCORE_CONFIG, full_vocabulary_case, repository};
+use ztrs_epdms::score::Scorer;
 use ztrs_scene::Pose;
-
-/// The first ancestor of this crate's folder that holds `data-fixtures/`.
-fn repository_root() -> Result<PathBuf, Box<dyn std::error::Error>> {
-    Path::new(env!("CARGO_MANIFEST_DIR"))
-        .ancestors()
-        .find(|dir| dir.join("data-fixtures").is_dir())
-        .map(Path::to_path_buf)
-        .ok_or_else(|| "no data-fixtures folder above this crate".into())
-}
 
 /// Runs the example (`pub` so that the workspace tests can run it too).
 pub fn main() -> Result<(), Box<dyn std::error::Error>> {
-    let root = repository_root()?;
+    let root = repository();
 
     // The benchmark's scene and proposals (read from data-fixtures/; this call panics without them).
     let (scene, plans) = full_vocabulary_case();
@@ -35,16 +25,10 @@ pub fn main() -> Result<(), Box<dyn std::error::Error>> {
     );
 
     // The first 512 proposals through the batch scorer, on one thread, in the benchmark's settings.
-    let config = ScoreConfig {
-        progress_mode: ProgressMode::RewardGeneration,
-        human_filter: HumanFilter::Off,
-        keep_states: false,
-        keep_comfort_series: false,
-    };
     let scorer = Scorer::new(&scene)?;
     let slice: Vec<&[Pose]> = plans.iter().take(512).map(Vec::as_slice).collect();
     let pool = rayon::ThreadPoolBuilder::new().num_threads(1).build()?;
-    let scores = pool.install(|| scorer.score_batch_with_scene_reference(&slice, &config))?;
+    let scores = pool.install(|| scorer.score_batch_with_scene_reference(&slice, &SCORE_CONFIG))?;
     // The first proposal of the highest reward.
     let (best, score) = scores
         .proposals

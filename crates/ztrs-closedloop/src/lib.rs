@@ -27,10 +27,22 @@
 //! Everything is a pure function of the recording, the key, the planner and the config: episodes run in
 //! parallel and come back in order, the same for any thread count.
 //!
+//! The tables of a run ([`report`]): [`ClosedLoopSummary`] and [`ClosedLoopReport`] (overall and per
+//! data group), [`RunReport`] (the JSON document, with a `Display` of what the driver prints) and one CSV
+//! line per episode ([`EpisodeRow`], [`episodes_csv`]). The body of `cargo xtask closed-loop` on a
+//! loaded dataset ([`command`]): the episode starts ([`starts`]), [`run`] (episodes with progress, the
+//! report) and the pictures asked for ([`Run::pictures`]).
+//!
 //! What this crate does not do: render sensors (a learned planner brings its own, behind
-//! `ztrs_eval::Planner`), read files, or draw (the driver draws an episode from its [`EpisodeResult`]).
+//! `ztrs_eval::Planner`), read or write files (it builds the texts and types; the caller writes them),
+//! or draw (the driver draws an episode through [`run_episode_watched`], e.g. with `ztrs_viz`).
 
+pub mod command;
 pub mod hd;
+pub mod report;
+
+pub use command::{Picture, Run, RunOptions, run, starts};
+pub use report::{ClosedLoopReport, ClosedLoopSummary, EpisodeRow, RunReport, episodes_csv};
 
 use hd::{PlanScore, score_plan};
 use rayon::prelude::*;
@@ -71,6 +83,28 @@ pub enum Error {
         episode: String,
         /// The cause.
         source: Box<ztrs_eval::Error>,
+    },
+    /// No selected sample of the dataset is cut from a recording.
+    #[error("{dataset}: no sample cut from a recording to start an episode from")]
+    NoEpisode {
+        /// The dataset, as the run names it.
+        dataset: String,
+    },
+    /// A picture asked for names no episode of the run.
+    #[error("picture {wanted}: not an episode of this run (`first`, `worst` or an episode id)")]
+    UnknownEpisode {
+        /// The name asked for.
+        wanted: String,
+    },
+    /// An episode CSV line that [`EpisodeRow::parse_csv`] cannot read.
+    #[error("episode CSV line {line}: {column}: {reason}")]
+    Csv {
+        /// The line, from 1.
+        line: usize,
+        /// The column (or `header`, `line`).
+        column: &'static str,
+        /// What is wrong.
+        reason: String,
     },
 }
 
@@ -615,103 +649,6 @@ pub fn run_episode_watched(
         path,
         key_frames,
     })
-}
-
-/// Means over episodes.
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
-pub struct ClosedLoopSummary {
-    /// Episodes.
-    pub episodes: usize,
-    /// Mean HD-Score.
-    pub hd_score: f64,
-    /// Mean route completion.
-    pub route_completion: f64,
-    /// Share of episodes that ended in an at-fault collision.
-    pub collision_rate: f64,
-    /// Share of episodes that ended in any collision.
-    pub any_collision_rate: f64,
-    /// Share of episodes that ended off road.
-    pub offroad_rate: f64,
-    /// Share of episodes that ended without a plan.
-    pub no_plan_rate: f64,
-    /// Means of the key frames' NC, DAC, TTC and comfort (per episode, then over episodes).
-    pub nc: f64,
-    /// DAC.
-    pub dac: f64,
-    /// TTC.
-    pub ttc: f64,
-    /// Comfort.
-    pub comfort: f64,
-    /// Mean seconds driven against the route.
-    pub wrong_way_s: f64,
-}
-
-impl ClosedLoopSummary {
-    /// The summary of `episodes`.
-    pub fn of<'a>(episodes: impl Iterator<Item = &'a EpisodeResult> + Clone) -> ClosedLoopSummary {
-        let n = episodes.clone().count();
-        let mean = |f: &dyn Fn(&EpisodeResult) -> f64| {
-            if n == 0 {
-                f64::NAN
-            } else {
-                episodes.clone().map(f).sum::<f64>() / n as f64
-            }
-        };
-        let share = |f: &dyn Fn(&End) -> bool| mean(&|e| f64::from(u8::from(f(&e.end))));
-        ClosedLoopSummary {
-            episodes: n,
-            hd_score: mean(&|e| e.hd_score),
-            route_completion: mean(&|e| e.route_completion),
-            collision_rate: share(&|e| matches!(e, End::Collision { at_fault: true, .. })),
-            any_collision_rate: share(&|e| matches!(e, End::Collision { .. })),
-            offroad_rate: share(&|e| matches!(e, End::OffRoad { .. })),
-            no_plan_rate: share(&|e| matches!(e, End::NoPlan { .. })),
-            nc: mean(&|e| e.nc),
-            dac: mean(&|e| e.dac),
-            ttc: mean(&|e| e.ttc),
-            comfort: mean(&|e| e.comfort),
-            wrong_way_s: mean(&|e| e.wrong_way_s),
-        }
-    }
-}
-
-/// A closed-loop report: overall and per data group.
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
-pub struct ClosedLoopReport {
-    /// The planner's name.
-    pub planner: String,
-    /// The dataset, as the caller names it.
-    pub dataset: String,
-    /// `log-replay` or `idm`.
-    pub agents: String,
-    /// Over every episode.
-    #[serde(flatten)]
-    pub overall: ClosedLoopSummary,
-    /// Per data group.
-    pub groups: BTreeMap<String, ClosedLoopSummary>,
-}
-
-impl ClosedLoopReport {
-    /// The report of `episodes`.
-    pub fn new(planner: &str, dataset: &str, agents: &str, episodes: &[EpisodeResult]) -> Self {
-        let groups: std::collections::BTreeSet<&str> =
-            episodes.iter().map(|e| e.group.as_str()).collect();
-        ClosedLoopReport {
-            planner: planner.into(),
-            dataset: dataset.into(),
-            agents: agents.into(),
-            overall: ClosedLoopSummary::of(episodes.iter()),
-            groups: groups
-                .into_iter()
-                .map(|g| {
-                    (
-                        g.to_string(),
-                        ClosedLoopSummary::of(episodes.iter().filter(move |e| e.group == g)),
-                    )
-                })
-                .collect(),
-        }
-    }
 }
 
 /// Runs every episode (a recording and a key each) in parallel on the current rayon pool, in order;

@@ -1,27 +1,15 @@
-//! The typed error of the conformance reader: every variant names the file, and where it can, the element
+//! The typed error of the conformance reader and the suite run: every variant names the file, and where it can, the element
 //! and the field.
 
 use std::path::PathBuf;
 
-/// A failure to read a conformance case.
+/// A failure to read a conformance case, or to check a suite against the metric.
 #[derive(Debug, thiserror::Error)]
 pub enum Error {
-    /// The file or folder could not be read.
-    #[error("{path}: {source}")]
-    Io {
-        /// The file or folder.
-        path: PathBuf,
-        /// The underlying error.
-        source: std::io::Error,
-    },
-    /// The file is not valid UTF-8 text (or its gzip stream is broken).
-    #[error("{path}: {reason}")]
-    Encoding {
-        /// The file.
-        path: PathBuf,
-        /// What is wrong.
-        reason: String,
-    },
+    /// A file or folder could not be read (it does not exist, cannot be listed, its gzip stream is
+    /// broken or its text is not UTF-8): the error of `ztrs_scene::files`, which names the path.
+    #[error(transparent)]
+    File(ztrs_scene::Error),
     /// The file is not well-formed JSON, or a value has the wrong JSON shape (missing key, unknown key,
     /// wrong type, wrong fixed length).
     #[error("{path}:{line}:{column}: {field}: {message}")]
@@ -52,6 +40,21 @@ pub enum Error {
         field: String,
         /// What was expected.
         reason: String,
+    },
+    /// No case file under the inputs of a suite run.
+    #[error("no conformance cases under {inputs:?}")]
+    NoCases {
+        /// The inputs searched.
+        inputs: Vec<PathBuf>,
+    },
+    /// The metric refused a case (an out-of-range vocabulary index, a scene it cannot score): the
+    /// metric's own error, with the case file.
+    #[error("{path}: {source}")]
+    Metric {
+        /// The case file.
+        path: PathBuf,
+        /// The metric's error.
+        source: Box<dyn std::error::Error + Send + Sync>,
     },
     /// A built scene broke an invariant of the scene model (a bug in the conversion, reported with the
     /// file so that it can be reproduced).

@@ -1,39 +1,11 @@
-//! Reading case files: plain or gzipped text, typed JSON parsing whose errors name the JSON path of the
-//! offending value, and the top-level `format` probe.
+//! Parsing case files (read as text by `ztrs_scene::files::read_text`, plain or gzipped): typed JSON
+//! parsing whose errors name the JSON path of the offending value, and the top-level `format` probe.
 
 use crate::{Error, Result};
 use serde::Deserialize;
 use serde::de::{self, DeserializeOwned, IgnoredAny, MapAccess, Visitor};
 use std::fmt;
-use std::io::Read;
 use std::path::Path;
-
-/// Reads a text file, gunzipping it first when it starts with the gzip magic (`.json.gz` cases).
-///
-/// # Errors
-/// [`Error::Io`] or [`Error::Encoding`] naming the path.
-pub fn read_text(path: &Path) -> Result<String> {
-    let bytes = std::fs::read(path).map_err(|source| Error::Io {
-        path: path.to_path_buf(),
-        source,
-    })?;
-    let bytes = if bytes.starts_with(&[0x1f, 0x8b]) {
-        let mut out = Vec::with_capacity(bytes.len() * 8);
-        flate2::read::MultiGzDecoder::new(&bytes[..])
-            .read_to_end(&mut out)
-            .map_err(|e| Error::Encoding {
-                path: path.to_path_buf(),
-                reason: format!("gzip: {e}"),
-            })?;
-        out
-    } else {
-        bytes
-    };
-    String::from_utf8(bytes).map_err(|e| Error::Encoding {
-        path: path.to_path_buf(),
-        reason: format!("not UTF-8: {e}"),
-    })
-}
 
 /// Parses `text` (the contents of `path`) as a `T`.
 ///

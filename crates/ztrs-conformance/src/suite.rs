@@ -3,7 +3,7 @@
 
 use crate::case::{EC_CASE_FORMAT, EcCase, SCENE_CASE_FORMAT, SceneCase};
 use crate::error::invalid;
-use crate::json::{parse, probe_format, read_text};
+use crate::json::{parse, probe_format};
 use crate::{Error, Result};
 use std::collections::HashMap;
 use std::path::{Path, PathBuf};
@@ -42,50 +42,17 @@ pub fn is_case_file_name(name: &str) -> bool {
 }
 
 /// The case files under `inputs`: files as given, folders walked recursively (entries sorted by path at
-/// each level), keeping `*.json` and `*.json.gz`.
+/// each level), keeping `*.json` and `*.json.gz` (`ztrs_scene::files::collect_files`).
 ///
 /// # Errors
-/// [`Error::Io`] for an input that does not exist or a folder that cannot be listed.
+/// [`Error::File`] for an input that does not exist or a folder that cannot be listed.
 pub fn list_cases(inputs: &[PathBuf]) -> Result<Vec<PathBuf>> {
-    let mut out = Vec::new();
-    for input in inputs {
-        if input.is_dir() {
-            walk(input, &mut out)?;
-        } else if input.is_file() {
-            out.push(input.clone());
-        } else {
-            return Err(Error::Io {
-                path: input.clone(),
-                source: std::io::Error::new(std::io::ErrorKind::NotFound, "no such file or folder"),
-            });
-        }
-    }
-    Ok(out)
+    ztrs_scene::files::collect_files(inputs, &is_case_file_name).map_err(Error::File)
 }
 
-fn walk(dir: &Path, out: &mut Vec<PathBuf>) -> Result<()> {
-    let io = |source| Error::Io {
-        path: dir.to_path_buf(),
-        source,
-    };
-    let mut entries: Vec<PathBuf> = std::fs::read_dir(dir)
-        .map_err(io)?
-        .map(|e| e.map(|e| e.path()))
-        .collect::<std::io::Result<_>>()
-        .map_err(io)?;
-    entries.sort();
-    for path in entries {
-        if path.is_dir() {
-            walk(&path, out)?;
-        } else if path
-            .file_name()
-            .and_then(|n| n.to_str())
-            .is_some_and(is_case_file_name)
-        {
-            out.push(path);
-        }
-    }
-    Ok(())
+/// The text of a case file, plain or gzipped (`ztrs_scene::files::read_text`).
+fn read_text(path: &Path) -> Result<String> {
+    ztrs_scene::files::read_text(path).map_err(Error::File)
 }
 
 /// The `format` error for a file that is not of the `expected` format.
@@ -116,7 +83,7 @@ fn ec_case_from_text(text: &str, path: &Path) -> Result<EcCase> {
 /// Reads one case file (`.json` or `.json.gz`) of either format, by its `format` key.
 ///
 /// # Errors
-/// [`Error::Io`] / [`Error::Encoding`] if the file cannot be read; [`Error::Json`] (line, column and JSON
+/// [`Error::File`] if the file cannot be read (or is not UTF-8 text); [`Error::Json`] (line, column and JSON
 /// path) if it is not JSON, lacks a key, has an unknown key or a value of the wrong type or fixed length;
 /// [`Error::Invalid`] for an unknown or missing `format` or a count the contract fixes
 /// ([`SceneCase::validate`], [`EcCase::validate`]).
@@ -197,12 +164,14 @@ pub struct DirScenes {
 /// Reads every `*.json` and `*.json.gz` file of `dir` (not recursive), in file-name order, into scenes.
 ///
 /// # Errors
-/// [`Error::Io`] if the folder cannot be listed; any error of [`read_case_scene`] for a scene case; an
+/// [`Error::File`] if the folder cannot be listed; any error of [`read_case_scene`] for a scene case; an
 /// [`Error::Invalid`] if two files have the same `case_id`.
 pub fn scenes_in_dir(dir: &Path) -> Result<DirScenes> {
-    let io = |source| Error::Io {
-        path: dir.to_path_buf(),
-        source,
+    let io = |source| {
+        Error::File(ztrs_scene::Error::Io {
+            path: dir.to_path_buf(),
+            source,
+        })
     };
     let mut files: Vec<(std::ffi::OsString, PathBuf)> = Vec::new();
     for entry in std::fs::read_dir(dir).map_err(io)? {

@@ -23,7 +23,7 @@ fn temp_dir(test: &str) -> PathBuf {
 }
 
 fn fixture_json(relative: &str) -> Value {
-    let text = ztrs_conformance::read_text(&suite().join(relative)).unwrap();
+    let text = ztrs_scene::files::read_text(&suite().join(relative)).unwrap();
     serde_json::from_str(&text).unwrap()
 }
 
@@ -75,7 +75,7 @@ fn values_are_bit_exact() {
     }
     // Shortest round-trip decimals parse to the float Rust's own parser gives.
     let text =
-        ztrs_conformance::read_text(&suite().join("epdms/v_carpark_hole_1109.json.gz")).unwrap();
+        ztrs_scene::files::read_text(&suite().join("epdms/v_carpark_hole_1109.json.gz")).unwrap();
     let needle = "\"progress_raw\":[";
     let at = text.find(needle).unwrap() + needle.len();
     let first: f64 = text[at..]
@@ -102,7 +102,7 @@ fn gzipped_and_plain_files_read_the_same() {
         if !gz.exists() {
             continue;
         }
-        let text = ztrs_conformance::read_text(&gz).unwrap();
+        let text = ztrs_scene::files::read_text(&gz).unwrap();
         let plain = dir.join("case.json");
         std::fs::write(&plain, text).unwrap();
         assert_eq!(read_case(&plain).unwrap(), read_case(&gz).unwrap());
@@ -110,7 +110,7 @@ fn gzipped_and_plain_files_read_the_same() {
     let plain_scene = {
         let gz = suite().join("epdms/v_intersection_red_1091.json.gz");
         let plain = dir.join("v_intersection_red_1091.json");
-        std::fs::write(&plain, ztrs_conformance::read_text(&gz).unwrap()).unwrap();
+        std::fs::write(&plain, ztrs_scene::files::read_text(&gz).unwrap()).unwrap();
         let mut scene = ztrs_conformance::read_case_scene(&plain).unwrap();
         scene.source.file = gz.display().to_string();
         (scene, ztrs_conformance::read_case_scene(&gz).unwrap())
@@ -308,7 +308,7 @@ fn formats_are_told_apart() {
     let missing = suite().join("nowhere");
     assert!(matches!(
         ztrs_conformance::list_cases(&[missing]).unwrap_err(),
-        Error::Io { .. }
+        Error::File(ztrs_scene::Error::Io { .. })
     ));
 }
 

@@ -32,6 +32,12 @@ pub enum Error {
         /// Its value.
         value: f64,
     },
+    /// A conformance case's proposal names a vocabulary entry the caller's vocabulary does not have.
+    #[error("proposal {label}: no such entry in the vocabulary")]
+    UnknownProposal {
+        /// The proposal's label (`vocab#<index>`).
+        label: String,
+    },
     /// The scene cannot be scored.
     #[error("scene {scene_id}: {field}: {reason}")]
     InvalidScene {

@@ -13,17 +13,23 @@
 //!    frames' comfort, in the aggregator's and in ZTRS's variant).
 //! 4. [`score`]: EP in evaluation and reward-generation mode, the aggregates, and the batch API.
 //!
+//! [`conformance`] computes, with the same scorer and formulas, every output a case of the conformance
+//! suite expects (`ztrs_conformance`'s typed cases in, its typed outputs out), so that
+//! `ztrs_conformance::check::run` can compare them with the reference's.
+//!
 //! Geometry is exact f64 with hand-written broad phases, not parry2d: parry2d is f32 only and, measured
 //! as the broad phase on real scenes, 4.4× slower for map points and 0.5–1.6 % slower per batch for
 //! agents; [`metrics`] gives the numbers and how to rerun them.
 //!
-//! What this crate does not do: read files (callers pass `ztrs_scene::Scene`s), plan (PDM-Closed is
+//! What this crate does not do: read files (callers pass `ztrs_scene::Scene`s and read cases through
+//! `ztrs-conformance`), compare with the reference's outputs (that is `ztrs_conformance::check`), plan (PDM-Closed is
 //! `ztrs-planner`), store rewards or know anything about the learned model.
 
 mod error;
 mod state;
 
 pub mod comfort;
+pub mod conformance;
 pub mod metrics;
 pub mod score;
 pub mod simulation;

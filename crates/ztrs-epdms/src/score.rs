@@ -7,8 +7,8 @@
 //!   else 1. [`ProgressMode::RewardGeneration`] (ZTRS/GTRS `PROGRESS_MODE=gen_gt`): EP = masked_b / norm_b
 //!   if norm_b > 5 m, else 1. Either way a trajectory's score depends only on itself and the reference, so
 //!   a batch can be split across threads without changing any value.
-//! - **Aggregates.** `pdm_score = NC·DAC·DDC·TLC × (5·EP + 5·TTC + 2·LK + 2·HC) / 14` (the reward, EC
-//!   excluded) and [`epdms_with_ec`] = the same with `+ 2·EC` over 16.
+//! - **Aggregates.** [`pdm_score`] `= NC·DAC·DDC·TLC × (5·EP + 5·TTC + 2·LK + 2·HC) / 14` (the reward,
+//!   EC excluded) and [`epdms_with_ec`] = the same with `+ 2·EC` over 16.
 //! - **Human filter** ([`HumanFilter`]): off, or the ZTRS vocabulary-reward variant of NAVSIM's filter:
 //!   every column in which the recorded human scores 0 becomes 1 for every trajectory, and `pdm_score`
 //!   becomes 1 everywhere if the human's own `pdm_score` is 0 (it is not recomputed otherwise).
@@ -89,6 +89,11 @@ pub struct TrajectoryScore {
 }
 
 impl TrajectoryScore {
+    /// `progress_raw × multiplier`: for the reference plan, the EP normaliser of a batch.
+    pub fn masked_progress(&self) -> f64 {
+        self.progress_raw * self.multiplier
+    }
+
     /// The first sub-score (or the aggregate, or the raw progress) that is NaN or outside its range:
     /// scores in [0, 1], the raw progress finite.
     pub fn out_of_range(&self) -> Option<(&'static str, f64)> {
@@ -123,6 +128,12 @@ pub struct BatchScores {
     pub proposal_states: Option<Vec<SimulatedStates>>,
     /// With [`ScoreConfig::keep_comfort_series`]: each proposal's comfort series.
     pub proposal_comfort_series: Option<Vec<ComfortSeries>>,
+}
+
+/// The aggregate without EC (the reward, and `pdm_score` in either EP mode), with `multiplier` =
+/// NC·DAC·DDC·TLC: `multiplier × (5·EP + 5·TTC + 2·LK + 2·HC) / 14`.
+pub fn pdm_score(multiplier: f64, ep: f64, ttc: f64, lk: f64, hc: f64) -> f64 {
+    multiplier * (5.0 * ep + 5.0 * ttc + 2.0 * lk + 2.0 * hc) / 14.0
 }
 
 /// The full EPDMS of one sample with its EC value: multipliers × (5 EP + 5 TTC + 2 LK + 2 HC + 2 EC) / 16.
@@ -172,7 +183,7 @@ impl Partial {
         } else {
             0.0
         };
-        let pdm_score = multiplier * (5.0 * ep + 5.0 * g.ttc + 2.0 * g.lk + 2.0 * hc) / 14.0;
+        let pdm_score = pdm_score(multiplier, ep, g.ttc, g.lk, hc);
         let score = TrajectoryScore {
             nc: g.nc,
             dac: g.dac,

@@ -57,12 +57,22 @@ pub enum Error {
         last_checkpoint: Option<PathBuf>,
     },
     /// The renderer failed on a scene.
-    #[error("scene {scene}: frame: {reason}")]
+    #[error("scene {scene}: frame: {source}")]
     Frames {
         /// The scene id.
         scene: String,
-        /// What failed.
-        reason: String,
+        /// The renderer's error.
+        source: crate::frames::FrameError,
+    },
+    /// The renderer gave a frame of the wrong size.
+    #[error("scene {scene}: frame: {values} values; expected {expected}")]
+    FrameSize {
+        /// The scene id.
+        scene: String,
+        /// Values rendered.
+        values: usize,
+        /// The shape expected, `c x h x w`.
+        expected: String,
     },
     /// A checkpoint or optimiser file is unusable.
     #[error("{}: {reason}", path.display())]

@@ -8,6 +8,10 @@ use candle_core::{Device, Tensor};
 use ztrs_model::{Model, STATUS_DIM};
 use ztrs_scene::{Pose, Scene};
 
+/// What a [`Frames`] renderer reports when it cannot draw a scene: its own typed error, kept whole
+/// (the caller adds the scene).
+pub type FrameError = Box<dyn std::error::Error + Send + Sync>;
+
 /// A source of sensor frames: `channels × height × width` values in [0, 1] for a scene at its t0.
 pub trait Frames: Send + Sync {
     /// (channels, height, width).
@@ -16,8 +20,8 @@ pub trait Frames: Send + Sync {
     /// Appends the frame of `scene` to `out` (`shape()` product values, channel-major).
     ///
     /// # Errors
-    /// A description of what failed (the caller adds the scene).
-    fn render(&self, scene: &Scene, out: &mut Vec<f32>) -> std::result::Result<(), String>;
+    /// The renderer's error (the caller adds the scene).
+    fn render(&self, scene: &Scene, out: &mut Vec<f32>) -> std::result::Result<(), FrameError>;
 
     /// Metadata the trainer writes into every checkpoint so that an evaluation can draw the same frames
     /// (the driver's camera: `ztrs.sensor`, its settings as TOML); none by default.
@@ -38,14 +42,15 @@ pub fn render_batch(frames: &dyn Frames, scenes: &[&Scene]) -> Result<(Vec<f32>,
         let before = pixels.len();
         frames
             .render(scene, &mut pixels)
-            .map_err(|reason| Error::Frames {
+            .map_err(|source| Error::Frames {
                 scene: scene.id.clone(),
-                reason,
+                source,
             })?;
         if pixels.len() - before != c * h * w {
-            return Err(Error::Frames {
+            return Err(Error::FrameSize {
                 scene: scene.id.clone(),
-                reason: format!("{} values; expected {c} x {h} x {w}", pixels.len() - before),
+                values: pixels.len() - before,
+                expected: format!("{c} x {h} x {w}"),
             });
         }
         status.extend(ztrs_model::ego_status(scene));

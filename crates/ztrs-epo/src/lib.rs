@@ -23,10 +23,11 @@
 //!   a model as a `ztrs_eval::Planner`), [`step`] (one update) and [`mod@train`] (the run: inputs checked
 //!   against the table's hashes, a loader thread, `log.jsonl`, validations through the evaluation
 //!   protocol, checkpoints with the optimiser state, `--resume` bit for bit, the stop on a non-finite
-//!   loss). docs/training.md has the design and the measurements.
+//!   loss). docs/training.md has the design and the measurements; [`summary`] (a run folder's
+//!   `summary.json`, [`RunSummary`], with the rule-based [`baselines`] on the same validation scenes).
 //!
 //! What it does not do: render sensors (the caller's [`Frames`]), draw curves or write the run's
-//! summaries (`cargo xtask train` does), or build datasets, vocabularies and reward tables.
+//! summaries (`ztrs-agent`'s `train` does), or build datasets, vocabularies and reward tables.
 
 mod adam;
 mod batch;
@@ -39,6 +40,7 @@ mod objective;
 mod previous;
 mod psi;
 pub mod step;
+pub mod summary;
 pub mod train;
 
 pub use adam::{Adam, AdamConfig, grad_norm};
@@ -50,6 +52,7 @@ pub use method::{Method, PolicyLoss, PolicyTargets, policy_loss};
 pub use objective::{Objective, objective};
 pub use previous::chosen_series;
 pub use psi::{ec_violations, psi};
+pub use summary::{Baseline, RunSummary, baselines};
 pub use train::{Inputs, LogRow, Observer, Outcome, train};
 pub use ztrs_vocab::rng::SplitMix64;
 

@@ -135,7 +135,7 @@ pub struct Quiet;
 impl Observer for Quiet {}
 
 /// What a run did.
-#[derive(Clone, Debug, PartialEq, Serialize)]
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct Outcome {
     /// Steps of the whole run.
     pub total_steps: usize,

@@ -29,7 +29,7 @@ impl Frames for Synthetic {
         [3, 32, 128]
     }
 
-    fn render(&self, scene: &Scene, out: &mut Vec<f32>) -> Result<(), String> {
+    fn render(&self, scene: &Scene, out: &mut Vec<f32>) -> Result<(), ztrs_epo::frames::FrameError> {
         let speed = scene.ego.current.vx.hypot(scene.ego.current.vy);
         let ego = scene.ego.current.pose;
         let near = scene

@@ -13,6 +13,9 @@
 //!   JSON form ([`Report`], serde), the CSV text ([`rows_csv`]), and [`PairedDifference`] (two planners
 //!   on the same scenes, with a bootstrap interval).
 //!
+//! - [`scope`]: what one evaluation covers ([`Scope`]: chosen entries, or whole two-stage groups;
+//!   [`select_entries`]), [`evaluate_scope`], the file `eval-planner` writes ([`ReportFile`]) and the
+//!   printed tables.
 //! - [`traffic`]: what the other road users do while a plan is scored: [`Traffic::LogReplay`] or
 //!   reactive vehicles ([`IdmTraffic`]: IDM along their recorded paths, capped by their log).
 //! - [`two_stage`]: the two-stage aggregation of navhard ([`evaluate_two_stage`] over
@@ -34,6 +37,7 @@ pub mod error;
 pub mod planner;
 pub mod protocol;
 pub mod report;
+pub mod scope;
 pub mod traffic;
 pub mod two_stage;
 pub mod vocabulary;
@@ -50,6 +54,9 @@ pub use protocol::{
     scripted_agents, single_result,
 };
 pub use report::{Column, PairedDifference, Report, SceneRow, SkipReason, Summary, rows_csv};
+pub use scope::{
+    ReportFile, Scope, evaluate_scope, select_entries, summary_table, two_stage_csv,
+};
 pub use traffic::{IdmTraffic, Traffic};
 pub use two_stage::{
     TwoStageEvaluation, TwoStageGroup, TwoStageReport, TwoStageRow, TwoStageSummary,

@@ -2,21 +2,28 @@
 //! vocabulary made from them, conformance cases), mutated ([`mutate`]) and fed to the importer, the
 //! readers, the planner and the scorer. The property every input must have: **a clear error or a valid
 //! output, in bounded time** — no panic, no hang, and no score outside [0, 1] (a NaN that a later stage
-//! passes on instead of refusing). Memory is bounded by the caller: `cargo xtask fuzz --minutes N` runs
-//! the inputs in child processes with an address-space limit; the test suite runs a fixed-seed slice
-//! of the same generator through proptest (tests/fuzz.rs of this crate).
+//! passes on instead of refusing). Memory is bounded by running the inputs in child processes with an
+//! address-space limit ([`supervise()`], which `cargo xtask fuzz --minutes N` calls); the test suite
+//! runs a fixed-seed slice of the same generator through proptest (tests/fuzz.rs of this crate).
 //!
 //! An input is `(target, fixture file, mutations)`, made from a seed and an index by [`Input::generate`]
 //! (the same on every machine) or by proptest's strategies; [`check`] runs it and returns a
 //! [`Finding`] when the property fails.
 //!
-//! What this crate does not do: fix what it finds, spawn processes or limit memory (`xtask`), or
-//! train (the model's inputs are the reward table and the dataset, both fuzzed here).
+//! [`supervise()`] is the long run: worker processes started by the caller's command (each under an
+//! address-space limit) running [`work`], their answers tallied into a [`Summary`], hangs and dead
+//! workers reported as findings.
+//!
+//! What this crate does not do: fix what it finds, know its own executable (the caller says how a
+//! worker starts), or train (the model's inputs are the reward table and the dataset, both fuzzed
+//! here).
 
 pub mod mutate;
+pub mod supervise;
+
+pub use supervise::{FuzzOptions, Summary, Tally, WorkerCommand, WorkerStart, supervise, work};
 
 use mutate::Mutation;
-use std::io::Read as _;
 use std::panic::{AssertUnwindSafe, catch_unwind};
 use std::path::{Path, PathBuf};
 use std::time::{Duration, Instant};
@@ -111,7 +118,7 @@ pub enum Verdict {
     Refused(String),
 }
 
-/// Errors of [`Fixtures::load`].
+/// Errors of [`Fixtures::load`] and of the long run ([`supervise()`]).
 #[derive(Debug, thiserror::Error)]
 pub enum Error {
     /// A fixture could not be read or built.
@@ -121,6 +128,27 @@ pub enum Error {
         what: String,
         /// Why.
         reason: String,
+    },
+    /// A fixture file or folder could not be read (`ztrs_scene::files`; the error names the path).
+    #[error("fuzz fixtures: {0}")]
+    File(ztrs_scene::Error),
+    /// An option of the long run is out of range.
+    #[error("{field} {value}: {reason}")]
+    Argument {
+        /// The flag (`--minutes`, `--limit-s`).
+        field: String,
+        /// Its value.
+        value: String,
+        /// What was expected.
+        reason: String,
+    },
+    /// A worker process could not be started, read or waited for.
+    #[error("{what}: {source}")]
+    Worker {
+        /// What was being done.
+        what: String,
+        /// The cause.
+        source: std::io::Error,
     },
 }
 
@@ -145,40 +173,15 @@ pub struct Fixtures {
     cases: Vec<(PathBuf, serde_json::Value)>,
 }
 
-fn gunzip(path: &Path) -> Result<String, Error> {
-    let bytes = std::fs::read(path)
-        .map_err(|e| fixture_error("file")(format!("{}: {e}", path.display())))?;
-    let mut text = String::new();
-    if path.extension().is_some_and(|e| e == "gz") {
-        flate2::read::GzDecoder::new(bytes.as_slice())
-            .read_to_string(&mut text)
-            .map_err(|e| fixture_error("file")(format!("{}: {e}", path.display())))?;
-    } else {
-        text = String::from_utf8(bytes)
-            .map_err(|e| fixture_error("file")(format!("{}: {e}", path.display())))?;
-    }
-    Ok(text)
+/// The text of a fixture file, plain or gzipped.
+fn read_text(path: &Path) -> Result<String, Error> {
+    ztrs_scene::files::read_text(path).map_err(Error::File)
 }
 
+/// The files under `dir` whose name ends with `suffix`, in sorted order.
 fn files_in(dir: &Path, suffix: &str) -> Result<Vec<PathBuf>, Error> {
-    let mut out = Vec::new();
-    let mut stack = vec![dir.to_path_buf()];
-    while let Some(d) = stack.pop() {
-        let entries = std::fs::read_dir(&d)
-            .map_err(|e| fixture_error("folder")(format!("{}: {e}", d.display())))?;
-        for entry in entries {
-            let path = entry
-                .map_err(|e| fixture_error("folder")(format!("{}: {e}", d.display())))?
-                .path();
-            if path.is_dir() {
-                stack.push(path);
-            } else if path.to_string_lossy().ends_with(suffix) {
-                out.push(path);
-            }
-        }
-    }
-    out.sort();
-    Ok(out)
+    ztrs_scene::files::collect_files(&[dir.to_path_buf()], &|name| name.ends_with(suffix))
+        .map_err(Error::File)
 }
 
 impl Fixtures {
@@ -195,7 +198,7 @@ impl Fixtures {
             .map_err(|e| fixture_error("import config")(e.to_string()))?;
         let commonroad = files_in(&root.join("data-fixtures/commonroad"), ".xml.gz")?
             .into_iter()
-            .map(|p| Ok((p.clone(), gunzip(&p)?)))
+            .map(|p| Ok((p.clone(), read_text(&p)?)))
             .collect::<Result<Vec<_>, Error>>()?;
         let (smallest, text) = commonroad
             .iter()
@@ -267,7 +270,7 @@ impl Fixtures {
                 ".json.gz",
             )?;
             for p in files.iter().step_by((files.len() / 3).max(1)).take(3) {
-                let value = serde_json::from_str(&gunzip(p)?)
+                let value = serde_json::from_str(&read_text(p)?)
                     .map_err(|e| fixture_error("case")(format!("{}: {e}", p.display())))?;
                 cases.push((p.clone(), value));
             }

@@ -6,8 +6,8 @@
 
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
-use ztrs_import::ImportReport;
 use ztrs_import::commonroad::{CommonRoadConfig, import_file};
+use ztrs_import::{ImportReport, commonroad_files};
 
 /// The first folder at or above this crate that holds `data-fixtures` (the repository root).
 fn repository_root() -> Result<PathBuf, Box<dyn std::error::Error>> {
@@ -18,29 +18,12 @@ fn repository_root() -> Result<PathBuf, Box<dyn std::error::Error>> {
         .ok_or_else(|| "no data-fixtures folder above this crate".into())
 }
 
-/// The CommonRoad files (`*.xml`, `*.xml.gz`) under `dir`, walked recursively in sorted order.
-fn commonroad_files(dir: &Path, out: &mut Vec<PathBuf>) -> std::io::Result<()> {
-    let mut entries = std::fs::read_dir(dir)?
-        .map(|entry| entry.map(|e| e.path()))
-        .collect::<std::io::Result<Vec<_>>>()?;
-    entries.sort();
-    for path in entries {
-        let name = path.to_string_lossy();
-        if path.is_dir() {
-            commonroad_files(&path, out)?;
-        } else if name.ends_with(".xml") || name.ends_with(".xml.gz") {
-            out.push(path);
-        }
-    }
-    Ok(())
-}
-
 /// Runs the example (`pub` so that the workspace tests can run it too).
 pub fn main() -> Result<(), Box<dyn std::error::Error>> {
     let root = repository_root()?;
     let config = CommonRoadConfig::from_toml_file(&root.join("xtask/configs/import.toml"))?;
-    let mut files = Vec::new();
-    commonroad_files(&root.join("data-fixtures/commonroad"), &mut files)?;
+    // The CommonRoad files (`*.xml`, `*.xml.gz`) under the folder, walked recursively in sorted order.
+    let files = commonroad_files(&[root.join("data-fixtures/commonroad")])?;
 
     // One report per data group (the importer recognises the group from the file).
     let mut groups: BTreeMap<String, ImportReport> = BTreeMap::new();

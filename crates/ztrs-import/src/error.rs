@@ -6,22 +6,11 @@ use std::path::PathBuf;
 /// An import failure.
 #[derive(Debug, thiserror::Error)]
 pub enum Error {
-    /// The file could not be read.
-    #[error("{path}: {source}")]
-    Io {
-        /// The file.
-        path: PathBuf,
-        /// The underlying error.
-        source: std::io::Error,
-    },
-    /// The file is not valid UTF-8 text (or its gzip stream is broken).
-    #[error("{path}: {reason}")]
-    Encoding {
-        /// The file.
-        path: PathBuf,
-        /// What is wrong.
-        reason: String,
-    },
+    /// A file or folder could not be read (it does not exist, cannot be listed, its gzip stream is
+    /// broken or its text is not UTF-8; a JSON or TOML document of the wrong shape), or a dataset could
+    /// not be hashed: the error of `ztrs_scene`, which names the path.
+    #[error(transparent)]
+    File(#[from] ztrs_scene::Error),
     /// The file is not well-formed XML.
     #[error("{path}:{line}:{column}: malformed XML: {message}")]
     Xml {
@@ -67,6 +56,38 @@ pub enum Error {
         /// The scene-layer error.
         source: ztrs_scene::Error,
     },
+    /// CommonRoad files could not be imported (and were not to be counted as skips).
+    #[error(
+        "{} of {files} files could not be imported (use --skip-bad-files to count them as skips):{}",
+        failures.len(),
+        listed(failures)
+    )]
+    Failed {
+        /// The files listed.
+        files: usize,
+        /// Why each failed file failed, in file order.
+        failures: Vec<Error>,
+    },
+    /// No CommonRoad file under the inputs.
+    #[error("no CommonRoad files under {inputs:?}")]
+    NoFiles {
+        /// The files and folders searched.
+        inputs: Vec<PathBuf>,
+    },
+    /// A checked-in stop-line table is not what the rule gives on the files measured.
+    #[error(
+        "{path} differs from what the rule gives on these files; regenerate it with `cargo xtask \
+         stop-lines` (without --check)"
+    )]
+    Stale {
+        /// The table file.
+        path: PathBuf,
+    },
+}
+
+/// The failures of [`Error::Failed`], one a line.
+fn listed(failures: &[Error]) -> String {
+    failures.iter().map(|e| format!("\n  {e}")).collect()
 }
 
 /// The result type of this crate.

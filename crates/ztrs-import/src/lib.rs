@@ -7,50 +7,34 @@
 //! - [`stop_positions`]: evidence for stop lines, not part of the import: where recorded vehicles stop at
 //!   red relative to the connector starts, and whether a scene's ego starts over a red connector.
 //! - [`stop_lines`]: the rule that turns that evidence into a per-approach shift of the connector starts,
-//!   and the checked-in table of those shifts that the CommonRoad importer applies.
+//!   and the checked-in table of those shifts that the CommonRoad importer applies; [`stop_lines::measure`]
+//!   makes the table from the recordings (`cargo xtask stop-lines`, with its `--check`).
+//! - [`stop_report`]: the statistics of that evidence over many recordings (percentiles per approach
+//!   and per map, the egos that start over a red connector) as a typed report with its Markdown and the
+//!   series of its two histograms (`cargo xtask stop-positions`).
+//! - [`import`]: a whole import into one dataset (`cargo xtask import`): the CommonRoad files under the
+//!   inputs ([`commonroad_files`], a sorted walk) imported in parallel and merged in file order, whole
+//!   scenes read elsewhere ([`Snapshot`]: the conformance cases) after them, and the [`ImportSummary`].
 //!
 //! Bad input gives an [`Error`] naming the file, the line, the element and the field, or a counted
 //! [`Skip`] with its reason; never a panic and never a silently wrong scene.
 //!
+//! Long jobs report progress through `ztrs_scene::Progress`; files are found with
+//! `ztrs_scene::files::collect_files` and read with `ztrs_scene::files::read_text` (plain or gzipped).
+//!
 //! What this crate does not do: read the EPDMS conformance cases (that is `ztrs-conformance`, which also
-//! gives their scenes); score, plan or draw; write dataset files (that is `ztrs_scene::Dataset`);
-//! walk directories or show progress (that is the `xtask` driver).
+//! gives their scenes; the caller passes them as [`Snapshot`]s); score, plan or draw (the histograms of
+//! [`stop_report`] are drawn by the caller); write dataset files or reports (that is
+//! `ztrs_scene::Dataset` and the caller); draw progress bars (that is the `xtask` driver).
 
 pub mod commonroad;
+mod dataset;
 mod error;
 mod report;
 pub mod stop_lines;
 pub mod stop_positions;
+pub mod stop_report;
 
+pub use dataset::{GroupCounts, ImportOptions, ImportSummary, Snapshot, commonroad_files, import};
 pub use error::{Error, Result};
 pub use report::{ImportReport, Skip};
-
-use std::io::Read;
-use std::path::Path;
-
-/// Reads a text file, gunzipping it first when its name ends in `.gz` or it starts with the gzip magic.
-///
-/// # Errors
-/// [`Error::Io`] or [`Error::Encoding`] naming the path.
-pub fn read_text(path: &Path) -> Result<String> {
-    let bytes = std::fs::read(path).map_err(|source| Error::Io {
-        path: path.to_path_buf(),
-        source,
-    })?;
-    let bytes = if bytes.starts_with(&[0x1f, 0x8b]) {
-        let mut out = Vec::with_capacity(bytes.len() * 8);
-        flate2::read::MultiGzDecoder::new(&bytes[..])
-            .read_to_end(&mut out)
-            .map_err(|e| Error::Encoding {
-                path: path.to_path_buf(),
-                reason: format!("gzip: {e}"),
-            })?;
-        out
-    } else {
-        bytes
-    };
-    String::from_utf8(bytes).map_err(|e| Error::Encoding {
-        path: path.to_path_buf(),
-        reason: format!("not UTF-8: {e}"),
-    })
-}

@@ -20,15 +20,25 @@
 //! records the rule and the evidence it was made from. The CommonRoad importer applies it to every file
 //! whose map digest is in it (the geometry change itself is described in the `commonroad` module).
 //!
-//! What this module does not do: import files, walk folders, or decide which files are measured (the
-//! driver does); it changes no map itself.
+//! [`measure`] makes the table from the recordings under some inputs, as `cargo xtask stop-lines` runs
+//! it: the rule read from its file ([`StopLineRule::from_toml_file`]), every file imported without
+//! shifts and measured in parallel, the table built, written as TOML with a header saying how it was
+//! made; [`MeasuredTable::check`] compares it with a checked-in table, and its `Display` is the
+//! per-map summary the command prints.
+//!
+//! What this module does not do: decide which files are measured (the caller names them) or write the
+//! table (the caller does, atomically); it changes no map itself.
 
+use crate::commonroad::{self, CommonRoadConfig};
 use crate::error::{Error, Result};
 use crate::stop_positions::{StopSettings, approach_lanes, stop_events};
+use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 use std::collections::BTreeMap;
-use std::path::Path;
-use ztrs_scene::{Lane, Recording};
+use std::fmt;
+use std::path::{Path, PathBuf};
+use ztrs_scene::stats::percentile;
+use ztrs_scene::{Lane, Progress, Recording};
 
 /// How stop positions become shifts (module doc).
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
@@ -286,9 +296,9 @@ impl StopLineTable {
     /// Reads and validates a table file.
     ///
     /// # Errors
-    /// [`Error::Io`], [`Error::Encoding`], [`Error::Config`] naming the file and the field.
+    /// [`Error::File`], [`Error::Config`] naming the file and the field.
     pub fn from_toml_file(path: &Path) -> Result<Self> {
-        let text = crate::read_text(path)?;
+        let text = ztrs_scene::files::read_text(path)?;
         Self::from_toml_str(&text, path)
     }
 
@@ -371,6 +381,153 @@ impl StopLineTable {
     }
 }
 
+/// The rule file of [`measure`] (`xtask/configs/stop-line-rule.toml`): one `[rule]` table.
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct RuleFile {
+    rule: StopLineRule,
+}
+
+impl StopLineRule {
+    /// Reads the `[rule]` table of a TOML file (`ztrs_scene::files::read_toml`) and validates it.
+    ///
+    /// # Errors
+    /// [`Error::File`] when the file cannot be read or is not one `[rule]` table of known keys;
+    /// [`Error::Config`] naming the field of a bad value.
+    pub fn from_toml_file(path: &Path) -> Result<Self> {
+        let rule = ztrs_scene::files::read_toml::<RuleFile>(path)?.rule;
+        rule.validate(path)?;
+        Ok(rule)
+    }
+}
+
+/// What [`measure`] measures.
+#[derive(Clone, Debug)]
+pub struct MeasureOptions {
+    /// CommonRoad files or folders ([`crate::commonroad_files`]).
+    pub commonroad: Vec<PathBuf>,
+    /// The rule file (TOML with a `[rule]` table); its name goes into the table's header.
+    pub rule: PathBuf,
+    /// The import settings (a `[commonroad]` table); their own stop-line table is not applied while
+    /// measuring.
+    pub config: PathBuf,
+}
+
+/// The table the rule gives on the files measured, and its TOML text.
+#[derive(Clone, Debug, PartialEq)]
+pub struct MeasuredTable {
+    /// The CommonRoad files measured.
+    pub files: usize,
+    /// The table.
+    pub table: StopLineTable,
+    /// The table as the checked-in file holds it: a header saying how it was made, then the TOML.
+    pub toml: String,
+}
+
+/// Measures the red stops of every CommonRoad file under `options.commonroad` (imported without
+/// shifts, in parallel) and builds the table of the rule in `options.rule` (module doc).
+///
+/// # Errors
+/// [`Error::File`] / [`Error::Config`] for the rule or the import settings; [`Error::NoFiles`] when no
+/// CommonRoad file is under the inputs; the first error of a file that cannot be imported or measured.
+pub fn measure(options: &MeasureOptions, progress: &dyn Progress) -> Result<MeasuredTable> {
+    let rule = StopLineRule::from_toml_file(&options.rule)?;
+    let config = CommonRoadConfig::from_toml_file_without_stop_lines(&options.config)?;
+    let files = crate::commonroad_files(&options.commonroad)?;
+    if files.is_empty() {
+        return Err(Error::NoFiles {
+            inputs: options.commonroad.clone(),
+        });
+    }
+    let task = progress.task("stop lines", files.len() as u64);
+    let evidence: Vec<FileEvidence> = files
+        .par_iter()
+        .map(|path| {
+            let import = commonroad::import_file(path, &config)?;
+            let e = file_evidence(import.recording(), &rule)?;
+            task.advance(1);
+            Ok(e)
+        })
+        .collect::<Result<_>>()?;
+    task.finish();
+    let table = StopLineTable::build(&rule, &evidence);
+    let header = format!(
+        "Stop-line table: one shift (m) of the connector starts per governed approach lane, per map\n\
+         (ztrs_import::stop_lines). Generated by `cargo xtask stop-lines` from {} CommonRoad files; do not edit:\n\
+         change the rule in {} and regenerate. Maps with fewer than {} red stops are not listed.",
+        files.len(),
+        options
+            .rule
+            .file_name()
+            .map_or_else(String::new, |n| n.to_string_lossy().into_owned()),
+        rule.min_stops_per_map,
+    );
+    let toml = table.to_toml_string(&header)?;
+    Ok(MeasuredTable {
+        files: files.len(),
+        table,
+        toml,
+    })
+}
+
+impl MeasuredTable {
+    /// Checks that the table file at `path` is exactly what the rule gives on these files.
+    ///
+    /// # Errors
+    /// [`Error::File`] when it cannot be read; [`Error::Stale`] when it differs.
+    pub fn check(&self, path: &Path) -> Result<()> {
+        if ztrs_scene::files::read_text(path)? != self.toml {
+            return Err(Error::Stale {
+                path: path.to_path_buf(),
+            });
+        }
+        Ok(())
+    }
+}
+
+/// Per map: its red stops, pooled quantile and shift, then a Markdown table of its approaches.
+impl fmt::Display for MeasuredTable {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        for map in &self.table.maps {
+            writeln!(
+                f,
+                "map {} ({}, {} files): {} red stops, pooled quantile {:.2} m -> shift {:.2} m\n",
+                map.geometry,
+                map.name,
+                map.files,
+                map.red_stops,
+                map.pooled_percentile_m,
+                map.pooled_shift_m
+            )?;
+            writeln!(
+                f,
+                "| approach | red stops | quantile (m) | shift (m) | from |"
+            )?;
+            writeln!(f, "|---|---|---|---|---|")?;
+            for a in &map.approaches {
+                writeln!(
+                    f,
+                    "| {} | {} | {} | {:.2} | {} |",
+                    a.lane,
+                    a.red_stops,
+                    a.percentile_m
+                        .map_or_else(|| "-".into(), |p| format!("{p:.2}")),
+                    a.shift_m,
+                    match a.source {
+                        ShiftSource::Approach => "approach",
+                        ShiftSource::Map => "map",
+                    }
+                )?;
+            }
+            writeln!(f)?;
+        }
+        if self.table.maps.is_empty() {
+            writeln!(f, "no map has enough red stops: the table is empty")?;
+        }
+        Ok(())
+    }
+}
+
 /// A digest of a map's lane geometry: lane ids and centre lines to the centimetre, lanes in id order
 /// (FNV-1a, 16 hex digits). Files of the same intersection share it.
 pub fn geometry_digest(lanes: &[Lane]) -> String {
@@ -391,18 +548,6 @@ pub fn geometry_digest(lanes: &[Lane]) -> String {
         }
     }
     format!("{hash:016x}")
-}
-
-/// The `q` quantile (0..=1) of an ascending sample, interpolated linearly between order statistics;
-/// `None` for an empty sample.
-pub fn percentile(sorted: &[f64], q: f64) -> Option<f64> {
-    if sorted.is_empty() {
-        return None;
-    }
-    let r = q.clamp(0.0, 1.0) * (sorted.len() - 1) as f64;
-    let (i, f) = (r.floor() as usize, r - r.floor());
-    let next = sorted.get(i + 1).copied().unwrap_or(sorted[i]);
-    Some(sorted[i] + f * (next - sorted[i]))
 }
 
 fn round_cm(v: f64) -> f64 {

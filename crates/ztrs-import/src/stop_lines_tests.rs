@@ -145,3 +145,96 @@ fn the_digest_ignores_lane_order_and_millimetres() {
     assert_ne!(a, geometry_digest(&[lane("1", 0.0), lane("2", 5.02)]));
     assert_eq!(a.len(), 16);
 }
+
+/// `measure` over the fixtures: the rule file is read (a bad one refused), the header names the rule
+/// file and the file count, `check` accepts the text it made and refuses another, and an input without
+/// CommonRoad files is an error.
+#[test]
+fn measure_makes_a_table_that_checks() {
+    let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("../..");
+    let dir = std::env::temp_dir().join(format!("ztrs-stop-lines-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(dir.join("empty")).unwrap();
+    let rule_text =
+        std::fs::read_to_string(root.join("xtask/configs/stop-line-rule.toml")).unwrap();
+    // Few stops suffice, so that the fixture's SinD map gets an entry.
+    let rule_path = dir.join("few.toml");
+    std::fs::write(
+        &rule_path,
+        rule_text
+            .replace("min_stops_per_map = 30", "min_stops_per_map = 1")
+            .replace("min_stops_per_approach = 30", "min_stops_per_approach = 1"),
+    )
+    .unwrap();
+    let options = MeasureOptions {
+        commonroad: vec![root.join("data-fixtures/commonroad")],
+        rule: rule_path,
+        config: root.join("xtask/configs/import.toml"),
+    };
+    let measured = measure(&options, &ztrs_scene::Silent).unwrap();
+    assert_eq!(measured.files, 5);
+    assert!(
+        measured
+            .toml
+            .starts_with("# Stop-line table: one shift (m)")
+            && measured.toml.contains("from 5 CommonRoad files")
+            && measured.toml.contains("change the rule in few.toml")
+            && measured.toml.contains("fewer than 1 red stops"),
+        "{}",
+        measured.toml
+    );
+    assert_eq!(measured.table.maps.len(), 1, "the SinD map");
+    let summary = measured.to_string();
+    let map = &measured.table.maps[0];
+    assert!(summary.starts_with(&format!("map {} ({}, 1 files): ", map.geometry, map.name)));
+    assert!(summary.contains("| approach | red stops | quantile (m) | shift (m) | from |\n"));
+
+    let written = dir.join("table.toml");
+    std::fs::write(&written, &measured.toml).unwrap();
+    measured.check(&written).unwrap();
+    std::fs::write(
+        &written,
+        measured.toml.replace("# Stop-line", "# stop-line"),
+    )
+    .unwrap();
+    let stale = measured.check(&written).unwrap_err();
+    assert!(
+        matches!(&stale, Error::Stale { path } if *path == written),
+        "{stale}"
+    );
+    assert!(
+        stale
+            .to_string()
+            .contains("regenerate it with `cargo xtask stop-lines` (without")
+    );
+
+    let empty = MeasureOptions {
+        commonroad: vec![dir.join("empty")],
+        ..options.clone()
+    };
+    let error = measure(&empty, &ztrs_scene::Silent).unwrap_err();
+    assert!(matches!(error, Error::NoFiles { .. }), "{error}");
+    let bad_rule = dir.join("bad.toml");
+    std::fs::write(&bad_rule, "[rules]\npercentile = 0.9\n").unwrap();
+    let error = StopLineRule::from_toml_file(&bad_rule).unwrap_err();
+    assert!(
+        error
+            .to_string()
+            .starts_with(&bad_rule.display().to_string()),
+        "{error}"
+    );
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+#[test]
+fn an_empty_table_says_so() {
+    let measured = MeasuredTable {
+        files: 0,
+        table: StopLineTable::build(&rule(), &[]),
+        toml: String::new(),
+    };
+    assert_eq!(
+        measured.to_string(),
+        "no map has enough red stops: the table is empty\n"
+    );
+}

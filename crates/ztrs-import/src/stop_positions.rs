@@ -105,7 +105,8 @@ impl StopSettings {
 }
 
 /// One stop of a vehicle at an approach (module doc).
-#[derive(Clone, Debug, PartialEq, Serialize)]
+#[derive(Clone, Debug, PartialEq, Serialize, serde::Deserialize)]
+#[serde(deny_unknown_fields)]
 pub struct StopEvent {
     /// The recording's source file.
     pub file: String,

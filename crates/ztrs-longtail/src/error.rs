@@ -1,5 +1,6 @@
 //! The long-tail generator's error type.
 
+use std::collections::BTreeMap;
 use std::path::PathBuf;
 
 /// What can go wrong making or reading long-tail scenes.
@@ -26,6 +27,22 @@ pub enum Error {
     /// A scene could not be cut or stored.
     #[error(transparent)]
     Scene(#[from] ztrs_scene::Error),
+    /// No long-tail scene could be made from the base scenes.
+    #[error("no long-tail scene could be made from {base_scenes} base scenes: {skipped:?}")]
+    Empty {
+        /// The base scenes selected.
+        base_scenes: usize,
+        /// Skips per kind, then per reason.
+        skipped: BTreeMap<String, BTreeMap<String, usize>>,
+    },
+    /// The output's folder could not be made.
+    #[error("{path}: cannot create folder: {source}")]
+    Folder {
+        /// The folder.
+        path: PathBuf,
+        /// The cause.
+        source: std::io::Error,
+    },
     /// An entry's long-tail record does not parse or names scenes that are not in the dataset.
     #[error("long-tail record of {scene_id}: {reason}")]
     Record {

@@ -17,9 +17,14 @@
 //! [`two_stage_groups`] can rebuild the stage-1 → stage-2 mapping from the dataset alone. Base scenes
 //! where no placement is possible are counted skips with a reason ([`Skip`]).
 //!
+//! [`command`] is the body of `cargo xtask make-longtail`: [`generate`] with progress, and the dataset
+//! written with its summary (`.summary.json`, `.summary.md`) beside it.
+//!
 //! What this crate does not do: score (that is `ztrs-eval`), plan the follow-up frames' reference plans
-//! (the caller fills every missing one, as for any dataset), or read data files other than its TOML.
+//! (the caller fills every missing one, as for any dataset), or read data files other than its TOML
+//! (it writes the dataset and the summary it makes).
 
+pub mod command;
 pub mod config;
 pub mod error;
 pub mod followup;

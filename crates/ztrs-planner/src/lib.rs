@@ -40,8 +40,12 @@
 //!
 //! What it does not do: re-plan over time (closed-loop driving is the evaluation crate's job), react to
 //! objects that appear after t0, or change lanes beyond the ±1 m offsets. It does no file IO.
+//!
+//! [`plan_dataset`] plans every frame of a dataset that has none, in parallel, counting failures by
+//! reason ([`PlanSummary`]).
 
 pub mod config;
+pub mod dataset;
 pub mod error;
 mod generator;
 mod geometry;
@@ -50,6 +54,7 @@ pub mod observation;
 pub mod path;
 
 pub use config::{IdmParams, PdmClosedConfig};
+pub use dataset::{PlanOutcome, PlanSummary, plan_dataset};
 
 /// The longest route centre line a scene may have, m: far beyond any real one (the importer's routes
 /// run a few hundred metres past the recorded future), and short enough that resampling it every

@@ -2,7 +2,9 @@
 //! agents from t0 on only, so the past comes from the recording the scene was cut from (or from the
 //! scene's previous frame, whose frame 0 is t0 − 0.5 s).
 
-use ztrs_scene::{AgentClass, Point, Recording, RecordingEdit, Scene, TICK_S, box_corners};
+use ztrs_scene::{
+    AgentClass, Dataset, EntryOrigin, Point, Recording, RecordingEdit, Scene, TICK_S, box_corners,
+};
 
 /// One agent box before t0.
 #[derive(Clone, Debug, PartialEq)]
@@ -25,6 +27,38 @@ pub struct PastAgents {
 }
 
 impl PastAgents {
+    /// The agent boxes 0.5 s and 1.0 s before t0 of entry `index` of `dataset`, from the recording it
+    /// was cut from (none for standalone scenes, such as conformance cases).
+    #[must_use]
+    pub fn of_entry(dataset: &Dataset, index: usize) -> Vec<PastAgents> {
+        let Some(EntryOrigin::Recording {
+            recording,
+            key,
+            edit,
+        }) = dataset.origin(index)
+        else {
+            return Vec::new();
+        };
+        let (Some(recording), Some(entry)) = (
+            dataset.recordings().get(*recording),
+            dataset.entries().get(index),
+        ) else {
+            return Vec::new();
+        };
+        [0.5, 1.0]
+            .into_iter()
+            .map(|s| {
+                PastAgents::from_recording(
+                    recording,
+                    edit.as_deref(),
+                    key.scene.t0_tick,
+                    &entry.scene,
+                    s,
+                )
+            })
+            .collect()
+    }
+
     /// The boxes of `scene`'s agents `seconds_before_t0` before its t0 (rounded to a tick), read from the
     /// recording it was cut from at `t0_tick` (the key's `scene.t0_tick`). Only agents of the scene are
     /// taken (the ego is none of them); an agent absent then, or in a gap, has no box.

@@ -65,6 +65,23 @@ pub enum Error {
         /// What is wrong.
         reason: String,
     },
+    /// A settings file (`xtask/configs/rewards.toml`) holds a value out of range.
+    #[error("{path}: {field}: {reason}")]
+    Config {
+        /// The file.
+        path: PathBuf,
+        /// The key.
+        field: String,
+        /// What was expected.
+        reason: String,
+    },
+    /// A dataset, settings or summary file could not be read or written (ztrs-scene's error names the
+    /// file and the field).
+    #[error(transparent)]
+    Files(#[from] ztrs_scene::Error),
+    /// A vocabulary could not be read (its error names the file).
+    #[error(transparent)]
+    Vocabulary(#[from] ztrs_vocab::Error),
     /// An index out of the table's range.
     #[error("{what} {index} is out of range (0..{len})")]
     OutOfRange {

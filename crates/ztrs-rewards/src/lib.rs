@@ -10,12 +10,17 @@
 //! - [`mod@precompute`]: a dataset (or a shard) into a table, in parallel over scenes, crash-safe and
 //!   resumable with byte-identical output; [`precompute::merge`] joins shards.
 //! - [`table`]: the memmap2 reader with typed zero-copy views and batch decoding.
+//! - [`command`]: the bodies of `cargo xtask precompute-rewards` and `merge-rewards`: the settings
+//!   file ([`command::Config`], [`command::Settings`]), a table written with progress and its typed
+//!   [`command::Summary`] (`<out>.summary.json`, `.summary.md`) beside it, and the printed reports.
 //!
-//! What this crate does not do: plan the PDM-Closed reference (`ztrs-planner`), train, or draw progress
-//! bars (`xtask` does, from the [`precompute::Progress`] callbacks).
+//! What this crate does not do: plan the PDM-Closed reference (`ztrs-planner`), train, parse command
+//! lines, or draw progress bars (`xtask` does, from the [`precompute::Progress`] callbacks or through
+//! the [`ztrs_scene::Progress`] that [`command`] reports to).
 
 mod error;
 
+pub mod command;
 pub mod compact;
 pub mod compute;
 pub mod format;

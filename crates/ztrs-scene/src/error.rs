@@ -65,6 +65,23 @@ pub enum Error {
         /// What is wrong with it.
         reason: String,
     },
+    /// A file's bytes are not the text they should be (a broken gzip stream, not UTF-8).
+    #[error("{path}: {reason}")]
+    Encoding {
+        /// The file.
+        path: PathBuf,
+        /// What is wrong with its bytes.
+        reason: String,
+    },
+    /// A JSON or TOML document does not hold the typed value expected (a missing field, a wrong type,
+    /// an unknown key), or a value cannot be written as one.
+    #[error("{path}: {reason}")]
+    Document {
+        /// The file.
+        path: PathBuf,
+        /// The parser's message: field, line and column.
+        reason: String,
+    },
     /// Two scenes share an id.
     #[error("duplicate scene id {0}")]
     DuplicateId(String),
@@ -72,3 +89,23 @@ pub enum Error {
 
 /// The result type of this crate.
 pub type Result<T> = std::result::Result<T, Error>;
+
+/// An error and its causes joined by `": "`, each cause left out where the text before already says
+/// it (library errors carry their source's text, so a plain join would print an OS error twice): the
+/// one way every command prints an error.
+#[must_use]
+pub fn error_chain(error: &(dyn std::error::Error + 'static)) -> String {
+    let mut out = String::new();
+    let mut next = Some(error);
+    while let Some(e) = next {
+        let text = e.to_string();
+        if !out.contains(&text) {
+            if !out.is_empty() {
+                out.push_str(": ");
+            }
+            out.push_str(&text);
+        }
+        next = e.source();
+    }
+    out
+}

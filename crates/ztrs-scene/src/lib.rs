@@ -21,6 +21,13 @@
 //! [`PolylineFrame`], [`boxes_overlap`] and [`DrivableArea`] are the spatial queries that placement and
 //! driving checks share.
 //!
+//! [`files`] holds the file helpers every layer shares (gzip-aware reading, the sorted walk of input
+//! folders, typed JSON and TOML documents); [`progress`] is how long jobs report what they do; [`stats`]
+//! the quantile of a sample.
+//!
+//! [`Dataset::write_ids`] and [`Dataset::digest`] ([`DatasetDigest`]) are what `show-scene --list`
+//! and `--digest` print.
+//!
 //! [`synthetic`] builds a small scene in code for the tests of the crates above.
 //!
 //! What this crate does not do: parse source formats (that is `ztrs-import`), score anything (that is
@@ -28,18 +35,24 @@
 
 mod dataset;
 mod error;
+pub mod files;
 mod geometry;
+mod listing;
+pub mod progress;
 mod recording;
 mod scene;
 mod spatial;
+pub mod stats;
 pub mod synthetic;
 
 pub use dataset::{
     CutRecording, DATASET_FORMAT_VERSION, DATASET_MAGIC, Dataset, DatasetEntry, EntryOrigin, Frame,
     write_atomically,
 };
-pub use error::{Error, Result};
+pub use error::{Error, Result, error_chain};
 pub use geometry::{Point, Pose, box_corners, normalize_angle, polyline_length, principal_value};
+pub use listing::DatasetDigest;
+pub use progress::{Progress, Silent, Task};
 pub use recording::{
     CutSettings, EgoAlignment, FrameKey, HISTORY_TICKS, HORIZON_TICKS, LightTimeline, ObjectState,
     PREVIOUS_TICKS, RecordedObject, Recording, RecordingEdit, RecordingSource, RouteKey, SceneKey,

@@ -1,4 +1,4 @@
-//! Bird's-eye-view (BEV) debug pictures of one [`ztrs_scene::Scene`], as PNG.
+//! Bird's-eye-view (BEV) debug pictures of one [`ztrs_scene::Scene`], as PNG (and animated GIF).
 //!
 //! [`render_bev`] draws a scene top-down into a [`Pixmap`] and [`save_png`] writes it to a file. The
 //! picture is for people debugging driving data and plans; an optional [`Overlay`] adds candidate
@@ -38,6 +38,14 @@
 //!
 //! [`side_by_side`] puts pictures next to each other over a band of words.
 //!
+//! [`EpisodeFilm`] collects the key frames of a driven episode (the scene the planner saw, the path
+//! driven so far in yellow, the plan just made in green) into a strip of panels about one second apart
+//! over a band of words ([`EpisodeCaption`]: plain text and numbers from the caller) and, if asked,
+//! the frames of an animation; [`save_gif`] writes pictures of one size as a looping animated GIF.
+//!
+//! [`show_scene`] draws one scene of a dataset, found by id, into a PNG ([`save_scene_png`]): the
+//! picture of `cargo xtask show-scene`.
+//!
 //! [`render_panels`] draws stacked line plots ([`Panel`]s of [`Line`]s) for training curves.
 //!
 //! [`render_histogram`] draws a [`Histogram`] (stacked series over fixed bins, with axes, labels and
@@ -46,28 +54,35 @@
 //! [`annotate`] writes lines and labelled colour squares on any [`Pixmap`] (e.g. a sensor frame's picture).
 //! All words use a built-in 5 × 7 pixel font (no font file).
 //!
-//! What this crate does not do: write any format other than PNG, score
-//! trajectories or depend on the metric or model crates; the scores it colours come from its caller.
+//! What this crate does not do: write any format other than PNG and GIF, drive or score episodes and
+//! trajectories, or depend on the metric, closed-loop or model crates; the scores it colours and the
+//! words it writes come from its caller.
 
+mod animation;
 mod canvas;
 mod compose;
 mod curves;
+mod episode;
 mod error;
 mod font;
 mod histogram;
 mod legend;
 mod palette;
 mod render;
+mod show;
 mod view;
 
 use std::path::Path;
 
+pub use animation::save_gif;
 pub use compose::side_by_side;
 pub use curves::{Line, Panel, render_panels};
+pub use episode::{EpisodeCaption, EpisodeFilm, SavedFilm};
 pub use error::{Error, Result};
 pub use histogram::{Histogram, Series, render_histogram};
 pub use legend::{Annotation, Corner, annotate};
 pub use palette::score_rgb;
+pub use show::{ShowOptions, Shown, save_scene_png, show_scene};
 pub use tiny_skia::Pixmap;
 pub use view::ViewTransform;
 use ztrs_scene::{Pose, Scene};
@@ -190,7 +205,12 @@ pub fn save_png(pixmap: &Pixmap, path: &Path) -> Result<()> {
         path: path.to_path_buf(),
         detail: e.to_string(),
     })?;
-    ztrs_scene::write_atomically(path, &bytes).map_err(|e| match e {
+    write_file(path, &bytes)
+}
+
+/// Writes `bytes` to `path` atomically (a temporary file beside it, renamed).
+fn write_file(path: &Path, bytes: &[u8]) -> Result<()> {
+    ztrs_scene::write_atomically(path, bytes).map_err(|e| match e {
         ztrs_scene::Error::Io { path, source } => Error::Io { path, source },
         other => Error::Io {
             path: path.to_path_buf(),

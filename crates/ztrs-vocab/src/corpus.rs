@@ -12,9 +12,16 @@
 //! many scenes. Windows are deduplicated on (source file, object id, start time in 0.1 s ticks); the
 //! first one in dataset order wins, an ego window before an agent window of the same scene. The result
 //! is sorted by that key, so it does not depend on the order of the scenes.
+//!
+//! [`CorpusStats`] is what an extraction saw, in the form the build and quality summaries write
+//! (JSON); [`load`] reads the dataset the commands extract from and says how long it took ([`Loaded`]).
 
 use crate::{Error, POSES, Result, Trajectory};
+use serde::{Deserialize, Serialize};
 use std::collections::BTreeMap;
+use std::fmt;
+use std::path::{Path, PathBuf};
+use std::time::Instant;
 use ztrs_scene::{AgentClass, Dataset, NUM_FRAMES, Scene};
 
 /// Rear axle to box centre over box length, from the Pacifica (1.461 / 5.176).
@@ -42,16 +49,19 @@ pub struct Corpus {
     trajectories: Vec<Trajectory>,
 }
 
-/// What an extraction saw.
-#[derive(Clone, Debug, Default, PartialEq, Eq)]
+/// What an extraction saw (in JSON: `scenes`, `windows_seen`, `incomplete_vehicle_windows`,
+/// `windows`, `by_group`).
+#[derive(Clone, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
 pub struct CorpusStats {
     /// Scenes read (after the filter).
     pub scenes: usize,
     /// Windows found before deduplication.
     pub windows_seen: usize,
     /// Vehicle agents skipped because a frame is missing.
+    #[serde(rename = "incomplete_vehicle_windows")]
     pub incomplete: usize,
     /// Distinct windows kept.
+    #[serde(rename = "windows")]
     pub kept: usize,
     /// Distinct windows kept per data group.
     pub by_group: BTreeMap<String, usize>,
@@ -210,6 +220,67 @@ pub fn extract(dataset: &Dataset, keep_scene: impl Fn(&Scene) -> bool) -> (Corpu
     (corpus, stats)
 }
 
+/// One line on a corpus: `<what>: <kept> windows from <scenes> scenes (…); <group> <n>, …`.
+pub(crate) struct StatsLine<'a>(pub(crate) &'a str, pub(crate) &'a CorpusStats);
+
+impl fmt::Display for StatsLine<'_> {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        let StatsLine(what, stats) = self;
+        let groups: Vec<String> = stats
+            .by_group
+            .iter()
+            .map(|(g, n)| format!("{g} {n}"))
+            .collect();
+        write!(
+            f,
+            "{what}: {} windows from {} scenes ({} seen before dedup, {} vehicle windows incomplete); {}",
+            stats.kept,
+            stats.scenes,
+            stats.windows_seen,
+            stats.incomplete,
+            groups.join(", ")
+        )
+    }
+}
+
+/// A dataset loaded for extraction. `Display`: `loaded <path> (<scenes> scenes, <seconds> s)`.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Loaded {
+    /// The file.
+    pub path: PathBuf,
+    /// Its scenes.
+    pub scenes: usize,
+    /// Wall-clock seconds of the load.
+    pub seconds: f64,
+}
+
+impl fmt::Display for Loaded {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        write!(
+            f,
+            "loaded {} ({} scenes, {:.1} s)",
+            self.path.display(),
+            self.scenes,
+            self.seconds
+        )
+    }
+}
+
+/// Loads the dataset at `path`, timed.
+///
+/// # Errors
+/// [`Error::Scene`] as [`Dataset::load`].
+pub fn load(path: &Path) -> Result<(Dataset, Loaded)> {
+    let started = Instant::now();
+    let data = Dataset::load(path)?;
+    let loaded = Loaded {
+        path: path.to_path_buf(),
+        scenes: data.len(),
+        seconds: started.elapsed().as_secs_f64(),
+    };
+    Ok((data, loaded))
+}
+
 /// 41 global poses to the 40 poses after the first, in the frame of the first (headings wrapped to
 /// (−π, π]). `None` if a value is not finite.
 fn to_local(poses: &[[f64; 3]]) -> Option<Trajectory> {
@@ -282,6 +353,33 @@ mod tests {
         assert!((300..500).contains(&held), "{held}");
         assert_eq!(is_held_out("a", 0.2), is_held_out("a", 0.2));
         assert!(!is_held_out("a", 0.0) && is_held_out("a", 1.0));
+    }
+
+    #[test]
+    fn stats_are_written_with_the_summaries_names_and_printed_on_one_line() {
+        let stats = CorpusStats {
+            scenes: 3,
+            windows_seen: 9,
+            incomplete: 1,
+            kept: 7,
+            by_group: BTreeMap::from([("ngsim".to_string(), 4), ("sind".to_string(), 3)]),
+        };
+        let dir = crate::tests_support::scratch("stats");
+        let path = dir.join("stats.json");
+        ztrs_scene::files::write_json(&path, &stats).unwrap();
+        let text = std::fs::read_to_string(&path).unwrap();
+        assert!(
+            text.contains("\"incomplete_vehicle_windows\": 1") && text.contains("\"windows\": 7"),
+            "{text}"
+        );
+        let back: CorpusStats = ztrs_scene::files::read_json(&path).unwrap();
+        assert_eq!(back, stats);
+        assert_eq!(
+            StatsLine("corpus", &stats).to_string(),
+            "corpus: 7 windows from 3 scenes (9 seen before dedup, 1 vehicle windows incomplete); \
+             ngsim 4, sind 3"
+        );
+        std::fs::remove_dir_all(&dir).ok();
     }
 
     #[test]

@@ -11,14 +11,22 @@
 //! - [`kmeans`] is exact, deterministic, parallel k-means (k-means++ seeding, Lloyd with Yinyang
 //!   bounds, empty clusters re-seeded) over the flattened 120-D vectors.
 //! - [`quality`] measures a vocabulary on a corpus (min-ADE, final displacement, near-stationary share).
+//! - [`build`] and [`quality::run`] are the commands over a dataset file (`cargo xtask build-vocab`,
+//!   `cargo xtask vocab-quality`): settings, the thread pool, the files written (`.npy` through
+//!   [`Vocabulary::save_npy`], the JSON summaries through `ztrs_scene::files::write_json`), progress
+//!   through `ztrs_scene::Progress`, and typed summaries (`Serialize + Deserialize`) whose `Display` is
+//!   what the commands print.
 //!
 //! What this crate does not do: read source formats (it reads `ztrs-scene` datasets), score
 //! trajectories or train anything. It knows nothing of the metric or the model.
 
+pub mod build;
 pub mod corpus;
 pub mod kmeans;
 pub mod quality;
 pub mod rng;
+#[cfg(test)]
+mod tests_support;
 
 pub use corpus::{Corpus, CorpusStats, WindowKey};
 pub use kmeans::{KMeansConfig, KMeansResult, Points};
@@ -72,6 +80,20 @@ pub enum Error {
         field: String,
         /// What was expected.
         reason: String,
+    },
+    /// A dataset could not be read, or a summary or settings document could not be read or written
+    /// (the file and field are in the message).
+    #[error(transparent)]
+    Scene(#[from] ztrs_scene::Error),
+    /// The worker threads of a build could not be started.
+    #[error("cannot start the worker threads: {0}")]
+    ThreadPool(#[from] rayon::ThreadPoolBuildError),
+    /// A dataset has no window to measure a vocabulary on (no held-out file, or no complete vehicle
+    /// window).
+    #[error("{dataset}: no window to measure on")]
+    NoWindow {
+        /// The dataset.
+        dataset: PathBuf,
     },
     /// A point to cluster has a NaN or infinite value.
     #[error("data: point {row}, value {column}: non-finite value")]

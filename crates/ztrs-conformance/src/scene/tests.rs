@@ -5,9 +5,8 @@
 
 use crate::case::SceneCase;
 use crate::suite::{read_case_scene, scenes_in_dir};
-use crate::{Error, Result, read_text};
+use crate::{Error, Result};
 use serde_json::Value;
-use std::io::Read;
 use std::path::{Path, PathBuf};
 use ztrs_scene::{
     AgentClass, DrivingCommand, LightState, MapLayer, NUM_FRAMES, Pose, Scene, VehicleParameters,
@@ -23,16 +22,11 @@ fn fixture(name: &str) -> PathBuf {
 }
 
 fn fixture_json(name: &str) -> Value {
-    let mut text = String::new();
-    let file = std::fs::File::open(fixture(name)).unwrap();
-    let _ = flate2::read::GzDecoder::new(file)
-        .read_to_string(&mut text)
-        .unwrap();
-    serde_json::from_str(&text).unwrap()
+    serde_json::from_str(&fixture_text(name)).unwrap()
 }
 
 fn fixture_text(name: &str) -> String {
-    read_text(&fixture(name)).unwrap()
+    ztrs_scene::files::read_text(&fixture(name)).unwrap()
 }
 
 /// A fresh temporary folder for one test.

@@ -156,9 +156,9 @@ impl CommonRoadConfig {
     /// Reads `[commonroad]` from a TOML file and validates it, with its stop-line table.
     ///
     /// # Errors
-    /// [`Error::Io`], [`Error::Encoding`], [`Error::Config`] naming the field.
+    /// [`Error::File`], [`Error::Config`] naming the field.
     pub fn from_toml_file(path: &Path) -> Result<Self> {
-        let text = crate::read_text(path)?;
+        let text = ztrs_scene::files::read_text(path)?;
         Self::from_toml_str(&text, path)
     }
 
@@ -166,9 +166,9 @@ impl CommonRoadConfig {
     /// (`stop_lines` is `None`): the maps as the files give them, for measuring a new table.
     ///
     /// # Errors
-    /// [`Error::Io`], [`Error::Encoding`], [`Error::Config`] naming the field.
+    /// [`Error::File`], [`Error::Config`] naming the field.
     pub fn from_toml_file_without_stop_lines(path: &Path) -> Result<Self> {
-        let text = crate::read_text(path)?;
+        let text = ztrs_scene::files::read_text(path)?;
         Self::parse(&text, path)
     }
 
@@ -186,7 +186,7 @@ impl CommonRoadConfig {
     /// `path` names it in errors.
     ///
     /// # Errors
-    /// [`Error::Config`] naming the field; [`Error::Io`] / [`Error::Config`] naming the table file.
+    /// [`Error::Config`] naming the field; [`Error::File`] / [`Error::Config`] naming the table file.
     pub fn from_toml_str(text: &str, path: &Path) -> Result<Self> {
         let mut config = Self::parse(text, path)?;
         if !config.stop_line_table.is_empty() {
@@ -270,11 +270,11 @@ impl FileImport {
 /// Imports one CommonRoad file (`.xml` or `.xml.gz`).
 ///
 /// # Errors
-/// [`Error::Io`], [`Error::Encoding`], [`Error::Xml`] (with line and column) or [`Error::Invalid`] (with
+/// [`Error::File`], [`Error::Xml`] (with line and column) or [`Error::Invalid`] (with
 /// the line, element and field) when the file cannot be used at all; items that cannot be used are
 /// counted as skips in the report instead.
 pub fn import_file(path: &Path, config: &CommonRoadConfig) -> Result<FileImport> {
-    let text = crate::read_text(path)?;
+    let text = ztrs_scene::files::read_text(path)?;
     import_str(&text, path, config)
 }
 

@@ -101,7 +101,7 @@ fn a_known_agent_is_where_the_file_says_at_10_hz() {
 fn the_ego_box_shares_the_recorded_front_bumper() {
     let import = import_file(&fixture(SIND), &config()).unwrap();
     let scene = scene(&import, "CHN_SIND-8021_1_T-75/ego-10009/t4.5");
-    let text = crate::read_text(&fixture(SIND)).unwrap();
+    let text = ztrs_scene::files::read_text(&fixture(SIND)).unwrap();
     let mut report = ImportReport::default();
     let raw = xml::parse(&text, &fixture(SIND), &config().envelope, &mut report).unwrap();
     let car = raw.obstacles.iter().find(|o| o.id == "10009").unwrap();
@@ -272,7 +272,7 @@ fn gzipped_and_plain_files_give_the_same_scenes() {
     let dir = std::env::temp_dir().join(format!("ztrs-import-plain-{}", std::process::id()));
     std::fs::create_dir_all(&dir).unwrap();
     let plain = dir.join("CHN_SIND-8021_1_T-75.cr.xml");
-    std::fs::write(&plain, crate::read_text(&gz).unwrap()).unwrap();
+    std::fs::write(&plain, ztrs_scene::files::read_text(&gz).unwrap()).unwrap();
     let a = import_file(&gz, &config()).unwrap();
     let b = import_file(&plain, &config()).unwrap();
     assert_eq!(a.entries().len(), b.entries().len());
@@ -465,7 +465,7 @@ fn unusable_files_are_errors_naming_the_field() {
     assert!(matches!(import_text("<html/>"), Err(Error::Invalid { field, .. }) if field == "root"));
     assert!(matches!(
         import_file(Path::new("/no/such/file.xml"), &config()),
-        Err(Error::Io { .. })
+        Err(Error::File(ztrs_scene::Error::Io { .. }))
     ));
 }
 

@@ -1,0 +1,351 @@
+//! `eval-planner`: a planner, named as on the command line, scored over a dataset by the evaluation
+//! protocol of `ztrs-eval`, its report written as JSON (the [`ztrs_eval::ReportFile`] schema), the
+//! per-scene rows as CSV, a Markdown table, and with two-stage scoring the per-group CSV; a model can
+//! also draw its worst scenes ([`crate::PlanPictures`]).
+
+use crate::planners::{self, PlannerName, Selection};
+use crate::{Error, PlanPictures, Result, SensorFrames};
+use std::fmt;
+use std::path::{Path, PathBuf};
+use ztrs_eval::{Column, Evaluation, Report, ReportFile, Scope, TwoStageEvaluation};
+use ztrs_planner::PdmClosedConfig;
+use ztrs_scene::{Dataset, DatasetEntry, Progress};
+
+/// What `eval-planner` is asked (its flags, typed).
+#[derive(Clone, Debug)]
+pub struct EvalPlannerOptions {
+    /// The planner.
+    pub planner: PlannerName,
+    /// The dataset.
+    pub dataset: PathBuf,
+    /// The JSON report; `.csv`, `.md` (and `.groups.csv`) beside it.
+    pub json: PathBuf,
+    /// Only scenes of this data group.
+    pub group: Option<String>,
+    /// Only the validation scenes of this training config.
+    pub validation_of: Option<PathBuf>,
+    /// PDM-Closed settings for scenes without a reference plan.
+    pub config: PathBuf,
+    /// `model`: the checkpoint.
+    pub checkpoint: Option<PathBuf>,
+    /// `model`: camera settings instead of the checkpoint's.
+    pub sensor: Option<PathBuf>,
+    /// `model`: how the plan is picked.
+    pub select: Selection,
+    /// `model`: frames per forward pass.
+    pub batch: usize,
+    /// `oracle`: the reward table; `model` with `pictures`: the table of true rewards.
+    pub table: Option<PathBuf>,
+    /// `oracle`, `random-entry`: the vocabulary; `model`: score this vocabulary instead.
+    pub vocab: Option<PathBuf>,
+    /// `random-entry`: the seed.
+    pub seed: u64,
+    /// `model`: draw the worst scenes into this folder.
+    pub pictures: Option<PathBuf>,
+    /// With `pictures`: how many of the worst scenes.
+    pub worst: usize,
+    /// What the other road users do.
+    pub agents: ztrs_eval::Traffic,
+    /// Two-stage scoring of a long-tail dataset.
+    pub two_stage: bool,
+}
+
+/// What `eval-planner` did; its `Display` is what the command prints.
+#[derive(Clone, Debug)]
+pub struct EvalPlannerReport {
+    /// The report (of the stage-1 scenes with two-stage scoring).
+    pub report: Report,
+    /// The two-stage aggregate, when asked.
+    pub two_stage: Option<ztrs_eval::TwoStageReport>,
+    /// Wall-clock seconds of the evaluation.
+    pub seconds: f64,
+    /// Pictures drawn: how many, and where.
+    pub pictures: Option<(usize, PathBuf)>,
+    /// The files written: JSON, CSV, Markdown, and the per-group CSV of two-stage scoring.
+    pub json: PathBuf,
+    /// The per-scene CSV.
+    pub csv: PathBuf,
+    /// The Markdown table.
+    pub md: PathBuf,
+    /// The per-group CSV (two-stage scoring).
+    pub groups_csv: Option<PathBuf>,
+}
+
+impl EvalPlannerOptions {
+    /// The files written beside `json`: `.csv`, `.md`, `.groups.csv`.
+    #[must_use]
+    pub fn derived_outputs(&self) -> [PathBuf; 3] {
+        ["csv", "md", "groups.csv"].map(|e| self.json.with_extension(e))
+    }
+}
+
+fn required<'a>(value: &'a Option<PathBuf>, flag: &str, planner: PlannerName) -> Result<&'a Path> {
+    value.as_deref().ok_or_else(|| {
+        Error::Usage(format!(
+            "eval-planner {} needs {flag}",
+            planner.name()
+        ))
+    })
+}
+
+/// The scope of the evaluation: two-stage groups, or the selected entries.
+fn scope(options: &EvalPlannerOptions, dataset: &Dataset) -> Result<Scope> {
+    if !options.two_stage {
+        return Ok(Scope::Entries(planners::selected_entries(
+            dataset,
+            options.group.as_deref(),
+            options.validation_of.as_deref(),
+        )?));
+    }
+    if options.group.is_some() || options.validation_of.is_some() {
+        return Err(Error::Usage(
+            "--two-stage scores whole groups of a long-tail dataset: drop --group and --validation-of"
+                .into(),
+        ));
+    }
+    let groups = ztrs_longtail::two_stage_groups(dataset)?;
+    if groups.is_empty() {
+        return Err(Error::Usage(format!(
+            "{}: no long-tail scene in this dataset (make one with `cargo xtask make-longtail`)",
+            options.dataset.display()
+        )));
+    }
+    Ok(Scope::TwoStage(groups))
+}
+
+type Scored = (Evaluation, Option<TwoStageEvaluation>);
+
+/// Runs `eval-planner` (module doc): loads the inputs, scores, writes the files.
+///
+/// # Errors
+/// [`Error::Usage`] for flags that do not fit the planner; the inputs' and the protocol's errors.
+pub fn eval_planner(
+    options: &EvalPlannerOptions,
+    progress: &dyn Progress,
+) -> Result<EvalPlannerReport> {
+    let config = planners::pdm_config(&options.config)?;
+    let dataset = Dataset::load(&options.dataset)?;
+    let name = match &options.validation_of {
+        Some(config) => format!(
+            "{} (validation of {})",
+            options.dataset.display(),
+            config.display()
+        ),
+        None => options.dataset.display().to_string(),
+    };
+    let scope = scope(options, &dataset)?;
+    if options.pictures.is_some() && options.planner != PlannerName::Model {
+        return Err(Error::Usage(
+            "--pictures draws what a trained checkpoint thinks: use it with `eval-planner model`"
+                .into(),
+        ));
+    }
+    let run = Run {
+        options,
+        dataset: &dataset,
+        scope: &scope,
+        name: &name,
+        config: &config,
+        progress,
+    };
+    let start = std::time::Instant::now();
+    let mut pictures = None;
+    let (Evaluation { report, rows, .. }, two_stage) = match options.planner {
+        PlannerName::Model => run.model(&mut pictures)?,
+        PlannerName::Oracle => {
+            let table_path = required(&options.table, "--table", options.planner)?;
+            let vocab_path = required(&options.vocab, "--vocab", options.planner)?;
+            let table = ztrs_rewards::RewardTable::open(table_path, ztrs_rewards::Verify::Header)?;
+            let vocabulary = ztrs_vocab::Vocabulary::load_npy(vocab_path)?;
+            let planner = ztrs_eval::Oracle::new(&table, &vocabulary)?
+                .named(&format!("oracle {}", vocab_path.display()));
+            run.score(&planner)?
+        }
+        PlannerName::RandomEntry => {
+            let vocab_path = required(&options.vocab, "--vocab", options.planner)?;
+            let vocabulary = ztrs_vocab::Vocabulary::load_npy(vocab_path)?;
+            let planner = ztrs_eval::RandomEntry::new(&vocabulary, options.seed).named(&format!(
+                "random-entry {} seed {}",
+                vocab_path.display(),
+                options.seed
+            ));
+            run.score(&planner)?
+        }
+        rule => {
+            let planner = ztrs_eval::planner_by_name(rule.name(), &config)?;
+            run.score(planner.as_ref())?
+        }
+    };
+    let seconds = start.elapsed().as_secs_f64();
+    let [csv, md, groups] = options.derived_outputs();
+    let file = ReportFile {
+        report,
+        agents: two_stage
+            .as_ref()
+            .map(|_| options.agents.name().to_string()),
+        two_stage: two_stage.as_ref().map(|t| t.report.clone()),
+    };
+    ztrs_scene::files::write_json(&options.json, &file)?;
+    let groups_csv = match &two_stage {
+        Some(two) => {
+            ztrs_scene::write_atomically(&groups, ztrs_eval::two_stage_csv(&two.rows).as_bytes())?;
+            Some(groups)
+        }
+        None => None,
+    };
+    ztrs_scene::write_atomically(&csv, ztrs_eval::rows_csv(&rows).as_bytes())?;
+    let report = file.report;
+    ztrs_scene::write_atomically(
+        &md,
+        ztrs_report::reports_markdown(std::slice::from_ref(&report)).as_bytes(),
+    )?;
+    Ok(EvalPlannerReport {
+        report,
+        two_stage: file.two_stage,
+        seconds,
+        pictures,
+        json: options.json.clone(),
+        csv,
+        md,
+        groups_csv,
+    })
+}
+
+/// One evaluation's inputs.
+struct Run<'a> {
+    options: &'a EvalPlannerOptions,
+    dataset: &'a Dataset,
+    scope: &'a Scope,
+    name: &'a str,
+    config: &'a PdmClosedConfig,
+    progress: &'a dyn Progress,
+}
+
+impl Run<'_> {
+    fn score(&self, planner: &dyn ztrs_eval::Planner) -> Result<Scored> {
+        Ok(ztrs_eval::evaluate_scope(
+            planner,
+            self.dataset,
+            self.scope,
+            self.name,
+            self.config,
+            self.options.agents,
+            self.progress,
+        )?)
+    }
+
+    /// `model`: the checkpoint as a learned planner, its frames inferred ahead in batches; the worst
+    /// scenes drawn when asked.
+    fn model(&self, pictures: &mut Option<(usize, PathBuf)>) -> Result<Scored> {
+        let options = self.options;
+        let path = required(&options.checkpoint, "--checkpoint", options.planner)?;
+        let model = planners::load_model(path, options.vocab.as_deref())?;
+        let frames = SensorFrames::for_checkpoint(options.sensor.as_deref(), path, model.config())?;
+        let planner = planners::learned(
+            &model,
+            &frames,
+            path,
+            options.vocab.as_deref(),
+            options.select,
+        )?;
+        // Every frame the protocol will plan, chosen ahead in batches.
+        let indices = self.scope.indices();
+        let entries: Vec<&DatasetEntry> = indices
+            .iter()
+            .map(|&i| &self.dataset.entries()[i])
+            .collect();
+        let frames_to_plan = ztrs_epo::frames::planned_frames(entries.iter().copied());
+        let table = options
+            .table
+            .as_ref()
+            .map(|p| ztrs_rewards::RewardTable::open(p, ztrs_rewards::Verify::Header))
+            .transpose()?;
+        if let Some(table) = &table {
+            crate::check_table(table, &model, path)?;
+        }
+        let task = self
+            .progress
+            .task("model inference", frames_to_plan.len() as u64);
+        planner.precompute(&frames_to_plan, options.batch, &|n| task.advance(n as u64))?;
+        task.finish();
+        let scored = self.score(&planner)?;
+        if let Some(dir) = &options.pictures {
+            let drawn = PlanPictures {
+                model: &model,
+                frames: &frames,
+                table: table.as_ref(),
+                top: 64,
+                size: 800,
+            };
+            *pictures = Some((self.worst(&drawn, &scored.0, dir)?, dir.clone()));
+        }
+        Ok(scored)
+    }
+
+    /// Draws the `worst` lowest-EPDMS scenes (then by id) into `dir`; returns how many.
+    fn worst(&self, pictures: &PlanPictures<'_>, evaluation: &Evaluation, dir: &Path) -> Result<usize> {
+        std::fs::create_dir_all(dir).map_err(|source| Error::Io {
+            path: dir.to_path_buf(),
+            source,
+        })?;
+        let mut worst: Vec<&ztrs_eval::SceneRow> = evaluation.rows.iter().collect();
+        worst.sort_by(|a, b| a.epdms.total_cmp(&b.epdms).then(a.id.cmp(&b.id)));
+        for (rank, row) in worst.iter().take(self.options.worst).enumerate() {
+            let scene = self.dataset.get(&row.id).ok_or_else(|| Error::NoScene {
+                path: self.options.dataset.clone(),
+                what: format!("scene {} vanished", row.id),
+            })?;
+            let file = format!(
+                "{:02}-epdms-{:.3}-{}.png",
+                rank + 1,
+                row.epdms,
+                row.id.replace(['/', ' '], "_")
+            );
+            let scores: Vec<String> = Column::ALL
+                .iter()
+                .filter_map(|c| {
+                    row.value(*c)
+                        .map(|v| format!("{} {v:.2}", c.key().to_uppercase()))
+                })
+                .collect();
+            let line = format!(
+                "EVALUATION (NO HUMAN FILTER): {}  EPDMS {:.3}",
+                scores.join("  "),
+                row.epdms
+            );
+            pictures.draw(scene, &dir.join(file), Some(line))?;
+        }
+        Ok(worst.len().min(self.options.worst))
+    }
+}
+
+impl fmt::Display for EvalPlannerReport {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        if let Some((n, dir)) = &self.pictures {
+            writeln!(f, "wrote {n} pictures of the worst scenes to {}", dir.display())?;
+        }
+        if let (Some(two), Some(groups)) = (&self.two_stage, &self.groups_csv) {
+            writeln!(f, "{two}")?;
+            writeln!(f, "wrote {}", groups.display())?;
+        }
+        let r = &self.report;
+        writeln!(
+            f,
+            "{}: {} scenes ({} skipped), EPDMS {:.4} in {:.1} s ({:.1} scenes/s)",
+            r.planner,
+            r.scenes,
+            r.skipped_total(),
+            r.epdms,
+            self.seconds,
+            (r.scenes + r.skipped_total()) as f64 / self.seconds.max(1e-9)
+        )?;
+        writeln!(f, "{}", ztrs_eval::summary_table(r))?;
+        write!(
+            f,
+            "wrote {}, {} and {}",
+            self.json.display(),
+            self.csv.display(),
+            self.md.display()
+        )
+    }
+}

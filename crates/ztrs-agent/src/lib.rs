@@ -1,0 +1,34 @@
+//! A planner as the commands run it. This crate composes the model, the sensors, the trainer and the
+//! evaluation protocol into what `cargo xtask` does with a planner:
+//! - [`sensor`]: the frames a model takes ([`SensorFrames`], the trainer's and the learned planner's
+//!   frame source; the camera at the model's input size, or the BEV raster);
+//! - [`planners`]: planners from their names and files (PDM-Closed's settings, a checkpoint as a
+//!   learned planner, the scenes an evaluation covers);
+//! - [`reference`]: `plan-reference`, PDM-Closed's plan for every frame of a dataset;
+//! - [`evaluate`]: `eval-planner`, a planner scored over a dataset and its report files;
+//! - [`train`]: `train`, the trainer of `ztrs-epo` on a config's inputs with the run folder's
+//!   summaries (`summary.json`, `summary.md`, `curves.png`);
+//! - [`pictures`]: what a model thinks of a scene ([`PlanPictures`]) and what a sensor sees
+//!   ([`pictures::sensor_picture`]).
+//!
+//! What it does not do: score (that is `ztrs-epdms`), define the protocol (`ztrs-eval`), train
+//! (`ztrs-epo`), or parse command lines (`xtask`).
+
+mod error;
+pub mod evaluate;
+pub mod pictures;
+pub mod planners;
+pub mod reference;
+pub mod sensor;
+pub mod train;
+
+pub use error::{Error, Result};
+pub use evaluate::{EvalPlannerOptions, EvalPlannerReport, eval_planner};
+pub use pictures::{PlanPictures, check_table};
+pub use planners::{PlannerName, Selection};
+pub use reference::{PlanReferenceOptions, PlanReferenceReport, plan_reference};
+pub use sensor::{SENSOR_METADATA, SensorFrames};
+pub use train::{TrainOptions, TrainReport, train};
+
+#[cfg(test)]
+mod tests;
