@@ -1,13 +1,2 @@
-//! Helpers for the end-to-end tests: where the fixtures are.
-
-use std::path::PathBuf;
-
-/// The repository root.
-pub fn repo_root() -> PathBuf {
-    PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("..")
-}
-
-/// `data-fixtures/` in the repository.
-pub fn fixtures() -> PathBuf {
-    repo_root().join("data-fixtures")
-}
+//! The package of the end-to-end tests (`tests/tests/e2e.rs`); this library holds nothing (a package
+//! needs a library or a binary besides its tests). The paths the tests use come from `ztrs-testkit`.

@@ -71,6 +71,10 @@ mod reward_table;
 mod build_scene;
 
 #[allow(unreachable_pub)]
+#[path = "../../crates/ztrs-testkit/examples/fixture_paths.rs"]
+mod fixture_paths;
+
+#[allow(unreachable_pub)]
 #[path = "../../crates/ztrs-viz/examples/draw_scene.rs"]
 mod draw_scene;
 
@@ -161,6 +165,11 @@ fn rewards_example_runs() {
 #[test]
 fn scene_example_runs() {
     build_scene::main().unwrap();
+}
+
+#[test]
+fn testkit_example_runs() {
+    fixture_paths::main().unwrap();
 }
 
 #[test]

@@ -1,9 +1,10 @@
 //! Import every fixture, store, reload, draw.
 
+use expect_test::expect;
 use std::path::PathBuf;
 use ztrs_import::commonroad::{self, CommonRoadConfig};
 use ztrs_scene::{Dataset, DatasetEntry};
-use ztrs_tests::{fixtures, repo_root};
+use ztrs_testkit::{fixtures, repo_root};
 
 fn config() -> CommonRoadConfig {
     CommonRoadConfig::from_toml_file(&repo_root().join("xtask/configs/import.toml")).unwrap()
@@ -47,7 +48,7 @@ fn import_all_with_report() -> (Dataset, ztrs_import::ImportReport) {
             .unwrap();
     }
     let cases = ztrs_conformance::scenes_in_dir(&fixtures().join("conformance/epdms")).unwrap();
-    assert_eq!(cases.scenes.len(), 148);
+    assert!(!cases.scenes.is_empty(), "the conformance scenes are found");
     for mut scene in cases.scenes {
         scene.source.file = relative(&scene.source.file);
         dataset
@@ -60,38 +61,42 @@ fn import_all_with_report() -> (Dataset, ztrs_import::ImportReport) {
     (dataset, total)
 }
 
-/// The counts of the fixture import, pinned: a change in the import rules shows up here first (update
-/// the numbers deliberately, with the reason in the commit).
+/// The counts of the fixture import, a snapshot: a change in the import rules shows up here first.
+/// Update it deliberately (`UPDATE_EXPECT=1 cargo test -p ztrs-tests --test e2e fixture_counts`), with
+/// the reason in the commit; the diff of this file is the review.
 #[test]
 fn fixture_counts_are_pinned() {
     let (dataset, report) = import_all_with_report();
-    assert_eq!((report.files, report.scenes, report.egos), (5, 65, 45));
-    let skipped: Vec<(&str, usize)> = report
+    let skipped: Vec<String> = report
         .skipped
         .iter()
-        .map(|(k, v)| (k.as_str(), *v))
+        .map(|(reason, n)| format!("{reason} {n}"))
         .collect();
-    assert_eq!(
-        skipped,
-        [
-            ("ego-off-lanes", 3),
-            ("ego-too-short", 29),
-            ("parked-off-lane", 1)
-        ]
+    let by_group: Vec<String> = ["sind", "ngsim", "sumo", "conformance"]
+        .iter()
+        .map(|g| {
+            let n = dataset.scenes().filter(|s| s.source.group == *g).count();
+            format!("{g} {n}")
+        })
+        .collect();
+    let counts = format!(
+        "files {}, scenes {}, egos {}\nskipped: {}\nscenes by group: {}\n",
+        report.files,
+        report.scenes,
+        report.egos,
+        skipped.join(", "),
+        by_group.join(", ")
     );
-    let by_group = |g: &str| dataset.scenes().filter(|s| s.source.group == g).count();
-    assert_eq!(
-        (
-            by_group("sind"),
-            by_group("ngsim"),
-            by_group("sumo"),
-            by_group("conformance")
-        ),
-        (17, 36, 12, 148)
-    );
+    expect![[r#"
+        files 5, scenes 65, egos 45
+        skipped: ego-off-lanes 3, ego-too-short 29, parked-off-lane 1
+        scenes by group: sind 17, ngsim 36, sumo 12, conformance 148
+    "#]]
+    .assert_eq(&counts);
 }
 
-/// Every fixture scene and previous frame, pinned bit for bit: a change to any scene shows up here.
+/// Every fixture scene and previous frame, pinned bit for bit as a snapshot (update it as
+/// [`fixture_counts_are_pinned`] says): a change to any scene shows up here.
 /// History of the value: taken before scenes were cut from recordings (issue 9, with the same
 /// repository-relative file names) and unchanged by that; changed on purpose when a connector listed
 /// under two turns took the turn of its centre line (issue 10: SinD connector 29 became a right turn).
@@ -99,10 +104,7 @@ fn fixture_counts_are_pinned() {
 fn fixture_scenes_are_pinned() {
     let dataset = import_all();
     let digest = dataset.scenes_digest().unwrap();
-    assert_eq!(
-        digest,
-        "3beceea6d0e5637f45cfa3dc0adfc66dc2df0bdc04631ceb1bdd5b651c2c922d"
-    );
+    expect!["3beceea6d0e5637f45cfa3dc0adfc66dc2df0bdc04631ceb1bdd5b651c2c922d"].assert_eq(&digest);
 }
 
 #[test]
@@ -115,9 +117,14 @@ fn fixtures_import_store_reload_and_draw() {
         groups.into_iter().collect::<Vec<_>>(),
         ["conformance", "ngsim", "sind", "sumo"]
     );
+    let conformance = dataset
+        .scenes()
+        .filter(|s| s.source.group == "conformance")
+        .count();
+    let n_maps = commonroad_fixtures().len() + conformance;
     assert_eq!(
         dataset.n_maps(),
-        5 + 148,
+        n_maps,
         "one map per source file, shared by its scenes"
     );
 
@@ -127,7 +134,7 @@ fn fixtures_import_store_reload_and_draw() {
     dataset.save(&path).unwrap();
     let loaded = Dataset::load(&path).unwrap();
     assert_eq!(loaded, dataset);
-    assert_eq!(loaded.n_maps(), 5 + 148);
+    assert_eq!(loaded.n_maps(), n_maps);
 
     // Deterministic: a second import gives the same bytes.
     assert_eq!(

@@ -5,7 +5,7 @@
 use ztrs_epdms::score::{HumanFilter, ProgressMode, ScoreConfig, Scorer};
 use ztrs_planner::PdmClosedConfig;
 use ztrs_scene::{Pose, Scene};
-use ztrs_tests::repo_root;
+use ztrs_testkit::repo_root;
 
 fn checked_in_config() -> PdmClosedConfig {
     let text = std::fs::read_to_string(repo_root().join("xtask/configs/pdm-closed.toml")).unwrap();

@@ -17,6 +17,11 @@
 //! fixtures through ztrs-vocab), but never a forbidden external crate and never
 //! `anyhow`.
 //!
+//! The test-support crate ([`TEST_SUPPORT`], `ztrs-testkit`: the repository root and the fixture
+//! paths) is a crate folder like the others (codemap, Invariants, README with its example, layering),
+//! with two differences: it has no error enum (its functions cannot fail), and it is linked by no
+//! crate but those of [`LINKS_TEST_SUPPORT`]; everywhere else it is a `[dev-dependencies]` entry.
+//!
 //! Source scans ("does no IO", no environment variables, one error enum) read a crate's `src/**/*.rs`
 //! except its test code, which is: a file declared by `#[cfg(test)] mod name;` (and every file below
 //! `name/`; with a `#[path = "file.rs"]` attribute, that file), and an item marked `#[cfg(test)]`, from its attribute to the line that closes it at the
@@ -25,13 +30,14 @@
 
 use std::collections::{BTreeMap, BTreeSet};
 use std::path::{Path, PathBuf};
-use ztrs_tests::repo_root;
+use ztrs_testkit::repo_root;
 
 /// Which workspace crates each library crate may depend on (ARCHITECTURE.md, "Invariants").
 /// `None`: every workspace crate (ztrs-bench, like xtask and tests).
 const ALLOWED: &[(&str, Option<&[&str]>)] = &[
     ("ztrs-scene", Some(&[])),
-    ("ztrs-import", Some(&["ztrs-scene"])),
+    ("ztrs-testkit", Some(&[])),
+    ("ztrs-import", Some(&["ztrs-scene", "ztrs-conformance"])),
     ("ztrs-conformance", Some(&["ztrs-scene"])),
     ("ztrs-viz", Some(&["ztrs-scene"])),
     ("ztrs-render", Some(&["ztrs-scene"])),
@@ -184,6 +190,7 @@ const FAMILIES: &[&Family] = &[&CANDLE, &PARRY2D, &TINY_SKIA, &XML];
 /// `anyhow` is forbidden to every library crate by [`anyhow_only_in_xtask_and_tests`].
 const FORBIDDEN: &[(&str, &[&Family])] = &[
     ("ztrs-scene", &[&CANDLE, &PARRY2D, &TINY_SKIA, &XML]),
+    ("ztrs-testkit", &[&CANDLE, &PARRY2D, &TINY_SKIA, &XML]),
     ("ztrs-import", &[&CANDLE, &PARRY2D, &TINY_SKIA]),
     ("ztrs-conformance", &[&CANDLE, &PARRY2D]),
     ("ztrs-viz", &[&CANDLE, &PARRY2D, &XML]),
@@ -203,6 +210,13 @@ const FORBIDDEN: &[(&str, &[&Family])] = &[
     ("ztrs-bench", &[]),
     ("ztrs-fuzz", &[&CANDLE, &TINY_SKIA]),
 ];
+
+/// The dev-only test-support crate: it has no error enum, and only [`LINKS_TEST_SUPPORT`] link it.
+const TEST_SUPPORT: &str = "ztrs-testkit";
+
+/// The crates that may list [`TEST_SUPPORT`] under `[dependencies]`: ztrs-bench, whose criterion inputs
+/// (`full_vocabulary_case`) are read from the checkout outside any test.
+const LINKS_TEST_SUPPORT: &[&str] = &["ztrs-bench"];
 
 /// The crates ARCHITECTURE.md says do no IO.
 const NO_IO: &[&str] = &["ztrs-epdms", "ztrs-planner", "ztrs-eval", "ztrs-closedloop"];
@@ -736,7 +750,8 @@ fn each_library_crate_has_one_error_enum() {
     for dir in crate_dirs() {
         let name = crate_name(&dir);
         let manifest = dir.join("Cargo.toml");
-        let expected = 1;
+        // The test-support crate's functions cannot fail.
+        let expected = usize::from(name != TEST_SUPPORT);
         let derives: Vec<SourceLine> = library_source(&dir, &mut violations)
             .into_iter()
             .filter(|l| {
@@ -770,6 +785,41 @@ fn each_library_crate_has_one_error_enum() {
         }
     }
     report("each library crate has one thiserror enum", &violations);
+}
+
+/// The test-support crate is test code: a `[dev-dependencies]` entry of every crate (and of xtask and
+/// tests) that uses it, linked only by [`LINKS_TEST_SUPPORT`]; and it exists.
+#[test]
+fn the_test_support_crate_is_only_a_dev_dependency() {
+    assert!(
+        crate_dirs().iter().any(|d| crate_name(d) == TEST_SUPPORT),
+        "{TEST_SUPPORT} is not under crates/"
+    );
+    let mut manifests: Vec<(String, PathBuf)> = crate_dirs()
+        .iter()
+        .map(|d| (crate_name(d), d.join("Cargo.toml")))
+        .collect();
+    manifests.push(("xtask".into(), repo_root().join("xtask/Cargo.toml")));
+    manifests.push(("ztrs-tests".into(), repo_root().join("tests/Cargo.toml")));
+    let mut violations = Vec::new();
+    for (name, manifest) in manifests {
+        for dep in manifest_deps(&manifest) {
+            if dep.package == TEST_SUPPORT
+                && dep.kind == Kind::Linked
+                && !LINKS_TEST_SUPPORT.contains(&name.as_str())
+            {
+                violations.push(format!(
+                    "{name} ({}:{}): links {TEST_SUPPORT}, which belongs under [dev-dependencies]",
+                    shown(&manifest),
+                    dep.line
+                ));
+            }
+        }
+    }
+    report(
+        "the test-support crate is a dev-dependency only",
+        &violations,
+    );
 }
 
 /// The text of `## {title}` in ARCHITECTURE.md, up to the next `## `, and the line of its heading.

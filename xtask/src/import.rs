@@ -2,11 +2,9 @@
 //! (`ztrs_import::import`; the cases are read by `ztrs-conformance` and handed over as snapshots).
 
 use crate::util::prepare_outputs;
-use ztrs_scene::files::{with_suffix, write_json};
 use anyhow::Result;
 use std::path::{Path, PathBuf};
-use ztrs_import::commonroad::CommonRoadConfig;
-use ztrs_import::{ImportOptions, Skip, Snapshot};
+use ztrs_scene::files::with_suffix;
 
 #[derive(clap::Args)]
 pub(crate) struct Args {
@@ -45,55 +43,31 @@ pub(crate) fn run(args: Args) -> Result<()> {
             .map(|p| ("--conformance", p.as_path())),
     );
     prepare_outputs(&inputs, &[("--out", &args.out), ("--report", &report)])?;
-    let options = ImportOptions {
+    let options = ztrs_import::ImportCommand {
         commonroad: listed,
-        config: CommonRoadConfig::from_toml_file(&args.config)?,
-        snapshots: conformance_snapshots(&args.conformance)?,
+        conformance: args.conformance,
+        out: args.out,
+        config: args.config,
+        report,
         skip_bad_files: args.skip_bad_files,
     };
-    let (dataset, summary) = ztrs_import::import(options, &crate::util::Bars)?;
-    print!("{summary}");
-    if dataset.is_empty() {
-        anyhow::bail!(
-            "no scene was imported from {} file(s) (the skip reasons are above); nothing written to {}",
-            summary.files,
-            args.out.display()
-        );
+    match ztrs_import::command::run(&options, &crate::util::Bars) {
+        Ok(imported) => println!("{imported}"),
+        Err(ztrs_import::Error::Empty {
+            summary,
+            files,
+            out,
+        }) => {
+            print!("{summary}");
+            anyhow::bail!(ztrs_import::Error::Empty {
+                summary,
+                files,
+                out
+            });
+        }
+        Err(error) => return Err(error.into()),
     }
-    dataset.save(&args.out)?;
-    write_json(&report, &summary)?;
-    println!(
-        "wrote {} ({} scenes) and {}",
-        args.out.display(),
-        dataset.len(),
-        report.display()
-    );
     Ok(())
-}
-
-/// The scene cases under `inputs` as snapshots for the dataset (`ztrs_conformance` reads them); a case
-/// of another kind is a counted skip (`not-a-scene-case`).
-pub(crate) fn conformance_snapshots(inputs: &[PathBuf]) -> Result<Vec<Snapshot>> {
-    let mut snapshots = Vec::new();
-    for path in ztrs_conformance::list_cases(inputs)? {
-        snapshots.push(match ztrs_conformance::read_case_scene(&path) {
-            Ok(scene) => Snapshot::Scene {
-                path,
-                group: "conformance".into(),
-                scene: Box::new(scene),
-            },
-            Err(ztrs_conformance::Error::Invalid { field, reason, .. }) if field == "format" => {
-                Snapshot::Skipped(Skip {
-                    file: path.display().to_string(),
-                    element: "case".into(),
-                    reason: "not-a-scene-case".into(),
-                    detail: reason,
-                })
-            }
-            Err(error) => return Err(error.into()),
-        });
-    }
-    Ok(snapshots)
 }
 
 #[cfg(test)]
@@ -112,7 +86,7 @@ mod refusal_tests {
     /// before the import runs.
     #[test]
     fn empty_imports_and_inputs_as_outputs_are_refused() -> anyhow::Result<()> {
-        let root = crate::util::testing::root();
+        let root = ztrs_testkit::repo_root();
         let dir = std::env::temp_dir().join(format!("ztrs-import-refusals-{}", std::process::id()));
         let _ = std::fs::remove_dir_all(&dir);
         std::fs::create_dir_all(dir.join("empty"))?;
@@ -151,25 +125,6 @@ mod refusal_tests {
         assert!(err.to_string().contains("would destroy the input"), "{err}");
         assert_eq!(std::fs::read(&xml)?, before);
         let _ = std::fs::remove_dir_all(&dir);
-        Ok(())
-    }
-
-    /// The fixture cases: scene cases become snapshots, the EC cases counted skips.
-    #[test]
-    fn conformance_cases_become_snapshots_or_skips() -> anyhow::Result<()> {
-        let root = crate::util::testing::root();
-        let snapshots = super::conformance_snapshots(&[root.join("data-fixtures/conformance")])?;
-        let scenes = snapshots
-            .iter()
-            .filter(|s| matches!(s, ztrs_import::Snapshot::Scene { group, .. } if group == "conformance"))
-            .count();
-        let skips = snapshots.len() - scenes;
-        assert!(scenes > 0, "scene cases");
-        assert!(snapshots.iter().all(|s| match s {
-            ztrs_import::Snapshot::Skipped(skip) => skip.reason == "not-a-scene-case",
-            ztrs_import::Snapshot::Scene { .. } => true,
-        }));
-        println!("{scenes} scene cases, {skips} others");
         Ok(())
     }
 }

@@ -1,14 +1,11 @@
 //! `cargo xtask make-longtail`: long-tail scenes made from a dataset of recorded ones, with every
 //! frame's PDM-Closed reference plan, and their summary (JSON and Markdown); the generation, the
-//! summary and the report are `ztrs_longtail::command`'s.
+//! summary and the report are `ztrs_agent::make_longtail`'s.
 
-use crate::planner::{load_config, plan_dataset, print_plan_summary, selected_entries};
 use crate::util::{Bars, prepare_outputs};
 use anyhow::Result;
 use std::path::PathBuf;
-use ztrs_longtail::LongtailConfig;
-use ztrs_longtail::command::{self, Invocation};
-use ztrs_scene::Dataset;
+use ztrs_longtail::command::Invocation;
 
 #[derive(clap::Args)]
 pub(crate) struct Args {
@@ -61,16 +58,12 @@ pub(crate) fn run(args: Args) -> Result<()> {
             ("--out (summary)", &md),
         ],
     )?;
-    let config = LongtailConfig::load(&run.config)?;
-    let planner = load_config(&args.planner)?;
-    let base = Dataset::load(&run.dataset)?;
-    let indices = selected_entries(&base, args.group.as_deref(), args.validation_of.as_deref())?;
-    let started = std::time::Instant::now();
-    let generated = command::make(&base, &indices, &config, &planner, run.seed, &Bars)?;
-    let mut dataset = generated.dataset;
-    let (plans, first_failure) = plan_dataset(&mut dataset, &planner, false)?;
-    print_plan_summary(&plans, first_failure.as_deref());
-    let written = command::write(&dataset, &generated.summary, &run, started)?;
-    println!("{written}");
+    let options = ztrs_agent::LongtailOptions {
+        run,
+        validation_of: args.validation_of,
+        group: args.group,
+        planner: args.planner,
+    };
+    println!("{}", ztrs_agent::make_longtail(&options, &Bars)?);
     Ok(())
 }

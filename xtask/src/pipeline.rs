@@ -67,12 +67,12 @@ pub(crate) fn run(args: Args) -> Result<()> {
 
 #[cfg(test)]
 mod tests {
-    use crate::util::testing::root;
+    use ztrs_testkit::repo_root;
 
     /// The `cargo xtask` lines of README.md's code blocks (`sh` ones, which CI runs as written, and
     /// `text` ones, which need ../shared), a line continued with `\` joined.
     fn readme_commands() -> Vec<(usize, String)> {
-        let text = std::fs::read_to_string(root().join("README.md")).unwrap_or_default();
+        let text = std::fs::read_to_string(repo_root().join("README.md")).unwrap_or_default();
         let mut commands = Vec::new();
         let mut in_block = false;
         let mut pending: Option<(usize, String)> = None;
@@ -115,7 +115,7 @@ mod tests {
         use clap::Parser as _;
         let out = std::env::temp_dir().join(format!("ztrs-pipeline-fail-{}", std::process::id()));
         let _ = std::fs::remove_dir_all(&out);
-        let at = |p: &str| root().join(p).display().to_string();
+        let at = |p: &str| repo_root().join(p).display().to_string();
         let argv = [
             "xtask".to_string(),
             "pipeline".into(),
@@ -148,10 +148,10 @@ mod tests {
                 && report.contains("cargo xtask import --commonroad"),
             "{report}"
         );
-        let summary: serde_json::Value =
-            serde_json::from_str(&std::fs::read_to_string(out.join("summary.json"))?)?;
-        assert_eq!(summary["ok"], false);
-        assert_eq!(summary["stages"][1]["status"], "failed");
+        let summary: ztrs_pipeline::PipelineSummary =
+            ztrs_scene::files::read_json(&out.join("summary.json"))?;
+        assert!(!summary.ok);
+        assert_eq!(summary.stages[1].status, ztrs_pipeline::Status::Failed);
         std::fs::remove_dir_all(&out)?;
         Ok(())
     }

@@ -5,8 +5,6 @@ use crate::util::{Bars, prepare_outputs};
 use anyhow::{Context, Result};
 use std::path::{Path, PathBuf};
 use ztrs_agent::{EvalPlannerOptions, PlanReferenceOptions, PlannerName, Selection};
-use ztrs_planner::PdmClosedConfig;
-use ztrs_scene::Dataset;
 
 #[derive(clap::Args)]
 pub(crate) struct PlanArgs {
@@ -22,43 +20,6 @@ pub(crate) struct PlanArgs {
     /// PDM-Closed settings.
     #[arg(long, default_value = "xtask/configs/pdm-closed.toml")]
     config: PathBuf,
-}
-
-/// Reads and validates PDM-Closed settings from TOML.
-pub(crate) fn load_config(path: &Path) -> Result<PdmClosedConfig> {
-    Ok(ztrs_agent::planners::pdm_config(path)?)
-}
-
-/// The entries an evaluation covers (`ztrs_agent::planners::selected_entries`).
-pub(crate) fn selected_entries(
-    dataset: &Dataset,
-    group: Option<&str>,
-    validation_of: Option<&Path>,
-) -> Result<Vec<usize>> {
-    Ok(ztrs_agent::planners::selected_entries(
-        dataset,
-        group,
-        validation_of,
-    )?)
-}
-
-/// `ztrs_planner::plan_dataset` with a progress bar: the summary and the first failure.
-pub(crate) fn plan_dataset(
-    dataset: &mut Dataset,
-    config: &PdmClosedConfig,
-    force: bool,
-) -> Result<(ztrs_planner::PlanSummary, Option<String>)> {
-    let outcome = ztrs_planner::plan_dataset(dataset, config, force, &Bars)?;
-    Ok((outcome.summary, outcome.first_failure))
-}
-
-/// Prints what [`plan_dataset`] did.
-pub(crate) fn print_plan_summary(summary: &ztrs_planner::PlanSummary, first_failure: Option<&str>) {
-    let outcome = ztrs_planner::PlanOutcome {
-        summary: summary.clone(),
-        first_failure: first_failure.map(str::to_string),
-    };
-    println!("{outcome}");
 }
 
 pub(crate) fn plan_reference(args: PlanArgs) -> Result<()> {

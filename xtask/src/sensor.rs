@@ -1,13 +1,9 @@
 //! `cargo xtask show-sensor`: a picture of what the model sees (`ztrs_agent::pictures::sensor_picture`);
 //! `cargo xtask bench render` is `ztrs_bench::render`.
 
-use anyhow::{Context, Result, bail};
+use anyhow::{Context, Result};
 use std::path::PathBuf;
 use ztrs_agent::sensor::Sensor;
-use ztrs_render::{CameraRenderer, PastAgents, SensorConfig};
-use ztrs_scene::Dataset;
-
-pub(crate) use ztrs_agent::SensorFrames;
 
 /// The default sensor settings.
 pub(crate) const DEFAULT_CONFIG: &str = ztrs_agent::sensor::DEFAULT_SENSOR_CONFIG;
@@ -42,40 +38,15 @@ pub(crate) fn show(args: ShowArgs) -> Result<()> {
         &[("--dataset", &args.dataset), ("--config", &args.config)],
         &[("--out", &args.out)],
     )?;
-    let sensor = Sensor::by_name(&args.sensor).context("--sensor: camera or bev")?;
-    let config = SensorConfig::from_toml_file(&args.config)?;
-    let dataset = Dataset::load(&args.dataset)?;
-    let Some(index) = dataset.position(&args.id) else {
-        bail!(
-            "{}: no scene {:?} (`cargo xtask show-scene --dataset {} --list` lists them)",
-            args.dataset.display(),
-            args.id,
-            args.dataset.display()
-        );
+    let options = ztrs_agent::pictures::ShowSensorOptions {
+        dataset: args.dataset,
+        id: args.id,
+        out: args.out,
+        sensor: Sensor::by_name(&args.sensor).context("--sensor: camera or bev")?,
+        config: args.config,
+        scale: args.scale,
+        side_by_side: args.side_by_side,
     };
-    let scene = &dataset.entries()[index].scene;
-    let past = PastAgents::of_entry(&dataset, index);
-    let camera = CameraRenderer::new(&config.camera)?;
-    let frame = ztrs_agent::sensor::render(sensor, scene, &past, &config, &camera)?;
-    let (picture, scale) = ztrs_agent::pictures::sensor_picture(
-        sensor,
-        &args.config,
-        scene,
-        &frame,
-        &config,
-        args.scale,
-        args.side_by_side,
-    )?;
-    picture.save_png(&args.out)?;
-    println!(
-        "{} {} ({} x {} x {}, scale {scale}) of {} -> {}",
-        args.sensor,
-        args.config.display(),
-        frame.channels,
-        frame.height,
-        frame.width,
-        scene.id,
-        args.out.display()
-    );
+    println!("{}", ztrs_agent::pictures::show_sensor(&options)?);
     Ok(())
 }

@@ -3,11 +3,11 @@
 //! connector (`ztrs_import::stop_report`, which measures and summarises). Here: the flags, the JSON and
 //! Markdown files, and the two histograms drawn with `ztrs_viz`.
 
-use ztrs_scene::files::{with_suffix, write_json};
 use anyhow::Result;
 use std::path::{Path, PathBuf};
 use ztrs_import::stop_positions::StopSettings;
 use ztrs_import::stop_report::{self, Plot, StopReportOptions};
+use ztrs_scene::files::{with_suffix, write_json};
 use ztrs_viz::{Histogram, Series, render_histogram, save_png};
 
 #[derive(clap::Args)]

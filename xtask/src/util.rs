@@ -54,36 +54,6 @@ impl ztrs_scene::Task for Bar {
     }
 }
 
-/// Test helpers shared by the driver's modules.
-#[cfg(test)]
-pub(crate) mod testing {
-    use std::path::{Path, PathBuf};
-    use ztrs_scene::Dataset;
-
-    /// The repository root.
-    pub(crate) fn root() -> PathBuf {
-        Path::new(env!("CARGO_MANIFEST_DIR")).join("..")
-    }
-
-    /// The dataset of one fixture recording (`data-fixtures/commonroad/<rel>`), imported with the
-    /// checked-in settings.
-    #[allow(clippy::unwrap_used)]
-    pub(crate) fn fixture_dataset(rel: &str) -> Dataset {
-        let import = ztrs_import::commonroad::CommonRoadConfig::from_toml_file(
-            &root().join("xtask/configs/import.toml"),
-        )
-        .unwrap();
-        let file = ztrs_import::commonroad::import_file(
-            &root().join("data-fixtures/commonroad").join(rel),
-            &import,
-        )
-        .unwrap();
-        let mut dataset = Dataset::new();
-        dataset.push_cut(file.cut).unwrap();
-        dataset
-    }
-}
-
 /// The (flag, path) pairs of the optional inputs or outputs that were given, for [`prepare_outputs`].
 pub(crate) fn given<'a>(optional: &[(&'a str, &'a Option<PathBuf>)]) -> Vec<(&'a str, &'a Path)> {
     optional

@@ -7,8 +7,8 @@
 //! Run it with `cargo run -p ztrs-agent --example shipped_model_plans`.
 
 use std::path::{Path, PathBuf};
-use ztrs_agent::planners::{Selection, learned, load_model};
 use ztrs_agent::SensorFrames;
+use ztrs_agent::planners::{Selection, learned, load_model};
 
 /// The first ancestor of this crate's folder that holds `data-fixtures/`.
 fn repository_root() -> Result<PathBuf, Box<dyn std::error::Error>> {
@@ -32,7 +32,11 @@ pub fn main() -> Result<(), Box<dyn std::error::Error>> {
     assert!(entry < 1024, "entry {entry} of a 1,024-entry vocabulary");
     assert_eq!(poses.len(), 40, "a 4 s plan at 0.1 s");
     let end = poses[poses.len() - 1];
-    assert!(end.x > 0.0, "the plan leads forward: it ends at x = {:.1} m", end.x);
+    assert!(
+        end.x > 0.0,
+        "the plan leads forward: it ends at x = {:.1} m",
+        end.x
+    );
     println!(
         "scene {}: entry {entry} of {}, ends {:.1} m ahead and {:.1} m to the left",
         scene.id,

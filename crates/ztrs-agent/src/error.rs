@@ -50,6 +50,14 @@ pub enum Error {
     /// Options that do not go together, or a planner without the file it needs.
     #[error("{0}")]
     Usage(String),
+    /// A PDM-Closed config file holds a value out of range.
+    #[error("{}: {source}", path.display())]
+    PlannerConfig {
+        /// The file.
+        path: PathBuf,
+        /// The planner's error, naming the field.
+        source: ztrs_planner::Error,
+    },
     /// The scene layer (datasets, files).
     #[error(transparent)]
     Scene(#[from] ztrs_scene::Error),
@@ -80,6 +88,9 @@ pub enum Error {
     /// The long-tail groups of a two-stage evaluation.
     #[error(transparent)]
     Longtail(#[from] ztrs_longtail::Error),
+    /// Closed-loop driving.
+    #[error(transparent)]
+    ClosedLoop(#[from] ztrs_closedloop::Error),
     /// The tensor library.
     #[error(transparent)]
     Candle(#[from] candle_core::Error),

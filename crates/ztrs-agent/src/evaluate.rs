@@ -80,12 +80,9 @@ impl EvalPlannerOptions {
 }
 
 fn required<'a>(value: &'a Option<PathBuf>, flag: &str, planner: PlannerName) -> Result<&'a Path> {
-    value.as_deref().ok_or_else(|| {
-        Error::Usage(format!(
-            "eval-planner {} needs {flag}",
-            planner.name()
-        ))
-    })
+    value
+        .as_deref()
+        .ok_or_else(|| Error::Usage(format!("eval-planner {} needs {flag}", planner.name())))
 }
 
 /// The scope of the evaluation: two-stage groups, or the selected entries.
@@ -283,7 +280,12 @@ impl Run<'_> {
     }
 
     /// Draws the `worst` lowest-EPDMS scenes (then by id) into `dir`; returns how many.
-    fn worst(&self, pictures: &PlanPictures<'_>, evaluation: &Evaluation, dir: &Path) -> Result<usize> {
+    fn worst(
+        &self,
+        pictures: &PlanPictures<'_>,
+        evaluation: &Evaluation,
+        dir: &Path,
+    ) -> Result<usize> {
         std::fs::create_dir_all(dir).map_err(|source| Error::Io {
             path: dir.to_path_buf(),
             source,
@@ -322,7 +324,11 @@ impl Run<'_> {
 impl fmt::Display for EvalPlannerReport {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
         if let Some((n, dir)) = &self.pictures {
-            writeln!(f, "wrote {n} pictures of the worst scenes to {}", dir.display())?;
+            writeln!(
+                f,
+                "wrote {n} pictures of the worst scenes to {}",
+                dir.display()
+            )?;
         }
         if let (Some(two), Some(groups)) = (&self.two_stage, &self.groups_csv) {
             writeln!(f, "{two}")?;

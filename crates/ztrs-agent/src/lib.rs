@@ -6,6 +6,8 @@
 //!   learned planner, the scenes an evaluation covers);
 //! - [`reference`]: `plan-reference`, PDM-Closed's plan for every frame of a dataset;
 //! - [`evaluate`]: `eval-planner`, a planner scored over a dataset and its report files;
+//! - [`drive`]: `closed-loop`, a planner driving recorded episodes, its report and strips;
+//! - [`longtail`]: `make-longtail`, long-tail scenes from a selection of recorded ones, planned;
 //! - [`train`]: `train`, the trainer of `ztrs-epo` on a config's inputs with the run folder's
 //!   summaries (`summary.json`, `summary.md`, `curves.png`);
 //! - [`pictures`]: what a model thinks of a scene ([`PlanPictures`]) and what a sensor sees
@@ -14,16 +16,20 @@
 //! What it does not do: score (that is `ztrs-epdms`), define the protocol (`ztrs-eval`), train
 //! (`ztrs-epo`), or parse command lines (`xtask`).
 
+pub mod drive;
 mod error;
 pub mod evaluate;
+pub mod longtail;
 pub mod pictures;
 pub mod planners;
 pub mod reference;
 pub mod sensor;
 pub mod train;
 
+pub use drive::{ClosedLoopCommandReport, ClosedLoopOptions, closed_loop};
 pub use error::{Error, Result};
 pub use evaluate::{EvalPlannerOptions, EvalPlannerReport, eval_planner};
+pub use longtail::{LongtailOptions, MadeLongtail, make_longtail};
 pub use pictures::{PlanPictures, check_table};
 pub use planners::{PlannerName, Selection};
 pub use reference::{PlanReferenceOptions, PlanReferenceReport, plan_reference};

@@ -332,8 +332,11 @@ pub fn show_plan(options: &ShowPlanOptions) -> Result<()> {
         ),
     })?;
     let model = crate::planners::load_model(&options.checkpoint, None)?;
-    let frames =
-        SensorFrames::for_checkpoint(options.sensor.as_deref(), &options.checkpoint, model.config())?;
+    let frames = SensorFrames::for_checkpoint(
+        options.sensor.as_deref(),
+        &options.checkpoint,
+        model.config(),
+    )?;
     let table = options
         .table
         .as_ref()
@@ -350,4 +353,90 @@ pub fn show_plan(options: &ShowPlanOptions) -> Result<()> {
         size: options.size,
     };
     pictures.draw(scene, &options.out, None)
+}
+
+/// What `show-sensor` is asked.
+#[derive(Clone, Debug)]
+pub struct ShowSensorOptions {
+    /// The dataset.
+    pub dataset: std::path::PathBuf,
+    /// The scene id.
+    pub id: String,
+    /// The PNG to write.
+    pub out: std::path::PathBuf,
+    /// Which sensor.
+    pub sensor: Sensor,
+    /// Sensor settings (TOML with a `[sensor]` table).
+    pub config: std::path::PathBuf,
+    /// Pixels per sensor pixel (0: about 1024 px wide).
+    pub scale: u32,
+    /// The scene's bird's-eye view beside it.
+    pub side_by_side: bool,
+}
+
+/// What `show-sensor` drew; its `Display` is the line the command prints.
+#[derive(Clone, Debug)]
+pub struct ShownSensor {
+    /// The options it ran with.
+    pub options: ShowSensorOptions,
+    /// The frame's (channels, height, width).
+    pub shape: [u32; 3],
+    /// The scale used.
+    pub scale: u32,
+}
+
+impl std::fmt::Display for ShownSensor {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        let o = &self.options;
+        write!(
+            f,
+            "{} {} ({} x {} x {}, scale {}) of {} -> {}",
+            o.sensor.name(),
+            o.config.display(),
+            self.shape[0],
+            self.shape[1],
+            self.shape[2],
+            self.scale,
+            o.id,
+            o.out.display()
+        )
+    }
+}
+
+/// `show-sensor`: one sensor of one scene, drawn by [`sensor_picture`] and written as PNG.
+///
+/// # Errors
+/// [`Error::NoScene`] for an id the dataset lacks; the config's, the renderer's and the PNG's errors.
+pub fn show_sensor(options: &ShowSensorOptions) -> Result<ShownSensor> {
+    let config = SensorConfig::from_toml_file(&options.config)?;
+    let dataset = ztrs_scene::Dataset::load(&options.dataset)?;
+    let index = dataset
+        .position(&options.id)
+        .ok_or_else(|| Error::NoScene {
+            path: options.dataset.clone(),
+            what: format!(
+                "no scene {:?} (`cargo xtask show-scene --dataset {} --list` lists them)",
+                options.id,
+                options.dataset.display()
+            ),
+        })?;
+    let scene = &dataset.entries()[index].scene;
+    let past = ztrs_render::PastAgents::of_entry(&dataset, index);
+    let camera = ztrs_render::CameraRenderer::new(&config.camera)?;
+    let frame = crate::sensor::render(options.sensor, scene, &past, &config, &camera)?;
+    let (picture, scale) = sensor_picture(
+        options.sensor,
+        &options.config,
+        scene,
+        &frame,
+        &config,
+        options.scale,
+        options.side_by_side,
+    )?;
+    picture.save_png(&options.out)?;
+    Ok(ShownSensor {
+        options: options.clone(),
+        shape: [frame.channels, frame.height, frame.width],
+        scale,
+    })
 }

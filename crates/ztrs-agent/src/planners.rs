@@ -89,14 +89,30 @@ impl Selection {
     }
 }
 
-/// PDM-Closed settings read from TOML and validated.
+/// PDM-Closed settings read from TOML and validated (`ztrs_scene::files::read_config`).
 ///
 /// # Errors
-/// The file's errors (key, line and column); [`ztrs_planner::Error::InvalidConfig`] naming the field.
+/// [`Error::Scene`](crate::Error::Scene): the file's errors (key, line and column);
+/// [`Error::PlannerConfig`](crate::Error::PlannerConfig): a bad value, naming the file and the field.
 pub fn pdm_config(path: &Path) -> Result<PdmClosedConfig> {
-    let config: PdmClosedConfig = ztrs_scene::files::read_toml(path)?;
-    config.validate().map_err(|e| crate::Error::Usage(format!("{}: {e}", path.display())))?;
-    Ok(config)
+    Ok(ztrs_scene::files::read_config::<PdmFile>(path)?.0)
+}
+
+/// A PDM-Closed config file: the settings at the top level.
+#[derive(serde::Deserialize)]
+#[serde(transparent)]
+struct PdmFile(PdmClosedConfig);
+
+impl ztrs_scene::files::Config for PdmFile {
+    type Error = crate::Error;
+    fn validate(&self, path: &Path) -> Result<()> {
+        self.0
+            .validate()
+            .map_err(|source| crate::Error::PlannerConfig {
+                path: path.to_path_buf(),
+                source,
+            })
+    }
 }
 
 /// A checkpoint with constant weights, scoring `vocab` instead of the vocabulary it was trained on
@@ -167,4 +183,45 @@ pub fn selected_entries(
         held.as_ref(),
         &format!("group {group:?}, validation of {validation_of:?}"),
     )?)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn pdm_config_reads_the_checked_in_files_and_names_the_file_and_the_field() {
+        let configs = ztrs_testkit::repo_root().join("xtask/configs");
+        let path = configs.join("pdm-closed.toml");
+        pdm_config(&path).unwrap();
+        pdm_config(&configs.join("pdm-closed-fresh-leader.toml")).unwrap();
+
+        let dir = std::env::temp_dir().join(format!("ztrs-agent-pdm-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let text = std::fs::read_to_string(&path).unwrap();
+        let bad = dir.join("bad.toml");
+        let slow = text.replace(
+            "fallback_target_speed_mps = 15.0",
+            "fallback_target_speed_mps = -1.0",
+        );
+        assert_ne!(slow, text);
+        std::fs::write(&bad, slow).unwrap();
+        let error = pdm_config(&bad).unwrap_err();
+        assert!(
+            matches!(&error, crate::Error::PlannerConfig { path, .. } if *path == bad),
+            "{error}"
+        );
+        assert!(
+            error.to_string().contains("bad.toml")
+                && error.to_string().contains("fallback_target_speed_mps"),
+            "{error}"
+        );
+        std::fs::write(&bad, format!("{text}\nsurprise = 1\n")).unwrap();
+        let error = pdm_config(&bad).unwrap_err().to_string();
+        assert!(
+            error.contains("bad.toml") && error.contains("unknown field `surprise`"),
+            "{error}"
+        );
+        std::fs::remove_dir_all(&dir).ok();
+    }
 }

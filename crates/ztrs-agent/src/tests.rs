@@ -4,32 +4,25 @@
 
 use crate::pictures::{PlanPictures, check_table};
 use crate::sensor::{DEFAULT_SENSOR_CONFIG as DEFAULT_CONFIG, SENSOR_METADATA, SensorFrames};
-use std::path::{Path, PathBuf};
+use std::path::Path;
 use ztrs_epo::Frames as _;
 use ztrs_model::Model;
 use ztrs_render::{SensorConfig, render_bev};
 use ztrs_rewards::{RewardTable, Verify};
 use ztrs_scene::Dataset;
-
-/// The repository root.
-fn root() -> PathBuf {
-Path::new(env!("CARGO_MANIFEST_DIR")).join("../..")
-}
+use ztrs_testkit::{fixture, repo_root};
 
 /// The dataset of one fixture recording, imported with the checked-in settings.
 fn fixture_dataset(rel: &str) -> Dataset {
-let import = ztrs_import::commonroad::CommonRoadConfig::from_toml_file(
-    &root().join("xtask/configs/import.toml"),
-)
-.unwrap();
-let file = ztrs_import::commonroad::import_file(
-    &root().join("data-fixtures/commonroad").join(rel),
-    &import,
-)
-.unwrap();
-let mut dataset = Dataset::new();
-dataset.push_cut(file.cut).unwrap();
-dataset
+    let import = ztrs_import::commonroad::CommonRoadConfig::from_toml_file(
+        &repo_root().join("xtask/configs/import.toml"),
+    )
+    .unwrap();
+    let file =
+        ztrs_import::commonroad::import_file(&fixture("commonroad").join(rel), &import).unwrap();
+    let mut dataset = Dataset::new();
+    dataset.push_cut(file.cut).unwrap();
+    dataset
 }
 
 #[test]
@@ -37,10 +30,10 @@ fn a_bev_model_gets_bev_frames_and_past_channels_are_refused() {
     let dataset = fixture_dataset("ngsim/USA_Peach-4_4_T-1.xml.gz");
     let scene = &dataset.entries()[0].scene;
     let bev_model = ztrs_model::ModelConfig::from_toml_file(
-        &root().join("xtask/configs/model/cpu-bev.toml"),
+        &repo_root().join("xtask/configs/model/cpu-bev.toml"),
     )
     .unwrap();
-    let sensor_path = root().join("xtask/configs/sensor-bev.toml");
+    let sensor_path = repo_root().join("xtask/configs/sensor-bev.toml");
     let frames = SensorFrames::for_model(&sensor_path, &bev_model).unwrap();
     assert_eq!(frames.shape(), [8, 64, 64]);
     let mut pixels = Vec::new();
@@ -50,7 +43,7 @@ fn a_bev_model_gets_bev_frames_and_past_channels_are_refused() {
     assert_eq!(pixels, expected);
     assert!(pixels.iter().any(|v| *v > 0.0), "an empty raster");
     // The default sensor config has the past-agent channels (and 10 of them): refused, by name.
-    let e = SensorFrames::for_model(&root().join(DEFAULT_CONFIG), &bev_model)
+    let e = SensorFrames::for_model(&repo_root().join(DEFAULT_CONFIG), &bev_model)
         .err()
         .unwrap()
         .to_string();
@@ -60,7 +53,7 @@ fn a_bev_model_gets_bev_frames_and_past_channels_are_refused() {
     );
     let mut ten = bev_model.clone();
     ten.input.channels = 10;
-    let e = SensorFrames::for_model(&root().join(DEFAULT_CONFIG), &ten)
+    let e = SensorFrames::for_model(&repo_root().join(DEFAULT_CONFIG), &ten)
         .err()
         .unwrap()
         .to_string();
@@ -73,7 +66,7 @@ fn a_bev_model_gets_bev_frames_and_past_channels_are_refused() {
 fn the_shipped_models_load_and_plan() {
     let dataset = fixture_dataset("sind/CHN_SIND-8021_1_T-75.cr.xml.gz");
     for name in ["ztrs-cpu-epo", "ztrs-cpu-il"] {
-        let path = root().join(format!("data-fixtures/models/{name}.safetensors"));
+        let path = fixture(format!("models/{name}.safetensors"));
         let bytes = std::fs::metadata(&path).unwrap().len();
         assert!(bytes < 20 << 20, "{name}: {bytes} bytes");
         let model = ztrs_model::Model::load(
@@ -129,23 +122,23 @@ fn pictures_are_deterministic_and_a_table_of_another_vocabulary_is_refused() {
     let mut subset = Dataset::new();
     subset.push(dataset.entries()[0].clone()).unwrap();
     let scene = &subset.entries()[0].scene;
-    let full =
-        ztrs_vocab::Vocabulary::load_npy(&root().join("data-fixtures/vocab/navsim_8192.npy"))
-            .unwrap();
+    let full = ztrs_vocab::Vocabulary::load_npy(&fixture("vocab/navsim_8192.npy")).unwrap();
     let vocabulary =
         ztrs_vocab::Vocabulary::new(full.trajectories().iter().step_by(128).copied().collect())
             .unwrap();
     let mut config =
-        ztrs_model::ModelConfig::from_toml_file(&root().join("xtask/configs/model/tiny.toml"))
+        ztrs_model::ModelConfig::from_toml_file(&repo_root().join("xtask/configs/model/tiny.toml"))
             .unwrap();
     config.vocab_size = vocabulary.len();
     let model = Model::new(&config, &vocabulary, 5, &candle_core::Device::Cpu)
         .unwrap()
         .to_constant()
         .unwrap();
-    let frames =
-        SensorFrames::for_model(&root().join("xtask/configs/sensor.toml"), model.config())
-            .unwrap();
+    let frames = SensorFrames::for_model(
+        &repo_root().join("xtask/configs/sensor.toml"),
+        model.config(),
+    )
+    .unwrap();
     let dir = std::env::temp_dir().join(format!("ztrs-show-plan-{}", std::process::id()));
     std::fs::create_dir_all(&dir).unwrap();
     // The camera a checkpoint records is the one it is evaluated with.
@@ -203,4 +196,3 @@ fn pictures_are_deterministic_and_a_table_of_another_vocabulary_is_refused() {
     );
     let _ = std::fs::remove_dir_all(&dir);
 }
-

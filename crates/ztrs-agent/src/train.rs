@@ -76,7 +76,9 @@ struct Steps<'a> {
 
 impl Observer for Steps<'_> {
     fn start(&mut self, first: usize, total: usize) {
-        let task = self.task.get_or_insert_with(|| self.progress.task("train", 0));
+        let task = self
+            .task
+            .get_or_insert_with(|| self.progress.task("train", 0));
         self.position = first.saturating_sub(1);
         task.restart(total as u64, self.position as u64);
     }
@@ -174,19 +176,22 @@ pub fn train(options: &TrainOptions, progress: &dyn Progress) -> Result<TrainRep
         position: 0,
         started: std::time::Instant::now(),
     };
-    let result = ztrs_epo::train(config_path, &config, &inputs, out, options.resume, &mut steps);
+    let result = ztrs_epo::train(
+        config_path,
+        &config,
+        &inputs,
+        out,
+        options.resume,
+        &mut steps,
+    );
     if let Some(task) = &steps.task {
         task.finish();
     }
     let outcome = result?;
-    let last_validation = outcome
-        .rows
-        .iter()
-        .rev()
-        .find_map(|r| match r {
-            LogRow::Validation(v) => Some(v.clone()),
-            LogRow::Train(_) => None,
-        });
+    let last_validation = outcome.rows.iter().rev().find_map(|r| match r {
+        LogRow::Validation(v) => Some(v.clone()),
+        LogRow::Train(_) => None,
+    });
     let summary = RunSummary {
         config: config_path.display().to_string(),
         method: config.method.clone(),
@@ -289,22 +294,24 @@ pub fn markdown(config_path: &Path, config: &TrainConfig, summary: &RunSummary) 
         o.total_steps,
         config.optimizer.lr
     );
-    let c = &o.signal;
-    let _ = writeln!(
-        md,
-        "Training signal: of {} training scenes, {} ({:.1} %) have the same reward for every entry and \
-         {} ({:.1} %) EP 1 for every entry{}.\n",
-        c.scenes,
-        c.constant_reward,
-        100.0 * c.share(c.constant_reward),
-        c.ep_all_one,
-        100.0 * c.share(c.ep_all_one),
-        if config.data.informative_only {
-            "; `informative_only`: the constant-reward ones were left out"
-        } else {
-            ""
-        }
-    );
+    // The trainer always counts the census; only summaries older than it lack one.
+    if let Some(c) = &o.signal {
+        let _ = writeln!(
+            md,
+            "Training signal: of {} training scenes, {} ({:.1} %) have the same reward for every entry and \
+             {} ({:.1} %) EP 1 for every entry{}.\n",
+            c.scenes,
+            c.constant_reward,
+            100.0 * c.share(c.constant_reward),
+            c.ep_all_one,
+            100.0 * c.share(c.ep_all_one),
+            if config.data.informative_only {
+                "; `informative_only`: the constant-reward ones were left out"
+            } else {
+                ""
+            }
+        );
+    }
     if o.first_step > o.total_steps {
         let _ = writeln!(
             md,

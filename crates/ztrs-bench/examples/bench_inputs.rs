@@ -2,7 +2,8 @@
 //! input of `benches/epdms.rs`), a slice of it scored once on one thread as the batch-scorer
 //! benchmark scores it, and the real benchmark set of `cargo xtask bench epdms --dataset --id`, with
 //! whether its datasets have been built here. It prints scores, not timings: for those run
-//! `cargo bench -p ztrs-bench` or `cargo xtask bench`.
+//! `cargo bench -p ztrs-bench` or `cargo xtask bench`. It asserts the inputs: 8192 proposals, 512 of
+//! them scored with rewards in [0, 1], and a command for every dataset of the real set.
 //!
 //! Run it with `cargo run -p ztrs-bench --example bench_inputs`.
 
@@ -23,6 +24,7 @@ pub fn main() -> Result<(), Box<dyn std::error::Error>> {
         scene.map.polygons.len(),
         plans.len()
     );
+    assert_eq!(plans.len(), 8192, "one proposal per vocabulary entry");
 
     // The first 512 proposals through the batch scorer, on one thread, in the benchmark's settings.
     let scorer = Scorer::new(&scene)?;
@@ -46,9 +48,17 @@ pub fn main() -> Result<(), Box<dyn std::error::Error>> {
         score.ep
     );
     println!("reference plan: reward {:.3}", scores.reference.pdm_score);
+    assert_eq!(scores.proposals.len(), slice.len());
+    let unit = |r: f64| (0.0..=1.0).contains(&r);
+    assert!(scores.proposals.iter().all(|s| unit(s.pdm_score)) && unit(scores.reference.pdm_score));
+    assert!(
+        collisions < scores.proposals.len(),
+        "every proposal collides"
+    );
 
     // The real benchmark set: scenes of datasets imported from ../shared (not in the repository).
     println!("real benchmark set ({} scenes):", REAL_SET.len());
+    assert_eq!(REAL_SET.len(), 4, "the four real scenes");
     for real in REAL_SET {
         let state = if root.join(real.dataset).is_file() {
             "built"
@@ -56,6 +66,8 @@ pub fn main() -> Result<(), Box<dyn std::error::Error>> {
             "not built"
         };
         println!("  {} in {} ({state}): {}", real.id, real.dataset, real.why);
+        // The commands below build every dataset the set names.
+        assert!(REAL_SET_COMMANDS.contains(&format!("--out {}", real.dataset)));
     }
     println!("built from the repository root, ../shared present, with:");
     for line in REAL_SET_COMMANDS.lines() {

@@ -68,14 +68,14 @@ pub const SCORE_CONFIG: ScoreConfig = ScoreConfig {
     keep_comfort_series: false,
 };
 
-/// The repository root (this crate's folder, two levels up).
+/// The repository root of this checkout (`ztrs_testkit::repo_root`).
 pub fn repository() -> PathBuf {
-    PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../..")
+    ztrs_testkit::repo_root()
 }
 
-/// `data-fixtures/` of the repository.
+/// `data-fixtures/` of the repository (`ztrs_testkit::fixtures`).
 pub fn fixtures() -> PathBuf {
-    repository().join("data-fixtures")
+    ztrs_testkit::fixtures()
 }
 
 /// The scene of the conformance case at `case` and its proposals as local plans (`vocab_index`

@@ -7,7 +7,7 @@
 //!
 //! Run it with `cargo run -p ztrs-closedloop --example drive_episode`.
 
-use ztrs_closedloop::{ClosedLoopConfig, Driver, EpisodeResult, run_episode};
+use ztrs_closedloop::{ClosedLoopConfig, Driver, End, EpisodeResult, run_episode};
 use ztrs_eval::{ConstantVelocity, IdmTraffic, Traffic};
 use ztrs_scene::TICK_S;
 use ztrs_scene::synthetic::{recorded_car, road_key, road_recording};
@@ -46,6 +46,12 @@ pub fn main() -> Result<(), Box<dyn std::error::Error>> {
     let recording = road_recording();
     let free = run_episode(&recording, &key, Driver::Plan(&planner), &config)?;
     show("constant velocity, road as recorded", &free);
+    // Behind a lead at its own speed, keeping the speed drives the whole 8 s, a plan every 0.5 s, and
+    // completes the route as the recorded ego did.
+    assert_eq!(free.end, End::Completed);
+    assert!((free.ticks as f64 * TICK_S - config.duration_s).abs() < 1e-9);
+    assert_eq!(free.key_frames.len(), 16, "8 s re-planned every 0.5 s");
+    assert!(free.route_completion > 0.95 && free.hd_score > 0.9);
 
     // The same road with the lead car standing 30 m ahead of the ego's box centre.
     let mut blocked = road_recording();
@@ -54,5 +60,14 @@ pub fn main() -> Result<(), Box<dyn std::error::Error>> {
     }
     let crash = run_episode(&blocked, &key, Driver::Plan(&planner), &config)?;
     show("constant velocity, lead standing", &crash);
+    // With the lead standing, keeping the speed runs into it, at fault, early: less of the route
+    // and a lower HD-Score.
+    assert!(
+        matches!(&crash.end, End::Collision { with, at_fault: true, .. } if with == "lead"),
+        "expected an at-fault collision with the lead, got {:?}",
+        crash.end
+    );
+    assert!(crash.ticks < free.ticks);
+    assert!(crash.route_completion < free.route_completion && crash.hd_score < free.hd_score);
     Ok(())
 }

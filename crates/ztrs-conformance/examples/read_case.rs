@@ -5,7 +5,9 @@
 //! Run it with `cargo run -p ztrs-conformance --example read_case`.
 
 use std::path::{Path, PathBuf};
-use ztrs_conformance::{Case, ExpectedSubScores, Proposal, Quantity, list_cases, read_case};
+use ztrs_conformance::{
+    Case, ExpectedSubScores, Proposal, Quantity, Tolerance, list_cases, read_case,
+};
 use ztrs_scene::Pose;
 
 /// The first folder at or above this crate that holds `data-fixtures` (the repository root).
@@ -32,6 +34,11 @@ pub fn main() -> Result<(), Box<dyn std::error::Error>> {
     println!("suite: {} case files", cases.len());
 
     let path = suite.join("epdms/v_intersection_red_1088.json.gz");
+    assert!(
+        cases.contains(&path),
+        "the listing lacks {}",
+        path.display()
+    );
     let case = match read_case(&path)? {
         Case::Scene(case) => case,
         Case::Ec(other) => return Err(format!("{} holds no scene", other.case_id).into()),
@@ -56,6 +63,10 @@ pub fn main() -> Result<(), Box<dyn std::error::Error>> {
         red_at_t0,
         scene.traffic_lights.len()
     );
+    // An intersection with a red light: the case says so, and its scene shows red at t0.
+    assert_eq!(case.kind, "intersection");
+    assert!(case.tags.iter().any(|tag| tag == "light=red"));
+    assert!(red_at_t0 > 0, "no light red at t0");
 
     // Vocabulary proposals name an entry of the 8192-entry vocabulary (not read here); hand-made ones
     // carry their 40 poses in the ego's rear-axle frame at t0.
@@ -70,6 +81,10 @@ pub fn main() -> Result<(), Box<dyn std::error::Error>> {
         case.proposals.len(),
         case.proposals.len() - vocabulary
     );
+    // Every proposal has its expected outputs; every hand-made one its 40 poses, and the red light
+    // shows in them: at least one hand-made plan is expected to run it (TLC 0), one to keep to it.
+    assert_eq!(case.expected.proposals.len(), case.proposals.len());
+    let (mut shown, mut tlc) = (0, Vec::new());
     for (i, proposal) in case.proposals.iter().enumerate() {
         let (Some(poses), Some(expected)) = (
             proposal.poses(no_vocabulary),
@@ -77,7 +92,10 @@ pub fn main() -> Result<(), Box<dyn std::error::Error>> {
         ) else {
             continue;
         };
+        assert_eq!(poses.len(), 40, "proposal #{i}");
         let end = poses.last().ok_or("a plan without poses")?;
+        shown += 1;
+        tlc.push(expected.sub_scores.tlc);
         println!(
             "  #{i:<2} {:<14} ends at ({:5.1}, {:5.1}) m: {}, pdm_score {:.3}",
             proposal.label(),
@@ -87,6 +105,15 @@ pub fn main() -> Result<(), Box<dyn std::error::Error>> {
             expected.pdm_score_eval
         );
     }
+    assert_eq!(
+        shown,
+        case.proposals.len() - vocabulary,
+        "hand-made plans shown"
+    );
+    assert!(
+        tlc.contains(&0.0) && tlc.contains(&1.0),
+        "expected TLC {tlc:?}"
+    );
 
     let reference = &case.expected.reference_plan;
     println!(
@@ -105,5 +132,10 @@ pub fn main() -> Result<(), Box<dyn std::error::Error>> {
             .tolerance(reference.sim_sensitivity)
             .bound()
     );
+    // Discrete sub-scores must match exactly.
+    assert!(matches!(
+        Quantity::SubScore.tolerance(reference.sim_sensitivity),
+        Tolerance::Exact
+    ));
     Ok(())
 }

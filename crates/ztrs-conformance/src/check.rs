@@ -589,7 +589,7 @@ mod tests {
     const KEYS: [&str; 7] = ["nc", "dac", "ddc", "tlc", "ttc", "lk", "hc"];
 
     fn suite() -> PathBuf {
-        Path::new(env!("CARGO_MANIFEST_DIR")).join("../../data-fixtures/conformance")
+        ztrs_testkit::fixture("conformance")
     }
 
     fn scene_case_path() -> PathBuf {

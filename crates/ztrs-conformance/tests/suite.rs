@@ -4,12 +4,13 @@
 
 #![allow(clippy::unwrap_used, clippy::expect_used)]
 
+use expect_test::expect;
 use serde_json::Value;
-use std::path::{Path, PathBuf};
+use std::path::PathBuf;
 use ztrs_conformance::{Case, Error, Proposal, read_case, read_ec_case, read_scene_case};
 
 fn suite() -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR")).join("../../data-fixtures/conformance")
+    ztrs_testkit::fixture("conformance")
 }
 
 fn temp_dir(test: &str) -> PathBuf {
@@ -32,11 +33,15 @@ fn every_case_of_the_suite_reads_and_validates() {
     let files = ztrs_conformance::list_cases(&[suite()]).unwrap();
     assert!(files.windows(2).all(|w| w[0] < w[1]), "sorted");
     let (mut scene, mut ec, mut proposals, mut ec_proposals) = (0, 0, 0, 0);
+    let mut full_vocabulary = 0;
     for path in &files {
         match read_case(path).unwrap() {
             Case::Scene(case) => {
                 scene += 1;
                 proposals += case.proposals.len();
+                if case.case_id.contains("fullvocab") {
+                    full_vocabulary += case.proposals.len();
+                }
                 assert_eq!(case.expected.proposals.len(), case.proposals.len());
                 let name = path.file_name().unwrap().to_string_lossy();
                 assert_eq!(name, format!("{}.json.gz", case.case_id));
@@ -53,9 +58,21 @@ fn every_case_of_the_suite_reads_and_validates() {
             }
         }
     }
-    assert_eq!((scene, ec), (148, 30));
-    assert_eq!(proposals, 4703 + 8192);
-    assert_eq!(ec_proposals, 480);
+    // The suite's size, a snapshot: update it with the suite (`UPDATE_EXPECT=1 cargo test -p
+    // ztrs-conformance --test suite`), and the diff is the review.
+    let counts = format!(
+        "scene cases {scene}, proposals {proposals} ({full_vocabulary} in the full-vocabulary case)\n\
+         EC cases {ec}, proposals {ec_proposals}\n\
+         cases {}, proposals {}\n",
+        scene + ec,
+        proposals + ec_proposals
+    );
+    expect![[r#"
+        scene cases 148, proposals 12895 (8192 in the full-vocabulary case)
+        EC cases 30, proposals 480
+        cases 178, proposals 13375
+    "#]]
+    .assert_eq(&counts);
 }
 
 #[test]

@@ -7,7 +7,7 @@
 
 use std::sync::Arc;
 use ztrs_epdms::SubScore;
-use ztrs_epdms::score::{HumanFilter, ProgressMode, ScoreConfig, Scorer};
+use ztrs_epdms::score::{HumanFilter, ProgressMode, ScoreConfig, Scorer, pdm_score};
 use ztrs_epdms::simulation::compose_plan;
 use ztrs_scene::{
     Agent, AgentClass, AgentState, DrivingCommand, Ego, EgoState, Lane, Map, MapLayer, MapPolygon,
@@ -235,5 +235,26 @@ pub fn main() -> Result<(), Box<dyn std::error::Error>> {
             score.pdm_score, score.nc, score.ttc, score.ep
         );
     }
+
+    // What the table shows, checked: every EPDMS is the /14 aggregate of its sub-scores; keeping the
+    // speed hits the slow car and swerving leaves the road (both 0); following it is best; changing
+    // lanes (LK) and the hard stop (EP, HC) lose only weighted terms, in that order.
+    for score in &batch.proposals {
+        let aggregate = pdm_score(score.multiplier, score.ep, score.ttc, score.lk, score.hc);
+        assert!((score.pdm_score - aggregate).abs() < 1e-12);
+    }
+    let [keep, follow, change, swerve, stop] = batch.proposals.as_slice() else {
+        return Err("one score per candidate expected".into());
+    };
+    assert!(keep.nc == 0.0 && keep.collision_time_idx.is_some() && keep.pdm_score == 0.0);
+    assert!(swerve.dac == 0.0 && swerve.pdm_score == 0.0);
+    assert!(
+        (follow.pdm_score - 1.0).abs() < 1e-9,
+        "following scores {}",
+        follow.pdm_score
+    );
+    assert!(change.lk == 0.0 && stop.hc == 0.0 && stop.ep < 1.0);
+    assert!(follow.pdm_score > change.pdm_score && change.pdm_score > stop.pdm_score);
+    assert!(stop.pdm_score > 0.0);
     Ok(())
 }

@@ -221,14 +221,11 @@ pub fn ec_outputs(case: &EcCase, vocabulary: VocabularyLookup<'_>) -> Result<EcO
 #[allow(clippy::unwrap_used, clippy::expect_used)]
 mod tests {
     use super::*;
-    use std::path::{Path, PathBuf};
+    use std::path::PathBuf;
     use ztrs_conformance::check::{Options, run};
     use ztrs_scene::Silent;
+    use ztrs_testkit::fixtures;
     use ztrs_vocab::Vocabulary;
-
-    fn fixtures() -> PathBuf {
-        Path::new(env!("CARGO_MANIFEST_DIR")).join("../../data-fixtures")
-    }
 
     fn vocabulary() -> Vocabulary {
         Vocabulary::load_npy(&fixtures().join("vocab/navsim_8192.npy")).unwrap()

@@ -17,7 +17,8 @@
 //! suite expects (`ztrs_conformance`'s typed cases in, its typed outputs out), so that
 //! `ztrs_conformance::check::run` can compare them with the reference's.
 //!
-//! Geometry is exact f64 with hand-written broad phases, not parry2d: parry2d is f32 only and, measured
+//! Geometry is exact f64 with hand-written broad phases, not parry2d: the f32 build that was measured
+//! (parry2d-f64 is its f64 build, not measured yet) can only propose candidates and, measured
 //! as the broad phase on real scenes, 4.4× slower for map points and 0.5–1.6 % slower per batch for
 //! agents; [`metrics`] gives the numbers and how to rerun them.
 //!

@@ -492,8 +492,7 @@ mod tests {
     }
 
     fn fixture_case() -> (Scene, Vec<Vec<Pose>>) {
-        let root =
-            std::path::PathBuf::from(concat!(env!("CARGO_MANIFEST_DIR"), "/../../data-fixtures"));
+        let root = ztrs_testkit::fixtures();
         let case = root.join("conformance/epdms/v_fullvocab_intersection_1900.json.gz");
         let scene = ztrs_conformance::read_case_scene(&case).unwrap();
         let vocab = ztrs_vocab::Vocabulary::load_npy(&root.join("vocab/navsim_8192.npy")).unwrap();

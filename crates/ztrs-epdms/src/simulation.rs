@@ -496,15 +496,13 @@ fn bicycle_step(
 #[cfg(test)]
 mod tests {
     use super::*;
-    use std::path::{Path, PathBuf};
+    use expect_test::expect;
+    use std::path::PathBuf;
     use std::sync::OnceLock;
     use ztrs_conformance::{Case, Proposal};
     use ztrs_scene::EgoState;
+    use ztrs_testkit::fixtures;
     use ztrs_vocab::Vocabulary;
-
-    fn fixtures() -> PathBuf {
-        Path::new(env!("CARGO_MANIFEST_DIR")).join("../../data-fixtures")
-    }
 
     fn vocabulary() -> &'static Vocabulary {
         static VOCAB: OnceLock<Vocabulary> = OnceLock::new();
@@ -730,7 +728,7 @@ mod tests {
     #[test]
     fn conformance_scene_cases_simulated_states() {
         let files = case_files("epdms");
-        assert_eq!(files.len(), 148);
+        expect!["148"].assert_eq(&files.len().to_string());
         let mut stats = Stats::default();
         for path in &files {
             let case = ztrs_conformance::read_scene_case(path).unwrap();
@@ -779,7 +777,7 @@ mod tests {
     #[test]
     fn conformance_ec_cases_simulated_states() {
         let files = case_files("epdms-ec");
-        assert_eq!(files.len(), 30);
+        expect!["30"].assert_eq(&files.len().to_string());
         let mut stats = Stats::default();
         for path in &files {
             let Case::Ec(case) = ztrs_conformance::read_case(path).unwrap() else {

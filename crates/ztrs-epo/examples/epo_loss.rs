@@ -27,6 +27,14 @@ fn expected(pi: &[Vec<f32>], psi: &[Vec<f32>]) -> f32 {
     total / pi.len() as f32
 }
 
+/// The index of the largest value (the first of equals).
+fn argmax(values: &[f32]) -> usize {
+    values
+        .iter()
+        .enumerate()
+        .fold(0, |best, (i, v)| if *v > values[best] { i } else { best })
+}
+
 /// Runs the example (`pub` so that the workspace tests can run it too).
 pub fn main() -> Result<(), Box<dyn std::error::Error>> {
     let device = Device::Cpu;
@@ -47,6 +55,14 @@ pub fn main() -> Result<(), Box<dyn std::error::Error>> {
     for (reward, broken) in rewards.iter().zip(&violations) {
         let row = psi(reward, broken, lambda)?;
         println!("rewards {reward:?} -> psi {row:?}");
+        // Ψ = reward − λ·1[EC violated], entry by entry.
+        for ((r, &v), p) in reward.iter().zip(broken).zip(&row) {
+            let want = r - if v { lambda } else { 0.0 };
+            assert!(
+                (p - want).abs() < 1e-6,
+                "psi {p} for reward {r}, violated {v}"
+            );
+        }
         rows.push(row);
     }
     let (b, n) = (rows.len(), rows[0].len());
@@ -88,6 +104,20 @@ pub fn main() -> Result<(), Box<dyn std::error::Error>> {
             out.loss.to_scalar::<f32>()?,
             out.actions
         );
+        let value = out.loss.to_scalar::<f32>()?;
+        match method {
+            // EPO weighs every entry; its loss takes no sampled action.
+            Method::Epo { .. } => assert!(out.actions.iter().all(Vec::is_empty)),
+            Method::Grpo { .. } => assert!(value.abs() < 1e-6, "grpo's value is {value}"),
+            // The human's entry in scene 0; scene 1 has none and takes no part.
+            Method::Il => assert_eq!(out.actions, [vec![1], vec![]]),
+            // The entry of the highest Ψ.
+            Method::IlArgmax => {
+                let best: Vec<Vec<usize>> = rows.iter().map(|r| vec![argmax(r)]).collect();
+                assert_eq!(out.actions, best);
+            }
+            Method::Reinforce => {}
+        }
     }
 
     // A few Adam steps on the logits with the EPO loss: the expected Ψ under π rises.
@@ -97,10 +127,8 @@ pub fn main() -> Result<(), Box<dyn std::error::Error>> {
         ..AdamConfig::default()
     };
     let mut adam = Adam::new(&config, &vars)?;
-    println!(
-        "before: expected psi {:.4}",
-        expected(&probabilities(logits.as_tensor())?, &rows)
-    );
+    let before = expected(&probabilities(logits.as_tensor())?, &rows);
+    println!("before: expected psi {before:.4}");
     for step in 1..=20 {
         let out = policy_loss(&epo, logits.as_tensor(), &targets, &mut rng)?;
         let grads = out.loss.backward()?;
@@ -113,14 +141,17 @@ pub fn main() -> Result<(), Box<dyn std::error::Error>> {
         }
     }
     let pi = probabilities(logits.as_tensor())?;
-    println!(
-        "after {} steps: expected psi {:.4}",
-        adam.steps(),
-        expected(&pi, &rows)
-    );
+    let after = expected(&pi, &rows);
+    println!("after {} steps: expected psi {after:.4}", adam.steps());
     for (s, p) in pi.iter().enumerate() {
         let shown: Vec<String> = p.iter().map(|v| format!("{v:.3}")).collect();
         println!("  scene {s} pi [{}]", shown.join(", "));
+    }
+    // The mass moved to high Ψ: the expected Ψ rose, and each scene's likeliest entry is its best.
+    assert_eq!(adam.steps(), 20);
+    assert!(after > before, "expected psi {before} -> {after}");
+    for (p, v) in pi.iter().zip(&rows) {
+        assert_eq!(argmax(p), argmax(v), "pi {p:?} for psi {v:?}");
     }
     Ok(())
 }

@@ -1,5 +1,6 @@
 //! The training configuration (`xtask/configs/train/*.toml`), read with unknown keys refused and
-//! checked into typed settings. Paths are as written (relative to the working directory).
+//! checked into typed settings (`ztrs_scene::files::parse_config`). Paths are as written (relative to
+//! the working directory).
 //!
 //! ```toml
 //! [data]
@@ -44,6 +45,7 @@ use crate::error::{Error, Result};
 use crate::method::Method;
 use serde::{Deserialize, Serialize};
 use std::path::{Path, PathBuf};
+use ztrs_scene::files;
 
 /// A whole training configuration.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
@@ -183,9 +185,8 @@ pub enum SplitBy {
 /// How many `base` files a config may chain through.
 const MAX_BASE_DEPTH: usize = 8;
 
-/// `text` parsed, its `base` (if any) read first and overridden by it (module doc).
-fn resolved_table(text: &str, path: &Path, depth: usize) -> Result<toml::Table> {
-    let mut table: toml::Table = toml::from_str(text).map_err(|e| toml_error(path, &e))?;
+/// `table` (the file at `path`) with its `base` (if any) read first and overridden by it (module doc).
+fn resolved_table(mut table: toml::Table, path: &Path, depth: usize) -> Result<toml::Table> {
     let Some(base) = table.remove("base") else {
         return Ok(table);
     };
@@ -204,11 +205,8 @@ fn resolved_table(text: &str, path: &Path, depth: usize) -> Result<toml::Table> 
         ));
     }
     let base_path = path.parent().unwrap_or(Path::new("")).join(name);
-    let base_text = std::fs::read_to_string(&base_path).map_err(|source| Error::Io {
-        path: base_path.clone(),
-        source,
-    })?;
-    let mut merged = resolved_table(&base_text, &base_path, depth + 1)?;
+    let base = files::read_toml(&base_path)?;
+    let mut merged = resolved_table(base, &base_path, depth + 1)?;
     for (key, value) in table {
         merge_value(&mut merged, key, value);
     }
@@ -230,11 +228,6 @@ fn merge_value(into: &mut toml::Table, key: String, value: toml::Value) {
     }
 }
 
-/// A TOML syntax or type error of the file at `path`, on one line.
-fn toml_error(path: &Path, e: &toml::de::Error) -> Error {
-    config_error(path, "toml", e.to_string().trim_end().replace('\n', " | "))
-}
-
 fn config_error(path: &Path, field: &str, reason: String) -> Error {
     Error::Config {
         field: format!("{}: {field}", path.display()),
@@ -242,40 +235,37 @@ fn config_error(path: &Path, field: &str, reason: String) -> Error {
     }
 }
 
+impl files::Config for TrainConfig {
+    type Error = Error;
+    fn validate(&self, path: &Path) -> Result<()> {
+        TrainConfig::validate(self, path)
+    }
+}
+
 impl TrainConfig {
-    /// Reads and checks a config file.
+    /// Reads and checks a config file (and its bases).
     ///
     /// # Errors
-    /// [`Error::Io`]; [`Error::Config`] naming the file and the field.
+    /// [`Error::Scene`] when the file or a base cannot be read or is not a config of known keys (file,
+    /// key, and line where it has one); [`Error::Config`] naming the file and the field of a bad value
+    /// or `base`.
     pub fn from_toml_file(path: &Path) -> Result<Self> {
-        let text = std::fs::read_to_string(path).map_err(|source| Error::Io {
-            path: path.to_path_buf(),
-            source,
-        })?;
-        Self::from_toml_str(&text, path)
+        Self::from_toml_str(&files::read_text(path)?, path)
     }
 
     /// Reads and checks a config from text (`path` names it in errors, and a `base` is found relative
     /// to its folder).
     ///
     /// # Errors
-    /// [`Error::Config`]; [`Error::Io`] for an unreadable base.
+    /// As [`TrainConfig::from_toml_file`].
     pub fn from_toml_str(text: &str, path: &Path) -> Result<Self> {
-        let toml_error = |e: toml::de::Error| toml_error(path, &e);
-        let config: TrainConfig = if text
-            .parse::<toml::Table>()
-            .map_err(toml_error)?
-            .contains_key("base")
-        {
-            toml::Value::Table(resolved_table(text, path, 0)?)
-                .try_into()
-                .map_err(toml_error)?
+        let table: toml::Table = files::parse_toml(text, path)?;
+        if table.contains_key("base") {
+            files::config_from_table(resolved_table(table, path, 0)?, path)
         } else {
             // Without a base the text is read directly, so that errors carry its line and column.
-            toml::from_str(text).map_err(toml_error)?
-        };
-        config.validate(path)?;
-        Ok(config)
+            files::parse_config(text, path)
+        }
     }
 
     /// Checks the settings.
@@ -283,7 +273,7 @@ impl TrainConfig {
     /// # Errors
     /// [`Error::Config`] naming the file and the field.
     pub fn validate(&self, path: &Path) -> Result<()> {
-        self.method.validate().map_err(|e| match e {
+        crate::method::validate_method(&self.method).map_err(|e| match e {
             Error::Method { field, reason } => {
                 config_error(path, &format!("method.{field}"), reason)
             }

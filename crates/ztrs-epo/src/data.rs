@@ -65,30 +65,9 @@ pub fn split(dataset: &Dataset, config: &ValidationConfig) -> Split {
     out
 }
 
-/// How much of a set of training scenes carries no policy signal: scenes whose reward is the same for
-/// every vocabulary entry (ZTRS's human filter sets every reward to 1 where the recorded human scores
-/// 0; EPO's per-sample normalisation then leaves nothing to learn), and scenes where every entry makes
-/// full progress (EP 1: the scene does not tell fast from slow).
-#[derive(Clone, Debug, Default, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
-pub struct SignalCensus {
-    /// Scenes counted.
-    pub scenes: usize,
-    /// Of them, with the same reward for every entry.
-    pub constant_reward: usize,
-    /// Of them, with EP 1 for every entry.
-    pub ep_all_one: usize,
-}
-
-impl SignalCensus {
-    /// A share of [`SignalCensus::scenes`] (0 without scenes).
-    pub fn share(&self, count: usize) -> f64 {
-        if self.scenes == 0 {
-            0.0
-        } else {
-            count as f64 / self.scenes as f64
-        }
-    }
-}
+/// How much of a set of training scenes carries no policy signal (`ztrs_eval::run::SignalCensus`, a
+/// run's record).
+pub use ztrs_eval::run::SignalCensus;
 
 /// The census of `scenes` (dataset indices; `blocks[i]` is scene `i`'s block in `table`) and those of
 /// them whose reward is not constant, in the same order.

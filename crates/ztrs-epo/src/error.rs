@@ -13,7 +13,7 @@ pub enum Error {
         /// What was expected.
         reason: String,
     },
-    /// A training setting is out of range or unreadable.
+    /// A training setting is out of range, or its `base` is not a config to start from.
     #[error("{field}: {reason}")]
     Config {
         /// The file and field, e.g. `tiny.toml: schedule.batch_size`.
@@ -109,7 +109,9 @@ pub enum Error {
     /// The model crate failed.
     #[error(transparent)]
     Model(#[from] ztrs_model::Error),
-    /// The dataset could not be hashed.
+    /// The dataset could not be hashed, or a config file could not be read or is not TOML of known
+    /// keys (the error of `ztrs_scene::files`, naming the file, the key, and the line where the text
+    /// has one).
     #[error(transparent)]
     Scene(#[from] ztrs_scene::Error),
     /// The evaluation protocol failed on a validation scene (boxed: it is large).

@@ -26,6 +26,10 @@
 //!   loss). docs/training.md has the design and the measurements; [`summary`] (a run folder's
 //!   `summary.json`, [`RunSummary`], with the rule-based [`baselines`] on the same validation scenes).
 //!
+//! A run's records ([`Method`], [`LogRow`] and its rows, [`Outcome`], [`RunSummary`], [`Baseline`],
+//! `data::SignalCensus`) are `ztrs_eval::run`'s types, re-exported here at their old paths, so that
+//! the documents that read them do not link candle; the trainer writes them, one type both ways.
+//!
 //! What it does not do: render sensors (the caller's [`Frames`]), draw curves or write the run's
 //! summaries (`ztrs-agent`'s `train` does), or build datasets, vocabularies and reward tables.
 
@@ -48,7 +52,7 @@ pub use batch::{head_metric, table_targets, table_targets_exact};
 pub use config::TrainConfig;
 pub use error::{Error, Mismatch, Result};
 pub use frames::{Frames, LearnedPlanner};
-pub use method::{Method, PolicyLoss, PolicyTargets, policy_loss};
+pub use method::{Method, PolicyLoss, PolicyTargets, policy_loss, validate_method};
 pub use objective::{Objective, objective};
 pub use previous::chosen_series;
 pub use psi::{ec_violations, psi};

@@ -13,113 +13,47 @@
 //! - `il`: cross-entropy to the entry nearest the recorded human future (the caller's index; samples
 //!   without a recorded future are left out of the mean).
 //! - `il-argmax`: cross-entropy to argmax_a Ψ (ties: the lowest index).
+//!
+//! [`Method`] itself is `ztrs_eval::run::Method`, re-exported: a run's `summary.json` names it and its
+//! readers do not link candle; [`validate_method`] checks its ranges.
 
 use crate::error::{Error, Result};
 use candle_core::{D, DType, Tensor};
-use serde::{Deserialize, Serialize};
 use ztrs_model::loss::advantage;
 use ztrs_model::ops::softmax_last;
 use ztrs_vocab::rng::SplitMix64;
 
+pub use ztrs_eval::run::Method;
+
 /// Added to a standard deviation before dividing by it.
 const STD_EPS: f64 = 1e-7;
 
-/// A policy-learning method and its settings.
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
-#[serde(tag = "name", rename_all = "kebab-case", deny_unknown_fields)]
-pub enum Method {
-    /// Exhaustive Policy Optimization.
-    Epo {
-        /// The EC penalty λ in Ψ (0 is the paper's ablation).
-        #[serde(default = "default_lambda")]
-        lambda: f64,
-    },
-    /// REINFORCE with a batch-normalised reward.
-    Reinforce,
-    /// GRPO: sampled groups, group-normalised advantage, clipped ratio.
-    Grpo {
-        /// Actions sampled per scene (8 by default; up to 32).
-        #[serde(default = "default_samples")]
-        samples: usize,
-        /// The ratio's clip ε.
-        #[serde(default = "default_clip")]
-        clip: f64,
-        /// β of the KL penalty against the reference policy (the initial weights); 0: none.
-        #[serde(default)]
-        kl: f64,
-    },
-    /// Imitation: cross-entropy to the entry nearest the human future.
-    Il,
-    /// Cross-entropy to argmax Ψ (the paper's Ê row).
-    IlArgmax,
-}
-
-fn default_lambda() -> f64 {
-    0.2
-}
-
-fn default_samples() -> usize {
-    8
-}
-
-fn default_clip() -> f64 {
-    0.2
-}
-
-impl Method {
-    /// The name as written in the config.
-    pub fn name(&self) -> &'static str {
-        match self {
-            Method::Epo { .. } => "epo",
-            Method::Reinforce => "reinforce",
-            Method::Grpo { .. } => "grpo",
-            Method::Il => "il",
-            Method::IlArgmax => "il-argmax",
+/// Checks a method's settings (the ranges the type itself does not hold).
+///
+/// # Errors
+/// [`Error::Method`] naming the field.
+pub fn validate_method(method: &Method) -> Result<()> {
+    let fail = |field: &str, reason: String| {
+        Err(Error::Method {
+            field: field.into(),
+            reason,
+        })
+    };
+    match method {
+        Method::Epo { lambda } if !(lambda.is_finite() && *lambda >= 0.0) => fail(
+            "epo.lambda",
+            format!("{lambda}; expected a finite value >= 0"),
+        ),
+        Method::Grpo { samples, .. } if !(1..=32).contains(samples) => {
+            fail("grpo.samples", format!("{samples}; expected 1 to 32"))
         }
-    }
-
-    /// The EC penalty Ψ is built with (λ for `epo`, 0 for the others, which learn from the table's
-    /// reward as it is).
-    pub fn lambda(&self) -> f64 {
-        match self {
-            Method::Epo { lambda } => *lambda,
-            _ => 0.0,
+        Method::Grpo { clip, .. } if !(clip.is_finite() && *clip > 0.0 && *clip < 1.0) => {
+            fail("grpo.clip", format!("{clip}; expected a value in (0, 1)"))
         }
-    }
-
-    /// Whether the loss needs the reference policy's logits ([`PolicyTargets::reference`]): `grpo`
-    /// with a KL penalty.
-    pub fn needs_reference(&self) -> bool {
-        matches!(self, Method::Grpo { kl, .. } if *kl > 0.0)
-    }
-
-    /// Checks the settings.
-    ///
-    /// # Errors
-    /// [`Error::Method`] naming the field.
-    pub fn validate(&self) -> Result<()> {
-        let fail = |field: &str, reason: String| {
-            Err(Error::Method {
-                field: field.into(),
-                reason,
-            })
-        };
-        match self {
-            Method::Epo { lambda } if !(lambda.is_finite() && *lambda >= 0.0) => fail(
-                "epo.lambda",
-                format!("{lambda}; expected a finite value >= 0"),
-            ),
-            Method::Grpo { samples, .. } if !(1..=32).contains(samples) => {
-                fail("grpo.samples", format!("{samples}; expected 1 to 32"))
-            }
-            Method::Grpo { clip, .. } if !(clip.is_finite() && *clip > 0.0 && *clip < 1.0) => {
-                fail("grpo.clip", format!("{clip}; expected a value in (0, 1)"))
-            }
-            Method::Grpo { kl, .. } if !(kl.is_finite() && *kl >= 0.0) => {
-                fail("grpo.kl", format!("{kl}; expected a finite value >= 0"))
-            }
-            _ => Ok(()),
+        Method::Grpo { kl, .. } if !(kl.is_finite() && *kl >= 0.0) => {
+            fail("grpo.kl", format!("{kl}; expected a finite value >= 0"))
         }
+        _ => Ok(()),
     }
 }
 
@@ -156,7 +90,7 @@ pub fn policy_loss(
     targets: &PolicyTargets<'_>,
     rng: &mut SplitMix64,
 ) -> Result<PolicyLoss> {
-    method.validate()?;
+    validate_method(method)?;
     let (b, n) = logits.dims2()?;
     if targets.psi.dims() != [b, n] {
         return Err(Error::Input {

@@ -3,7 +3,7 @@
 
 #![allow(clippy::unwrap_used)]
 
-use crate::{Method, PolicyTargets, SplitMix64, ec_violations, policy_loss, psi};
+use crate::{Method, PolicyTargets, SplitMix64, ec_violations, policy_loss, psi, validate_method};
 use candle_core::{Device, Tensor, Var};
 use candle_nn::Optimizer;
 use ztrs_epdms::NUM_STATES;
@@ -233,17 +233,15 @@ fn settings_are_read_and_checked() {
         let e = toml::from_str::<Method>(text).unwrap_err().to_string();
         assert!(e.contains(what), "{e}");
     }
-    let e = Method::Grpo {
+    let e = validate_method(&Method::Grpo {
         samples: 64,
         clip: 0.2,
         kl: 0.0,
-    }
-    .validate()
+    })
     .unwrap_err()
     .to_string();
     assert!(e.contains("grpo.samples"), "{e}");
-    let e = Method::Epo { lambda: -0.1 }
-        .validate()
+    let e = validate_method(&Method::Epo { lambda: -0.1 })
         .unwrap_err()
         .to_string();
     assert!(e.contains("epo.lambda"), "{e}");
@@ -287,12 +285,12 @@ fn bad_targets_are_errors_naming_them() {
 }
 
 fn tiny_model(seed: u64) -> ztrs_model::Model {
-    let root = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../..");
+    let root = ztrs_testkit::repo_root();
     let config =
         ztrs_model::ModelConfig::from_toml_file(&root.join("xtask/configs/model/tiny.toml"))
             .unwrap();
-    let full = ztrs_vocab::Vocabulary::load_npy(&root.join("data-fixtures/vocab/navsim_8192.npy"))
-        .unwrap();
+    let full =
+        ztrs_vocab::Vocabulary::load_npy(&ztrs_testkit::fixture("vocab/navsim_8192.npy")).unwrap();
     let vocab =
         ztrs_vocab::Vocabulary::new(full.trajectories()[..config.vocab_size].to_vec()).unwrap();
     ztrs_model::Model::new(&config, &vocab, seed, &Device::Cpu).unwrap()
@@ -508,11 +506,9 @@ fn each_epoch_visits_every_training_scene_once_in_a_seeded_order() {
 
 #[test]
 fn training_configs_are_checked_naming_the_field() {
-    let base = std::fs::read_to_string(concat!(
-        env!("CARGO_MANIFEST_DIR"),
-        "/../../xtask/configs/train/tiny.toml"
-    ))
-    .unwrap();
+    let base =
+        std::fs::read_to_string(ztrs_testkit::repo_root().join("xtask/configs/train/tiny.toml"))
+            .unwrap();
     let path = std::path::Path::new("tiny.toml");
     let config = crate::TrainConfig::from_toml_str(&base, path).unwrap();
     assert_eq!(config.method.name(), "epo");
@@ -601,15 +597,17 @@ fn grpos_kl_penalty_is_zero_at_the_reference_and_positive_away_from_it() {
     let e = loss(&with_kl, None).unwrap_err().to_string();
     assert!(e.contains("reference"), "{e}");
     let bad: Method = toml::from_str("name = \"grpo\"\nkl = -1.0").unwrap();
-    assert!(bad.validate().unwrap_err().to_string().contains("grpo.kl"));
+    assert!(
+        validate_method(&bad)
+            .unwrap_err()
+            .to_string()
+            .contains("grpo.kl")
+    );
 }
 
 #[test]
 fn every_checked_in_training_config_reads() {
-    let dir = std::path::Path::new(concat!(
-        env!("CARGO_MANIFEST_DIR"),
-        "/../../xtask/configs/train"
-    ));
+    let dir = ztrs_testkit::repo_root().join("xtask/configs/train");
     let mut n = 0;
     for entry in std::fs::read_dir(dir).unwrap() {
         let path = entry.unwrap().path();
@@ -625,11 +623,9 @@ fn every_checked_in_training_config_reads() {
 fn a_variant_config_takes_its_base_and_replaces_what_it_names() {
     let dir = std::env::temp_dir().join(format!("ztrs-epo-base-{}", std::process::id()));
     std::fs::create_dir_all(&dir).unwrap();
-    let base = std::fs::read_to_string(concat!(
-        env!("CARGO_MANIFEST_DIR"),
-        "/../../xtask/configs/train/tiny.toml"
-    ))
-    .unwrap();
+    let base =
+        std::fs::read_to_string(ztrs_testkit::repo_root().join("xtask/configs/train/tiny.toml"))
+            .unwrap();
     std::fs::write(dir.join("base.toml"), &base).unwrap();
     let base_config = crate::TrainConfig::from_toml_str(&base, &dir.join("base.toml")).unwrap();
     let variant = dir.join("variant.toml");

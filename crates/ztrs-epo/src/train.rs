@@ -7,6 +7,7 @@
 //! - `log.jsonl`: one `{"kind":"train",…}` row per logging interval (`step`, `epoch`, `loss`,
 //!   `policy_loss`, `head_loss`, `reward_chosen`, `grad_norm`, `samples_per_s`; interval means) and one
 //!   `{"kind":"validation",…}` row per validation (`val_epdms`, `val_scenes`, `val_<sub-score>`);
+//!   the rows and the run's [`Outcome`] are `ztrs_eval::run`'s types, re-exported here;
 //! - `checkpoints/step-<n>.safetensors` (a `ztrs-model` checkpoint) and `step-<n>.optim.safetensors`
 //!   beside it (Adam's moments; in its metadata the step, the best validation so far and the settings
 //!   a resumed run must share), written in that order, each to a temporary file then renamed, so that a
@@ -18,13 +19,12 @@
 
 use crate::adam::{Adam, AdamConfig};
 use crate::config::TrainConfig;
-use crate::data::{SignalCensus, Split, human_entry, signal_census, split, step_batch, step_rng};
+use crate::data::{Split, human_entry, signal_census, split, step_batch, step_rng};
 use crate::error::{Error, Result};
 use crate::frames::{Frames, LearnedPlanner, render_batch, to_tensors};
 use crate::step::{StepBatch, StepReport, train_step};
 use candle_core::Device;
-use serde::{Deserialize, Serialize};
-use std::collections::{BTreeMap, HashMap};
+use std::collections::HashMap;
 use std::io::Write as _;
 use std::path::{Path, PathBuf};
 use std::time::Instant;
@@ -34,6 +34,8 @@ use ztrs_planner::PdmClosedConfig;
 use ztrs_rewards::RewardTable;
 use ztrs_scene::{Dataset, Scene};
 use ztrs_vocab::Vocabulary;
+
+pub use ztrs_eval::run::{LogRow, Outcome, TrainRow, ValidationRow};
 
 /// The format tag of an optimiser-state file.
 pub const OPTIMIZER_FORMAT: &str = "ztrs-optimizer-v1";
@@ -57,64 +59,6 @@ pub struct Inputs<'a> {
     pub reference: &'a PdmClosedConfig,
 }
 
-/// One `log.jsonl` row.
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
-#[serde(tag = "kind", rename_all = "kebab-case")]
-pub enum LogRow {
-    /// Means over a logging interval.
-    Train(TrainRow),
-    /// A validation.
-    Validation(ValidationRow),
-}
-
-impl LogRow {
-    /// The step it was written after.
-    pub fn step(&self) -> usize {
-        match self {
-            LogRow::Train(r) => r.step,
-            LogRow::Validation(r) => r.step,
-        }
-    }
-}
-
-/// Means over the steps of one logging interval, ending at `step`.
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
-pub struct TrainRow {
-    /// The last step of the interval.
-    pub step: usize,
-    /// Passes over the training scenes so far (fractional).
-    pub epoch: f64,
-    /// The objective.
-    pub loss: f64,
-    /// The method's policy loss.
-    pub policy_loss: f64,
-    /// The heads' weighted BCE.
-    pub head_loss: f64,
-    /// Mean table reward of the chosen entries.
-    pub reward_chosen: f64,
-    /// Gradient norm.
-    pub grad_norm: f64,
-    /// Training samples per second of wall time (loading, steps and this interval's validations).
-    pub samples_per_s: f64,
-}
-
-/// A validation after `step` (0: the initial weights).
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
-pub struct ValidationRow {
-    /// The step.
-    pub step: usize,
-    /// Passes over the training scenes so far.
-    pub epoch: f64,
-    /// Mean EPDMS of the chosen trajectories.
-    pub val_epdms: f64,
-    /// Scenes scored.
-    pub val_scenes: usize,
-    /// `val_<sub-score>` means (nc, dac, ddc, tlc, ep, ttc, lk, hc, ec).
-    #[serde(flatten)]
-    pub sub_scores: BTreeMap<String, f64>,
-}
-
 /// Hooks for progress displays.
 pub trait Observer {
     /// Before the first step of this invocation (`first` is 1 unless resumed).
@@ -133,35 +77,6 @@ pub trait Observer {
 pub struct Quiet;
 
 impl Observer for Quiet {}
-
-/// What a run did.
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
-pub struct Outcome {
-    /// Steps of the whole run.
-    pub total_steps: usize,
-    /// The first step this invocation ran (1 unless resumed; `total_steps + 1` when nothing was left).
-    pub first_step: usize,
-    /// Scenes trained on.
-    pub train_scenes: usize,
-    /// Validation scenes.
-    pub validation_scenes: usize,
-    /// How much of the training split carries no signal (counted before `informative_only` drops
-    /// the constant-reward scenes).
-    pub signal: SignalCensus,
-    /// Every row of `log.jsonl` (resumed runs: the earlier ones too).
-    pub rows: Vec<LogRow>,
-    /// The best validation: (step, val_epdms).
-    pub best: Option<(usize, f64)>,
-    /// The checkpoints this invocation wrote.
-    pub checkpoints: Vec<PathBuf>,
-    /// Wall seconds of this invocation.
-    pub seconds: f64,
-    /// Training samples per second of this invocation (everything included).
-    pub samples_per_s: f64,
-    /// Samples per second the loader renders when it runs alone (its rendering time only), to set
-    /// against `samples_per_s`.
-    pub loader_samples_per_s: f64,
-}
 
 fn io(path: &Path) -> impl FnOnce(std::io::Error) -> Error + '_ {
     move |source| Error::Io {
@@ -336,17 +251,12 @@ fn load_optimizer(path: &Path, config: &AdamConfig, model: &Model) -> Result<(Ad
 /// [`Error::Io`]; [`Error::Log`] naming the line.
 pub fn read_log(path: &Path) -> Result<Vec<LogRow>> {
     let text = std::fs::read_to_string(path).map_err(io(path))?;
-    text.lines()
-        .enumerate()
-        .filter(|(_, l)| !l.trim().is_empty())
-        .map(|(i, line)| {
-            serde_json::from_str(line).map_err(|e| Error::Log {
-                path: path.to_path_buf(),
-                line: i + 1,
-                reason: e.to_string(),
-            })
-        })
-        .collect()
+    ztrs_eval::run::parse_log(&text, path).map_err(|e| match e {
+        ztrs_eval::Error::Line {
+            path, line, reason, ..
+        } => Error::Log { path, line, reason },
+        other => Error::from(other),
+    })
 }
 
 /// The log, appended row by row (each row flushed as written).
@@ -825,7 +735,7 @@ pub fn train(
         first_step: first,
         train_scenes: split.train.len(),
         validation_scenes: split.validation.len(),
-        signal,
+        signal: Some(signal),
         rows: log.rows,
         best,
         checkpoints: written,

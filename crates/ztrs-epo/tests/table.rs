@@ -13,11 +13,8 @@ use ztrs_rewards::{
     ComfortEncoding, Inputs, Metric, Options, RewardTable, Shard, Verify, precompute,
 };
 use ztrs_scene::{Dataset, DatasetEntry};
+use ztrs_testkit::fixtures;
 use ztrs_vocab::Vocabulary;
-
-fn fixtures() -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR")).join("../../data-fixtures")
-}
 
 fn table(dir: &Path, encoding: ComfortEncoding) -> (RewardTable, Dataset, Vocabulary) {
     let files: Vec<PathBuf> = ztrs_conformance::list_cases(&[fixtures().join("conformance/epdms")])

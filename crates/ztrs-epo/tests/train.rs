@@ -15,11 +15,8 @@ use ztrs_model::{Model, ModelConfig, Weights};
 use ztrs_planner::PdmClosedConfig;
 use ztrs_rewards::{ComfortEncoding, Options, RewardTable, Shard, Verify, precompute};
 use ztrs_scene::{Dataset, Frame, Scene};
+use ztrs_testkit::{fixture, repo_root};
 use ztrs_vocab::Vocabulary;
-
-fn root() -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR")).join("../..")
-}
 
 /// A frame that depends on the scene (ego speed, agents near the ego), cheap to draw.
 struct Synthetic;
@@ -29,7 +26,11 @@ impl Frames for Synthetic {
         [3, 32, 128]
     }
 
-    fn render(&self, scene: &Scene, out: &mut Vec<f32>) -> Result<(), ztrs_epo::frames::FrameError> {
+    fn render(
+        &self,
+        scene: &Scene,
+        out: &mut Vec<f32>,
+    ) -> Result<(), ztrs_epo::frames::FrameError> {
         let speed = scene.ego.current.vx.hypot(scene.ego.current.vy);
         let ego = scene.ego.current.pose;
         let near = scene
@@ -71,7 +72,7 @@ fn problem() -> &'static Problem {
         let _ = std::fs::remove_dir_all(&dir);
         std::fs::create_dir_all(&dir).unwrap();
         let config = ztrs_import::commonroad::CommonRoadConfig::from_toml_file(
-            &root().join("xtask/configs/import.toml"),
+            &repo_root().join("xtask/configs/import.toml"),
         )
         .unwrap();
         let mut dataset = Dataset::new();
@@ -79,11 +80,9 @@ fn problem() -> &'static Problem {
             "ngsim/USA_Peach-4_4_T-1.xml.gz",
             "ngsim/USA_Peach-4_8_T-1.xml.gz",
         ] {
-            let import = ztrs_import::commonroad::import_file(
-                &root().join("data-fixtures/commonroad").join(file),
-                &config,
-            )
-            .unwrap();
+            let import =
+                ztrs_import::commonroad::import_file(&fixture("commonroad").join(file), &config)
+                    .unwrap();
             dataset.push_cut(import.cut).unwrap();
         }
         let planner = PdmClosedConfig::navsim();
@@ -102,8 +101,7 @@ fn problem() -> &'static Problem {
         }
         assert!(dataset.len() >= 8, "{} scenes", dataset.len());
         assert!(dataset.entries().iter().any(|e| e.previous.is_some()));
-        let full =
-            Vocabulary::load_npy(&root().join("data-fixtures/vocab/navsim_8192.npy")).unwrap();
+        let full = Vocabulary::load_npy(&fixture("vocab/navsim_8192.npy")).unwrap();
         let vocabulary =
             Vocabulary::new(full.trajectories().iter().step_by(256).copied().collect()).unwrap();
         let table = dir.join("rewards.rwd");
@@ -121,7 +119,8 @@ fn problem() -> &'static Problem {
         };
         let _ = precompute(&inputs, &table, &options, &|_| {}).unwrap();
         let mut model =
-            ModelConfig::from_toml_file(&root().join("xtask/configs/model/tiny.toml")).unwrap();
+            ModelConfig::from_toml_file(&repo_root().join("xtask/configs/model/tiny.toml"))
+                .unwrap();
         model.vocab_size = vocabulary.len();
         Problem {
             dir,
@@ -635,14 +634,14 @@ fn the_signal_census_counts_the_table_and_informative_only_trains_on_the_rest() 
     let plain = run(&settings, &fresh("census-all"), false).unwrap();
     assert_eq!(
         (plain.signal.clone(), plain.train_scenes),
-        (census.clone(), split.train.len())
+        (Some(census.clone()), split.train.len())
     );
     let mut only = settings.clone();
     only.data.informative_only = true;
     let outcome = run(&only, &fresh("census-informative"), false).unwrap();
     assert_eq!(
         (outcome.signal, outcome.train_scenes),
-        (census, informative.len())
+        (Some(census), informative.len())
     );
     assert_eq!(outcome.validation_scenes, plain.validation_scenes);
 }

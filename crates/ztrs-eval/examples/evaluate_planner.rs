@@ -149,6 +149,7 @@ pub fn main() -> Result<(), Box<dyn std::error::Error>> {
     };
     let planners: [&dyn Planner; 2] =
         [&ConstantVelocity, &PdmClosed::new(reference_config.clone())];
+    let mut evaluations = Vec::new();
     for planner in planners {
         let evaluation = evaluate(planner, &dataset, "two-lane-road (in code)", &options)?;
         let report = &evaluation.report;
@@ -175,6 +176,23 @@ pub fn main() -> Result<(), Box<dyn std::error::Error>> {
                 row.ec.map_or("-".to_string(), |ec| ec.to_string())
             );
         }
+        // Every sample scored, none skipped, EC too (each has its previous frame).
+        assert_eq!((report.scenes, report.skipped_total()), (3, 0));
+        assert_eq!(evaluation.rows.len(), 3);
+        assert!(evaluation.rows.iter().all(|row| row.ec.is_some()));
+        evaluations.push(evaluation);
     }
+    let [constant, pdm] = evaluations.as_slice() else {
+        return Err("two evaluations expected".into());
+    };
+    // PDM-Closed is the EP reference (EP 1) and brakes behind the slow car; keeping 10 m/s runs
+    // into it in some scene, and scores lower.
+    assert!(
+        pdm.rows
+            .iter()
+            .all(|row| row.nc == 1.0 && (row.ep - 1.0).abs() < 1e-9)
+    );
+    assert!(constant.rows.iter().any(|row| row.nc == 0.0));
+    assert!(pdm.report.epdms > constant.report.epdms);
     Ok(())
 }

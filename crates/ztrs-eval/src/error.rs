@@ -56,6 +56,23 @@ pub enum Error {
         /// What went wrong.
         reason: String,
     },
+    /// A line of a file another command wrote (the per-scene CSV, a training run's `log.jsonl`) that
+    /// does not read as its typed rows; the caller read the file.
+    #[error(
+        "{}: line {line}{}: {reason}",
+        path.display(),
+        column.as_ref().map_or_else(String::new, |c| format!(", column {c}"))
+    )]
+    Line {
+        /// The file.
+        path: std::path::PathBuf,
+        /// Its line (from 1).
+        line: usize,
+        /// The column, for a value that does not read.
+        column: Option<String>,
+        /// What is wrong.
+        reason: String,
+    },
 }
 
 /// The result type of this crate.

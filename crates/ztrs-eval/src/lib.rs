@@ -10,9 +10,13 @@
 //!   without copying the scene), no human filter, EC from the planner's own plan on the previous frame.
 //!   The output order is the dataset's, whatever the thread count.
 //! - [`report`]: [`SceneRow`]s, [`Summary`] means overall and per group, skips by [`SkipReason`], the
-//!   JSON form ([`Report`], serde), the CSV text ([`rows_csv`]), and [`PairedDifference`] (two planners
+//!   JSON form ([`Report`], serde), the CSV text ([`rows_csv`]) and its reader ([`parse_rows_csv`]),
+//!   and [`PairedDifference`] (two planners
 //!   on the same scenes, with a bootstrap interval).
 //!
+//! - [`run`]: a training run's records, one type both ways for the trainer and its readers: its
+//!   [`Method`], its log rows ([`LogRow`]: [`TrainRow`]s, [`ValidationRow`]s by this protocol,
+//!   [`parse_log`]) and its summary ([`RunSummary`], [`Outcome`], [`SignalCensus`], [`Baseline`]).
 //! - [`scope`]: what one evaluation covers ([`Scope`]: chosen entries, or whole two-stage groups;
 //!   [`select_entries`]), [`evaluate_scope`], the file `eval-planner` writes ([`ReportFile`]) and the
 //!   printed tables.
@@ -27,7 +31,7 @@
 //! will call [`Planner::plan`] on each re-simulated scene; neither needs a change to the protocol.
 //!
 //! What this crate does not do: read or write files (callers load the dataset and write the report;
-//! [`rows_csv`] only builds the text), draw progress bars (pass a callback to
+//! [`rows_csv`] only builds the text, [`parse_rows_csv`] and [`parse_log`] only read it), train, draw progress bars (pass a callback to
 //! [`evaluate_with_progress`]), know the model (no candle), open reward tables (the caller hands over an
 //! open one), make scenes (the long-tail generator does) or score geometry itself (no parry2d: the
 //! metric is `ztrs-epdms`, PDM-Closed is `ztrs-planner`; reactive traffic only projects points on its
@@ -37,6 +41,7 @@ pub mod error;
 pub mod planner;
 pub mod protocol;
 pub mod report;
+pub mod run;
 pub mod scope;
 pub mod traffic;
 pub mod two_stage;
@@ -53,10 +58,13 @@ pub use protocol::{
     evaluate_with_progress, reference_plan, score_entry, score_plan, score_plan_in_traffic,
     scripted_agents, single_result,
 };
-pub use report::{Column, PairedDifference, Report, SceneRow, SkipReason, Summary, rows_csv};
-pub use scope::{
-    ReportFile, Scope, evaluate_scope, select_entries, summary_table, two_stage_csv,
+pub use report::{
+    Column, PairedDifference, Report, SceneRow, SkipReason, Summary, parse_rows_csv, rows_csv,
 };
+pub use run::{
+    Baseline, LogRow, Method, Outcome, RunSummary, SignalCensus, TrainRow, ValidationRow, parse_log,
+};
+pub use scope::{ReportFile, Scope, evaluate_scope, select_entries, summary_table, two_stage_csv};
 pub use traffic::{IdmTraffic, Traffic};
 pub use two_stage::{
     TwoStageEvaluation, TwoStageGroup, TwoStageReport, TwoStageRow, TwoStageSummary,

@@ -1,14 +1,17 @@
 //! The evaluation report: one [`SceneRow`] per scored scene, [`Summary`] means overall and per data
-//! group, skips by [`SkipReason`], the per-scene CSV text, and [`PairedDifference`]: how two planners
+//! group, skips by [`SkipReason`], the per-scene CSV text ([`rows_csv`]) and its reader
+//! ([`parse_rows_csv`]), and [`PairedDifference`]: how two planners
 //! differ on the same scenes, with a bootstrap interval.
 //!
 //! The serde form of [`Report`] is the JSON `eval-planner` writes (`planner`, `dataset`, `epdms`,
 //! `scenes`, `metrics`, `skipped`, `groups`; `metrics` keyed by [`Column::key`]); a mean that does not
 //! exist (no scene) is `null`.
 
+use crate::{Error, Result};
 use serde::{Deserialize, Deserializer, Serialize};
 use std::collections::{BTreeMap, BTreeSet};
 use std::fmt::Write as _;
+use std::path::Path;
 use ztrs_epdms::SubScore;
 
 /// A per-scene value: a sub-score, or the aggregate without EC.
@@ -123,6 +126,14 @@ impl SceneRow {
 
 fn nan_from_null<'de, D: Deserializer<'de>>(d: D) -> std::result::Result<f64, D::Error> {
     Ok(Option::<f64>::deserialize(d)?.unwrap_or(f64::NAN))
+}
+
+/// An `Option` field that must be present (`null` for `None`): serde would take a missing `Option`
+/// field for `None`, and a report that lacks a field is an error.
+pub(crate) fn required_option<'de, D: Deserializer<'de>, T: Deserialize<'de>>(
+    d: D,
+) -> std::result::Result<Option<T>, D::Error> {
+    Option::<T>::deserialize(d)
 }
 
 /// Means over a set of scenes.
@@ -254,6 +265,72 @@ pub fn rows_csv(rows: &[SceneRow]) -> String {
         let _ = writeln!(csv, ",{}", row.epdms);
     }
     csv
+}
+
+/// The rows of a per-scene CSV as [`rows_csv`] writes it, from its `text` (`path` names the file in
+/// errors; the caller reads it): the header must be the one [`rows_csv`] writes, every line has its 13
+/// fields, every number reads as a number, and a missing EC is `NaN`. The numbers read back bit for
+/// bit, so `rows_csv` of the rows is the text again.
+///
+/// # Errors
+/// [`Error::Line`] naming the file, the line (from 1) and, for a value, its column.
+pub fn parse_rows_csv(text: &str, path: &Path) -> Result<Vec<SceneRow>> {
+    let at = |line: usize, column: Option<&str>, reason: String| Error::Line {
+        path: path.to_path_buf(),
+        line,
+        column: column.map(str::to_string),
+        reason,
+    };
+    let header = rows_csv(&[]);
+    let mut lines = text.lines();
+    let first = lines.next().unwrap_or_default();
+    if first != header.trim_end() {
+        return Err(at(
+            1,
+            None,
+            format!("header {first:?}; expected {:?}", header.trim_end()),
+        ));
+    }
+    let width = 2 + Column::ALL.len() + 1;
+    lines
+        .enumerate()
+        .map(|(i, line)| {
+            let n = i + 2;
+            let fields: Vec<&str> = line.split(',').collect();
+            if fields.len() != width {
+                return Err(at(
+                    n,
+                    None,
+                    format!("{} fields; the header has {width}", fields.len()),
+                ));
+            }
+            let number = |k: usize, name: &str| -> Result<f64> {
+                fields[k]
+                    .parse()
+                    .map_err(|_| at(n, Some(name), format!("{:?} is not a number", fields[k])))
+            };
+            let mut values = [0.0; Column::ALL.len()];
+            for (k, column) in Column::ALL.iter().enumerate() {
+                values[k] = number(2 + k, column.key())?;
+            }
+            let [nc, dac, ddc, tlc, ep, ttc, lk, hc, ec, pdm_score] = values;
+            Ok(SceneRow {
+                id: fields[0].to_string(),
+                group: fields[1].to_string(),
+                nc,
+                dac,
+                ddc,
+                tlc,
+                ep,
+                ttc,
+                lk,
+                hc,
+                ec: (!ec.is_nan()).then_some(ec),
+                pdm_score,
+                epdms: number(width - 1, "epdms")?,
+            })
+        })
+        .collect()
 }
 
 /// How two planners differ on the same scenes: the mean of the per-scene EPDMS differences a − b, a

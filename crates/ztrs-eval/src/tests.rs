@@ -11,10 +11,6 @@ use ztrs_scene::{
     Route, Scene, SceneSource, TimedEgoState, TurnDirection, VehicleParameters,
 };
 
-fn repo() -> PathBuf {
-    PathBuf::from(concat!(env!("CARGO_MANIFEST_DIR"), "/../.."))
-}
-
 fn box_polygon(id: &str, layer: MapLayer, x: [f64; 2], half_width: f64) -> MapPolygon {
     MapPolygon {
         id: id.into(),
@@ -317,12 +313,12 @@ fn missing_states_are_a_typed_error() {
 
 fn fixture_dataset() -> Dataset {
     let config = ztrs_import::commonroad::CommonRoadConfig::from_toml_file(
-        &repo().join("xtask/configs/import.toml"),
+        &ztrs_testkit::repo_root().join("xtask/configs/import.toml"),
     )
     .unwrap();
     let mut dataset = Dataset::new();
     for group in ["sind", "ngsim", "sumo"] {
-        let dir = repo().join("data-fixtures/commonroad").join(group);
+        let dir = ztrs_testkit::fixture("commonroad").join(group);
         let mut files: Vec<PathBuf> = std::fs::read_dir(&dir)
             .unwrap()
             .map(|e| e.unwrap().path())
@@ -414,6 +410,45 @@ fn the_report_round_trips_through_json() {
 }
 
 #[test]
+fn the_per_scene_csv_reads_back_and_a_bad_value_is_named_by_line_and_column() {
+    let row = |id: &str, ec: Option<f64>| SceneRow {
+        id: id.into(),
+        group: "unit".into(),
+        nc: 1.0,
+        dac: 1.0,
+        ddc: 0.5,
+        tlc: 1.0,
+        ep: 0.1 + 0.2,
+        ttc: 0.0,
+        lk: 1.0,
+        hc: 1.0,
+        ec,
+        pdm_score: 2.0 / 3.0,
+        epdms: 0.7,
+    };
+    let rows = vec![row("a", Some(0.25)), row("b", None)];
+    let csv = rows_csv(&rows);
+    let path = std::path::Path::new("r.csv");
+    assert_eq!(parse_rows_csv(&csv, path).unwrap(), rows);
+    assert!(parse_rows_csv(&rows_csv(&[]), path).unwrap().is_empty());
+    let e = parse_rows_csv(&csv.replace(",0.25,", ",high,"), path)
+        .unwrap_err()
+        .to_string();
+    assert_eq!(e, "r.csv: line 2, column ec: \"high\" is not a number");
+    let e = parse_rows_csv(&csv.replace("b,unit,", "b,"), path)
+        .unwrap_err()
+        .to_string();
+    assert!(
+        e.starts_with("r.csv: line 3: 12 fields; the header has 13"),
+        "{e}"
+    );
+    let e = parse_rows_csv(&csv.replacen("id,group", "id,kind", 1), path)
+        .unwrap_err()
+        .to_string();
+    assert!(e.starts_with("r.csv: line 1: header \"id,kind,"), "{e}");
+}
+
+#[test]
 fn a_paired_difference_pairs_by_scene_and_its_interval_is_seeded() {
     let rows = |values: &[f64]| -> Vec<(String, f64)> {
         values
@@ -459,4 +494,20 @@ fn a_paired_difference_pairs_by_scene_and_its_interval_is_seeded() {
     twice.push(("s3".into(), 0.5));
     assert!(reason(PairedDifference::of(&twice, &rows(&b), 0)).contains("s3 is twice"));
     assert!(reason(PairedDifference::of(&[], &[], 0)).contains("no scene"));
+}
+
+#[test]
+fn a_two_stage_summary_without_its_epdms_is_refused_and_null_reads_as_none() {
+    let summary = r#"{"epdms":0.5,"scenes":1,"metrics":{}}"#;
+    let two = |epdms: &str| {
+        format!(
+            r#"{{"groups":1,"invalid":1,{epdms}"metrics":{{}},"stage1":{summary},"stage2":{summary}}}"#
+        )
+    };
+    let none: TwoStageSummary = serde_json::from_str(&two(r#""epdms":null,"#)).unwrap();
+    assert_eq!(none.epdms, None);
+    let e = serde_json::from_str::<TwoStageSummary>(&two(""))
+        .unwrap_err()
+        .to_string();
+    assert!(e.contains("missing field `epdms`"), "{e}");
 }

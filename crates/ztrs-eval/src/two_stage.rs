@@ -86,7 +86,8 @@ pub struct TwoStageSummary {
     pub groups: usize,
     /// Groups left out (stage-1 not scored, or no stage-2 row).
     pub invalid: usize,
-    /// The two-stage EPDMS: the mean of G.
+    /// The two-stage EPDMS: the mean of G; `null` without a valid group (the field is required).
+    #[serde(deserialize_with = "crate::report::required_option")]
     pub epdms: Option<f64>,
     /// The mean of G per sub-score column.
     pub metrics: BTreeMap<String, f64>,

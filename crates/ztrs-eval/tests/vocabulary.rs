@@ -4,25 +4,22 @@
 #![allow(clippy::unwrap_used)]
 
 use std::collections::BTreeSet;
-use std::path::{Path, PathBuf};
+use std::path::Path;
 use ztrs_eval::{EvalOptions, Oracle, Planner, RandomEntry, evaluate};
 use ztrs_planner::PdmClosedConfig;
 use ztrs_rewards::{ComfortEncoding, Metric, Options, RewardTable, Shard, Verify, precompute};
 use ztrs_scene::{Dataset, Frame};
+use ztrs_testkit::{fixture, repo_root};
 use ztrs_vocab::Vocabulary;
-
-fn root() -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR")).join("../..")
-}
 
 fn dataset() -> Dataset {
     let config = ztrs_import::commonroad::CommonRoadConfig::from_toml_file(
-        &root().join("xtask/configs/import.toml"),
+        &repo_root().join("xtask/configs/import.toml"),
     )
     .unwrap();
     let mut dataset = Dataset::new();
     let import = ztrs_import::commonroad::import_file(
-        &root().join("data-fixtures/commonroad/ngsim/USA_Peach-4_4_T-1.xml.gz"),
+        &fixture("commonroad/ngsim/USA_Peach-4_4_T-1.xml.gz"),
         &config,
     )
     .unwrap();
@@ -68,7 +65,7 @@ fn the_oracle_takes_the_best_reward_and_random_entries_are_seeded() {
     std::fs::create_dir_all(&dir).unwrap();
     let dataset = dataset();
     assert!(dataset.len() >= 3);
-    let full = Vocabulary::load_npy(&root().join("data-fixtures/vocab/navsim_8192.npy")).unwrap();
+    let full = Vocabulary::load_npy(&fixture("vocab/navsim_8192.npy")).unwrap();
     let vocabulary =
         Vocabulary::new(full.trajectories().iter().step_by(128).copied().collect()).unwrap();
     let table = table(&dataset, &vocabulary, &dir.join("all.rwd"));

@@ -2,7 +2,8 @@
 //! dataset, vocabulary and reward table made from them, conformance cases), takes the first input of
 //! each target from the fixed-seed stream of `Input::generate`, runs `check` on it and prints the
 //! outcome per target: accepted (valid output), refused (a clear error), or a finding (the property
-//! failed: a panic, a hang, a score outside [0, 1]).
+//! failed: a panic, a hang, a score outside [0, 1]). It returns an error on a finding, or when a
+//! target has no input in the stream's first 1000.
 //!
 //! The fixtures' scratch files go to a folder of this process under the system's temporary folder,
 //! removed at the end. Run it with `cargo run -p ztrs-fuzz --example fuzz_targets`.
@@ -35,8 +36,8 @@ fn run(root: &Path, scratch: &Path) -> Result<usize, Box<dyn std::error::Error>>
             .map(|i| (i, Input::generate(SEED, i)))
             .find(|(_, input)| input.target == target)
         else {
-            println!("{target:?}: no input in the first 1000 of seed {SEED}");
-            continue;
+            // Every target gets an input: the stream spreads them over the targets.
+            return Err(format!("{target:?}: no input in the first 1000 of seed {SEED}").into());
         };
         let (bytes, extension) = fixtures.mutated(&input);
         println!(

@@ -6,7 +6,6 @@
 
 use proptest::prelude::*;
 use proptest::test_runner::{Config, RngSeed};
-use std::path::Path;
 use std::sync::OnceLock;
 use std::time::Duration;
 use ztrs_fuzz::mutate::Mutation;
@@ -18,7 +17,7 @@ const LIMIT: Duration = Duration::from_secs(30);
 fn fixtures() -> &'static Fixtures {
     static FIXTURES: OnceLock<Fixtures> = OnceLock::new();
     FIXTURES.get_or_init(|| {
-        let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("../..");
+        let root = ztrs_testkit::repo_root();
         let scratch = std::env::temp_dir().join(format!("ztrs-fuzz-test-{}", std::process::id()));
         Fixtures::load(&root, &scratch).unwrap()
     })

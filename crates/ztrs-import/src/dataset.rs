@@ -235,14 +235,10 @@ pub fn import(options: ImportOptions, progress: &dyn Progress) -> Result<(Datase
 #[cfg(test)]
 mod tests {
     use super::*;
-    use std::path::Path;
-
-    fn root() -> PathBuf {
-        Path::new(env!("CARGO_MANIFEST_DIR")).join("../..")
-    }
+    use ztrs_testkit::{fixture, repo_root};
 
     fn config() -> CommonRoadConfig {
-        CommonRoadConfig::from_toml_file(&root().join("xtask/configs/import.toml")).unwrap()
+        CommonRoadConfig::from_toml_file(&repo_root().join("xtask/configs/import.toml")).unwrap()
     }
 
     /// The files of a folder walk come sorted, without solution files, and a solution file named by
@@ -285,7 +281,7 @@ mod tests {
     /// and the summary reads back as it was written.
     #[test]
     fn an_import_counts_groups_snapshots_and_skips() {
-        let commonroad = vec![root().join("data-fixtures/commonroad")];
+        let commonroad = vec![fixture("commonroad")];
         let (recorded, _) = import(
             ImportOptions::recordings(commonroad.clone(), config()),
             &ztrs_scene::Silent,

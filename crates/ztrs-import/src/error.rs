@@ -68,6 +68,22 @@ pub enum Error {
         /// Why each failed file failed, in file order.
         failures: Vec<Error>,
     },
+    /// Nothing was imported; nothing is written.
+    #[error(
+        "no scene was imported from {files} file(s) (the skip reasons are above); nothing written to {}",
+        out.display()
+    )]
+    Empty {
+        /// The summary of the import (what was skipped and why), as printed.
+        summary: String,
+        /// Files read.
+        files: usize,
+        /// The dataset that was not written.
+        out: PathBuf,
+    },
+    /// A conformance case could not be read.
+    #[error(transparent)]
+    Conformance(#[from] ztrs_conformance::Error),
     /// No CommonRoad file under the inputs.
     #[error("no CommonRoad files under {inputs:?}")]
     NoFiles {

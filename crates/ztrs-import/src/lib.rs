@@ -14,7 +14,10 @@
 //!   series of its two histograms (`cargo xtask stop-positions`).
 //! - [`import`]: a whole import into one dataset (`cargo xtask import`): the CommonRoad files under the
 //!   inputs ([`commonroad_files`], a sorted walk) imported in parallel and merged in file order, whole
-//!   scenes read elsewhere ([`Snapshot`]: the conformance cases) after them, and the [`ImportSummary`].
+//!   scenes read elsewhere ([`Snapshot`]: the conformance cases) after them, and the [`ImportSummary`];
+//!   [`command`] is `cargo xtask import` as a function: the conformance cases read through
+//!   `ztrs-conformance` into snapshots ([`command::conformance_snapshots`]), the dataset and its
+//!   summary written.
 //!
 //! Bad input gives an [`Error`] naming the file, the line, the element and the field, or a counted
 //! [`Skip`] with its reason; never a panic and never a silently wrong scene.
@@ -22,11 +25,11 @@
 //! Long jobs report progress through `ztrs_scene::Progress`; files are found with
 //! `ztrs_scene::files::collect_files` and read with `ztrs_scene::files::read_text` (plain or gzipped).
 //!
-//! What this crate does not do: read the EPDMS conformance cases (that is `ztrs-conformance`, which also
-//! gives their scenes; the caller passes them as [`Snapshot`]s); score, plan or draw (the histograms of
-//! [`stop_report`] are drawn by the caller); write dataset files or reports (that is
-//! `ztrs_scene::Dataset` and the caller); draw progress bars (that is the `xtask` driver).
+//! What this crate does not do: parse the EPDMS conformance cases (that is `ztrs-conformance`, which
+//! also gives their scenes); score, plan or draw (the histograms of [`stop_report`] are drawn by the
+//! caller); draw progress bars (that is the `xtask` driver).
 
+pub mod command;
 pub mod commonroad;
 mod dataset;
 mod error;
@@ -35,6 +38,7 @@ pub mod stop_lines;
 pub mod stop_positions;
 pub mod stop_report;
 
+pub use command::{ImportCommand, Imported};
 pub use dataset::{GroupCounts, ImportOptions, ImportSummary, Snapshot, commonroad_files, import};
 pub use error::{Error, Result};
 pub use report::{ImportReport, Skip};

@@ -296,24 +296,19 @@ impl StopLineTable {
     /// Reads and validates a table file.
     ///
     /// # Errors
-    /// [`Error::File`], [`Error::Config`] naming the file and the field.
+    /// [`Error::File`] when the file cannot be read or is not a table of known keys (key, line and
+    /// column); [`Error::Config`] naming the file and the field of a bad value.
     pub fn from_toml_file(path: &Path) -> Result<Self> {
-        let text = ztrs_scene::files::read_text(path)?;
-        Self::from_toml_str(&text, path)
+        ztrs_scene::files::read_config(path)
     }
 
     /// Parses and validates table text; `path` names it in errors.
     ///
     /// # Errors
-    /// [`Error::Config`] naming the field.
+    /// [`Error::File`] when the text is not a table of known keys; [`Error::Config`] naming the field
+    /// of a bad value.
     pub fn from_toml_str(text: &str, path: &Path) -> Result<Self> {
-        let table: StopLineTable = toml::from_str(text).map_err(|e| Error::Config {
-            path: path.to_path_buf(),
-            field: "stop-line table".into(),
-            reason: e.to_string().trim().to_string(),
-        })?;
-        table.validate(path)?;
-        Ok(table)
+        ztrs_scene::files::parse_config(text, path)
     }
 
     /// Checks the rule, that digests are unique, lanes unique within a map and shifts within
@@ -381,6 +376,13 @@ impl StopLineTable {
     }
 }
 
+impl ztrs_scene::files::Config for StopLineTable {
+    type Error = Error;
+    fn validate(&self, path: &Path) -> Result<()> {
+        StopLineTable::validate(self, path)
+    }
+}
+
 /// The rule file of [`measure`] (`xtask/configs/stop-line-rule.toml`): one `[rule]` table.
 #[derive(Deserialize)]
 #[serde(deny_unknown_fields)]
@@ -388,16 +390,21 @@ struct RuleFile {
     rule: StopLineRule,
 }
 
+impl ztrs_scene::files::Config for RuleFile {
+    type Error = Error;
+    fn validate(&self, path: &Path) -> Result<()> {
+        self.rule.validate(path)
+    }
+}
+
 impl StopLineRule {
-    /// Reads the `[rule]` table of a TOML file (`ztrs_scene::files::read_toml`) and validates it.
+    /// Reads the `[rule]` table of a TOML file (`ztrs_scene::files::read_config`) and validates it.
     ///
     /// # Errors
     /// [`Error::File`] when the file cannot be read or is not one `[rule]` table of known keys;
     /// [`Error::Config`] naming the field of a bad value.
     pub fn from_toml_file(path: &Path) -> Result<Self> {
-        let rule = ztrs_scene::files::read_toml::<RuleFile>(path)?.rule;
-        rule.validate(path)?;
-        Ok(rule)
+        Ok(ztrs_scene::files::read_config::<RuleFile>(path)?.rule)
     }
 }
 

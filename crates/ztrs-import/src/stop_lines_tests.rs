@@ -120,7 +120,14 @@ fn the_table_survives_toml_and_bad_tables_name_the_field() {
     assert_eq!(field_of(&bad_rule), "rule.percentile");
     let bad_stops = text.replace("min_stop_s = 1.0", "min_stop_s = -1.0");
     assert_eq!(field_of(&bad_stops), "rule.stops.min_stop_s");
-    assert_eq!(field_of("[rule]\npercentile = 0.9\n"), "stop-line table");
+    // Not a table of known keys: the document error names the file and the missing field.
+    match StopLineTable::from_toml_str("[rule]\npercentile = 0.9\n", &path) {
+        Err(Error::File(ztrs_scene::Error::Document { path: p, reason })) => {
+            assert_eq!(p, path);
+            assert!(reason.contains("missing field"), "{reason}");
+        }
+        other => panic!("expected a document error, got {other:?}"),
+    }
 }
 
 #[test]
@@ -151,7 +158,7 @@ fn the_digest_ignores_lane_order_and_millimetres() {
 /// CommonRoad files is an error.
 #[test]
 fn measure_makes_a_table_that_checks() {
-    let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("../..");
+    let root = ztrs_testkit::repo_root();
     let dir = std::env::temp_dir().join(format!("ztrs-stop-lines-{}", std::process::id()));
     let _ = std::fs::remove_dir_all(&dir);
     std::fs::create_dir_all(dir.join("empty")).unwrap();

@@ -136,7 +136,7 @@ fn the_summary_counts_as_the_module_doc_says() {
 /// JSON, and the plots hold every stop and every ego over red at t0.
 #[test]
 fn a_run_over_the_sind_fixture_reads_back() {
-    let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("../..");
+    let root = ztrs_testkit::repo_root();
     let mut options = StopReportOptions {
         commonroad: vec![root.join("data-fixtures/commonroad/sind")],
         config: root.join("xtask/configs/import.toml"),

@@ -1,6 +1,9 @@
 //! Inserts one hazard, a stopped car in the ego's lane, into a recorded scene and prints what was
 //! made: the stage-1 scene with its record (what was inserted, what was hidden, the drawn parameters),
 //! where the new car stands, where PDM-Closed's reference plan now ends, and the stage-2 follow-ups.
+//! It asserts what it prints: one stopped car, standing ahead in the ego's lane, the hidden objects
+//! gone from the scene, PDM-Closed's plan ending behind the car, and one follow-up per configured
+//! start.
 //!
 //! The recording is the small synthetic road of `ztrs_scene::synthetic` (an 800 m straight road, the
 //! ego at 10 m/s, a lead car 60 m ahead and one car in the lane to the right); any dataset of recorded
@@ -10,7 +13,7 @@
 
 use std::path::Path;
 use std::sync::Arc;
-use ztrs_longtail::{LongtailConfig, LongtailRecord, generate, two_stage_groups};
+use ztrs_longtail::{Kind, LongtailConfig, LongtailRecord, generate, two_stage_groups};
 use ztrs_planner::PdmClosedConfig;
 use ztrs_scene::Dataset;
 use ztrs_scene::synthetic::{road_key, road_recording};
@@ -45,8 +48,15 @@ pub fn main() -> Result<(), Box<dyn std::error::Error>> {
         "tried {} base scene(s): stage-1 {:?}, stage-2 {:?}, skipped {:?}",
         made.summary.tried, made.summary.made, made.summary.stage2, made.summary.skipped
     );
+    // One base scene, one stopped car, a follow-up per stage-2 perturbation (2 headings × 2 speeds).
+    let counts = |n| std::collections::BTreeMap::from([("stopped-vehicle".to_string(), n)]);
+    assert_eq!(made.summary.tried, 1);
+    assert_eq!(made.summary.made, counts(1));
+    assert_eq!(made.summary.stage2, counts(4));
 
-    for group in two_stage_groups(&made.dataset)? {
+    let groups = two_stage_groups(&made.dataset)?;
+    assert_eq!(groups.len(), 1, "one stage-1 scene");
+    for group in groups {
         let scene = &made.dataset.entries()[group.stage1].scene;
         let record = LongtailRecord::of(&made.dataset, group.stage1)?
             .ok_or("a stage-1 entry without its long-tail record")?;
@@ -63,9 +73,16 @@ pub fn main() -> Result<(), Box<dyn std::error::Error>> {
             .map(|(name, value)| format!("{name} {value:.2}"))
             .collect();
         println!("  drawn parameters: {}", parameters.join(", "));
+        // The record says what the scene holds: the inserted car is in it, the hidden objects not.
+        assert_eq!(record.kind, Kind::StoppedVehicle);
+        assert_eq!(record.inserted.len(), 1);
+        let present = |id: &String| scene.agents.iter().any(|a| &a.id == id);
+        assert!(record.inserted.iter().all(present));
+        assert!(!record.hidden.iter().any(present));
 
         // Where the inserted objects stand at t0, in the ego's frame.
         let ego = &scene.ego.current.pose;
+        let mut car_rear = f64::NAN;
         for agent in scene
             .agents
             .iter()
@@ -86,6 +103,9 @@ pub fn main() -> Result<(), Box<dyn std::error::Error>> {
                 agent.width,
                 t0.vx.hypot(t0.vy)
             );
+            // Standing, ahead, in the ego's lane.
+            assert!(t0.vx.hypot(t0.vy) < 0.1 && ahead > 0.0 && left.abs() < 1.0);
+            car_rear = ahead - agent.length / 2.0;
         }
         // The reference plan is stored as global poses; PDM-Closed planned it on the new scene.
         if let Some(end) = scene.reference_plan.as_ref().and_then(|plan| plan.last()) {
@@ -94,8 +114,17 @@ pub fn main() -> Result<(), Box<dyn std::error::Error>> {
                 "  PDM-Closed's plan ends {:.1} m ahead after 4 s (the recorded ego drove 40 m)",
                 end.x
             );
+            // PDM-Closed, planned again on the new scene, stops behind the car.
+            let front = end.x + scene.ego.vehicle.front_length;
+            assert!(
+                front < car_rear,
+                "front bumper at {front:.1} m, the car from {car_rear:.1} m"
+            );
+        } else {
+            return Err("the stage-1 scene has no reference plan".into());
         }
         println!("  {} follow-up scene(s) 4 s later:", group.stage2.len());
+        let mut perturbations = Vec::new();
         for &i in &group.stage2 {
             let follow = &made.dataset.entries()[i].scene;
             let record = LongtailRecord::of(&made.dataset, i)?;
@@ -109,7 +138,14 @@ pub fn main() -> Result<(), Box<dyn std::error::Error>> {
                 follow.ego.current.vx,
                 heading.to_degrees()
             );
+            perturbations.push(format!("{left} {:+.0} x{speed}", heading.to_degrees()));
         }
+        // Every stage-2 start of the config, once: lateral 0 m, heading ±4°, speed × 0.9 or 1.1.
+        perturbations.sort();
+        assert_eq!(
+            perturbations,
+            ["0 +4 x0.9", "0 +4 x1.1", "0 -4 x0.9", "0 -4 x1.1"]
+        );
     }
     Ok(())
 }

@@ -1,5 +1,5 @@
 //! The generator's settings (`xtask/configs/longtail.toml`), read with unknown keys refused and
-//! checked.
+//! checked in one call (`ztrs_scene::files::read_config`).
 //!
 //! ```toml
 //! [scenes]
@@ -98,31 +98,42 @@ impl LongtailConfig {
     /// Parses and checks `text`; `path` names it in errors.
     ///
     /// # Errors
-    /// [`Error::Config`] naming the field.
+    /// [`Error::Scene`] when the text is not TOML of known keys (key, line and column);
+    /// [`Error::Config`] naming the field of a bad value.
     pub fn from_toml(text: &str, path: &Path) -> Result<LongtailConfig> {
-        let config: LongtailConfig = toml::from_str(text).map_err(|e| Error::Config {
-            path: path.to_path_buf(),
-            field: e.span().map_or_else(
-                || "<file>".to_string(),
-                |s| format!("bytes {}..{}", s.start, s.end),
-            ),
-            reason: e.message().to_string(),
-        })?;
-        config.validate(path)?;
-        Ok(config)
+        ztrs_scene::files::parse_config(text, path)
     }
 
     /// Reads and checks the file at `path`.
     ///
     /// # Errors
-    /// [`Error::Io`], [`Error::Config`].
+    /// [`Error::Scene`] when the file cannot be read or is not TOML of known keys; [`Error::Config`]
+    /// naming the field of a bad value.
     pub fn load(path: &Path) -> Result<LongtailConfig> {
-        let text = std::fs::read_to_string(path).map_err(|source| Error::Io {
-            path: path.to_path_buf(),
-            source,
-        })?;
-        LongtailConfig::from_toml(&text, path)
+        ztrs_scene::files::read_config(path)
     }
+
+    /// The kind with cumulative weight `u` in [0, 1) of the mix (kinds in name order).
+    pub fn pick(&self, u: f64) -> Kind {
+        let total: f64 = self.mix.values().sum();
+        let mut acc = 0.0;
+        let mut last = Kind::StoppedVehicle;
+        for (kind, w) in &self.mix {
+            if *w <= 0.0 {
+                continue;
+            }
+            acc += w / total;
+            last = *kind;
+            if u < acc {
+                return *kind;
+            }
+        }
+        last
+    }
+}
+
+impl ztrs_scene::files::Config for LongtailConfig {
+    type Error = Error;
 
     fn validate(&self, path: &Path) -> Result<()> {
         let fail = |field: &str, reason: &str| {
@@ -169,23 +180,5 @@ impl LongtailConfig {
             );
         }
         Ok(())
-    }
-
-    /// The kind with cumulative weight `u` in [0, 1) of the mix (kinds in name order).
-    pub fn pick(&self, u: f64) -> Kind {
-        let total: f64 = self.mix.values().sum();
-        let mut acc = 0.0;
-        let mut last = Kind::StoppedVehicle;
-        for (kind, w) in &self.mix {
-            if *w <= 0.0 {
-                continue;
-            }
-            acc += w / total;
-            last = *kind;
-            if u < acc {
-                return *kind;
-            }
-        }
-        last
     }
 }

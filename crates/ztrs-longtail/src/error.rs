@@ -6,15 +6,7 @@ use std::path::PathBuf;
 /// What can go wrong making or reading long-tail scenes.
 #[derive(Debug, thiserror::Error)]
 pub enum Error {
-    /// The configuration file could not be read.
-    #[error("{path}: {source}")]
-    Io {
-        /// The file.
-        path: PathBuf,
-        /// The cause.
-        source: std::io::Error,
-    },
-    /// The configuration is not valid TOML for it, or a value is out of range.
+    /// A configuration value is out of range.
     #[error("{path}: {field}: {reason}")]
     Config {
         /// The file (`<memory>` for a string).
@@ -24,7 +16,9 @@ pub enum Error {
         /// What was expected.
         reason: String,
     },
-    /// A scene could not be cut or stored.
+    /// A scene could not be cut or stored, or the configuration file could not be read or is not TOML
+    /// of known keys (the error of `ztrs_scene::files`, naming the file, the key, the line and the
+    /// column).
     #[error(transparent)]
     Scene(#[from] ztrs_scene::Error),
     /// No long-tail scene could be made from the base scenes.

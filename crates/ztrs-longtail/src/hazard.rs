@@ -28,9 +28,9 @@
 use crate::geometry::side_lane;
 use serde::{Deserialize, Serialize};
 use std::collections::BTreeMap;
+use ztrs_scene::rng::SplitMix64;
 use ztrs_scene::{AgentClass, ObjectState, Pose, RecordedObject, Recording, Scene, TICK_S};
 use ztrs_scene::{DrivableArea, PolylineFrame, boxes_overlap, vehicle_box};
-use ztrs_vocab::rng::SplitMix64;
 
 /// Ticks of an inserted track before t0 (2.5 s).
 pub const PAST_TICKS: i64 = 25;

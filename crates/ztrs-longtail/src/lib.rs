@@ -43,11 +43,11 @@ use std::collections::BTreeMap;
 use std::sync::Arc;
 use ztrs_eval::TwoStageGroup;
 use ztrs_planner::PdmClosedConfig;
+use ztrs_scene::rng::SplitMix64;
 use ztrs_scene::{
     Dataset, EntryOrigin, FrameKey, PREVIOUS_TICKS, Pose, Recording, RecordingEdit, SceneKey,
 };
 use ztrs_scene::{DrivableArea, PolylineFrame};
-use ztrs_vocab::rng::SplitMix64;
 
 /// The version of [`LongtailRecord`] this build writes.
 pub const RECORD_VERSION: u32 = 1;

@@ -284,3 +284,26 @@ fn a_slow_ego_and_a_missing_lane_are_counted_skips() {
     let bad = LongtailConfig::from_toml("[scenes]\nstride = 0\n", Path::new("x.toml"));
     assert!(bad.is_err());
 }
+
+#[test]
+fn the_config_is_read_and_checked_naming_the_file_and_the_field() {
+    let path = ztrs_testkit::repo_root().join("xtask/configs/longtail.toml");
+    let config = LongtailConfig::load(&path).unwrap();
+    let text = std::fs::read_to_string(&path).unwrap();
+    assert_eq!(LongtailConfig::from_toml(&text, &path).unwrap(), config);
+    let origin = Path::new("x.toml");
+    let zero = text.replace("stride = 1", "stride = 0");
+    assert_ne!(zero, text);
+    assert!(matches!(
+        LongtailConfig::from_toml(&zero, origin),
+        Err(Error::Config { path, field, .. }) if path == origin && field == "scenes.stride"
+    ));
+    let unknown = text.replace("stride = 1", "strde = 1");
+    match LongtailConfig::from_toml(&unknown, origin) {
+        Err(Error::Scene(ztrs_scene::Error::Document { path, reason })) => {
+            assert_eq!(path, origin);
+            assert!(reason.contains("unknown field `strde`"), "{reason}");
+        }
+        other => panic!("expected a document error, got {other:?}"),
+    }
+}

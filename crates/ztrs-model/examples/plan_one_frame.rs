@@ -4,7 +4,8 @@
 //!
 //! The camera image is a flat picture (sky above, grey road below) of the size the checkpoint was
 //! trained on: this crate does not render, `ztrs-render` does. The ego status comes from the small
-//! synthetic scene of `ztrs-scene`.
+//! synthetic scene of `ztrs-scene`. It asserts what it prints: the plan is the chosen vocabulary row,
+//! the chosen candidate comes first among the best three, and the heads' outputs are probabilities.
 //!
 //! Run it with `cargo run -p ztrs-model --example plan_one_frame`.
 
@@ -39,6 +40,8 @@ pub fn main() -> Result<(), Box<dyn std::error::Error>> {
         input.width,
         metadata.contains_key("ztrs.sensor"),
     );
+    // The trainer stored the camera settings the checkpoint was trained with.
+    assert!(metadata.contains_key("ztrs.sensor"));
 
     // The image, (1, C, H, W) in [0, 1]: the top 40 % of the rows sky blue, the rest road grey.
     let (c, h, w) = (input.channels, input.height, input.width);
@@ -57,6 +60,8 @@ pub fn main() -> Result<(), Box<dyn std::error::Error>> {
     // The ego status, (1, 8): the command one-hot, then vx, vy, ax, ay of the ego at t0.
     let scene = ztrs_scene::synthetic::road_scene();
     let status: [f32; STATUS_DIM] = ego_status(&scene);
+    assert_eq!(status[..4].iter().sum::<f32>(), 1.0, "a one-hot command");
+    assert_eq!(status[4], scene.ego.current.vx as f32);
     let status = Tensor::from_slice(&status, (1, STATUS_DIM), &device)?;
     println!(
         "ego status of {}: {:?}",
@@ -85,6 +90,24 @@ pub fn main() -> Result<(), Box<dyn std::error::Error>> {
         println!(
             "runner-up {rank}: entry {} (fused score {:.3})",
             candidate.index, candidate.score
+        );
+    }
+
+    // The plan is the chosen vocabulary row; the best three come best first, the chosen one first.
+    let row = model.vocabulary().trajectories().get(plan.index);
+    assert_eq!(
+        row,
+        Some(&plan.trajectory),
+        "the plan is vocabulary row {}",
+        plan.index
+    );
+    assert_eq!(plan.top.len(), 3);
+    assert_eq!(best.index, plan.index);
+    assert!(plan.top.windows(2).all(|w| w[0].score >= w[1].score));
+    for candidate in &plan.top {
+        let unit = |p: f64| (0.0..=1.0).contains(&p);
+        assert!(
+            unit(candidate.policy_probability) && candidate.probabilities.iter().all(|&p| unit(p))
         );
     }
     Ok(())

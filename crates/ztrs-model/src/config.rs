@@ -1,4 +1,5 @@
-//! The model configuration (`xtask/configs/model/{paper,cpu,tiny}.toml`), validated.
+//! The model configuration (`xtask/configs/model/{paper,cpu,tiny}.toml`), read and validated in one
+//! call (`ztrs_scene::files::read_config`).
 
 use crate::error::{Error, Result};
 use serde::{Deserialize, Serialize};
@@ -87,6 +88,13 @@ struct ModelFile {
     model: ModelConfig,
 }
 
+impl ztrs_scene::files::Config for ModelFile {
+    type Error = Error;
+    fn validate(&self, path: &Path) -> Result<()> {
+        self.model.validate(path)
+    }
+}
+
 fn fail(path: &Path, field: &str, reason: &str) -> Error {
     Error::Config {
         path: path.to_path_buf(),
@@ -99,27 +107,19 @@ impl ModelConfig {
     /// Reads `[model]` from a TOML file and validates it.
     ///
     /// # Errors
-    /// [`Error::Io`], [`Error::Config`] naming the field.
+    /// [`Error::File`] when the file cannot be read or is not one `[model]` table of known keys (key,
+    /// line and column); [`Error::Config`] naming the field of a bad value.
     pub fn from_toml_file(path: &Path) -> Result<Self> {
-        let text = std::fs::read_to_string(path).map_err(|source| Error::Io {
-            path: path.to_path_buf(),
-            source,
-        })?;
-        Self::from_toml_str(&text, path)
+        Ok(ztrs_scene::files::read_config::<ModelFile>(path)?.model)
     }
 
-    /// Parses and validates TOML text; `path` names it in errors.
+    /// Parses and validates TOML text (a checkpoint's `ztrs.config`); `path` names it in errors.
     ///
     /// # Errors
-    /// [`Error::Config`] naming the field.
+    /// [`Error::File`] when the text is not one `[model]` table of known keys; [`Error::Config`]
+    /// naming the field of a bad value.
     pub fn from_toml_str(text: &str, path: &Path) -> Result<Self> {
-        let file: ModelFile = toml::from_str(text).map_err(|e| Error::Config {
-            path: path.to_path_buf(),
-            field: "model".into(),
-            reason: e.to_string().trim().to_string(),
-        })?;
-        file.model.validate(path)?;
-        Ok(file.model)
+        Ok(ztrs_scene::files::parse_config::<ModelFile>(text, path)?.model)
     }
 
     /// The configuration as TOML (what [`ModelConfig::from_toml_str`] reads back).

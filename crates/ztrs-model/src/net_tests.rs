@@ -4,17 +4,13 @@
 
 use super::*;
 use candle_core::{DType, Device, Tensor};
-use std::path::Path;
-
-fn repo(rel: &str) -> std::path::PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR"))
-        .join("../..")
-        .join(rel)
-}
+use ztrs_testkit::repo_root;
 
 fn tiny() -> (ModelConfig, Vocabulary) {
-    let config = ModelConfig::from_toml_file(&repo("xtask/configs/model/tiny.toml")).unwrap();
-    let full = Vocabulary::load_npy(&repo("data-fixtures/vocab/navsim_8192.npy")).unwrap();
+    let config =
+        ModelConfig::from_toml_file(&repo_root().join("xtask/configs/model/tiny.toml")).unwrap();
+    let full =
+        Vocabulary::load_npy(&repo_root().join("data-fixtures/vocab/navsim_8192.npy")).unwrap();
     let rows = full.trajectories()[..config.vocab_size].to_vec();
     (config, Vocabulary::new(rows).unwrap())
 }
@@ -323,7 +319,8 @@ fn parameter_counts_match_the_model_and_the_reference() {
     // ../shared/specs/ztrs-model.md 1.5: the used non-backbone weights of the reference, 8,453,385
     // (pos_embed 550,144; encoder 788,736; decoder 3,160,320; heads 2,113,544; rl 1,313,793; status
     // 2,304; 1x1 conv 262,400; positional embedding 262,144).
-    let paper = ModelConfig::from_toml_file(&repo("xtask/configs/model/paper.toml")).unwrap();
+    let paper =
+        ModelConfig::from_toml_file(&repo_root().join("xtask/configs/model/paper.toml")).unwrap();
     let counts: std::collections::BTreeMap<&str, usize> =
         paper.parameter_counts().into_iter().collect();
     assert_eq!(counts["tokenizer"], 550_144);
@@ -340,8 +337,10 @@ fn parameter_counts_match_the_model_and_the_reference() {
         .sum();
     assert_eq!(non_backbone, 8_453_385);
     // The cpu config: built and run at batch 1 (shapes).
-    let cpu = ModelConfig::from_toml_file(&repo("xtask/configs/model/cpu.toml")).unwrap();
-    let full = Vocabulary::load_npy(&repo("data-fixtures/vocab/navsim_8192.npy")).unwrap();
+    let cpu =
+        ModelConfig::from_toml_file(&repo_root().join("xtask/configs/model/cpu.toml")).unwrap();
+    let full =
+        Vocabulary::load_npy(&repo_root().join("data-fixtures/vocab/navsim_8192.npy")).unwrap();
     let cpu_vocab = Vocabulary::new(full.trajectories()[..cpu.vocab_size].to_vec()).unwrap();
     let model = Model::new(&cpu, &cpu_vocab, 0, &Device::Cpu).unwrap();
     let (image, status) = batch(&cpu, 1);
@@ -411,7 +410,8 @@ fn a_model_scores_another_vocabulary_with_the_same_weights() {
     let (config, vocab) = tiny();
     let model = Model::new(&config, &vocab, 2, &Device::Cpu).unwrap();
     let (image, status) = batch(&config, 1);
-    let full = Vocabulary::load_npy(&repo("data-fixtures/vocab/navsim_8192.npy")).unwrap();
+    let full =
+        Vocabulary::load_npy(&repo_root().join("data-fixtures/vocab/navsim_8192.npy")).unwrap();
     // Three times as many entries, the weights unchanged; the same vocabulary gives the same logits.
     let larger = Vocabulary::new(full.trajectories()[..3 * config.vocab_size].to_vec()).unwrap();
     let swapped = model.with_vocabulary(&larger).unwrap();

@@ -5,19 +5,14 @@
 use super::*;
 use crate::select::{HeadLogits, fused_scores, log_sigmoid, select};
 use crate::tokenizer::{FEATURES, trajectory_features, vocabulary_features};
-use std::path::{Path, PathBuf};
+use std::path::Path;
+use ztrs_testkit::repo_root;
 use ztrs_vocab::Vocabulary;
-
-fn repo(rel: &str) -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR"))
-        .join("../..")
-        .join(rel)
-}
 
 #[test]
 fn the_three_configs_load_and_survive_toml() {
     for name in ["paper", "cpu", "tiny"] {
-        let path = repo(&format!("xtask/configs/model/{name}.toml"));
+        let path = repo_root().join(format!("xtask/configs/model/{name}.toml"));
         let config = ModelConfig::from_toml_file(&path).unwrap();
         let text = config.to_toml_string().unwrap();
         assert_eq!(
@@ -26,7 +21,8 @@ fn the_three_configs_load_and_survive_toml() {
             "{name}"
         );
     }
-    let paper = ModelConfig::from_toml_file(&repo("xtask/configs/model/paper.toml")).unwrap();
+    let paper =
+        ModelConfig::from_toml_file(&repo_root().join("xtask/configs/model/paper.toml")).unwrap();
     assert_eq!(
         (paper.d_model, paper.ffn_dim, paper.head_hidden),
         (256, 1024, 1024)
@@ -38,7 +34,7 @@ fn the_three_configs_load_and_survive_toml() {
 
 #[test]
 fn bad_configs_name_the_field() {
-    let path = repo("xtask/configs/model/tiny.toml");
+    let path = repo_root().join("xtask/configs/model/tiny.toml");
     let base = ModelConfig::from_toml_file(&path).unwrap();
     let field_of = |edit: &dyn Fn(&mut ModelConfig)| {
         let mut c = base.clone();
@@ -61,7 +57,8 @@ fn bad_configs_name_the_field() {
     );
     assert!(matches!(
         ModelConfig::from_toml_str("[model]\nd_model = 3\n", Path::new("m.toml")),
-        Err(Error::Config { .. })
+        Err(Error::File(ztrs_scene::Error::Document { path, reason }))
+            if path == Path::new("m.toml") && reason.contains("missing field")
     ));
 }
 
@@ -90,7 +87,8 @@ fn trajectory_features_follow_the_reference_layout() {
 
 #[test]
 fn on_the_navsim_vocabulary_the_normalised_steps_are_where_the_spec_says() {
-    let vocab = Vocabulary::load_npy(&repo("data-fixtures/vocab/navsim_8192.npy")).unwrap();
+    let vocab =
+        Vocabulary::load_npy(&repo_root().join("data-fixtures/vocab/navsim_8192.npy")).unwrap();
     let f = vocabulary_features(&vocab);
     assert_eq!(f.len(), 8192 * FEATURES);
     let range = |c: usize| {

@@ -20,7 +20,8 @@ fn repository_root() -> Result<PathBuf, Box<dyn std::error::Error>> {
 
 /// Runs the example (`pub` so that the workspace tests can run it too).
 pub fn main() -> Result<(), Box<dyn std::error::Error>> {
-    let config = TrainConfig::from_toml_file(&repository_root()?.join("xtask/configs/train/tiny.toml"))?;
+    let config =
+        TrainConfig::from_toml_file(&repository_root()?.join("xtask/configs/train/tiny.toml"))?;
     let folder = std::env::temp_dir().join(format!("ztrs-fixture-commands-{}", std::process::id()));
     std::fs::create_dir_all(&folder)?;
     let mut data = config.data.clone();
@@ -32,7 +33,12 @@ pub fn main() -> Result<(), Box<dyn std::error::Error>> {
     let commands: Vec<&str> = lines.iter().map(|l| l[0].as_str()).collect();
     assert_eq!(
         commands,
-        ["import", "plan-reference", "build-vocab", "precompute-rewards"]
+        [
+            "import",
+            "plan-reference",
+            "build-vocab",
+            "precompute-rewards"
+        ]
     );
     for line in &lines {
         println!("cargo xtask {}", line.join(" "));

@@ -4,7 +4,7 @@
 //! `report.md` from, its intro (what was run, the data, the vocabulary and the table), its notes
 //! (what the EPO models think) and the stage table.
 
-use crate::stages::{Files, Planner, PipelineOptions, StageRecord, Status, path};
+use crate::stages::{Files, PipelineOptions, Planner, StageRecord, Status, path};
 use crate::{Error, Result};
 use serde::{Deserialize, Serialize};
 use std::fmt::Write as _;
@@ -56,7 +56,7 @@ pub(crate) fn best_and_worst(scores: &[(String, f64)]) -> Option<((String, f64),
 /// The reports the evaluation stages wrote, read back for the report's paragraphs.
 pub(crate) struct Prose {
     open: Vec<(String, Report)>,
-    longtail: Vec<(String, Option<ztrs_eval::TwoStageReport>)>,
+    longtail: Vec<(String, ztrs_eval::TwoStageReport)>,
     closed: Vec<(String, ztrs_closedloop::ClosedLoopReport)>,
     runs: Vec<RunFigures>,
     train: ztrs_epo::TrainConfig,
@@ -101,24 +101,21 @@ impl Prose {
             let open: ztrs_eval::ReportFile = read_json(&json("open-loop"))?;
             prose.open.push((p.key.to_string(), open.report));
             if p.everywhere {
-                let two: ztrs_eval::ReportFile = read_json(&json("long-tail"))?;
-                prose.longtail.push((p.key.to_string(), two.two_stage));
-                prose.closed.push((
-                    p.key.to_string(),
-                    read_json(&json("closed-loop"))?,
-                ));
+                let path = json("long-tail");
+                let two: ztrs_eval::ReportFile = read_json(&path)?;
+                let two_stage = two.two_stage.ok_or_else(|| Error::Invalid {
+                    path: path.clone(),
+                    reason: "no two_stage part (the stage runs eval-planner --two-stage)".into(),
+                })?;
+                prose.longtail.push((p.key.to_string(), two_stage));
+                let closed: ztrs_closedloop::RunReport = read_json(&json("closed-loop"))?;
+                prose.closed.push((p.key.to_string(), closed.report));
             }
             if let Some(run) = &p.run {
-                let rows = ztrs_epo::train::read_log(&run.join("log.jsonl"))?;
-                let val: Vec<f64> = rows
-                    .iter()
-                    .filter_map(|r| match r {
-                        ztrs_epo::LogRow::Validation(v) => Some(v.val_epdms),
-                        ztrs_epo::LogRow::Train(_) => None,
-                    })
-                    .collect();
-                let summary: ztrs_epo::RunSummary = read_json(&run.join("summary.json"))?;
-                let best = summary.outcome.best.map(|(step, _)| step);
+                // summary.json and log.jsonl, as the trainer wrote them (ztrs_eval::run's types).
+                let folder = ztrs_report::Run::read(run)?;
+                let val: Vec<f64> = folder.validations().map(|v| v.val_epdms).collect();
+                let best = folder.summary.outcome.best.map(|(step, _)| step);
                 prose.runs.push(RunFigures {
                     key: p.key.to_string(),
                     first: val.first().copied(),
@@ -139,10 +136,7 @@ impl Prose {
     }
 
     fn two_stage(&self, key: &str) -> Option<&ztrs_eval::TwoStageReport> {
-        self.longtail
-            .iter()
-            .find(|(k, _)| k == key)
-            .and_then(|(_, r)| r.as_ref())
+        self.longtail.iter().find(|(k, _)| k == key).map(|(_, r)| r)
     }
 
     fn hd(&self, key: &str) -> Option<&ztrs_closedloop::ClosedLoopSummary> {
@@ -697,4 +691,3 @@ impl Prose {
             .collect()
     }
 }
-

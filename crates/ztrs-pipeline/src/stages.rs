@@ -291,12 +291,22 @@ pub fn fixture_commands(data: &ztrs_epo::config::DataConfig) -> Vec<Vec<String>>
     lines
 }
 
-fn import_line(commonroad: &[PathBuf], conformance: &[PathBuf], out: &str, config: &Path) -> Vec<String> {
+fn import_line(
+    commonroad: &[PathBuf],
+    conformance: &[PathBuf],
+    out: &str,
+    config: &Path,
+) -> Vec<String> {
     let mut line = vec!["import".to_string(), "--commonroad".into()];
     line.extend(commonroad.iter().map(|p| path(p)));
     line.push("--conformance".into());
     line.extend(conformance.iter().map(|p| path(p)));
-    line.extend(["--out".into(), out.to_string(), "--config".into(), path(config)]);
+    line.extend([
+        "--out".into(),
+        out.to_string(),
+        "--config".into(),
+        path(config),
+    ]);
     line
 }
 
@@ -399,7 +409,11 @@ pub fn run(
 }
 
 /// Runs every stage; the headline figures of the evaluations.
-fn stages(options: &PipelineOptions, files: &Files, runner: &mut Runner<'_, '_>) -> Result<Vec<Headline>> {
+fn stages(
+    options: &PipelineOptions,
+    files: &Files,
+    runner: &mut Runner<'_, '_>,
+) -> Result<Vec<Headline>> {
     let dataset = files.s("dataset.ztrs");
     let vocab = files.s("vocab.npy");
     let table = files.s("rewards.rwd");
@@ -483,7 +497,8 @@ fn stages(options: &PipelineOptions, files: &Files, runner: &mut Runner<'_, '_>)
         })?;
         ztrs_scene::write_atomically(
             &path,
-            text.replacen(prose::STAGES_MARKER, &stages_md, 1).as_bytes(),
+            text.replacen(prose::STAGES_MARKER, &stages_md, 1)
+                .as_bytes(),
         )?;
     }
     Ok(headlines)
@@ -559,7 +574,11 @@ const TRAIN_RUNS: [(&str, &str); 2] = [
 fn planners(files: &Files, table: &str, vocab: &str) -> Vec<Planner> {
     let mut planners: Vec<Planner> = [
         ("pdm-closed", "PDM-Closed", "pdm-closed"),
-        ("constant-velocity", "constant velocity", "constant-velocity"),
+        (
+            "constant-velocity",
+            "constant velocity",
+            "constant-velocity",
+        ),
         ("human", "human (recorded)", "human"),
     ]
     .map(|(key, label, args)| Planner {
@@ -573,7 +592,11 @@ fn planners(files: &Files, table: &str, vocab: &str) -> Vec<Planner> {
     for (method, label) in TRAIN_RUNS {
         let folder = files.at(&format!("checkpoints/{method}"));
         planners.push(Planner {
-            key: if method == "epo" { "epo-tiny" } else { "il-tiny" },
+            key: if method == "epo" {
+                "epo-tiny"
+            } else {
+                "il-tiny"
+            },
             label: label.to_string(),
             args: vec![
                 "model".into(),

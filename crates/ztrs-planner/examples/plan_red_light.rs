@@ -169,6 +169,25 @@ pub fn main() -> Result<(), Box<dyn std::error::Error>> {
 
     // The plan: global rear-axle poses at 0.1 s from t0 (51 with the NAVSIM setting, 0 … 5 s).
     let ego = scene.ego.current.pose;
+    assert_eq!(pdm.poses.len(), 51, "0 … 5 s at 0.1 s");
+    // It stops short of the red connector: no pose puts the front bumper into it, and the ego slows
+    // down (its last second covers less than half of what its first one did).
+    for (k, p) in pdm.poses.iter().enumerate() {
+        let front = p.x + scene.ego.vehicle.front_length;
+        assert!(
+            front < INTERSECTION.0,
+            "at {:.1} s the front bumper is at x = {front:.2} m, past the red connector at {} m",
+            0.1 * k as f64,
+            INTERSECTION.0
+        );
+    }
+    let metres = |from: usize, to: usize| pdm.poses[to].x - pdm.poses[from].x;
+    assert!(
+        metres(40, 50) < 0.5 * metres(0, 10),
+        "no braking for the red light: {:.2} m in the first second, {:.2} m in the last",
+        metres(0, 10),
+        metres(40, 50)
+    );
     for k in [20, 40, pdm.poses.len().saturating_sub(1)] {
         if let Some(p) = pdm.poses.get(k) {
             let front = p.x + scene.ego.vehicle.front_length;
@@ -214,5 +233,17 @@ pub fn main() -> Result<(), Box<dyn std::error::Error>> {
             s.pdm_score, s.nc, s.dac, s.ddc, s.tlc, s.ep, s.ttc, s.lk, s.hc, s.progress_raw
         );
     }
+    // The metric agrees: the plan obeys the light (TLC 1) and is its own EP reference; driving on
+    // runs the red (TLC 0) and scores lower.
+    let [planned, driven] = batch.proposals.as_slice() else {
+        return Err("expected two scores".into());
+    };
+    assert_eq!(planned.tlc, 1.0, "PDM-Closed runs the red light");
+    assert!(
+        (planned.ep - 1.0).abs() < 1e-9,
+        "EP against itself is not 1"
+    );
+    assert_eq!(driven.tlc, 0.0, "driving on at 10 m/s does not run the red");
+    assert!(planned.pdm_score > driven.pdm_score);
     Ok(())
 }

@@ -1,11 +1,13 @@
 //! Renders the two sensors the model sees, the front camera and the BEV raster, for a scene built in
 //! code (ztrs-scene's small synthetic road: two lanes, a car ahead, a pedestrian, a bicycle and a cone)
 //! with the settings of xtask/configs/sensor.toml, and prints the frame sizes and a few pixel statistics.
+//! It asserts them: the frames have the configured sizes, the camera shows more than one colour, the
+//! BEV has the road, the route, the agents and the ego drawn and its motion channels left empty.
 //!
 //! Run it with `cargo run -p ztrs-render --example render_sensors`.
 
 use std::path::{Path, PathBuf};
-use ztrs_render::{CameraRenderer, PastAgents, SensorConfig, render_bev};
+use ztrs_render::{BevChannel, CameraRenderer, PastAgents, SensorConfig, render_bev};
 use ztrs_scene::synthetic;
 
 /// The first folder at or above this crate that holds `data-fixtures` (the repository root).
@@ -45,10 +47,29 @@ pub fn main() -> Result<(), Box<dyn std::error::Error>> {
         "camera: {channels} x {height} x {width} (CHW), mean {}",
         means.join(", ")
     );
+    let size = |height: u32, width: u32| [height as usize, width as usize];
+    assert_eq!(
+        [channels, height, width],
+        [
+            3,
+            config.camera.height_px as usize,
+            config.camera.width_px() as usize
+        ]
+    );
+    let red = camera.plane(0);
+    assert!(
+        red.iter().any(|&v| v != red[0]),
+        "a camera picture of one colour"
+    );
 
     // The BEV raster: one plane per configured channel, ego heading up.
     let bev = render_bev(&scene, &past, &config.bev)?;
     let [channels, height, width] = bev.shape();
+    assert_eq!(channels, config.bev.channels.len());
+    assert_eq!(
+        [height, width],
+        size(config.bev.height_px, config.bev.width_px)
+    );
     println!(
         "bev: {channels} x {height} x {width} at {} m per cell; cells set per channel:",
         config.bev.metres_per_px
@@ -63,11 +84,20 @@ pub fn main() -> Result<(), Box<dyn std::error::Error>> {
         };
         let set = plane.iter().filter(|&&v| v != empty).count();
         println!("  {:<19} {set:>5} of {}", channel.name(), plane.len());
+        match channel {
+            // No past boxes were given.
+            BevChannel::AgentsMinus05 | BevChannel::AgentsMinus10 => assert_eq!(set, 0),
+            BevChannel::Drivable | BevChannel::Route | BevChannel::Agents | BevChannel::Ego => {
+                assert!(set > 0, "nothing drawn in {}", channel.name());
+            }
+            _ => {}
+        }
     }
     let picture = bev.to_rgb();
     println!(
         "bev as a picture for people: {} x {} RGB",
         picture.width, picture.height
     );
+    assert_eq!(size(picture.height, picture.width), [height, width]);
     Ok(())
 }

@@ -1,4 +1,5 @@
-//! Sensor settings, read from TOML (`xtask/configs/sensor.toml`, `sensor-paper.toml`) and validated.
+//! Sensor settings, read from TOML (`xtask/configs/sensor.toml`, `sensor-paper.toml`) and validated in
+//! one call (`ztrs_scene::files::read_config`).
 
 use crate::error::{Error, Result};
 use serde::{Deserialize, Serialize};
@@ -130,6 +131,13 @@ struct SensorFile {
     sensor: SensorConfig,
 }
 
+impl ztrs_scene::files::Config for SensorFile {
+    type Error = Error;
+    fn validate(&self, path: &Path) -> Result<()> {
+        self.sensor.validate(path)
+    }
+}
+
 /// The largest side of a frame, pixels.
 pub const MAX_SIDE_PX: u32 = 8192;
 
@@ -138,27 +146,19 @@ impl SensorConfig {
     /// and validates it.
     ///
     /// # Errors
-    /// [`Error::Io`], [`Error::Config`] naming the field.
+    /// [`Error::File`] when the file cannot be read or is not one `[sensor]` table of known keys (key,
+    /// line and column); [`Error::Config`] naming the field of a bad value.
     pub fn from_toml_file(path: &Path) -> Result<Self> {
-        let text = std::fs::read_to_string(path).map_err(|source| Error::Io {
-            path: path.to_path_buf(),
-            source,
-        })?;
-        Self::from_toml_str(&text, path)
+        Ok(ztrs_scene::files::read_config::<SensorFile>(path)?.sensor)
     }
 
-    /// Parses and validates TOML text; `path` names it in errors.
+    /// Parses and validates TOML text (a checkpoint's sensor settings); `path` names it in errors.
     ///
     /// # Errors
-    /// [`Error::Config`] naming the field.
+    /// [`Error::File`] when the text is not one `[sensor]` table of known keys; [`Error::Config`]
+    /// naming the field of a bad value.
     pub fn from_toml_str(text: &str, path: &Path) -> Result<Self> {
-        let file: SensorFile = toml::from_str(text).map_err(|e| Error::Config {
-            path: path.to_path_buf(),
-            field: "sensor".into(),
-            reason: e.to_string().trim().to_string(),
-        })?;
-        file.sensor.validate(path)?;
-        Ok(file.sensor)
+        Ok(ztrs_scene::files::parse_config::<SensorFile>(text, path)?.sensor)
     }
 
     /// The configuration as TOML (what [`SensorConfig::from_toml_str`] reads back).

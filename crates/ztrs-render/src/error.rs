@@ -5,7 +5,7 @@ use std::path::PathBuf;
 /// What can go wrong when configuring or rendering a sensor.
 #[derive(Debug, thiserror::Error)]
 pub enum Error {
-    /// A configuration value is out of range or the file cannot be parsed.
+    /// A configuration value is out of range.
     #[error("{path}: {field}: {reason}")]
     Config {
         /// The file (or `sensor config` when built in code).
@@ -25,6 +25,10 @@ pub enum Error {
         /// What is wrong.
         reason: String,
     },
+    /// A config file cannot be read or parsed (an unknown key, a missing field, a wrong type): the
+    /// error of `ztrs_scene::files`, naming the file, the key, the line and the column.
+    #[error(transparent)]
+    File(#[from] ztrs_scene::Error),
     /// A file cannot be read or written.
     #[error("{path}: {source}")]
     Io {

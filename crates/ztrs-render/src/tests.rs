@@ -47,7 +47,8 @@ fn bad_values_name_the_field() {
     );
     assert!(matches!(
         SensorConfig::from_toml_str("[sensor]\n", Path::new("s.toml")),
-        Err(Error::Config { .. })
+        Err(Error::File(ztrs_scene::Error::Document { path, reason }))
+            if path == Path::new("s.toml") && reason.contains("missing field `camera`")
     ));
 }
 
@@ -66,9 +67,7 @@ fn frames_are_channel_major() {
 }
 
 fn checked_in(name: &str) -> SensorConfig {
-    let path = Path::new(env!("CARGO_MANIFEST_DIR"))
-        .join("../../xtask/configs")
-        .join(name);
+    let path = ztrs_testkit::repo_root().join("xtask/configs").join(name);
     SensorConfig::from_toml_file(&path).unwrap()
 }
 

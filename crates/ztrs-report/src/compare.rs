@@ -5,7 +5,7 @@
 use crate::Result;
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
-use ztrs_eval::{Column, Report, Summary};
+use ztrs_eval::{Column, Report, ReportFile, Summary};
 
 /// Reports side by side: one table over all scenes, then one per data group, each a row per report
 /// (EPDMS and every sub-score; `-` where a report has no value, EC included when no scene had a
@@ -127,7 +127,7 @@ pub fn compare(options: &CompareOptions) -> Result<Comparison> {
         CompareOptions::Reports { reports, out } => {
             let reports = reports
                 .iter()
-                .map(|path| ztrs_scene::files::read_json(path))
+                .map(|path| ztrs_scene::files::read_json(path).map(|f: ReportFile| f.report))
                 .collect::<ztrs_scene::Result<Vec<Report>>>()?;
             let markdown = reports_markdown(&reports);
             if let Some(out) = out {

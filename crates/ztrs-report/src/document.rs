@@ -6,18 +6,19 @@
 //! PNGs, and the included intro and notes. Every number comes from a report as its producer wrote it;
 //! nothing is scored here.
 
-use crate::inputs::{Run, TwoStageEvalReport, scene_scores};
+use crate::inputs::{Run, scene_scores};
 use crate::spec::{ClosedLoopSpec, CurvesSpec, PairedSpec, Spec, TableSpec};
 use crate::{Error, Result};
 use std::collections::BTreeSet;
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
-use ztrs_eval::{Column, Report, Summary};
+use ztrs_eval::{Column, ReportFile, Summary, TwoStageReport};
 
 /// A `[[report]]` of the spec, read.
 struct Entry {
     label: String,
-    report: Report,
+    /// The `eval-planner` JSON (with its two-stage parts where it has them).
+    file: ReportFile,
     json: PathBuf,
     run: Option<Run>,
     run_dir: Option<PathBuf>,
@@ -56,7 +57,7 @@ pub fn document(spec_path: &Path, out: &Path) -> Result<String> {
         header(&mut md);
         for label in &table.rows {
             let e = by_label(&entries, label, spec_path)?;
-            row(&mut md, e, &e.report.overall());
+            row(&mut md, e, &e.file.report.overall());
         }
         md.push('\n');
     }
@@ -99,7 +100,7 @@ fn load(spec_path: &Path, spec: &Spec) -> Result<Vec<Entry>> {
             }
             Ok(Entry {
                 label: r.label.clone(),
-                report: ztrs_scene::files::read_json(&r.json)?,
+                file: ztrs_scene::files::read_json(&r.json)?,
                 json: r.json.clone(),
                 run: r.run.as_deref().map(Run::read).transpose()?,
                 run_dir: r.run.clone(),
@@ -110,7 +111,10 @@ fn load(spec_path: &Path, spec: &Spec) -> Result<Vec<Entry>> {
 
 /// The main table (every report, all scenes) and one per data group.
 fn main_tables(md: &mut String, spec: &Spec, entries: &[Entry]) {
-    let datasets: BTreeSet<&str> = entries.iter().map(|e| e.report.dataset.as_str()).collect();
+    let datasets: BTreeSet<&str> = entries
+        .iter()
+        .map(|e| e.file.report.dataset.as_str())
+        .collect();
     let _ = writeln!(
         md,
         "## {}\n\nEvery planner on the same scenes ({}). `steps`, `best step` and `train min` \
@@ -127,18 +131,18 @@ fn main_tables(md: &mut String, spec: &Spec, entries: &[Entry]) {
     }
     header(md);
     for e in entries {
-        row(md, e, &e.report.overall());
+        row(md, e, &e.file.report.overall());
     }
     md.push('\n');
     let groups: BTreeSet<&String> = entries
         .iter()
-        .flat_map(|e| e.report.groups.keys())
+        .flat_map(|e| e.file.report.groups.keys())
         .collect();
     for group in groups {
         let _ = writeln!(md, "### {group}\n");
         header(md);
         for e in entries {
-            if let Some(s) = e.report.groups.get(group) {
+            if let Some(s) = e.file.report.groups.get(group) {
                 row(md, e, s);
             }
         }
@@ -325,38 +329,43 @@ fn curves_png(spec_path: &Path, entries: &[Entry], curves: &CurvesSpec) -> Resul
     Ok(())
 }
 
-/// The two-stage reports of `table`: its own `reports`, then its `rows` by label.
+/// A row of a two-stage table: the label, the traffic, the two-stage aggregate.
+type TwoStageRow = (String, String, TwoStageReport);
+
+/// The two-stage reports of `table`: its own `reports`, then its `rows` by label; each must have the
+/// two parts that `eval-planner --two-stage` writes.
 fn two_stage_reports(
     spec_path: &Path,
     entries: &[Entry],
     table: &TableSpec,
-) -> Result<Vec<(String, TwoStageEvalReport)>> {
+) -> Result<Vec<TwoStageRow>> {
     if table.rows.is_empty() == table.reports.is_empty() {
         return Err(Error::TwoStageRows {
             spec: spec_path.to_path_buf(),
             title: table.title.clone(),
         });
     }
-    let mut chosen: Vec<(&str, &Path)> = table
-        .reports
-        .iter()
-        .map(|[label, json]| (label.as_str(), Path::new(json)))
-        .collect();
+    let mut chosen: Vec<(&str, &Path, ReportFile)> = Vec::new();
+    for [label, json] in &table.reports {
+        let json = Path::new(json);
+        chosen.push((label, json, ztrs_scene::files::read_json(json)?));
+    }
     for label in &table.rows {
         let e = by_label(entries, label, spec_path)?;
-        chosen.push((&e.label, &e.json));
+        chosen.push((&e.label, &e.json, e.file.clone()));
     }
     chosen
         .into_iter()
-        .map(|(label, json)| {
-            let report =
-                ztrs_scene::files::read_json(json).map_err(|source| Error::NotTwoStage {
-                    spec: spec_path.to_path_buf(),
-                    label: label.to_string(),
-                    json: json.to_path_buf(),
-                    source: Box::new(source),
-                })?;
-            Ok((label.to_string(), report))
+        .map(|(label, json, file)| {
+            let missing = |field| Error::NotTwoStage {
+                spec: spec_path.to_path_buf(),
+                label: label.to_string(),
+                json: json.to_path_buf(),
+                field,
+            };
+            let two_stage = file.two_stage.ok_or_else(|| missing("two_stage"))?;
+            let agents = file.agents.ok_or_else(|| missing("agents"))?;
+            Ok((label.to_string(), agents, two_stage))
         })
         .collect()
 }
@@ -387,13 +396,13 @@ fn two_stage_tables(
         md.push_str("---|");
     }
     md.push('\n');
-    for (label, file) in &rows {
-        let o = &file.two_stage.overall;
+    for (label, agents, two_stage) in &rows {
+        let o = &two_stage.overall;
         let _ = write!(
             md,
             "| {} | {} | {} | {} | {} | {} | {} |",
             label,
-            file.agents,
+            agents,
             o.groups,
             o.invalid,
             cell(Some(o.stage1.epdms)),
@@ -410,10 +419,7 @@ fn two_stage_tables(
         }
         md.push('\n');
     }
-    let kinds: BTreeSet<&String> = rows
-        .iter()
-        .flat_map(|(_, f)| f.two_stage.kinds.keys())
-        .collect();
+    let kinds: BTreeSet<&String> = rows.iter().flat_map(|(_, _, t)| t.kinds.keys()).collect();
     md.push_str("\nTwo-stage EPDMS per kind (stage 1 / stage 2 / two-stage; groups in brackets):\n\n| planner |");
     for k in &kinds {
         let _ = write!(md, " {k} |");
@@ -430,10 +436,10 @@ fn two_stage_tables(
             "-".to_string()
         }
     };
-    for (label, file) in &rows {
+    for (label, _, two_stage) in &rows {
         let _ = write!(md, "| {label} |");
         for k in &kinds {
-            match file.two_stage.kinds.get(*k) {
+            match two_stage.kinds.get(*k) {
                 Some(s) => {
                     let _ = write!(
                         md,

@@ -47,9 +47,10 @@ pub enum Error {
         /// The table's title.
         title: String,
     },
-    /// A report in a two-stage table is not an `eval-planner --two-stage` report.
+    /// A report in a two-stage table is not an `eval-planner --two-stage` report: its
+    /// `ztrs_eval::ReportFile` lacks a part that only two-stage scoring writes.
     #[error(
-        "{}: report {label:?} ({}) has no two_stage part (eval-planner --two-stage): {source}",
+        "{}: report {label:?} ({}) has no {field} part (eval-planner --two-stage)",
         spec.display(),
         json.display()
     )]
@@ -60,20 +61,14 @@ pub enum Error {
         label: String,
         /// The report.
         json: PathBuf,
-        /// Why it does not read as a two-stage report (the missing field).
-        source: Box<ztrs_scene::Error>,
+        /// The missing field (`two_stage`, `agents`).
+        field: &'static str,
     },
     /// A line of a per-scene CSV (`eval-planner`'s rows beside its JSON) or of a training log
-    /// (`log.jsonl`) that does not read.
-    #[error("{}: line {line}: {reason}", path.display())]
-    Line {
-        /// The file.
-        path: PathBuf,
-        /// Its line (1-based).
-        line: usize,
-        /// What is wrong with it.
-        reason: String,
-    },
+    /// (`log.jsonl`) that does not read: `ztrs_eval::Error::Line`, naming the file, the line and,
+    /// in a CSV, the column.
+    #[error(transparent)]
+    Line(Box<ztrs_eval::Error>),
     /// Two reports of a `[[paired]]` table that cannot be paired (a scene twice, no scene).
     #[error("{}: paired {a:?} and {b:?}: {source}", spec.display())]
     Paired {

@@ -10,6 +10,55 @@ fn report(planner: &str, epdms: f64) -> String {
     )
 }
 
+/// A scene row of group `ngsim` with EPDMS `epdms`, as `eval-planner` writes it.
+fn scene_row(id: &str, epdms: f64) -> ztrs_eval::SceneRow {
+    ztrs_eval::SceneRow {
+        id: id.into(),
+        group: "ngsim".into(),
+        nc: 1.0,
+        dac: 1.0,
+        ddc: 1.0,
+        tlc: 1.0,
+        ep: 1.0,
+        ttc: 1.0,
+        lk: 1.0,
+        hc: 1.0,
+        ec: None,
+        pdm_score: epdms,
+        epdms,
+    }
+}
+
+/// A run's summary as the trainer writes it: 20 steps, best at step 10, 2 minutes, a census.
+fn run_summary() -> ztrs_eval::RunSummary {
+    ztrs_eval::RunSummary {
+        config: "c.toml".into(),
+        method: ztrs_eval::Method::Epo { lambda: 0.2 },
+        model: "m.toml".into(),
+        vocabulary_len: 16,
+        dataset: "d.ztrs".into(),
+        outcome: ztrs_eval::Outcome {
+            total_steps: 20,
+            first_step: 1,
+            train_scenes: 9,
+            validation_scenes: 2,
+            signal: Some(ztrs_eval::SignalCensus {
+                scenes: 10,
+                constant_reward: 1,
+                ep_all_one: 2,
+            }),
+            rows: Vec::new(),
+            best: Some((10, 0.5)),
+            checkpoints: Vec::new(),
+            seconds: 120.0,
+            samples_per_s: 1.0,
+            loader_samples_per_s: 2.0,
+        },
+        last_validation: None,
+        baselines: Vec::new(),
+    }
+}
+
 #[test]
 fn a_spec_makes_a_document_with_its_rows_tables_census_curves_and_notes() {
     let dir = std::env::temp_dir().join(format!("ztrs-results-{}", std::process::id()));
@@ -18,18 +67,13 @@ fn a_spec_makes_a_document_with_its_rows_tables_census_curves_and_notes() {
     std::fs::create_dir_all(&run).unwrap();
     std::fs::write(dir.join("a.json"), report("pdm", 0.75)).unwrap();
     std::fs::write(dir.join("b.json"), report("model x", 0.5)).unwrap();
-    let csv = |v: [f64; 2]| {
-        format!(
-            "id,group,nc,epdms\nx/t1,ngsim,1,{}\nx/t2,ngsim,1,{}\n",
-            v[0], v[1]
-        )
-    };
+    let csv =
+        |v: [f64; 2]| ztrs_eval::rows_csv(&[scene_row("x/t1", v[0]), scene_row("x/t2", v[1])]);
     std::fs::write(dir.join("a.csv"), csv([0.5, 1.0])).unwrap();
     std::fs::write(dir.join("b.csv"), csv([0.5, 0.5])).unwrap();
     std::fs::write(
         run.join("summary.json"),
-        r#"{"config":"c.toml","outcome":{"total_steps":20,"first_step":1,"train_scenes":9,
-           "signal":{"scenes":10,"constant_reward":1,"ep_all_one":2},"best":[10,0.5],"seconds":120.0}}"#,
+        serde_json::to_string(&run_summary()).unwrap(),
     )
     .unwrap();
     std::fs::write(
@@ -103,13 +147,16 @@ runs = ["EPO"]
     // A per-scene file that does not parse is an error naming its line.
     std::fs::write(
         dir.join("b.csv"),
-        "id,group,nc,epdms\nx/t1,ngsim,1,0.5\nx/t2,ngsim,1,high\n",
+        csv([0.5, 0.25]).replace(",0.25\n", ",high\n"),
     )
     .unwrap();
     let e = crate::document(&spec, &dir.join("r.md"))
         .unwrap_err()
         .to_string();
-    assert!(e.contains("b.csv: line 3") && e.contains("high"), "{e}");
+    assert!(
+        e.contains("b.csv: line 3, column epdms") && e.contains("high"),
+        "{e}"
+    );
     std::fs::write(dir.join("b.csv"), csv([0.5, 0.5])).unwrap();
     // A row or curve naming an unknown label, and a duplicate label, are errors naming the spec.
     let text = std::fs::read_to_string(&spec).unwrap();

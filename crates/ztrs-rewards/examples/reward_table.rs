@@ -1,13 +1,15 @@
 //! Builds a tiny reward table and reads it back: a recording made in code (a straight two-lane road,
-//! the ego at 10 m/s behind a car at 7 m/s) is cut into three scenes, a 15-entry vocabulary of arcs is
+//! the ego at 10 m/s behind a car at 7 m/s) is cut into three scenes, a 13-entry vocabulary of arcs is
 //! made in code, `precompute` scores every (scene, entry) into a table in a temporary folder, and the
-//! table is opened memory-mapped to read a batch of rows and print the best entry of every scene.
+//! table is opened memory-mapped to read a batch of rows and print the best entry of every scene. It
+//! asserts that the table reads back what the metric gives: every decoded value, and every value of
+//! the zero-copy view, is the f32 rounding of `compute::score_scene`'s for that scene and entry.
 //!
 //! Run it with `cargo run -p ztrs-rewards --example reward_table`.
 
 use std::path::Path;
 use std::sync::Arc;
-use ztrs_rewards::compute::metric_config_hash;
+use ztrs_rewards::compute::{metric_config_hash, score_scene};
 use ztrs_rewards::{
     ComfortEncoding, Expected, Inputs, METRICS, Metric, Options, RewardTable, Shard, Verify,
     precompute,
@@ -184,6 +186,7 @@ fn run(dir: &Path) -> Result<(), Box<dyn std::error::Error>> {
         }
     }
     let vocabulary = Vocabulary::new(trajectories)?;
+    assert_eq!(vocabulary.len(), 13);
 
     // Precompute: crash-safe and resumable; the bytes are the same for any thread count.
     let dataset_hash = dataset.content_hash()?;
@@ -204,6 +207,7 @@ fn run(dir: &Path) -> Result<(), Box<dyn std::error::Error>> {
         "precomputed {} scenes × {} entries into {} bytes",
         report.scenes, report.entries, report.bytes
     );
+    assert_eq!((report.scenes, report.entries), (3, 13));
 
     // Open it memory-mapped, refusing a table made from another vocabulary, metric or dataset.
     let expected = Expected {
@@ -215,6 +219,10 @@ fn run(dir: &Path) -> Result<(), Box<dyn std::error::Error>> {
 
     // A training batch: every scene's nine columns decoded into one (B, 9, N) f32 array.
     let n = table.vocabulary_len();
+    assert_eq!((table.len(), n), (dataset.len(), vocabulary.len()));
+    // The vocabulary's plans as the metric takes them, to score each scene again below.
+    let plans: Vec<[Pose; 40]> = (0..n).filter_map(|k| vocabulary.poses(k)).collect();
+    let plans: Vec<&[Pose]> = plans.iter().map(|p| p.as_slice()).collect();
     let blocks: Vec<usize> = (0..table.len()).collect();
     let mut batch = vec![0f32; blocks.len() * METRICS.len() * n];
     table.decode_batch(&blocks, &mut batch)?;
@@ -243,6 +251,24 @@ fn run(dir: &Path) -> Result<(), Box<dyn std::error::Error>> {
             names.get(best).map_or("?", String::as_str)
         );
         println!("  {}", subs.join(", "));
+
+        // The table reads back what the metric gives for this scene: discrete values as they are,
+        // EP and reward as their f32 rounding (docs/reward-table.md), in the batch and in the view.
+        let computed = score_scene(&dataset.entries()[b].scene, &plans)?;
+        assert_eq!(scene.id, dataset.entries()[b].scene.id);
+        for m in METRICS {
+            let column = &values[m as usize * n..(m as usize + 1) * n];
+            for (k, (&read, entry)) in column.iter().zip(&computed.entries).enumerate() {
+                let want = entry.get(m) as f32;
+                assert_eq!(read, want, "{} {m:?} of entry {k}", scene.id);
+                assert_eq!(scene.value(m, k), Some(f64::from(want)));
+            }
+        }
+        let reference = computed.record.reference.scores.get(Metric::Reward) as f32;
+        assert_eq!(
+            scene.record.reference.scores.get(Metric::Reward),
+            f64::from(reference)
+        );
         println!(
             "  reward of standing still {:.3}, of 16 m/s straight {:.3}; EP reference row {:.3}, \
              recorded-future row {:.3}",

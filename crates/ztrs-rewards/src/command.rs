@@ -20,7 +20,7 @@ use std::path::{Path, PathBuf};
 use std::sync::atomic::{AtomicU64, Ordering};
 use std::time::Instant;
 use ztrs_scene::Dataset;
-use ztrs_scene::files::{read_toml, write_json};
+use ztrs_scene::files::{read_config, write_json};
 use ztrs_vocab::Vocabulary;
 
 /// The settings file `precompute-rewards` reads unless told otherwise.
@@ -38,21 +38,13 @@ pub struct Config {
 }
 
 impl Config {
-    /// Reads and checks a settings file.
+    /// Reads and checks a settings file (`ztrs_scene::files::read_config`).
     ///
     /// # Errors
     /// [`Error::Files`] when it cannot be read or is not such a document (unknown keys are refused);
     /// [`Error::Config`] for `chunk_scenes` below 1.
     pub fn load(path: &Path) -> Result<Config> {
-        let config: Config = read_toml(path)?;
-        if config.chunk_scenes < 1 {
-            return Err(Error::Config {
-                path: path.to_path_buf(),
-                field: "chunk_scenes".into(),
-                reason: "must be at least 1".into(),
-            });
-        }
-        Ok(config)
+        read_config(path)
     }
 
     /// The comfort encoding it names.
@@ -68,6 +60,22 @@ impl Config {
             },
             other => other,
         })
+    }
+}
+
+impl ztrs_scene::files::Config for Config {
+    type Error = Error;
+
+    /// Checks `chunk_scenes` (the encoding's name is checked by [`Config::encoding`]).
+    fn validate(&self, path: &Path) -> Result<()> {
+        if self.chunk_scenes < 1 {
+            return Err(Error::Config {
+                path: path.to_path_buf(),
+                field: "chunk_scenes".into(),
+                reason: "must be at least 1".into(),
+            });
+        }
+        Ok(())
     }
 }
 
@@ -470,9 +478,7 @@ mod tests {
     }
 
     fn repo_config() -> PathBuf {
-        Path::new(env!("CARGO_MANIFEST_DIR"))
-            .join("../..")
-            .join(DEFAULT_CONFIG)
+        ztrs_testkit::repo_root().join(DEFAULT_CONFIG)
     }
 
     #[test]

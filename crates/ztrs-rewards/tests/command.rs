@@ -5,17 +5,14 @@
 
 #![allow(clippy::unwrap_used)]
 
-use std::path::{Path, PathBuf};
+use std::path::PathBuf;
 use std::sync::Mutex;
 use std::sync::atomic::{AtomicU64, Ordering};
 use ztrs_rewards::command::{Summary, merge_shards, summary_paths, write_table_with_summary};
 use ztrs_rewards::{ComfortEncoding, Options, RewardTable, Shard, Verify};
 use ztrs_scene::{Dataset, DatasetEntry, Progress, Task};
+use ztrs_testkit::fixtures;
 use ztrs_vocab::Vocabulary;
-
-fn fixtures() -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR")).join("../../data-fixtures")
-}
 
 fn scratch(name: &str) -> PathBuf {
     let dir = std::env::temp_dir().join(format!("ztrs-rewards-cmd-{name}-{}", std::process::id()));

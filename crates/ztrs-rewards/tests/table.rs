@@ -15,11 +15,8 @@ use ztrs_rewards::{
     merge, precompute,
 };
 use ztrs_scene::{Dataset, DatasetEntry, Frame, Pose};
+use ztrs_testkit::fixtures;
 use ztrs_vocab::Vocabulary;
-
-fn fixtures() -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR")).join("../../data-fixtures")
-}
 
 /// A fresh folder for one test (the process id keeps parallel test runs apart).
 fn scratch(name: &str) -> PathBuf {

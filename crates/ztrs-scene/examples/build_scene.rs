@@ -1,5 +1,6 @@
 //! Builds a small scene in code (one straight lane in a roadblock, a car ahead and the ego), checks it
-//! with `Scene::validate`, stores it in a dataset file, loads the file back and prints what it holds.
+//! with `Scene::validate`, stores it in a dataset file, loads the file back and prints what it holds,
+//! asserting that the scene read back equals the one built.
 //!
 //! Run it with `cargo run -p ztrs-scene --example build_scene`.
 
@@ -166,14 +167,19 @@ pub fn main() -> Result<(), Box<dyn std::error::Error>> {
         .first()
         .copied()
         .flatten()
-        .map(|s| s.x - back.ego.current.pose.x);
+        .map(|s| s.x - back.ego.current.pose.x)
+        .ok_or("the car is absent at t0")?;
     println!(
-        "ego at x = {:.1} m, {:.1} m/s; {} is {:.1} m ahead at t0",
-        back.ego.current.pose.x,
-        back.ego.current.vx,
-        car.id,
-        gap.ok_or("the car is absent at t0")?
+        "ego at x = {:.1} m, {:.1} m/s; {} is {gap:.1} m ahead at t0",
+        back.ego.current.pose.x, back.ego.current.vx, car.id
     );
     println!("read back equal to the scene built: {}", *back == scene);
+    // One sample on one map, the scene unchanged by the round trip (every field, bit for bit).
+    assert_eq!((loaded.len(), loaded.n_maps()), (1, 1));
+    assert_eq!(
+        *back, scene,
+        "the scene read back differs from the one built"
+    );
+    assert_eq!(gap, 25.0, "the car starts 25 m ahead");
     Ok(())
 }

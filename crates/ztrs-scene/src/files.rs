@@ -1,7 +1,8 @@
 //! The file helpers every layer shares: gzip-aware text reading, the sorted walk of input folders,
 //! path suffixing, and JSON / TOML documents read into and written from typed values (atomically, see
-//! [`write_atomically`](crate::write_atomically)). One copy of each, so that every command finds its
-//! inputs, names its temporary files and reports a bad document the same way.
+//! [`write_atomically`](crate::write_atomically)); [`Config`] documents are read and checked in one
+//! call ([`read_config`], [`parse_config`]). One copy of each, so that every command finds its inputs,
+//! names its temporary files and reports a bad document or setting the same way.
 
 use crate::{Error, Result};
 use serde::Serialize;
@@ -127,14 +128,75 @@ pub fn read_json<T: DeserializeOwned>(path: &Path) -> Result<T> {
 /// is refused).
 ///
 /// # Errors
-/// [`Error::Io`] / [`Error::Encoding`] as [`read_text`]; [`Error::Document`] with the TOML parser's
-/// message (key, line and column).
+/// [`Error::Io`] / [`Error::Encoding`] as [`read_text`]; [`Error::Document`] as [`parse_toml`].
 pub fn read_toml<T: DeserializeOwned>(path: &Path) -> Result<T> {
-    let text = read_text(path)?;
-    toml::from_str(&text).map_err(|e| Error::Document {
-        path: path.to_path_buf(),
+    parse_toml(&read_text(path)?, path)
+}
+
+/// Parses TOML text into a `T`; `origin` names the text in errors (its file, or the file it was
+/// stored in, such as a checkpoint's metadata).
+///
+/// # Errors
+/// [`Error::Document`] with the TOML parser's message (key, line and column).
+pub fn parse_toml<T: DeserializeOwned>(text: &str, origin: &Path) -> Result<T> {
+    toml::from_str(text).map_err(|e| Error::Document {
+        path: origin.to_path_buf(),
         reason: e.to_string().trim_end().to_string(),
     })
+}
+
+/// A configuration document: TOML of known keys (`deny_unknown_fields`) whose values are checked
+/// once parsed. [`read_config`] and [`parse_config`] do both, so that no config is used unchecked.
+///
+/// The check's errors are the implementing crate's own (typed, naming the file and the field); the
+/// reading errors of this crate convert into them.
+pub trait Config: DeserializeOwned {
+    /// The error of [`Config::validate`], into which this crate's reading errors convert.
+    type Error: From<Error>;
+
+    /// Checks every value; `origin` names the file in errors.
+    ///
+    /// # Errors
+    /// The first bad value, naming `origin` and the field.
+    fn validate(&self, origin: &Path) -> std::result::Result<(), Self::Error>;
+}
+
+/// Reads a config file (plain or gzipped) and checks it.
+///
+/// # Errors
+/// As [`read_toml`] (converted), then as [`Config::validate`].
+pub fn read_config<T: Config>(path: &Path) -> std::result::Result<T, T::Error> {
+    parse_config(&read_text(path)?, path)
+}
+
+/// Parses config text and checks it; `origin` names it in errors.
+///
+/// # Errors
+/// As [`parse_toml`] (converted), then as [`Config::validate`].
+pub fn parse_config<T: Config>(text: &str, origin: &Path) -> std::result::Result<T, T::Error> {
+    let config: T = parse_toml(text, origin)?;
+    config.validate(origin)?;
+    Ok(config)
+}
+
+/// A config from a TOML table assembled in code (a file merged over the one it starts from), checked;
+/// `origin` names it in errors.
+///
+/// # Errors
+/// [`Error::Document`] (converted) with the deserialiser's message (key; no line, as the table is no
+/// longer text), then as [`Config::validate`].
+pub fn config_from_table<T: Config>(
+    table: toml::Table,
+    origin: &Path,
+) -> std::result::Result<T, T::Error> {
+    let config: T = toml::Value::Table(table)
+        .try_into()
+        .map_err(|e: toml::de::Error| Error::Document {
+            path: origin.to_path_buf(),
+            reason: e.to_string().trim_end().to_string(),
+        })?;
+    config.validate(origin)?;
+    Ok(config)
 }
 
 #[cfg(test)]
@@ -163,7 +225,91 @@ mod tests {
         write_json(&path, &serde_json::json!({ "a": 1 })).expect("write");
         let error = read_json::<Two>(&path).expect_err("b is missing");
         let text = error.to_string();
-        assert!(text.contains("one.json") && text.contains("missing field `b`"), "{text}");
+        assert!(
+            text.contains("one.json") && text.contains("missing field `b`"),
+            "{text}"
+        );
+        std::fs::remove_dir_all(&dir).ok();
+    }
+
+    /// A config with one checked value, its error naming the file and the field.
+    #[derive(serde::Deserialize, Debug, PartialEq)]
+    #[serde(deny_unknown_fields)]
+    struct Limits {
+        most: u32,
+    }
+
+    #[derive(Debug)]
+    enum LimitsError {
+        Read(Error),
+        Field { path: PathBuf, field: &'static str },
+    }
+
+    impl From<Error> for LimitsError {
+        fn from(e: Error) -> Self {
+            LimitsError::Read(e)
+        }
+    }
+
+    impl Config for Limits {
+        type Error = LimitsError;
+        fn validate(&self, origin: &Path) -> std::result::Result<(), LimitsError> {
+            if self.most == 0 {
+                return Err(LimitsError::Field {
+                    path: origin.to_path_buf(),
+                    field: "most",
+                });
+            }
+            Ok(())
+        }
+    }
+
+    #[test]
+    fn a_config_is_read_and_checked_in_one_call() {
+        let origin = Path::new("limits.toml");
+        assert_eq!(
+            parse_config::<Limits>("most = 3\n", origin).unwrap(),
+            Limits { most: 3 }
+        );
+        match parse_config::<Limits>("most = 0\n", origin) {
+            Err(LimitsError::Field { path, field }) => {
+                assert_eq!((path.as_path(), field), (origin, "most"));
+            }
+            other => panic!("expected the check's error, got {other:?}"),
+        }
+        match parse_config::<Limits>("most = 3\nleast = 1\n", origin) {
+            Err(LimitsError::Read(Error::Document { path, reason })) => {
+                assert_eq!(path, origin);
+                assert!(
+                    reason.contains("line 2") && reason.contains("unknown field `least`"),
+                    "{reason}"
+                );
+            }
+            other => panic!("expected a document error, got {other:?}"),
+        }
+        let mut table = toml::Table::new();
+        table.insert("most".into(), toml::Value::Integer(0));
+        assert!(matches!(
+            config_from_table::<Limits>(table.clone(), origin),
+            Err(LimitsError::Field { field: "most", .. })
+        ));
+        table.insert("most".into(), toml::Value::Integer(5));
+        assert_eq!(
+            config_from_table::<Limits>(table, origin).unwrap(),
+            Limits { most: 5 }
+        );
+
+        let dir = std::env::temp_dir().join(format!("ztrs-files-config-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).expect("temp dir");
+        let path = dir.join("limits.toml.gz");
+        let mut gz = flate2::write::GzEncoder::new(Vec::new(), flate2::Compression::default());
+        std::io::Write::write_all(&mut gz, b"most = 7\n").expect("gzip");
+        std::fs::write(&path, gz.finish().expect("gzip")).expect("write");
+        assert_eq!(read_config::<Limits>(&path).unwrap(), Limits { most: 7 });
+        assert!(matches!(
+            read_config::<Limits>(&dir.join("none.toml")),
+            Err(LimitsError::Read(Error::Io { .. }))
+        ));
         std::fs::remove_dir_all(&dir).ok();
     }
 

@@ -22,7 +22,8 @@
 //! driving checks share.
 //!
 //! [`files`] holds the file helpers every layer shares (gzip-aware reading, the sorted walk of input
-//! folders, typed JSON and TOML documents); [`progress`] is how long jobs report what they do; [`stats`]
+//! folders, typed JSON and TOML documents, and [`files::Config`]: a config file read and checked in one
+//! call, [`files::read_config`]); [`progress`] is how long jobs report what they do; [`stats`]
 //! the quantile of a sample.
 //!
 //! [`Dataset::write_ids`] and [`Dataset::digest`] ([`DatasetDigest`]) are what `show-scene --list`
@@ -40,6 +41,7 @@ mod geometry;
 mod listing;
 pub mod progress;
 mod recording;
+pub mod rng;
 mod scene;
 mod spatial;
 pub mod stats;

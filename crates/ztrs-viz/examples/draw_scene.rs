@@ -1,7 +1,8 @@
 //! Draws a bird's-eye-view picture of a scene built in code (ztrs-scene's small synthetic road: two
 //! lanes, an intersection with a red light, a car park, four road users) with three candidate
 //! trajectories coloured by made-up scores, writes it as PNG to a temporary folder and prints what it
-//! wrote.
+//! wrote. It asserts that the picture is centred on the ego, that the trajectories change pixels of
+//! the picture drawn without them, and that the file written is a PNG.
 //!
 //! Run it with `cargo run -p ztrs-viz --example draw_scene`.
 
@@ -55,12 +56,21 @@ pub fn main() -> Result<(), Box<dyn std::error::Error>> {
     let pixmap = render_bev(&scene, &options, Some(&overlay))?;
     let view = ViewTransform::new(&scene, &options)?;
     let [px, py] = view.world_to_pixel([ego.x, ego.y]);
+    // The same view without the trajectories: they are drawn over it.
+    let bare = render_bev(&scene, &options, None)?;
+    let changed = bare
+        .pixels()
+        .iter()
+        .zip(pixmap.pixels())
+        .filter(|(a, b)| a != b)
+        .count();
 
     let dir = std::env::temp_dir().join(format!("ztrs-viz-{}", std::process::id()));
     std::fs::create_dir_all(&dir)?;
     let path = dir.join("bev.png");
     save_png(&pixmap, &path)?;
-    let bytes = std::fs::metadata(&path)?.len();
+    let png = std::fs::read(&path)?;
+    let bytes = png.len();
     std::fs::remove_dir_all(&dir)?;
 
     let background = pixmap.pixel(0, 0).ok_or("an empty picture")?;
@@ -81,5 +91,17 @@ pub fn main() -> Result<(), Box<dyn std::error::Error>> {
         "{:.1} % of the pixels differ from the background; bev.png was {bytes} bytes",
         100.0 * drawn as f64 / pixmap.pixels().len() as f64
     );
+    println!("the trajectories changed {changed} pixels");
+    assert_eq!((pixmap.width(), pixmap.height()), (640, 640));
+    assert!(
+        (px - 320.0).abs() <= 1.0 && (py - 320.0).abs() <= 1.0,
+        "ego at ({px}, {py})"
+    );
+    assert!(
+        drawn > 0 && drawn < pixmap.pixels().len(),
+        "{drawn} pixels drawn"
+    );
+    assert!(changed > 0, "the trajectories left no mark");
+    assert!(png.starts_with(b"\x89PNG\r\n\x1a\n"), "bev.png is no PNG");
     Ok(())
 }

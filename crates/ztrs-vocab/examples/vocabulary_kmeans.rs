@@ -1,6 +1,8 @@
 //! Loads the reference vocabulary data-fixtures/vocab/navsim_8192.npy and prints its size, then
 //! clusters a handful of trajectories made in code (constant speed and yaw rate, 4 s) with seeded
 //! k-means into a 4-entry vocabulary, and measures how well each vocabulary covers those trajectories.
+//! It asserts that a second run gives the same centres, that every centre has members, and that the
+//! 8192 entries cover the trajectories better than the four centres do.
 //!
 //! Run it with `cargo run -p ztrs-vocab --example vocabulary_kmeans`.
 
@@ -48,6 +50,7 @@ pub fn main() -> Result<(), Box<dyn std::error::Error>> {
         reference.len(),
         reference.content_hash()
     );
+    assert_eq!(reference.len(), 8192);
 
     // Fifteen trajectories: five speeds, each straight, turning left and turning right.
     let mut trajectories = Vec::new();
@@ -70,6 +73,9 @@ pub fn main() -> Result<(), Box<dyn std::error::Error>> {
     };
     let result = kmeans(points, &config, &mut |_progress| {})?;
     let small = Vocabulary::from_flat(&result.centres)?;
+    // Seeded: the same result again.
+    assert_eq!(kmeans(points, &config, &mut |_progress| {})?, result);
+    assert!(result.converged && small.len() == 4 && result.labels.len() == data.len());
     println!(
         "k-means: {} trajectories into {} centres, {} iterations (converged: {}), inertia {:.1}",
         data.len(),
@@ -80,6 +86,7 @@ pub fn main() -> Result<(), Box<dyn std::error::Error>> {
     );
     for (c, centre) in small.trajectories().iter().enumerate() {
         let members = result.labels.iter().filter(|&&l| l as usize == c).count();
+        assert!(members > 0, "centre {c} without members");
         println!(
             "  centre {c}: cluster of {members:2}, ends at {}",
             end(centre)
@@ -87,12 +94,15 @@ pub fn main() -> Result<(), Box<dyn std::error::Error>> {
     }
 
     // Coverage of the fifteen trajectories: mean min-ADE to the nearest entry of each vocabulary.
+    let mut ade = Vec::new();
     for (name, vocabulary) in [("navsim_8192", &reference), ("k-means (4)", &small)] {
         let q = quality::measure(data.trajectories(), vocabulary, 0.5);
         println!(
             "{name:<12} mean min-ADE {:.3} m, mean final displacement {:.3} m",
             q.mean_min_ade, q.mean_fde
         );
+        ade.push(q.mean_min_ade);
     }
+    assert!(ade[0] < ade[1], "8192 entries cover worse than 4: {ade:?}");
     Ok(())
 }

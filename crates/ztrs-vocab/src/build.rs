@@ -60,9 +60,7 @@ impl BuildSettings {
     /// [`Error::Scene`] when the file cannot be read or holds an unknown key or a wrong type (file,
     /// key, line), [`Error::InvalidInput`] as [`BuildSettings::validate`].
     pub fn from_toml_file(path: &Path) -> Result<Self> {
-        let settings: BuildSettings = ztrs_scene::files::read_toml(path)?;
-        settings.validate()?;
-        Ok(settings)
+        ztrs_scene::files::read_config(path)
     }
 
     /// Refuses settings no corpus can take: a hold-out share outside [0, 1], `k` or `max_iter` of 0, a
@@ -89,6 +87,15 @@ impl BuildSettings {
             max_iter: self.max_iter,
             tol: self.tol,
         }
+    }
+}
+
+impl ztrs_scene::files::Config for BuildSettings {
+    type Error = Error;
+
+    /// As [`BuildSettings::validate`] (its errors name the field, not the file).
+    fn validate(&self, _path: &Path) -> Result<()> {
+        BuildSettings::validate(self)
     }
 }
 

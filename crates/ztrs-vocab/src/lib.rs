@@ -24,7 +24,10 @@ pub mod build;
 pub mod corpus;
 pub mod kmeans;
 pub mod quality;
-pub mod rng;
+/// The seeded generator, `ztrs_scene::rng` (re-exported: k-means draws its seeds from it).
+pub mod rng {
+    pub use ztrs_scene::rng::SplitMix64;
+}
 #[cfg(test)]
 mod tests_support;
 
@@ -356,13 +359,7 @@ fn values_bytes(trajectories: &[Trajectory]) -> Vec<u8> {
 #[cfg(test)]
 mod tests {
     use super::*;
-
-    fn reference() -> PathBuf {
-        PathBuf::from(concat!(
-            env!("CARGO_MANIFEST_DIR"),
-            "/../../data-fixtures/vocab/navsim_8192.npy"
-        ))
-    }
+    use crate::tests_support::reference;
 
     #[test]
     fn the_reference_vocabulary_round_trips_byte_for_byte() {

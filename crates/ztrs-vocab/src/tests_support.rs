@@ -16,10 +16,7 @@ pub(crate) fn scratch(name: &str) -> PathBuf {
 
 /// `data-fixtures/vocab/navsim_8192.npy`.
 pub(crate) fn reference() -> PathBuf {
-    PathBuf::from(concat!(
-        env!("CARGO_MANIFEST_DIR"),
-        "/../../data-fixtures/vocab/navsim_8192.npy"
-    ))
+    ztrs_testkit::fixture("vocab/navsim_8192.npy")
 }
 
 /// Six recordings of the synthetic road (source files `road-0` … `road-5`), the three cars of each at

@@ -7,18 +7,13 @@ use crate::case::SceneCase;
 use crate::suite::{read_case_scene, scenes_in_dir};
 use crate::{Error, Result};
 use serde_json::Value;
-use std::path::{Path, PathBuf};
+use std::path::PathBuf;
 use ztrs_scene::{
     AgentClass, DrivingCommand, LightState, MapLayer, NUM_FRAMES, Pose, Scene, VehicleParameters,
 };
 
-const FIXTURES: &str = concat!(
-    env!("CARGO_MANIFEST_DIR"),
-    "/../../data-fixtures/conformance/epdms"
-);
-
 fn fixture(name: &str) -> PathBuf {
-    Path::new(FIXTURES).join(format!("{name}.json.gz"))
+    ztrs_testkit::fixture(format!("conformance/epdms/{name}.json.gz"))
 }
 
 fn fixture_json(name: &str) -> Value {

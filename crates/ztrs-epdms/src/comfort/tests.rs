@@ -3,6 +3,7 @@
 
 use super::*;
 use crate::SubScore;
+use expect_test::expect;
 use std::path::{Path, PathBuf};
 use ztrs_conformance::{Quantity, SceneCase, StateRow};
 use ztrs_scene::{EgoState, Pose};
@@ -362,9 +363,7 @@ fn ec_of_a_consistent_replan_is_zero() {
 // Conformance suite
 
 fn fixture_files(folder: &str) -> Vec<PathBuf> {
-    let dir = Path::new(env!("CARGO_MANIFEST_DIR"))
-        .join("../../data-fixtures/conformance")
-        .join(folder);
+    let dir = ztrs_testkit::fixture("conformance").join(folder);
     ztrs_conformance::list_cases(&[dir]).unwrap()
 }
 
@@ -394,7 +393,7 @@ fn is_flagged(boundary_sensitive: &[String], metric: &str) -> bool {
 #[test]
 fn conformance_hc_history_states() {
     let files = fixture_files("epdms");
-    assert_eq!(files.len(), 148);
+    expect!["148"].assert_eq(&files.len().to_string());
     let tolerance = Quantity::HcHistoryState.tolerance(0.0);
     let mut max_error = 0.0f64;
     let mut compared = 0;
@@ -478,7 +477,7 @@ fn conformance_hc() {
 #[test]
 fn conformance_ec() {
     let files = fixture_files("epdms-ec");
-    assert_eq!(files.len(), 30);
+    expect!["30"].assert_eq(&files.len().to_string());
     let rms_tolerance = Quantity::EcRms.tolerance(0.0);
     let mut pairs = 0;
     let mut mismatches = Vec::new();

@@ -4,12 +4,13 @@
 
 use super::*;
 use crate::SubScore;
-use std::path::{Path, PathBuf};
+use expect_test::expect;
+use std::path::PathBuf;
 use ztrs_conformance::{ExpectedSubScores, Quantity, SceneCase, StateRow};
 
-/// The folder of the scene cases, relative to this crate.
+/// The folder of the scene cases.
 fn cases_dir() -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR")).join("../../data-fixtures/conformance/epdms")
+    ztrs_testkit::fixture("conformance/epdms")
 }
 
 /// 41 state rows as simulated states.
@@ -161,11 +162,8 @@ fn runs(case: &SceneCase) -> Vec<Run> {
 #[test]
 fn conformance_cases_on_provided_states() {
     let files = ztrs_conformance::list_cases(&[cases_dir()]).expect("the fixtures are checked in");
-    assert_eq!(
-        files.len(),
-        148,
-        "147 scene cases + the full-vocabulary case"
-    );
+    // 147 scene cases + the full-vocabulary case.
+    expect!["148"].assert_eq(&files.len().to_string());
     let mut tallies: Vec<Tally> = CHECKS.iter().map(|_| Tally::default()).collect();
     let mut failures: Vec<String> = Vec::new();
     let mut trajectories = 0;

@@ -1105,7 +1105,7 @@ fn red_light_on_a_missing_polygon_is_an_error() {
 #[ignore = "a measurement on a dataset built from ../shared"]
 fn parry_map_broad_phase() {
     use super::map_index::{DRIVABLE, LANE, ParryMap};
-    let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../../out/real/val.ztrs");
+    let path = ztrs_testkit::repo_root().join("out/real/val.ztrs");
     let Ok(dataset) = ztrs_scene::Dataset::load(&path) else {
         eprintln!("skipped: {} is missing", path.display());
         return;

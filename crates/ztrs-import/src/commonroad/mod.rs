@@ -152,14 +152,22 @@ struct ConfigFile {
     commonroad: CommonRoadConfig,
 }
 
+impl ztrs_scene::files::Config for ConfigFile {
+    type Error = Error;
+    fn validate(&self, path: &Path) -> Result<()> {
+        self.commonroad.validate(path)
+    }
+}
+
 impl CommonRoadConfig {
     /// Reads `[commonroad]` from a TOML file and validates it, with its stop-line table.
     ///
     /// # Errors
-    /// [`Error::File`], [`Error::Config`] naming the field.
+    /// [`Error::File`] when the file cannot be read or is not one `[commonroad]` table of known keys
+    /// (key, line and column); [`Error::Config`] naming the field of a bad value; both naming the
+    /// table file for the stop-line table.
     pub fn from_toml_file(path: &Path) -> Result<Self> {
-        let text = ztrs_scene::files::read_text(path)?;
-        Self::from_toml_str(&text, path)
+        Self::from_toml_file_without_stop_lines(path)?.with_stop_lines(path)
     }
 
     /// Reads `[commonroad]` from a TOML file and validates it, leaving its stop-line table unread
@@ -168,35 +176,31 @@ impl CommonRoadConfig {
     /// # Errors
     /// [`Error::File`], [`Error::Config`] naming the field.
     pub fn from_toml_file_without_stop_lines(path: &Path) -> Result<Self> {
-        let text = ztrs_scene::files::read_text(path)?;
-        Self::parse(&text, path)
-    }
-
-    fn parse(text: &str, path: &Path) -> Result<Self> {
-        let file: ConfigFile = toml::from_str(text).map_err(|e| Error::Config {
-            path: path.to_path_buf(),
-            field: "commonroad".into(),
-            reason: e.to_string().trim().to_string(),
-        })?;
-        file.commonroad.validate(path)?;
-        Ok(file.commonroad)
+        Ok(ztrs_scene::files::read_config::<ConfigFile>(path)?.commonroad)
     }
 
     /// Parses `[commonroad]` from TOML text and reads its stop-line table (relative to `path`'s folder);
     /// `path` names it in errors.
     ///
     /// # Errors
-    /// [`Error::Config`] naming the field; [`Error::File`] / [`Error::Config`] naming the table file.
+    /// [`Error::File`] / [`Error::Config`] as [`CommonRoadConfig::from_toml_file`].
     pub fn from_toml_str(text: &str, path: &Path) -> Result<Self> {
-        let mut config = Self::parse(text, path)?;
-        if !config.stop_line_table.is_empty() {
+        ztrs_scene::files::parse_config::<ConfigFile>(text, path)?
+            .commonroad
+            .with_stop_lines(path)
+    }
+
+    /// The config with its stop-line table read (relative to the folder of `path`, the config file),
+    /// unless it names none.
+    fn with_stop_lines(mut self, path: &Path) -> Result<Self> {
+        if !self.stop_line_table.is_empty() {
             let table = path
                 .parent()
                 .unwrap_or_else(|| Path::new("."))
-                .join(&config.stop_line_table);
-            config.stop_lines = Some(Arc::new(StopLineTable::from_toml_file(&table)?));
+                .join(&self.stop_line_table);
+            self.stop_lines = Some(Arc::new(StopLineTable::from_toml_file(&table)?));
         }
-        Ok(config)
+        Ok(self)
     }
 
     /// Checks every value.

@@ -6,18 +6,11 @@ use std::path::PathBuf;
 use ztrs_scene::{LightState, Scene, TurnDirection};
 
 fn fixture(rel: &str) -> PathBuf {
-    PathBuf::from(concat!(
-        env!("CARGO_MANIFEST_DIR"),
-        "/../../data-fixtures/commonroad"
-    ))
-    .join(rel)
+    ztrs_testkit::fixture("commonroad").join(rel)
 }
 
 fn config() -> CommonRoadConfig {
-    let path = PathBuf::from(concat!(
-        env!("CARGO_MANIFEST_DIR"),
-        "/../../xtask/configs/import.toml"
-    ));
+    let path = ztrs_testkit::repo_root().join("xtask/configs/import.toml");
     CommonRoadConfig::from_toml_file(&path).expect("the checked-in import config is valid")
 }
 
@@ -471,11 +464,8 @@ fn unusable_files_are_errors_naming_the_field() {
 
 #[test]
 fn the_config_is_validated() {
-    let base = std::fs::read_to_string(concat!(
-        env!("CARGO_MANIFEST_DIR"),
-        "/../../xtask/configs/import.toml"
-    ))
-    .unwrap();
+    let base = std::fs::read_to_string(ztrs_testkit::repo_root().join("xtask/configs/import.toml"))
+        .unwrap();
     let path = Path::new("import.toml");
     let bad = base.replace("t0_spacing_s = 2.0", "t0_spacing_s = 0.05");
     assert!(

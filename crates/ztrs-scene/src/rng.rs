@@ -1,4 +1,5 @@
-//! A small seeded random number generator (SplitMix64): the only source of randomness of this crate,
+//! A small seeded random number generator (SplitMix64): the workspace's one source of randomness
+//! (k-means seeds, the long-tail draws, sampled policy actions, initial weights, bootstrap intervals),
 //! so that a seed fixes every result on every machine.
 
 /// SplitMix64 (Steele, Lea and Flood 2014): 64 bits of state, passes BigCrush, more than enough for
