@@ -4,11 +4,11 @@
 //!   frame source; the camera at the model's input size, or the BEV raster);
 //! - [`planners`]: planners from their names and files (PDM-Closed's settings, a checkpoint as a
 //!   learned planner, the scenes an evaluation covers);
-//! - [`reference`]: `plan-reference`, PDM-Closed's plan for every frame of a dataset;
+//! - [`mod@reference`]: `plan-reference`, PDM-Closed's plan for every frame of a dataset;
 //! - [`evaluate`]: `eval-planner`, a planner scored over a dataset and its report files;
 //! - [`drive`]: `closed-loop`, a planner driving recorded episodes, its report and strips;
 //! - [`longtail`]: `make-longtail`, long-tail scenes from a selection of recorded ones, planned;
-//! - [`train`]: `train`, the trainer of `ztrs-epo` on a config's inputs with the run folder's
+//! - [`mod@train`]: `train`, the trainer of `ztrs-epo` on a config's inputs with the run folder's
 //!   summaries (`summary.json`, `summary.md`, `curves.png`);
 //! - [`pictures`]: what a model thinks of a scene ([`PlanPictures`]) and what a sensor sees
 //!   ([`pictures::sensor_picture`]).

@@ -1,6 +1,6 @@
-//! The body of `cargo xtask make-longtail`: [`make`] runs [`generate`](crate::generate) with progress
+//! The body of `cargo xtask make-longtail`: [`make`] runs [`generate`] with progress
 //! reported through [`ztrs_scene::Progress`] and refuses an empty result; once the caller has filled the
-//! missing reference plans, [`write`] saves the dataset and its summary beside it (`<out>.summary.json`:
+//! missing reference plans, [`write()`] saves the dataset and its summary beside it (`<out>.summary.json`:
 //! [`LongtailSummary`]; `<out>.summary.md`: [`summary_markdown`]) and returns the [`Written`] report
 //! that the command prints.
 //!
@@ -39,12 +39,12 @@ impl Invocation {
     }
 }
 
-/// The long-tail scenes of the entries of `base` at `indices` ([`generate`](crate::generate)), one
+/// The long-tail scenes of the entries of `base` at `indices` ([`generate`]), one
 /// progress step per base entry tried.
 ///
 /// # Errors
 /// [`Error::Empty`] when no scene could be made (with the skips per kind and reason); as
-/// [`generate`](crate::generate).
+/// [`generate`].
 pub fn make(
     base: &Dataset,
     indices: &[usize],
