@@ -1,5 +1,6 @@
-//! The ztrs driver: `cargo xtask <command>`. Each command lives in its own module, loads its
-//! configuration, calls the library crates and reports progress; no algorithm lives here.
+//! The ztrs driver: `cargo xtask <command>`. Each command has a module with its flags, which turns
+//! them into the typed options of the library function that is the command's body, calls it with
+//! progress bars and prints the report it returns; no algorithm lives here.
 
 mod bench;
 mod closed_loop;

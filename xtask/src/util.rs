@@ -1,5 +1,6 @@
-//! Shared helpers of the driver: progress bars, atomic JSON output, and the command
-//! lines that summaries print for people to reproduce a step.
+//! Shared helpers of the driver: progress bars (`Bars`, the indicatif `ztrs_scene::Progress`), the
+//! refusal of outputs that are inputs (`prepare_outputs`), the bounded number parsers of the flags,
+//! and the error chain `main` prints.
 
 use anyhow::{Context, Result};
 use indicatif::{ProgressBar, ProgressStyle};

@@ -174,18 +174,10 @@ impl PlanPictures<'_> {
 /// A drawn picture as RGB bytes (premultiplied alpha undone).
 #[must_use]
 pub fn pixmap_to_rgb(pixmap: &ztrs_viz::Pixmap) -> RgbImage {
-    let data = pixmap
-        .pixels()
-        .iter()
-        .flat_map(|p| {
-            let c = p.demultiply();
-            [c.red(), c.green(), c.blue()]
-        })
-        .collect();
     RgbImage {
         width: pixmap.width(),
         height: pixmap.height(),
-        data,
+        data: ztrs_viz::rgb_from_pixmap(pixmap),
     }
 }
 

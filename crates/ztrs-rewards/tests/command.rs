@@ -5,44 +5,14 @@
 
 #![allow(clippy::unwrap_used)]
 
-use std::path::PathBuf;
+mod common;
+use common::{inputs, scratch};
+
 use std::sync::Mutex;
 use std::sync::atomic::{AtomicU64, Ordering};
 use ztrs_rewards::command::{Summary, merge_shards, summary_paths, write_table_with_summary};
 use ztrs_rewards::{ComfortEncoding, Options, RewardTable, Shard, Verify};
-use ztrs_scene::{Dataset, DatasetEntry, Progress, Task};
-use ztrs_testkit::fixtures;
-use ztrs_vocab::Vocabulary;
-
-fn scratch(name: &str) -> PathBuf {
-    let dir = std::env::temp_dir().join(format!("ztrs-rewards-cmd-{name}-{}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&dir);
-    std::fs::create_dir_all(&dir).unwrap();
-    dir
-}
-
-/// Four conformance scenes and every 257th entry of the 8192 vocabulary.
-fn inputs() -> (Dataset, Vocabulary) {
-    let files: Vec<PathBuf> = ztrs_conformance::list_cases(&[fixtures().join("conformance/epdms")])
-        .unwrap()
-        .into_iter()
-        .filter(|p| !p.to_string_lossy().contains("fullvocab"))
-        .collect();
-    let mut dataset = Dataset::new();
-    for path in files.iter().step_by((files.len() / 4).max(1)).take(4) {
-        let scene = ztrs_conformance::read_case_scene(path).unwrap();
-        dataset
-            .push(DatasetEntry {
-                scene,
-                previous: None,
-            })
-            .unwrap();
-    }
-    let full = Vocabulary::load_npy(&fixtures().join("vocab/navsim_8192.npy")).unwrap();
-    let vocab =
-        Vocabulary::new(full.trajectories().iter().step_by(257).copied().collect()).unwrap();
-    (dataset, vocab)
-}
+use ztrs_scene::{Progress, Task};
 
 fn options(shard: Shard) -> Options {
     Options {
@@ -79,8 +49,8 @@ impl Task for CountingTask {
 
 #[test]
 fn the_summary_agrees_with_the_table_and_reads_back() {
-    let dir = scratch("summary");
-    let (dataset, vocab) = inputs();
+    let dir = scratch("cmd-summary");
+    let (dataset, vocab) = inputs(4, 257);
     let out = dir.join("rewards.rwd");
     let progress = Counting::default();
     let written =
@@ -129,8 +99,8 @@ fn the_summary_agrees_with_the_table_and_reads_back() {
 
 #[test]
 fn merged_shards_are_the_whole_table() {
-    let dir = scratch("merge");
-    let (dataset, vocab) = inputs();
+    let dir = scratch("cmd-merge");
+    let (dataset, vocab) = inputs(4, 257);
     let whole = dir.join("whole.rwd");
     let silent = ztrs_scene::Silent;
     let _ =

@@ -7,18 +7,6 @@ use tiny_skia::Pixmap;
 /// The NeuQuant speed of the colour quantiser (1 best, 30 fastest); 10 is the `gif` crate's balance.
 const QUANTISER_SPEED: i32 = 10;
 
-/// The 8-bit RGB bytes of `pixmap` (rows top to bottom, interleaved, alpha undone).
-pub(crate) fn rgb_bytes(pixmap: &Pixmap) -> Vec<u8> {
-    pixmap
-        .pixels()
-        .iter()
-        .flat_map(|p| {
-            let c = p.demultiply();
-            [c.red(), c.green(), c.blue()]
-        })
-        .collect()
-}
-
 /// The GIF bytes of `frames`, `delay_cs` hundredths of a second each, looping forever.
 fn encode(frames: &[Pixmap], delay_cs: u16, path: &Path) -> Result<Vec<u8>> {
     let fail = |detail: String| Error::GifEncode {
@@ -53,7 +41,8 @@ fn encode(frames: &[Pixmap], delay_cs: u16, path: &Path) -> Result<Vec<u8>> {
             .set_repeat(gif::Repeat::Infinite)
             .map_err(|e| fail(e.to_string()))?;
         for f in frames {
-            let mut frame = gif::Frame::from_rgb_speed(w, h, &rgb_bytes(f), QUANTISER_SPEED);
+            let mut frame =
+                gif::Frame::from_rgb_speed(w, h, &crate::rgb_from_pixmap(f), QUANTISER_SPEED);
             frame.delay = delay_cs;
             encoder
                 .write_frame(&frame)

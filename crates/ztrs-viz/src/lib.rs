@@ -195,6 +195,20 @@ pub fn pixmap_from_rgb(width: u32, height: u32, rgb: &[u8]) -> Result<Pixmap> {
     Ok(pixmap)
 }
 
+/// The 8-bit RGB pixels of a picture (rows top to bottom, interleaved, premultiplied alpha undone):
+/// the inverse of [`pixmap_from_rgb`] for opaque pictures.
+#[must_use]
+pub fn rgb_from_pixmap(pixmap: &Pixmap) -> Vec<u8> {
+    pixmap
+        .pixels()
+        .iter()
+        .flat_map(|p| {
+            let c = p.demultiply();
+            [c.red(), c.green(), c.blue()]
+        })
+        .collect()
+}
+
 /// Writes `pixmap` to `path` as PNG, atomically (the bytes are encoded first, then written to a
 /// temporary file beside `path` and renamed), so a reader never sees a half-written picture.
 ///
