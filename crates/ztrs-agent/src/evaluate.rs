@@ -335,7 +335,8 @@ impl Run<'_> {
         let options = self.options;
         let path = required(&options.checkpoint, "--checkpoint", options.planner)?;
         let model = planners::load_model(path, options.vocab.as_deref())?;
-        let frames = SensorFrames::for_checkpoint(options.sensor.as_deref(), path, model.config())?;
+        let frames = SensorFrames::for_checkpoint(options.sensor.as_deref(), path, model.config())?
+            .with_past_of(self.dataset);
         let planner = planners::learned(
             &model,
             &frames,

@@ -20,7 +20,7 @@ pub struct PlanPictures<'a> {
     /// The model (constant weights).
     pub model: &'a Model,
     /// The frames it takes.
-    pub frames: &'a SensorFrames,
+    pub frames: &'a SensorFrames<'a>,
     /// A reward table of the model's vocabulary: the right panel shows the true rewards.
     pub table: Option<&'a RewardTable>,
     /// Candidates drawn.
@@ -65,7 +65,11 @@ impl PlanPictures<'_> {
     /// The sensor's, the model's and the table's errors; [`Error::NoScene`] when the table has no row
     /// for the scene.
     pub fn draw(&self, scene: &Scene, out: &Path, extra: Option<String>) -> Result<()> {
-        let (pixels, status) = ztrs_epo::frames::render_batch(self.frames, &[scene])?;
+        let (pixels, status) = ztrs_epo::frames::render_batch(
+            self.frames,
+            &[scene],
+            self.model.config().status.as_ref(),
+        )?;
         let (image, status) = ztrs_epo::frames::to_tensors(
             ztrs_epo::Frames::shape(self.frames),
             pixels,
@@ -100,6 +104,7 @@ impl PlanPictures<'_> {
                         score: score(c) as f32,
                     })
                     .collect(),
+                shapes: Vec::new(),
             };
             render_bev(scene, &options, Some(&overlay))
         };
@@ -338,7 +343,8 @@ pub fn show_plan(options: &ShowPlanOptions) -> Result<()> {
         options.sensor.as_deref(),
         &options.checkpoint,
         model.config(),
-    )?;
+    )?
+    .with_past_of(&dataset);
     let table = options
         .table
         .as_ref()
@@ -382,6 +388,144 @@ pub struct ShowSensorOptions {
     /// Put a bird's-eye-view picture of the same scene (ztrs-viz, with its legend) beside it.
     #[cfg_attr(feature = "cli", arg(long))]
     pub side_by_side: bool,
+    /// `--sensor scene`: the model config whose `[model.scene]` decides the tokens.
+    #[cfg_attr(feature = "cli", arg(long, default_value = SCENE_MODEL_CONFIG))]
+    pub model: std::path::PathBuf,
+}
+
+/// The model config `show-sensor --sensor scene` draws the tokens of by default.
+pub const SCENE_MODEL_CONFIG: &str = "xtask/configs/model/cpu-scene.toml";
+
+/// The colour each scene token is drawn in, with its legend label.
+fn token_style(token: &ztrs_model::scene_tokens::Token) -> ([u8; 3], &'static str) {
+    use ztrs_model::scene_tokens::TokenKind;
+    match token.kind {
+        TokenKind::Agent => ([90, 220, 255], "agent token (box, velocity)"),
+        TokenKind::Static => ([230, 190, 120], "static object token"),
+        TokenKind::StopLine => ([255, 255, 255], "stop line token"),
+        TokenKind::Centreline | TokenKind::Boundary => match token.light {
+            Some(ztrs_scene::LightState::Red) => ([255, 50, 50], "chunk under a red light"),
+            Some(ztrs_scene::LightState::Green) => ([60, 230, 90], "chunk under a green light"),
+            Some(ztrs_scene::LightState::Yellow | ztrs_scene::LightState::RedYellow) => {
+                ([255, 200, 40], "chunk under a yellow light")
+            }
+            Some(ztrs_scene::LightState::Unknown) => {
+                ([160, 160, 160], "chunk under an unknown light")
+            }
+            None if token.on_route => ([80, 140, 255], "on-route chunk"),
+            None if token.kind == TokenKind::Centreline => ([250, 120, 250], "centre-line chunk"),
+            None => ([170, 120, 255], "boundary chunk"),
+        },
+    }
+}
+
+/// `show-sensor --sensor scene`: the bird's-eye view with the tokens the model of `model_path` sees
+/// drawn over it (boxes and velocity arrows of the agent tokens, the points of every map chunk), the
+/// past positions of the agents as dots, and a legend of every colour drawn.
+///
+/// # Errors
+/// The model config's and the drawing's errors; [`Error::Sensor`] for a config without `[model.scene]`.
+pub fn scene_tokens_picture(
+    model_path: &Path,
+    scene: &Scene,
+    past: &[ztrs_render::PastAgents],
+    side: u32,
+) -> Result<(RgbImage, usize)> {
+    let model = ztrs_model::ModelConfig::from_toml_file(model_path)?;
+    let config = model.scene.as_ref().ok_or_else(|| Error::Sensor {
+        origin: model_path.display().to_string(),
+        reason: "a model config with a scene input ([model.scene]) is needed to draw its tokens"
+            .into(),
+    })?;
+    let tokens = ztrs_model::scene_tokens::scene_tokens(scene, past, config);
+    let ego = scene.ego.current.pose;
+    let world = |p: &ztrs_scene::Point| ego.offset(p[0], p[1]);
+    let mut shapes = Vec::new();
+    let mut keys: Vec<([u8; 3], String)> = Vec::new();
+    for token in &tokens {
+        let (rgb, label) = token_style(token);
+        if !keys.iter().any(|(_, l)| l == label) {
+            keys.push((rgb, label.to_string()));
+        }
+        let is_box = matches!(
+            token.kind,
+            ztrs_model::scene_tokens::TokenKind::Agent
+                | ztrs_model::scene_tokens::TokenKind::Static
+        );
+        shapes.push(ztrs_viz::OverlayShape {
+            points: token.points.iter().map(world).collect(),
+            closed: is_box,
+            rgb,
+            width_px: if is_box { 2.0 } else { 1.5 },
+            dots: !is_box,
+        });
+        if is_box {
+            // The velocity over one second, from the box centre.
+            let corners: [ztrs_scene::Point; 4] =
+                std::array::from_fn(|k| token.points.get(k).copied().unwrap_or_default());
+            let centre = ztrs_scene::box_centre(&corners);
+            let v = [
+                f64::from(token.values[4]) * config.speed_scale_mps,
+                f64::from(token.values[5]) * config.speed_scale_mps,
+            ];
+            shapes.push(ztrs_viz::OverlayShape {
+                points: vec![world(&centre), world(&[centre[0] + v[0], centre[1] + v[1]])],
+                closed: false,
+                rgb: [255, 255, 0],
+                width_px: 1.5,
+                dots: false,
+            });
+        }
+    }
+    keys.push(([255, 255, 0], "agent velocity (1 s)".into()));
+    let agents = tokens
+        .iter()
+        .filter(|t| {
+            matches!(
+                t.kind,
+                ztrs_model::scene_tokens::TokenKind::Agent
+                    | ztrs_model::scene_tokens::TokenKind::Static
+            )
+        })
+        .count();
+    let overlay = Overlay {
+        trajectories: Vec::new(),
+        shapes,
+    };
+    let metres_per_px = 2.0 * config.agent_range_m.max(config.map_range_m) / f64::from(side);
+    let bev = render_bev(
+        scene,
+        &BevOptions::ego_view(side, side, metres_per_px),
+        Some(&overlay),
+    )?;
+    let words = Annotation {
+        lines: vec![
+            format!(
+                "scene tokens ({}): {agents}/{} agents, {}/{} map chunks, + the ego",
+                model_path
+                    .file_name()
+                    .map_or_else(String::new, |n| n.to_string_lossy().into_owned()),
+                config.agents,
+                tokens.len() - agents,
+                config.map_chunks
+            ),
+            scene.id.clone(),
+            format!("t0 = {:.1} s  {}", scene.source.t0_s, scene.source.group),
+        ],
+        keys,
+    };
+    let rows = (words.lines.len() + words.keys.len()) as u32;
+    let strip_h = rows * 12 + 14;
+    let mut strip = ztrs_viz::pixmap_from_rgb(
+        side,
+        strip_h,
+        &vec![0u8; side as usize * strip_h as usize * 3],
+    )?;
+    ztrs_viz::annotate(&mut strip, &words, ztrs_viz::Corner::TopLeft);
+    Ok((
+        stack(&pixmap_to_rgb(&bev), &pixmap_to_rgb(&strip)),
+        tokens.len(),
+    ))
 }
 
 /// What `show-sensor` drew; its `Display` is the line the command prints.
@@ -398,6 +542,17 @@ pub struct ShownSensor {
 impl std::fmt::Display for ShownSensor {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
         let o = &self.options;
+        if o.sensor == Sensor::Scene {
+            return write!(
+                f,
+                "scene tokens of {} ({} real tokens, drawn {} px wide) of {} -> {}",
+                o.model.display(),
+                self.shape[1],
+                self.shape[2],
+                o.id,
+                o.out.display()
+            );
+        }
         write!(
             f,
             "{} {} ({} x {} x {}, scale {}) of {} -> {}",
@@ -432,6 +587,20 @@ pub fn show_sensor(options: &ShowSensorOptions) -> Result<ShownSensor> {
         })?;
     let scene = &dataset.entries()[index].scene;
     let past = ztrs_render::PastAgents::of_entry(&dataset, index);
+    if options.sensor == Sensor::Scene {
+        let side = if options.scale == 0 {
+            1024
+        } else {
+            128 * options.scale
+        };
+        let (picture, tokens) = scene_tokens_picture(&options.model, scene, &past, side)?;
+        picture.save_png(&options.out)?;
+        return Ok(ShownSensor {
+            options: options.clone(),
+            shape: [1, tokens as u32, picture.width],
+            scale: side / 128,
+        });
+    }
     let camera = ztrs_render::CameraRenderer::new(&config.camera)?;
     let frame = crate::sensor::render(options.sensor, scene, &past, &config, &camera)?;
     let (picture, scale) = sensor_picture(

@@ -7,7 +7,7 @@ use crate::sensor::{DEFAULT_SENSOR_CONFIG as DEFAULT_CONFIG, SENSOR_METADATA, Se
 use std::path::Path;
 use ztrs_epo::Frames as _;
 use ztrs_model::Model;
-use ztrs_render::{SensorConfig, render_bev};
+use ztrs_render::{PastAgents, SensorConfig, render_bev};
 use ztrs_rewards::{RewardTable, Verify};
 use ztrs_scene::Dataset;
 use ztrs_testkit::{fixture, repo_root};
@@ -26,7 +26,7 @@ fn fixture_dataset(rel: &str) -> Dataset {
 }
 
 #[test]
-fn a_bev_model_gets_bev_frames_and_past_channels_are_refused() {
+fn a_bev_model_gets_bev_frames_with_the_past_from_the_recording() {
     let dataset = fixture_dataset("ngsim/USA_Peach-4_4_T-1.xml.gz");
     let scene = &dataset.entries()[0].scene;
     let bev_model = ztrs_model::ModelConfig::from_toml_file(
@@ -42,7 +42,8 @@ fn a_bev_model_gets_bev_frames_and_past_channels_are_refused() {
     let expected = render_bev(scene, &[], &config.bev).unwrap().to_f32();
     assert_eq!(pixels, expected);
     assert!(pixels.iter().any(|v| *v > 0.0), "an empty raster");
-    // The default sensor config has the past-agent channels (and 10 of them): refused, by name.
+    // The default sensor config has 10 channels, the past agents among them: an 8-channel model is
+    // refused, by shape; the 10-channel motion model draws them from the recording.
     let e = SensorFrames::for_model(&repo_root().join(DEFAULT_CONFIG), &bev_model)
         .err()
         .unwrap()
@@ -51,13 +52,79 @@ fn a_bev_model_gets_bev_frames_and_past_channels_are_refused() {
         e.contains("sensor.toml") && e.contains("8 x 64 x 64"),
         "{e}"
     );
-    let mut ten = bev_model.clone();
-    ten.input.channels = 10;
-    let e = SensorFrames::for_model(&repo_root().join(DEFAULT_CONFIG), &ten)
-        .err()
+    let motion = ztrs_model::ModelConfig::from_toml_file(
+        &repo_root().join("xtask/configs/model/cpu-bev-motion.toml"),
+    )
+    .unwrap();
+    let sensor = SensorConfig::from_toml_file(&repo_root().join(DEFAULT_CONFIG)).unwrap();
+    let frames = SensorFrames::for_model(&repo_root().join(DEFAULT_CONFIG), &motion)
         .unwrap()
-        .to_string();
-    assert!(e.contains("agents-minus05"), "{e}");
+        .with_past_of(&dataset);
+    // A scene whose agents were there 1 s before.
+    let index = (0..dataset.len())
+        .find(|&i| {
+            PastAgents::of_entry(&dataset, i)
+                .iter()
+                .all(|p| !p.boxes.is_empty())
+        })
+        .unwrap();
+    let scene = &dataset.entries()[index].scene;
+    let past = PastAgents::of_entry(&dataset, index);
+    let mut pixels = Vec::new();
+    frames.render(scene, &mut pixels).unwrap();
+    assert_eq!(
+        pixels,
+        render_bev(scene, &past, &sensor.bev).unwrap().to_f32()
+    );
+    let plane = 64 * 64;
+    for (c, channel) in sensor.bev.channels.iter().enumerate() {
+        if channel.past_seconds().is_some() {
+            assert!(
+                pixels[c * plane..(c + 1) * plane].iter().any(|v| *v > 0.0),
+                "{} is empty",
+                channel.name()
+            );
+        }
+    }
+    // Its previous frame reads its own past (0.5 s earlier), not the sample's.
+    if let Some(previous) = &dataset.entries()[index].previous {
+        assert_eq!(
+            frames.past(previous),
+            PastAgents::of_previous(&dataset, index)
+        );
+        assert_ne!(frames.past(previous), past);
+    }
+}
+
+#[test]
+fn a_scene_model_gets_its_tokens_with_the_past_from_the_recording() {
+    let dataset = fixture_dataset("ngsim/USA_Peach-4_4_T-1.xml.gz");
+    let model = ztrs_model::ModelConfig::from_toml_file(
+        &repo_root().join("xtask/configs/model/cpu-scene.toml"),
+    )
+    .unwrap();
+    let frames = SensorFrames::for_model(&repo_root().join(DEFAULT_CONFIG), &model)
+        .unwrap()
+        .with_past_of(&dataset);
+    assert_eq!(frames.shape(), model.input_shape());
+    let index = dataset.len() / 2;
+    let scene = &dataset.entries()[index].scene;
+    let mut rows = Vec::new();
+    frames.render(scene, &mut rows).unwrap();
+    let mut expected = Vec::new();
+    ztrs_model::scene_tokens::write_scene_tokens(
+        scene,
+        &PastAgents::of_entry(&dataset, index),
+        model.scene.as_ref().unwrap(),
+        &mut expected,
+    );
+    assert_eq!(rows, expected);
+    // Some agent was seen 1 s before (its history flag set).
+    let width = model.input_shape()[2];
+    assert!(
+        rows.chunks(width)
+            .any(|r| r[0] == 1.0 && r[5 + 15] == 1.0 && r[width - 1] == 1.0)
+    );
 }
 
 /// The models in data-fixtures/models/ load, carry the camera they were trained with, stay under
@@ -196,4 +263,43 @@ fn pictures_are_deterministic_and_a_table_of_another_vocabulary_is_refused() {
         "{e}"
     );
     let _ = std::fs::remove_dir_all(&dir);
+}
+
+#[test]
+fn a_camera_model_can_take_the_previous_frame_stacked() {
+    let dataset = fixture_dataset("ngsim/USA_Peach-4_4_T-1.xml.gz");
+    let model = ztrs_model::ModelConfig::from_toml_file(
+        &repo_root().join("xtask/configs/model/cpu-camera-motion.toml"),
+    )
+    .unwrap();
+    let sensor_path = repo_root().join("xtask/configs/sensor-previous.toml");
+    let frames = SensorFrames::for_model(&sensor_path, &model)
+        .unwrap()
+        .with_past_of(&dataset);
+    assert_eq!(frames.shape(), [6, 64, 256]);
+    let index = dataset.len() / 2;
+    let scene = &dataset.entries()[index].scene;
+    let mut pixels = Vec::new();
+    frames.render(scene, &mut pixels).unwrap();
+    let sensor = SensorConfig::from_toml_file(&sensor_path).unwrap();
+    let camera = ztrs_render::CameraRenderer::new(&sensor.camera).unwrap();
+    let now = camera.render(scene).unwrap().to_f32();
+    let earlier =
+        ztrs_scene::scene_before(scene, &PastAgents::of_entry(&dataset, index), 0.5).unwrap();
+    let before = camera.render(&earlier).unwrap().to_f32();
+    assert_eq!(pixels[..now.len()], now[..]);
+    assert_eq!(pixels[now.len()..], before[..]);
+    assert_ne!(now, before, "the earlier view differs (the ego moved)");
+    // The 3-channel camera model refuses this sensor, naming both shapes.
+    let three =
+        ztrs_model::ModelConfig::from_toml_file(&repo_root().join("xtask/configs/model/cpu.toml"))
+            .unwrap();
+    let e = SensorFrames::for_model(&sensor_path, &three)
+        .err()
+        .unwrap()
+        .to_string();
+    assert!(
+        e.contains("3 x 64 x 256") && e.contains("6 x 64 x 256"),
+        "{e}"
+    );
 }

@@ -175,7 +175,7 @@ pub fn train(options: &TrainOptions, progress: &dyn Progress) -> Result<TrainRep
         model.vocab_size = vocabulary.len();
     }
     let reference = crate::planners::pdm_config(&data.planner)?;
-    let frames = SensorFrames::for_model(&data.sensor, &model)?;
+    let frames = SensorFrames::for_model(&data.sensor, &model)?.with_past_of(&dataset);
     let dataset_name = data.dataset.display().to_string();
     let inputs = ztrs_epo::Inputs {
         dataset: &dataset,

@@ -72,7 +72,7 @@ class Attention(nn.Module):
         self.v = nn.Linear(d, d, bias=bias)
         self.o = nn.Linear(d, d, bias=bias)
 
-    def forward(self, x: torch.Tensor, memory: torch.Tensor) -> torch.Tensor:
+    def forward(self, x: torch.Tensor, memory: torch.Tensor, mask=None) -> torch.Tensor:
         b, lq, d = x.shape
         lk = memory.shape[1]
         hd = d // self.heads
@@ -83,8 +83,9 @@ class Attention(nn.Module):
         q = split(self.q(x), lq)
         k = split(self.k(memory), lk)
         v = split(self.v(memory), lk)
-        # softmax(q k^T / sqrt(hd)) v, without mask or dropout.
-        out = F.scaled_dot_product_attention(q, k, v)
+        # softmax(q k^T / sqrt(hd)) v, no dropout; `mask` (B, Lk), True where a key is real.
+        attn_mask = None if mask is None else mask[:, None, None, :]
+        out = F.scaled_dot_product_attention(q, k, v, attn_mask=attn_mask)
         return self.o(out.transpose(1, 2).reshape(b, lq, d))
 
 
@@ -112,8 +113,8 @@ class EncoderLayer(nn.Module):
         self.ffn = FeedForward(d, ffn)
         self.ln3 = layer_norm(d)
 
-    def forward(self, x: torch.Tensor) -> torch.Tensor:
-        x = self.ln1(x + self.attention(x, x))
+    def forward(self, x: torch.Tensor, mask=None) -> torch.Tensor:
+        x = self.ln1(x + self.attention(x, x, mask))
         return self.ln3(x + self.ffn(x))
 
 
@@ -132,11 +133,44 @@ class DecoderLayer(nn.Module):
         self.ffn = FeedForward(d, ffn)
         self.ln3 = layer_norm(d)
 
-    def forward(self, x: torch.Tensor, memory: torch.Tensor) -> torch.Tensor:
+    def forward(self, x: torch.Tensor, memory: torch.Tensor, mask=None) -> torch.Tensor:
         if self.self_attention is not None:
             x = self.ln1(x + self.self_attention(x, x))
-        x = self.ln2(x + self.cross_attention(x, memory))
+        x = self.ln2(x + self.cross_attention(x, memory, mask))
         return self.ln3(x + self.ffn(x))
+
+
+def scene_features(s: dict) -> int:
+    """ztrs_model::scene_tokens::SceneLayout::features."""
+    return 5 + max(16, 2 * s["chunk_points"] + 7)
+
+
+class SceneEncoder(nn.Module):
+    """The `scene` input's encoder: rows (B, 1, K + M, features + 1) whose last column flags the real
+    tokens (first), the ego status as a token in front, post-norm self-attention with the padding
+    masked."""
+
+    def __init__(self, c: dict):
+        super().__init__()
+        d, s = c["d_model"], c["scene"]
+        self.features = scene_features(s)
+        self.embed = nn.ModuleList([nn.Linear(self.features, d), nn.Linear(d, d)])
+        self.ego = nn.Linear(STATUS_DIM, d)
+        self.layers = s["encoder_layers"]
+        for i in range(self.layers):
+            self.add_module(f"encoder{i}", EncoderLayer(d, c["heads"], c["ffn_dim"]))
+
+    def forward(self, rows: torch.Tensor, status: torch.Tensor):
+        b = rows.shape[0]
+        rows = rows.reshape(b, -1, self.features + 1)
+        valid = 1 + (rows[..., -1] == 1.0).to(torch.int64).sum(dim=1)
+        e0, e1 = self.embed
+        tokens = e1(F.relu(e0(rows[..., : self.features])))
+        x = torch.cat([self.ego(status).unsqueeze(1), tokens], dim=1)
+        mask = torch.arange(x.shape[1])[None, :] < valid[:, None]
+        for i in range(self.layers):
+            x = getattr(self, f"encoder{i}")(x, mask)
+        return x, mask
 
 
 class Block(nn.Module):
@@ -245,7 +279,12 @@ class Model(nn.Module):
         self.n = c["vocab_size"]
         assert features.shape == (self.n, FEATURES), features.shape
         self.register_buffer("features", features, persistent=False)
-        self.backbone = Backbone(c)
+        self.is_scene = c["input"]["kind"] == "scene"
+        self.before = c.get("status", {}).get("enters") == "before-decoder"
+        if self.is_scene:
+            self.scene = SceneEncoder(c)
+        else:
+            self.backbone = Backbone(c)
         self.tokenizer = Tokenizer(c["tokenizer_hidden"], d)
         self.encoder_layers = c["encoder_layers"]
         self.decoder_layers = c["decoder_layers"]
@@ -267,12 +306,19 @@ class Model(nn.Module):
     def forward(self, image: torch.Tensor, status: torch.Tensor):
         """(policy logits (B, N), score logits (B, N, 8)) for image (B, C, H, W) and status (B, 8)."""
         b = image.shape[0]
-        memory = self.backbone(image)
+        if self.is_scene:
+            memory, mask = self.scene(image, status)
+        else:
+            memory, mask = self.backbone(image), None
         tokens = self.vocabulary_tokens()
         x = tokens.expand(b, -1, -1)
+        st = self.status(status).unsqueeze(1)
+        if self.before:
+            x = x + st
         for i in range(self.decoder_layers):
-            x = getattr(self, f"decoder{i}")(x, memory)
-        x = x + self.status(status).unsqueeze(1)
+            x = getattr(self, f"decoder{i}")(x, memory, mask)
+        if not self.before:
+            x = x + st
         p0, p1, p2 = self.policy
         policy = p2(F.relu(p1(F.relu(p0(x))))).squeeze(-1)
         return policy, self.scores(x)
@@ -360,10 +406,24 @@ def timing(c: dict, vocab_path: str, repeats: int, batch: int, seed: int) -> Non
     model = Model(c, torch.from_numpy(vocabulary_features(vocabulary[:n])))
     adam = torch.optim.Adam(model.parameters(), lr=2e-4)
     inp = c["input"]
-    shape = (batch, inp["channels"], inp["height"], inp["width"])
     g = torch.Generator().manual_seed(seed)
-    image = torch.rand(shape, generator=g)
-    previous = torch.rand(shape, generator=g)
+    if inp["kind"] == "scene":
+        s = c["scene"]
+        tokens, width = s["agents"] + s["map_chunks"], scene_features(s) + 1
+
+        def scene_rows() -> torch.Tensor:
+            rows = torch.rand((batch, 1, tokens, width), generator=g)
+            real = torch.randint(1, tokens + 1, (batch,), generator=g)
+            flag = (torch.arange(tokens)[None, :] < real[:, None]).to(torch.float32)
+            rows[:, 0, :, :-1] *= flag[:, :, None]
+            rows[:, 0, :, -1] = flag
+            return rows
+
+        image, previous = scene_rows(), scene_rows()
+    else:
+        shape = (batch, inp["channels"], inp["height"], inp["width"])
+        image = torch.rand(shape, generator=g)
+        previous = torch.rand(shape, generator=g)
     status = torch.randn((batch, STATUS_DIM), generator=g)
     previous_status = torch.randn((batch, STATUS_DIM), generator=g)
     sub_scores = torch.ones((batch, n, len(SCORE_HEADS)))

@@ -1,9 +1,9 @@
 //! `bench model`: the ZTRS scorer (`ztrs-model`) on this machine, on the CPU.
 //!
-//! - `inference_fps_8192`: batch 1, the full vocabulary (8192 entries), constant weights: a camera
-//!   frame of a real scene rendered (the sensor config's camera at the model's input size,
-//!   `ztrs_agent::sensor::camera_for_model`), turned into a tensor and planned (`Model::plan`), per
-//!   second.
+//! - `inference_fps_8192`: batch 1, the full vocabulary (8192 entries), constant weights: the input of
+//!   a real scene drawn (the model's sensor, `ztrs_agent::sensor::SensorFrames`: the camera at the
+//!   model's input size, the BEV, or the scene tokens with their past read from the recording), turned
+//!   into a tensor and planned (`Model::plan`), per second.
 //! - `train_step_ms_b16`: batch 16 at the config's N (the first N vocabulary rows): forward on the
 //!   current frames, a forward on the previous frames whose result is only read (as the trainer's
 //!   no-gradient pass for a_{t−1}), the ZTRS loss (`ztrs_model::loss`) with synthetic targets of the
@@ -18,9 +18,9 @@ use candle_nn::Optimizer;
 use std::fmt;
 use std::path::PathBuf;
 use std::time::Instant;
+use ztrs_agent::sensor::SensorFrames;
 use ztrs_model::loss::{Targets, ztrs_loss};
-use ztrs_model::{Model, ModelConfig, STATUS_DIM, Weights};
-use ztrs_render::CameraRenderer;
+use ztrs_model::{Model, ModelConfig, Weights};
 use ztrs_scene::{Progress, Scene};
 use ztrs_vocab::Vocabulary;
 
@@ -103,29 +103,23 @@ impl fmt::Display for Report {
     }
 }
 
-/// The camera frames and statuses of `scenes` as a batch.
+/// The model's input frames and statuses of `scenes` as a batch.
 ///
 /// # Errors
-/// [`Error::Render`] when a frame cannot be drawn, [`Error::Candle`] for a tensor of the wrong size.
+/// [`Error::Epo`] when a frame cannot be drawn or the tensors do not fit.
 pub fn batch(
-    camera: &CameraRenderer,
+    frames: &SensorFrames<'_>,
+    config: &ModelConfig,
     scenes: &[&Scene],
     device: &Device,
 ) -> Result<(Tensor, Tensor)> {
-    let mut pixels = Vec::new();
-    let mut status = Vec::new();
-    let mut shape = [0usize; 3];
-    for scene in scenes {
-        let frame = camera.render(scene)?;
-        shape = frame.shape();
-        pixels.extend(frame.to_f32());
-        status.extend(ztrs_model::ego_status(scene));
-    }
-    let b = scenes.len();
-    Ok((
-        Tensor::from_vec(pixels, (b, shape[0], shape[1], shape[2]), device)?,
-        Tensor::from_vec(status, (b, STATUS_DIM), device)?,
-    ))
+    let (pixels, status) = ztrs_epo::frames::render_batch(frames, scenes, config.status.as_ref())?;
+    Ok(ztrs_epo::frames::to_tensors(
+        ztrs_epo::Frames::shape(frames),
+        pixels,
+        status,
+        device,
+    )?)
 }
 
 /// Measures inference and the training step on the scenes (at least [`BATCH`]); `progress` sees
@@ -137,18 +131,18 @@ pub fn batch(
 /// [`Error::Candle`] from the tensor operations.
 pub fn run(options: &Options, progress: &dyn Progress) -> Result<Report> {
     let config = ModelConfig::from_toml_file(&options.config)?;
-    let camera = &ztrs_agent::sensor::camera_for_model(&options.sensor_config, &config)?;
     let full = Vocabulary::load_npy(&options.vocab)?;
-    let scenes = options.scenes.load(progress)?;
-    if scenes.len() < BATCH {
+    let dataset = options.scenes.load(progress)?;
+    if dataset.len() < BATCH {
         return Err(Error::input(
             "bench model",
-            format!("fewer than {BATCH} scenes ({})", scenes.len()),
+            format!("fewer than {BATCH} scenes ({})", dataset.len()),
         ));
     }
-    let scenes: Vec<&Scene> = scenes.scenes().collect();
-    let inference_fps = inference(camera, &scenes, &full, &config, options)?;
-    let (train_step_s, parts_s) = train_step(camera, &scenes, &full, &config, options)?;
+    let frames = &SensorFrames::for_model(&options.sensor_config, &config)?.with_past_of(&dataset);
+    let scenes: Vec<&Scene> = dataset.scenes().collect();
+    let inference_fps = inference(frames, &scenes, &full, &config, options)?;
+    let (train_step_s, parts_s) = train_step(frames, &scenes, &full, &config, options)?;
     Ok(Report {
         malloc: options.malloc.clone(),
         config_path: options.config.clone(),
@@ -164,7 +158,7 @@ pub fn run(options: &Options, progress: &dyn Progress) -> Result<Report> {
 /// Inference frames per second at the full vocabulary with constant weights (saved and loaded, as a
 /// planner loads a checkpoint).
 fn inference(
-    camera: &CameraRenderer,
+    frames: &SensorFrames<'_>,
     scenes: &[&Scene],
     full: &Vocabulary,
     config: &ModelConfig,
@@ -183,22 +177,22 @@ fn inference(
     let model = Model::load(&path, Weights::Constant, &device);
     let _ = std::fs::remove_file(&path);
     let model = model?;
-    let (image, status) = batch(camera, &scenes[..1], &device)?;
+    let (image, status) = batch(frames, config, &scenes[..1], &device)?;
     let _ = model.plan(&image, &status, 5)?; // warm-up (and the cached vocabulary tokens)
-    let frames = options.repeats.max(1) * 4;
+    let count = options.repeats.max(1) * 4;
     let start = Instant::now();
-    for k in 0..frames {
+    for k in 0..count {
         let scene = scenes[k % scenes.len()];
-        let (image, status) = batch(camera, &[scene], &device)?;
+        let (image, status) = batch(frames, config, &[scene], &device)?;
         let plan = model.plan(&image, &status, 5)?;
         std::hint::black_box(plan.index);
     }
-    Ok(frames as f64 / start.elapsed().as_secs_f64())
+    Ok(count as f64 / start.elapsed().as_secs_f64())
 }
 
 /// The best of `repeats + 1` training steps at the config's N and batch [`BATCH`], and its parts.
 fn train_step(
-    camera: &CameraRenderer,
+    frames: &SensorFrames<'_>,
     scenes: &[&Scene],
     full: &Vocabulary,
     config: &ModelConfig,
@@ -223,9 +217,13 @@ fn train_step(
         },
     )?;
     let b = BATCH;
-    let (image, status) = batch(camera, &scenes[..b], &device)?;
-    let (previous, previous_status) =
-        batch(camera, &scenes[b.min(scenes.len() - b)..][..b], &device)?;
+    let (image, status) = batch(frames, config, &scenes[..b], &device)?;
+    let (previous, previous_status) = batch(
+        frames,
+        config,
+        &scenes[b.min(scenes.len() - b)..][..b],
+        &device,
+    )?;
     let targets = Targets {
         sub_scores: Tensor::full(1.0f32, (b, n, 8), &device)?,
         psi: (Tensor::arange(0u32, (b * n) as u32, &device)?
@@ -273,18 +271,15 @@ mod tests {
         .unwrap();
         let mut dataset = ztrs_scene::Dataset::new();
         dataset.push_cut(file.cut).unwrap();
-        let sensor =
-            ztrs_render::SensorConfig::from_toml_file(&root.join("xtask/configs/sensor.toml"))
-                .unwrap();
-        let camera = CameraRenderer::new(&sensor.camera).unwrap();
+        let config =
+            ModelConfig::from_toml_file(&root.join("xtask/configs/model/cpu.toml")).unwrap();
+        let frames =
+            SensorFrames::for_model(&root.join("xtask/configs/sensor.toml"), &config).unwrap();
         let scenes: Vec<&Scene> = dataset.scenes().take(2).collect();
-        let (image, status) = batch(&camera, &scenes, &Device::Cpu).unwrap();
-        let (h, w) = (
-            sensor.camera.height_px as usize,
-            sensor.camera.width_px() as usize,
-        );
-        assert_eq!(image.dims(), [2, 3, h, w]);
-        assert_eq!(status.dims(), [2, STATUS_DIM]);
+        let (image, status) = batch(&frames, &config, &scenes, &Device::Cpu).unwrap();
+        let [c, h, w] = config.input_shape();
+        assert_eq!(image.dims(), [2, c, h, w]);
+        assert_eq!(status.dims(), [2, ztrs_model::STATUS_DIM]);
         let first = status.get(0).unwrap().to_vec1::<f32>().unwrap();
         assert_eq!(first, ztrs_model::ego_status(scenes[0]).to_vec());
     }

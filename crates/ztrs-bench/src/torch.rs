@@ -101,12 +101,22 @@ pub fn write_check(config: &ModelConfig, full: &Vocabulary, dir: &Path) -> Resul
     let model = Model::new(config, &vocab, 0, &device)?;
     model.save(&dir.join("model.safetensors"))?;
     let b = CHECK_BATCH;
-    let i = &config.input;
-    let image = Tensor::from_vec(
-        uniform(b * i.channels * i.height * i.width, 1),
-        (b, i.channels, i.height, i.width),
-        &device,
-    )?;
+    let [c, h, w] = config.input_shape();
+    let mut pixels = uniform(b * c * h * w, 1);
+    if config.input.kind == ztrs_model::InputKind::Scene {
+        // Sample i has its first 1 + (7 i mod tokens) rows real (flag 1), the rest padding of zeros.
+        for (i, sample) in pixels.chunks_mut(h * w).enumerate() {
+            let real = 1 + (7 * i) % h;
+            for (t, row) in sample.chunks_mut(w).enumerate() {
+                if t < real {
+                    row[w - 1] = 1.0;
+                } else {
+                    row.fill(0.0);
+                }
+            }
+        }
+    }
+    let image = Tensor::from_vec(pixels, (b, c, h, w), &device)?;
     let status =
         ((Tensor::from_vec(uniform(b * STATUS_DIM, 2), (b, STATUS_DIM), &device)? * 4.0)? - 2.0)?;
     // Sub-scores in {0, 0.5, 1} (the NC / DDC threshold matters), Ψ uniform.

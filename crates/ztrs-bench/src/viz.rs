@@ -72,7 +72,10 @@ pub fn overlay(scene: &Scene, vocab: &Vocabulary) -> Result<Overlay> {
             })
         })
         .collect::<Result<Vec<_>>>()?;
-    Ok(Overlay { trajectories })
+    Ok(Overlay {
+        trajectories,
+        shapes: Vec::new(),
+    })
 }
 
 /// The pictures timed: name, framing, and whether the overlay is drawn.

@@ -64,6 +64,34 @@ pub struct TrainConfig {
     pub schedule: Schedule,
     /// The held-out scenes.
     pub validation: ValidationConfig,
+    /// Training-time perturbations of the inputs; absent: none.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub augment: Option<Augment>,
+}
+
+/// Training-time perturbations (never at validation or evaluation).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Augment {
+    /// The probability that a training sample's ego kinematics (vx, vy, ax, ay of its status) are set
+    /// to 0, so that the network cannot lean on them alone (PlanTF's state dropout); the command stays.
+    /// Drawn per sample from the schedule's seed, the step and the sample, so a resumed run draws the
+    /// same.
+    pub status_dropout: f64,
+}
+
+impl Augment {
+    /// Applies the dropout to the statuses (`samples.len()` rows of 8) of step `step`'s batch.
+    pub fn drop_status(&self, seed: u64, step: usize, samples: &[usize], status: &mut [f32]) {
+        for (row, &sample) in status.chunks_mut(ztrs_model::STATUS_DIM).zip(samples) {
+            let mut rng = ztrs_scene::rng::SplitMix64::new(
+                seed ^ 0x5eed_d209_0000_0000 ^ ((step as u64) << 24) ^ sample as u64,
+            );
+            if rng.next_f64() < self.status_dropout {
+                row[4..].fill(0.0);
+            }
+        }
+    }
 }
 
 /// Where the inputs are.
@@ -291,6 +319,15 @@ impl TrainConfig {
             Error::Config { field, reason } => config_error(path, &field, reason),
             other => other,
         })?;
+        if let Some(augment) = &self.augment
+            && !(0.0..=1.0).contains(&augment.status_dropout)
+        {
+            return Err(config_error(
+                path,
+                "augment.status_dropout",
+                "expected a probability from 0 to 1".into(),
+            ));
+        }
         let s = &self.schedule;
         match (s.steps, s.epochs) {
             (Some(0), _) | (_, Some(0)) => {

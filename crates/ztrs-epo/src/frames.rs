@@ -30,11 +30,16 @@ pub trait Frames: Send + Sync {
     }
 }
 
-/// The frames (B, C, H, W) and ego statuses (B, 8) of `scenes`, as host vectors.
+/// The frames (B, C, H, W) and ego statuses (B, 8) of `scenes`, as host vectors; the statuses as a
+/// model with `[model.status]` `status` takes them ([`ztrs_model::ego_status_with`]).
 ///
 /// # Errors
 /// [`Error::Frames`] naming the scene, also when a frame has the wrong number of values.
-pub fn render_batch(frames: &dyn Frames, scenes: &[&Scene]) -> Result<(Vec<f32>, Vec<f32>)> {
+pub fn render_batch(
+    frames: &dyn Frames,
+    scenes: &[&Scene],
+    status_config: Option<&ztrs_model::StatusConfig>,
+) -> Result<(Vec<f32>, Vec<f32>)> {
     let [c, h, w] = frames.shape();
     let mut pixels = Vec::with_capacity(scenes.len() * c * h * w);
     let mut status = Vec::with_capacity(scenes.len() * STATUS_DIM);
@@ -53,7 +58,7 @@ pub fn render_batch(frames: &dyn Frames, scenes: &[&Scene]) -> Result<(Vec<f32>,
                 expected: format!("{c} x {h} x {w}"),
             });
         }
-        status.extend(ztrs_model::ego_status(scene));
+        status.extend(ztrs_model::ego_status_with(scene, status_config));
     }
     Ok((pixels, status))
 }
@@ -100,7 +105,7 @@ pub struct LearnedPlanner<'a> {
 
 /// A frame's key: its id and t0 (a previous frame may share its id with a sample only when it is the
 /// same cut).
-fn frame_key(scene: &Scene) -> (String, u64) {
+pub fn frame_key(scene: &Scene) -> (String, u64) {
     (scene.id.clone(), scene.source.t0_s.to_bits())
 }
 
@@ -143,7 +148,9 @@ impl<'a> LearnedPlanner<'a> {
         for chunk in scenes.chunks(batch.max(1)) {
             let rendered: Vec<(Vec<f32>, Vec<f32>)> = chunk
                 .par_iter()
-                .map(|scene| render_batch(self.frames, &[scene]))
+                .map(|scene| {
+                    render_batch(self.frames, &[scene], self.model.config().status.as_ref())
+                })
                 .collect::<Result<_>>()?;
             let (pixels, status): (Vec<Vec<f32>>, Vec<Vec<f32>>) = rendered.into_iter().unzip();
             let (image, status) = to_tensors(
@@ -185,7 +192,8 @@ impl<'a> LearnedPlanner<'a> {
         let index = match ahead {
             Some(k) => k,
             None => {
-                let (pixels, status) = render_batch(self.frames, &[scene])?;
+                let (pixels, status) =
+                    render_batch(self.frames, &[scene], self.model.config().status.as_ref())?;
                 let (image, status) =
                     to_tensors(self.frames.shape(), pixels, status, self.model.device())?;
                 Model::choose_by(&self.model.forward(&image, &status)?, self.selection)?

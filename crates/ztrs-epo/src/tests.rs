@@ -301,12 +301,12 @@ fn tiny_model(seed: u64) -> ztrs_model::Model {
 fn tiny_batch(
     model: &ztrs_model::Model,
 ) -> (Tensor, Tensor, ztrs_model::loss::Targets, Vec<usize>) {
-    let c = &model.config().input;
+    let [c, h, w] = model.config().input_shape();
     let (b, n) = (2, model.config().vocab_size);
-    let pixels: Vec<f32> = (0..b * c.channels * c.height * c.width)
+    let pixels: Vec<f32> = (0..b * c * h * w)
         .map(|i| ((i * 7919) % 251) as f32 / 250.0)
         .collect();
-    let image = Tensor::from_vec(pixels, (b, c.channels, c.height, c.width), &Device::Cpu).unwrap();
+    let image = Tensor::from_vec(pixels, (b, c, h, w), &Device::Cpu).unwrap();
     let status = Tensor::from_vec(
         vec![
             0.0, 1.0, 0.0, 0.0, 5.0, 0.0, 0.2, 0.0, 1.0, 0.0, 0.0, 0.0, 8.0, 0.1, -0.3, 0.0f32,
@@ -661,4 +661,34 @@ fn a_variant_config_takes_its_base_and_replaces_what_it_names() {
         .unwrap_err()
         .to_string();
     assert!(e.contains("variant.toml: base"), "{e}");
+}
+
+#[test]
+fn status_dropout_zeroes_the_kinematics_of_a_seeded_share_of_samples() {
+    let status: Vec<f32> = (0..64 * 8).map(|i| 1.0 + i as f32).collect();
+    let samples: Vec<usize> = (100..164).collect();
+    let dropped = |p: f64, seed: u64, step: usize| {
+        let mut s = status.clone();
+        crate::config::Augment { status_dropout: p }.drop_status(seed, step, &samples, &mut s);
+        s
+    };
+    assert_eq!(dropped(0.0, 0, 3), status);
+    let all = dropped(1.0, 0, 3);
+    for (row, original) in all.chunks(8).zip(status.chunks(8)) {
+        assert_eq!(row[..4], original[..4], "the command stays");
+        assert_eq!(row[4..], [0.0; 4]);
+    }
+    let half = dropped(0.5, 0, 3);
+    let zeroed = half.chunks(8).filter(|r| r[4..] == [0.0; 4]).count();
+    assert!((16..=48).contains(&zeroed), "{zeroed} of 64");
+    assert_eq!(dropped(0.5, 0, 3), half, "the same draw on a resumed run");
+    assert_ne!(dropped(0.5, 0, 4), half, "another step, another draw");
+    // Out of [0, 1]: refused, naming the field.
+    let path = ztrs_testkit::repo_root().join("xtask/configs/train/tiny.toml");
+    let mut config = crate::TrainConfig::from_toml_file(&path).unwrap();
+    config.augment = Some(crate::config::Augment {
+        status_dropout: 1.5,
+    });
+    let e = config.validate(&path).unwrap_err().to_string();
+    assert!(e.contains("augment.status_dropout"), "{e}");
 }

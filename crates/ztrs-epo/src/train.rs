@@ -136,12 +136,12 @@ pub fn check_inputs(config_path: &Path, inputs: &Inputs<'_>) -> Result<()> {
         ));
     }
     let shape = inputs.frames.shape();
-    let input = &inputs.model.input;
-    if shape != [input.channels, input.height, input.width] {
+    let takes = inputs.model.input_shape();
+    if shape != takes {
         return Err(mismatch(
             "data.sensor (frame shape)",
             format!("{shape:?}"),
-            format!("[{}, {}, {}]", input.channels, input.height, input.width),
+            format!("{takes:?}"),
             "the renderer must draw frames of the model's input size",
         ));
     }
@@ -345,7 +345,11 @@ fn load(
     .collect();
     let entries = inputs.dataset.entries();
     let scenes: Vec<&Scene> = samples.iter().map(|&i| &entries[i].scene).collect();
-    let (pixels, status) = render_batch(inputs.frames, &scenes)?;
+    let status_config = inputs.model.status.as_ref();
+    let (pixels, mut status) = render_batch(inputs.frames, &scenes, status_config)?;
+    if let Some(augment) = &config.augment {
+        augment.drop_status(config.schedule.seed, step, &samples, &mut status);
+    }
     let mut previous_rows = Vec::with_capacity(samples.len());
     let mut previous: Vec<&Scene> = Vec::new();
     for &i in &samples {
@@ -357,7 +361,7 @@ fn load(
             _ => previous_rows.push(None),
         }
     }
-    let (previous_pixels, previous_status) = render_batch(inputs.frames, &previous)?;
+    let (previous_pixels, previous_status) = render_batch(inputs.frames, &previous, status_config)?;
     Ok(Loaded {
         step,
         samples,

@@ -30,21 +30,18 @@ pub fn main() -> Result<(), Box<dyn std::error::Error>> {
     // Constant weights: no autograd graph, and the vocabulary tokens are computed once.
     let model = Model::load(&path, Weights::Constant, &device)?;
     let input = &model.config().input;
+    let [c, h, w] = model.config().input_shape();
     let metadata = checkpoint_metadata(&path)?;
     println!(
-        "checkpoint: {} entries, {:?} input {} x {} x {}, camera settings stored: {}",
+        "checkpoint: {} entries, {:?} input {c} x {h} x {w}, camera settings stored: {}",
         model.vocabulary().len(),
         input.kind,
-        input.channels,
-        input.height,
-        input.width,
         metadata.contains_key("ztrs.sensor"),
     );
     // The trainer stored the camera settings the checkpoint was trained with.
     assert!(metadata.contains_key("ztrs.sensor"));
 
     // The image, (1, C, H, W) in [0, 1]: the top 40 % of the rows sky blue, the rest road grey.
-    let (c, h, w) = (input.channels, input.height, input.width);
     let sky = [0.55f32, 0.70, 0.90];
     let road = [0.35f32, 0.35, 0.35];
     let mut pixels = Vec::with_capacity(c * h * w);

@@ -13,7 +13,9 @@
 //!   vocabulary and its content hash, so that a checkpoint is self-contained; loaded with
 //!   [`Weights::Constant`] a model builds no autograd graph and computes the vocabulary tokens once.
 //!
-//! - [`ego_status`]: a scene's ego-status input vector (command one-hot, vx, vy, ax, ay).
+//! - [`ego_status`]: a scene's ego-status input vector (command one-hot, vx, vy, ax, ay), raw or scaled
+//!   ([`ego_status_with`]);
+//! - [`scene_tokens`]: the `scene` input, a scene at t0 as agent and map tokens in the ego frame.
 //!
 //! - [`loss`]: the ZTRS objective (EPO over the whole vocabulary with the clamped per-sample advantage,
 //!   plus the weighted stable BCE of the 8 scoring heads).
@@ -26,8 +28,9 @@
 //! Measured by `cargo xtask bench model` (with `--torch`, against the same network in PyTorch);
 //! docs/model.md has the figures, how the `cpu` config was sized, and the profile.
 //!
-//! What this crate does not do: render sensors (its input is a plain `channels × height × width` tensor,
-//! `ztrs-render` makes it), score trajectories with the metric, or read reward tables.
+//! What this crate does not do: render sensors (its image input is a plain `channels × height × width`
+//! tensor, `ztrs-render` makes it; the scene tokens are numbers read off the scene, no picture), score
+//! trajectories with the metric, or read reward tables.
 
 mod checkpoint;
 pub mod config;
@@ -36,6 +39,7 @@ pub mod loss;
 pub mod net;
 pub mod ops;
 mod params;
+pub mod scene_tokens;
 pub mod select;
 mod status;
 pub mod tokenizer;
@@ -43,10 +47,13 @@ pub mod tokenizer;
 pub use checkpoint::{
     FORMAT as CHECKPOINT_FORMAT, checkpoint_metadata, read_safetensors, write_safetensors,
 };
-pub use config::{BackboneConfig, InputConfig, InputKind, ModelConfig};
+pub use config::{
+    BackboneConfig, InputConfig, InputKind, ModelConfig, SceneInputConfig, StatusConfig,
+    StatusEntry,
+};
 pub use error::{Error, Result};
 pub use net::{Model, Outputs, Plan, PlanCandidate, SCORE_HEADS, STATUS_DIM, Selection, Weights};
-pub use status::ego_status;
+pub use status::{ego_status, ego_status_with};
 
 #[cfg(test)]
 mod tests;

@@ -7,10 +7,15 @@
 //! - **Trajectory tokens**: the 280 features of [`crate::tokenizer`] → Linear → ReLU → Linear → `d`, then
 //!   `encoder_layers` post-norm self-attention layers over the whole vocabulary (q / k / v / out without
 //!   bias, FFN with ReLU, LayerNorm eps 1e-5), computed once per batch at batch 1 and broadcast.
+//! - **Scene encoder** (the `scene` input instead of the backbone, [`crate::scene_tokens`]): each token
+//!   row → Linear → ReLU → Linear → d, the ego status → Linear → d as a token in front, then
+//!   `scene.encoder_layers` post-norm self-attention layers, the padding masked here and in the
+//!   decoder's cross-attention.
 //! - **Decoder**: `decoder_layers` post-norm layers as PyTorch's `TransformerDecoderLayer`
-//!   (self-attention over the queries when `decoder_self_attention`, cross-attention to the image tokens,
-//!   FFN), no final norm; the ego status (command one-hot, vx, vy, ax, ay) through Linear(8 → d) is added
-//!   to every output token.
+//!   (self-attention over the queries when `decoder_self_attention`, cross-attention to the image or
+//!   scene tokens, FFN), no final norm; the ego status (command one-hot, vx, vy, ax, ay; raw or scaled
+//!   by `[model.status]`) through Linear(8 → d) is added to every output token, or, with
+//!   `status.enters = "before-decoder"`, to every query before the first layer.
 //! - **Heads**: the policy head (d → h → h → 1) and the 8 scoring heads (d → h → 1 each, in the order of
 //!   [`SCORE_HEADS`]), the latter fused into one d → 8h matmul and one (8h → 8) matmul with a
 //!   block-diagonal weight.
@@ -73,12 +78,17 @@ impl Attention {
         })
     }
 
-    /// Multi-head attention from `x` (B, Lq, d) to `memory` (B, Lk, d).
-    fn forward(&self, x: &Tensor, memory: &Tensor) -> Result<Tensor> {
+    /// Multi-head attention from `x` (B, Lq, d) to `memory` (B, Lk, d); with `valid`, sample b attends
+    /// to its first `valid[b]` memory tokens only.
+    fn forward(&self, x: &Tensor, memory: &Tensor, valid: Option<&[usize]>) -> Result<Tensor> {
         let q = linear(x, &self.q)?;
         let k = linear(memory, &self.k)?;
         let v = linear(memory, &self.v)?;
-        linear(&ops::attention(&q, &k, &v, self.heads)?, &self.o)
+        let attended = match valid {
+            Some(valid) => ops::attention_masked(&q, &k, &v, self.heads, valid)?,
+            None => ops::attention(&q, &k, &v, self.heads)?,
+        };
+        linear(&attended, &self.o)
     }
 }
 
@@ -110,8 +120,18 @@ struct EncoderLayer {
 }
 
 impl EncoderLayer {
-    fn forward(&self, x: &Tensor) -> Result<Tensor> {
-        let x = layer_norm(&(x + self.attention.forward(x, x)?)?, &self.ln1)?;
+    fn new(p: &mut ParamStore, name: &str, c: &ModelConfig) -> Result<Self> {
+        let d = c.d_model;
+        Ok(EncoderLayer {
+            attention: Attention::new(p, &format!("{name}.attention"), d, c.heads, false)?,
+            ln1: p.layer_norm(&format!("{name}.ln1"), d)?,
+            ffn: FeedForward::new(p, &format!("{name}.ffn"), d, c.ffn_dim)?,
+            ln3: p.layer_norm(&format!("{name}.ln3"), d)?,
+        })
+    }
+
+    fn forward(&self, x: &Tensor, valid: Option<&[usize]>) -> Result<Tensor> {
+        let x = layer_norm(&(x + self.attention.forward(x, x, valid)?)?, &self.ln1)?;
         layer_norm(&(&x + self.ffn.forward(&x)?)?, &self.ln3)
     }
 }
@@ -126,12 +146,12 @@ struct DecoderLayer {
 }
 
 impl DecoderLayer {
-    fn forward(&self, x: &Tensor, memory: &Tensor) -> Result<Tensor> {
+    fn forward(&self, x: &Tensor, memory: &Tensor, valid: Option<&[usize]>) -> Result<Tensor> {
         let mut x = x.clone();
         if let Some((attention, ln1)) = &self.self_attention {
-            x = layer_norm(&(&x + attention.forward(&x, &x)?)?, ln1)?;
+            x = layer_norm(&(&x + attention.forward(&x, &x, None)?)?, ln1)?;
         }
-        let x = layer_norm(&(&x + self.cross.forward(&x, memory)?)?, &self.ln2)?;
+        let x = layer_norm(&(&x + self.cross.forward(&x, memory, valid)?)?, &self.ln2)?;
         layer_norm(&(&x + self.ffn.forward(&x)?)?, &self.ln3)
     }
 }
@@ -234,6 +254,70 @@ impl Backbone {
     }
 }
 
+/// The `scene` input's encoder ([`crate::scene_tokens`]): each token row's features → Linear → ReLU →
+/// Linear → d, the ego status → Linear → d as one more token in front, then post-norm self-attention
+/// layers over them with the padding masked.
+#[derive(Debug)]
+struct SceneEncoder {
+    embed: (Linear, Linear),
+    ego: Linear,
+    layers: Vec<EncoderLayer>,
+    tokens: usize,
+    features: usize,
+}
+
+impl SceneEncoder {
+    fn new(p: &mut ParamStore, c: &ModelConfig, scene: &crate::SceneInputConfig) -> Result<Self> {
+        let d = c.d_model;
+        let layout = crate::scene_tokens::SceneLayout::new(scene);
+        let embed = (
+            p.linear("scene.embed.0", layout.features(), d, true)?,
+            p.linear("scene.embed.1", d, d, true)?,
+        );
+        let ego = p.linear("scene.ego", STATUS_DIM, d, true)?;
+        let layers = (0..scene.encoder_layers)
+            .map(|i| EncoderLayer::new(p, &format!("scene.encoder{i}"), c))
+            .collect::<Result<_>>()?;
+        Ok(SceneEncoder {
+            embed,
+            ego,
+            layers,
+            tokens: layout.tokens(),
+            features: layout.features(),
+        })
+    }
+
+    /// (B, 1, K + M, features + 1) rows and (B, 8) statuses → memory (B, 1 + K + M, d) and each
+    /// sample's count of real tokens (the ego's and the rows flagged 1, which must come first).
+    fn forward(&self, rows: &Tensor, status: &Tensor) -> Result<(Tensor, Vec<usize>)> {
+        let b = rows.dim(0)?;
+        let rows = rows.reshape((b, self.tokens, self.features + 1))?;
+        let flags: Vec<Vec<f32>> = rows.narrow(2, self.features, 1)?.squeeze(2)?.to_vec2()?;
+        let mut valid = Vec::with_capacity(b);
+        for (i, f) in flags.iter().enumerate() {
+            let real = f.iter().take_while(|&&v| v == 1.0).count();
+            if f[real..].iter().any(|&v| v != 0.0) {
+                return Err(Error::Input {
+                    what: "scene tokens".into(),
+                    reason: format!(
+                        "sample {i}: the last column must be 1 for the real tokens, which come first,                          and 0 for the padding after them"
+                    ),
+                });
+            }
+            valid.push(1 + real);
+        }
+        let features = rows.narrow(2, 0, self.features)?;
+        let (up, down) = &self.embed;
+        let tokens = linear(&linear_relu(&features, up)?, down)?;
+        let ego = linear(status, &self.ego)?.unsqueeze(1)?;
+        let mut x = Tensor::cat(&[&ego, &tokens], 1)?;
+        for layer in &self.layers {
+            x = layer.forward(&x, Some(&valid))?;
+        }
+        Ok((x, valid))
+    }
+}
+
 /// The policy logits and the scoring-head logits of a batch.
 #[derive(Debug)]
 pub struct Outputs {
@@ -287,7 +371,8 @@ pub struct Model {
     tensors: BTreeMap<String, Tensor>,
     tokens: std::sync::OnceLock<Tensor>,
     features: Tensor,
-    backbone: Backbone,
+    backbone: Option<Backbone>,
+    scene: Option<SceneEncoder>,
     tokenizer: (Linear, Linear),
     encoder: Vec<EncoderLayer>,
     decoder: Vec<DecoderLayer>,
@@ -347,57 +432,17 @@ impl Model {
         }
         let c = config;
         let d = c.d_model;
-        // Backbone.
-        let b = &c.backbone;
-        let stem =
-            Conv::new(p.conv("backbone.stem", c.input.channels, b.stem_channels, 3, 2, 1)?)?;
-        let mut blocks = Vec::new();
-        let mut channels = b.stem_channels;
-        for (s, (&out, &n)) in b.stage_channels.iter().zip(&b.blocks_per_stage).enumerate() {
-            for k in 0..n {
-                let stride = if s > 0 && k == 0 { 2 } else { 1 };
-                let name = format!("backbone.stage{s}.block{k}");
-                let shortcut = if stride != 1 || channels != out {
-                    Some(Conv::new(p.conv(
-                        &format!("{name}.shortcut"),
-                        channels,
-                        out,
-                        1,
-                        stride,
-                        0,
-                    )?)?)
-                } else {
-                    None
-                };
-                blocks.push(Block {
-                    c1: Conv::new(p.conv(
-                        &format!("{name}.conv1"),
-                        channels,
-                        out,
-                        3,
-                        stride,
-                        1,
-                    )?)?,
-                    c2: Conv::new(p.conv(&format!("{name}.conv2"), out, out, 3, 1, 1)?)?,
-                    shortcut,
+        // Backbone or scene encoder (the weights drawn in the order of earlier checkpoints).
+        let (backbone, scene) = match (&c.backbone, &c.scene) {
+            (Some(b), _) => (Some(Self::backbone(&mut p, c, b)?), None),
+            (None, Some(scene)) => (None, Some(SceneEncoder::new(&mut p, c, scene)?)),
+            (None, None) => {
+                return Err(Error::Config {
+                    path: "model config".into(),
+                    field: "model.backbone".into(),
+                    reason: "neither a backbone nor a scene input".into(),
                 });
-                channels = out;
             }
-        }
-        let stride = b.stride();
-        let pool = (
-            c.input.height.div_ceil(stride) / b.token_rows,
-            c.input.width.div_ceil(stride) / b.token_cols,
-        );
-        let project = Conv::new(p.conv("backbone.project", channels, d, 1, 1, 0)?)?;
-        let position = p.embedding("backbone.position", c.image_tokens(), d)?;
-        let backbone = Backbone {
-            stem,
-            blocks,
-            pool,
-            tokens: (b.token_rows, b.token_cols),
-            project,
-            position,
         };
         // Trajectory tokens.
         let tokenizer = (
@@ -407,12 +452,7 @@ impl Model {
         let mut encoder = Vec::new();
         for i in 0..c.encoder_layers {
             let name = format!("encoder{i}");
-            encoder.push(EncoderLayer {
-                attention: Attention::new(&mut p, &format!("{name}.attention"), d, c.heads, false)?,
-                ln1: p.layer_norm(&format!("{name}.ln1"), d)?,
-                ffn: FeedForward::new(&mut p, &format!("{name}.ffn"), d, c.ffn_dim)?,
-                ln3: p.layer_norm(&format!("{name}.ln3"), d)?,
-            });
+            encoder.push(EncoderLayer::new(&mut p, &name, c)?);
         }
         let mut decoder = Vec::new();
         for i in 0..c.decoder_layers {
@@ -472,6 +512,7 @@ impl Model {
             tokens: std::sync::OnceLock::new(),
             features,
             backbone,
+            scene,
             tokenizer,
             encoder,
             decoder,
@@ -480,6 +521,71 @@ impl Model {
             score_hidden,
             score_out,
             score_mask,
+        })
+    }
+
+    /// The CNN's weights (drawn first, as in every checkpoint before the scene input).
+    fn backbone(
+        p: &mut ParamStore,
+        c: &ModelConfig,
+        b: &crate::BackboneConfig,
+    ) -> Result<Backbone> {
+        let d = c.d_model;
+        let stem = Conv::new(p.conv(
+            "backbone.stem",
+            c.input.channels.unwrap_or(0),
+            b.stem_channels,
+            3,
+            2,
+            1,
+        )?)?;
+        let mut blocks = Vec::new();
+        let mut channels = b.stem_channels;
+        for (s, (&out, &n)) in b.stage_channels.iter().zip(&b.blocks_per_stage).enumerate() {
+            for k in 0..n {
+                let stride = if s > 0 && k == 0 { 2 } else { 1 };
+                let name = format!("backbone.stage{s}.block{k}");
+                let shortcut = if stride != 1 || channels != out {
+                    Some(Conv::new(p.conv(
+                        &format!("{name}.shortcut"),
+                        channels,
+                        out,
+                        1,
+                        stride,
+                        0,
+                    )?)?)
+                } else {
+                    None
+                };
+                blocks.push(Block {
+                    c1: Conv::new(p.conv(
+                        &format!("{name}.conv1"),
+                        channels,
+                        out,
+                        3,
+                        stride,
+                        1,
+                    )?)?,
+                    c2: Conv::new(p.conv(&format!("{name}.conv2"), out, out, 3, 1, 1)?)?,
+                    shortcut,
+                });
+                channels = out;
+            }
+        }
+        let stride = b.stride();
+        let pool = (
+            c.input.height.unwrap_or(0).div_ceil(stride) / b.token_rows,
+            c.input.width.unwrap_or(0).div_ceil(stride) / b.token_cols,
+        );
+        let project = Conv::new(p.conv("backbone.project", channels, d, 1, 1, 0)?)?;
+        let position = p.embedding("backbone.position", c.image_tokens(), d)?;
+        Ok(Backbone {
+            stem,
+            blocks,
+            pool,
+            tokens: (b.token_rows, b.token_cols),
+            project,
+            position,
         })
     }
 
@@ -552,7 +658,7 @@ impl Model {
         let (up, down) = &self.tokenizer;
         let mut x = linear(&linear_relu(&self.features, up)?, down)?.unsqueeze(0)?;
         for layer in &self.encoder {
-            x = layer.forward(&x)?;
+            x = layer.forward(&x, None)?;
         }
         Ok(x)
     }
@@ -666,13 +772,11 @@ impl Model {
     ) -> Result<Outputs> {
         let c = &self.config;
         let (b, ch, hh, ww) = image.dims4()?;
-        if (ch, hh, ww) != (c.input.channels, c.input.height, c.input.width) {
+        let [ci, hi, wi] = c.input_shape();
+        if (ch, hh, ww) != (ci, hi, wi) {
             return Err(Error::Input {
                 what: "image".into(),
-                reason: format!(
-                    "({b}, {ch}, {hh}, {ww}); the config takes (B, {}, {}, {})",
-                    c.input.channels, c.input.height, c.input.width
-                ),
+                reason: format!("({b}, {ch}, {hh}, {ww}); the config takes (B, {ci}, {hi}, {wi})"),
             });
         }
         if status.dims() != [b, STATUS_DIM] {
@@ -683,12 +787,36 @@ impl Model {
         }
         let n = c.vocab_size;
         let d = c.d_model;
-        let memory = self.backbone.forward(image)?;
+        let (memory, valid) = match (&self.backbone, &self.scene) {
+            (Some(backbone), _) => (backbone.forward(image)?, None),
+            (None, Some(scene)) => {
+                let (memory, valid) = scene.forward(image, status)?;
+                (memory, Some(valid))
+            }
+            (None, None) => {
+                return Err(Error::Input {
+                    what: "image".into(),
+                    reason: "the model has neither a backbone nor a scene encoder".into(),
+                });
+            }
+        };
+        let before = c
+            .status
+            .as_ref()
+            .is_some_and(|s| s.enters == crate::StatusEntry::BeforeDecoder);
+        let status_token = linear(status, &self.status)?.unsqueeze(1)?;
         let mut x = tokens.broadcast_as((b, n, d))?.contiguous()?;
-        for layer in &self.decoder {
-            x = layer.forward(&x, &memory)?;
+        if before {
+            x = x.broadcast_add(&status_token)?;
         }
-        let x = x.broadcast_add(&linear(status, &self.status)?.unsqueeze(1)?)?;
+        for layer in &self.decoder {
+            x = layer.forward(&x, &memory, valid.as_deref())?;
+        }
+        let x = if before {
+            x
+        } else {
+            x.broadcast_add(&status_token)?
+        };
         let (p0, p1, p2) = &self.policy;
         let policy = linear(&linear_relu(&linear_relu(&x, p0)?, p1)?, p2)?.squeeze(D::Minus1)?;
         // The 8 heads' second layers as one matmul with a block-diagonal (8, 8h) weight: row j holds

@@ -17,10 +17,10 @@ fn tiny() -> (ModelConfig, Vocabulary) {
 
 /// A batch of `b` deterministic inputs.
 fn batch(config: &ModelConfig, b: usize) -> (Tensor, Tensor) {
-    let c = &config.input;
-    let n = b * c.channels * c.height * c.width;
+    let [c, h, w] = config.input_shape();
+    let n = b * c * h * w;
     let image: Vec<f32> = (0..n).map(|i| ((i * 7919) % 251) as f32 / 250.0).collect();
-    let image = Tensor::from_vec(image, (b, c.channels, c.height, c.width), &Device::Cpu).unwrap();
+    let image = Tensor::from_vec(image, (b, c, h, w), &Device::Cpu).unwrap();
     let status: Vec<f32> = (0..b * STATUS_DIM)
         .map(|i| {
             if i % STATUS_DIM == 1 {
@@ -65,15 +65,7 @@ fn every_trainable_tensor_receives_a_gradient() {
             missing.push(format!("{name}: no gradient"));
             continue;
         };
-        let max = g
-            .abs()
-            .unwrap()
-            .flatten_all()
-            .unwrap()
-            .max(0)
-            .unwrap()
-            .to_scalar::<f32>()
-            .unwrap();
+        let max = crate::ops::tests::max_abs(g);
         if !(max > 0.0 && max.is_finite()) {
             missing.push(format!("{name}: gradient max |g| = {max}"));
         }
@@ -428,4 +420,146 @@ fn a_model_scores_another_vocabulary_with_the_same_weights() {
     assert_eq!(a, b);
     let plan = swapped.plan(&image, &status, 1).unwrap();
     assert!(plan.index < larger.len());
+}
+
+fn tiny_scene() -> (ModelConfig, Vocabulary) {
+    let config =
+        ModelConfig::from_toml_file(&repo_root().join("xtask/configs/model/tiny-scene.toml"))
+            .unwrap();
+    let (_, vocab) = tiny();
+    (config, vocab)
+}
+
+/// Scene rows for `b` samples, sample i with `real[i]` real tokens of deterministic values and padding
+/// rows holding `padding` in every feature (their flag 0).
+fn scene_batch(config: &ModelConfig, real: &[usize], padding: f32) -> (Tensor, Tensor) {
+    let [_, tokens, width] = config.input_shape();
+    let mut rows = Vec::new();
+    for (i, &r) in real.iter().enumerate() {
+        for t in 0..tokens {
+            for k in 0..width {
+                rows.push(match (t < r, k + 1 == width) {
+                    (true, true) => 1.0,
+                    (true, false) => ((i * 31 + t * 7 + k * 13) % 17) as f32 / 8.0 - 1.0,
+                    (false, true) => 0.0,
+                    (false, false) => padding,
+                });
+            }
+        }
+    }
+    let b = real.len();
+    let image = Tensor::from_vec(rows, (b, 1, tokens, width), &Device::Cpu).unwrap();
+    let (_, status) = batch(config, b);
+    (image, status)
+}
+
+#[test]
+fn the_scene_input_runs_and_every_weight_learns() {
+    let (config, vocab) = tiny_scene();
+    let model = Model::new(&config, &vocab, 1, &Device::Cpu).unwrap();
+    let [_, tokens, _] = config.input_shape();
+    let (image, status) = scene_batch(&config, &[3, tokens], 0.0);
+    let out = model.forward(&image, &status).unwrap();
+    assert_eq!(out.policy.dims(), [2, config.vocab_size]);
+    assert_eq!(out.scores.dims(), [2, config.vocab_size, 8]);
+    let loss = (out.policy.sqr().unwrap().sum_all().unwrap()
+        + out.scores.sqr().unwrap().sum_all().unwrap())
+    .unwrap();
+    let grads = loss.backward().unwrap();
+    let dead: Vec<&String> = model
+        .vars()
+        .iter()
+        .filter(|(_, v)| {
+            grads.get(v.as_tensor()).is_none_or(|g| {
+                let m = crate::ops::tests::max_abs(g);
+                !(m > 0.0 && m.is_finite())
+            })
+        })
+        .map(|(k, _)| k)
+        .collect();
+    assert!(dead.is_empty(), "{dead:?}");
+    assert!(model.vars().keys().any(|k| k.starts_with("scene.encoder0")));
+    assert!(!model.vars().keys().any(|k| k.starts_with("backbone")));
+    let counts: usize = config.parameter_counts().iter().map(|(_, n)| n).sum();
+    let held: usize = model.vars().values().map(|v| v.elem_count()).sum();
+    assert_eq!(counts, held);
+}
+
+#[test]
+fn padding_tokens_change_no_output() {
+    let (config, vocab) = tiny_scene();
+    let model = Model::new(&config, &vocab, 2, &Device::Cpu).unwrap();
+    let real = [1, 5];
+    let (zeros, status) = scene_batch(&config, &real, 0.0);
+    let (noise, _) = scene_batch(&config, &real, 7.5);
+    assert_eq!(
+        outputs_bits(&model, &zeros, &status),
+        outputs_bits(&model, &noise, &status)
+    );
+    // And the gradients of the weights are the same too.
+    let grads = |image: &Tensor| {
+        let out = model.forward(image, &status).unwrap();
+        let g = out.scores.sum_all().unwrap().backward().unwrap();
+        let w = &model.vars()["scene.encoder0.attention.q.weight"];
+        g.get(w.as_tensor())
+            .unwrap()
+            .flatten_all()
+            .unwrap()
+            .to_vec1::<f32>()
+            .unwrap()
+    };
+    assert_eq!(grads(&zeros), grads(&noise));
+    // A real token moved behind the padding is refused.
+    let [_, tokens, width] = config.input_shape();
+    let mut rows: Vec<f32> = zeros.flatten_all().unwrap().to_vec1().unwrap();
+    rows[(tokens - 1) * width + width - 1] = 1.0;
+    let bad = Tensor::from_vec(rows, zeros.dims(), &Device::Cpu).unwrap();
+    assert!(matches!(
+        model.forward(&bad, &status),
+        Err(Error::Input { what, .. }) if what == "scene tokens"
+    ));
+}
+
+#[test]
+fn a_scene_checkpoint_round_trips_with_its_token_settings() {
+    let (config, vocab) = tiny_scene();
+    let model = Model::new(&config, &vocab, 4, &Device::Cpu).unwrap();
+    let path = temp("scene-round-trip.safetensors");
+    model.save(&path).unwrap();
+    let (image, status) = scene_batch(&config, &[4, 2], 0.0);
+    let expected = outputs_bits(&model, &image, &status);
+    let loaded = Model::load(&path, Weights::Constant, &Device::Cpu).unwrap();
+    assert_eq!(loaded.config(), &config);
+    assert_eq!(loaded.config().scene, config.scene);
+    assert_eq!(loaded.config().status, config.status);
+    assert_eq!(outputs_bits(&loaded, &image, &status), expected);
+    let _ = std::fs::remove_file(&path);
+}
+
+#[test]
+fn the_status_enters_before_the_decoder_when_the_config_says_so() {
+    // With the status before the decoder, a status change moves the policy logits of the entries
+    // differently (the decoder's nonlinearity sees it); added after it, the policy head's first layer
+    // is the only place it mixes, so with the reference config the logits stay distinct too: this test
+    // checks that the two settings give different networks from the same weights.
+    let (mut config, vocab) = tiny_scene();
+    let model = Model::new(&config, &vocab, 5, &Device::Cpu).unwrap();
+    let (image, status) = scene_batch(&config, &[3], 0.0);
+    let before = outputs_bits(&model, &image, &status);
+    if let Some(s) = &mut config.status {
+        s.enters = crate::StatusEntry::AfterDecoder;
+    }
+    let loaded = Model::from_tensors(
+        &config,
+        &vocab,
+        model
+            .tensors()
+            .iter()
+            .map(|(k, t)| (k.clone(), t.clone()))
+            .collect(),
+        Weights::Constant,
+        &Device::Cpu,
+    )
+    .unwrap();
+    assert_ne!(outputs_bits(&loaded, &image, &status), before);
 }

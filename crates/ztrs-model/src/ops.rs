@@ -670,31 +670,33 @@ fn weighted_rows_fixed<const W: usize>(w: &[f32], m: &[f32], stride: usize, out:
     }
 }
 
-/// The attention of one query head `qh` (hd) into `p` (L): softmax of scale · q·k, with `kt_h` the
-/// head's keys as (hd, L).
+/// The attention of one query head `qh` (hd) into `p` (L): softmax of scale · q·k over the first
+/// `valid` keys, exactly 0 for the others (masked), with `kt_h` the head's keys as (hd, L).
 #[inline(always)]
-fn attention_weights(qh: &[f32], kt_h: &[f32], scale: f32, p: &mut [f32]) {
+fn attention_weights(qh: &[f32], kt_h: &[f32], scale: f32, valid: usize, p: &mut [f32]) {
     project_columns(qh, kt_h, scale, p);
-    let m = max(p);
-    for pl in p.iter_mut() {
+    let (live, masked) = p.split_at_mut(valid.min(p.len()));
+    let m = max(live);
+    for pl in live.iter_mut() {
         *pl = exp(*pl - m);
     }
-    let inv = 1.0 / sum(p);
-    for pl in p.iter_mut() {
+    let inv = 1.0 / sum(live);
+    for pl in live.iter_mut() {
         *pl *= inv;
     }
+    masked.fill(0.0);
 }
 
 kernel! {
     /// The attention output of a block of query rows `q` (rows × d) of one sample into `out`: `kt` its
     /// keys as (H, hd, L), `v` its values (L, d).
-    fn attention_rows(out: &mut [f32], q: &[f32], kt: &[f32], v: &[f32], heads: usize, l: usize, scale: f32) {
+    fn attention_rows(out: &mut [f32], q: &[f32], kt: &[f32], v: &[f32], heads: usize, l: usize, valid: usize, scale: f32) {
         let d = v.len() / l;
         let hd = d / heads;
         let mut p = vec![0.0f32; l];
         for (or, qr) in out.chunks_mut(d).zip(q.chunks(d)) {
             for h in 0..heads {
-                attention_weights(&qr[h * hd..(h + 1) * hd], &kt[h * hd * l..][..hd * l], scale, &mut p);
+                attention_weights(&qr[h * hd..(h + 1) * hd], &kt[h * hd * l..][..hd * l], scale, valid, &mut p);
                 weighted_rows(&p, &v[h * hd..], d, &mut or[h * hd..(h + 1) * hd]);
             }
         }
@@ -715,6 +717,7 @@ kernel! {
         vt: &[f32],
         heads: usize,
         l: usize,
+        valid: usize,
         scale: f32,
     ) {
         let d = k.len() / l;
@@ -724,7 +727,7 @@ kernel! {
             for h in 0..heads {
                 let (qh, gh) = (&qr[h * hd..][..hd], &gr[h * hd..][..hd]);
                 let (kt_h, vt_h) = (&kt[h * hd * l..][..hd * l], &vt[h * hd * l..][..hd * l]);
-                attention_weights(qh, kt_h, scale, &mut p);
+                attention_weights(qh, kt_h, scale, valid, &mut p);
                 project_columns(gh, vt_h, 1.0, &mut dp);
                 // ds = p · (dp − p·dp) · scale, kept in dp.
                 let pdp = dot(&p, &dp);
@@ -804,12 +807,19 @@ fn attention_shapes(
 
 struct Attention {
     heads: usize,
+    /// Per sample, how many leading keys are real (the rest masked); `None`: all.
+    valid: Option<std::sync::Arc<[usize]>>,
 }
 
 impl Attention {
     fn scale(&self, d: usize) -> f32 {
         1.0 / ((d / self.heads) as f32).sqrt()
     }
+}
+
+/// Sample `bi`'s number of real keys of `l` (all without a mask).
+fn valid_keys(valid: Option<&[usize]>, bi: usize, l: usize) -> usize {
+    valid.and_then(|v| v.get(bi)).map_or(l, |&v| v.min(l))
 }
 
 impl CustomOp3 for Attention {
@@ -840,6 +850,7 @@ impl CustomOp3 for Attention {
                     &v[bi * l * d..(bi + 1) * l * d],
                     heads,
                     l,
+                    valid_keys(self.valid.as_deref(), bi, l),
                     scale,
                 );
                 out
@@ -864,6 +875,7 @@ impl CustomOp3 for Attention {
             v,
             &AttentionBackward {
                 heads: self.heads,
+                valid: self.valid.clone(),
                 g,
             },
         )?;
@@ -878,6 +890,7 @@ impl CustomOp3 for Attention {
 /// The gradients of [`Attention`] for the upstream gradient `g`, recomputing the attention weights.
 struct AttentionBackward {
     heads: usize,
+    valid: Option<std::sync::Arc<[usize]>>,
     g: Tensor,
 }
 
@@ -907,7 +920,7 @@ impl CustomOp3 for AttentionBackward {
             );
         }
         let heads = self.heads;
-        let (hd, scale) = (d / heads, Attention { heads }.scale(d));
+        let (hd, scale) = (d / heads, Attention { heads, valid: None }.scale(d));
         let kt = heads_last(k, l, heads, hd);
         let vt = heads_last(v, l, heads, hd);
         let blocks = query_blocks(b, n);
@@ -932,6 +945,7 @@ impl CustomOp3 for AttentionBackward {
                     &vt[sample],
                     heads,
                     l,
+                    valid_keys(self.valid.as_deref(), bi, l),
                     scale,
                 );
                 (dq, dk, dv)
@@ -962,8 +976,71 @@ pub fn attention(q: &Tensor, k: &Tensor, v: &Tensor, heads: usize) -> CResult<Te
     if !q.device().is_cpu() {
         return attention_reference(q, k, v, heads);
     }
-    q.contiguous()?
-        .apply_op3(&k.contiguous()?, &v.contiguous()?, Attention { heads })
+    q.contiguous()?.apply_op3(
+        &k.contiguous()?,
+        &v.contiguous()?,
+        Attention { heads, valid: None },
+    )
+}
+
+/// [`attention`] where sample `b` attends to its first `valid[b]` keys only (1 ≤ `valid[b]` ≤ L): the
+/// others are padding, their weights exactly 0, so that nothing in them reaches the output or the
+/// gradients of the real keys.
+///
+/// # Errors
+/// candle errors (shapes, a count per sample that is 0 or above L).
+pub fn attention_masked(
+    q: &Tensor,
+    k: &Tensor,
+    v: &Tensor,
+    heads: usize,
+    valid: &[usize],
+) -> CResult<Tensor> {
+    let (b, l) = (q.dim(0)?, k.dim(1)?);
+    if valid.len() != b || valid.iter().any(|&v| v == 0 || v > l) {
+        return Err(candle_core::Error::Msg(format!(
+            "attention: {} key counts for a batch of {b} (each from 1 to {l})",
+            valid.len()
+        ))
+        .bt());
+    }
+    if !q.device().is_cpu() {
+        return attention_masked_reference(q, k, v, heads, valid);
+    }
+    q.contiguous()?.apply_op3(
+        &k.contiguous()?,
+        &v.contiguous()?,
+        Attention {
+            heads,
+            valid: Some(valid.into()),
+        },
+    )
+}
+
+/// [`attention_masked`] from candle primitives: each sample's attention over its real keys alone.
+///
+/// # Errors
+/// candle errors.
+pub fn attention_masked_reference(
+    q: &Tensor,
+    k: &Tensor,
+    v: &Tensor,
+    heads: usize,
+    valid: &[usize],
+) -> CResult<Tensor> {
+    let rows = valid
+        .iter()
+        .enumerate()
+        .map(|(i, &n)| {
+            attention_reference(
+                &q.narrow(0, i, 1)?,
+                &k.narrow(0, i, 1)?.narrow(1, 0, n)?,
+                &v.narrow(0, i, 1)?.narrow(1, 0, n)?,
+                heads,
+            )
+        })
+        .collect::<CResult<Vec<_>>>()?;
+    Tensor::cat(&rows, 0)
 }
 
 /// [`attention`] from candle primitives.
@@ -1281,4 +1358,4 @@ fn matmul_rows(x: &Tensor, w: &Tensor) -> CResult<Tensor> {
 
 #[cfg(test)]
 #[path = "ops_tests.rs"]
-mod tests;
+pub(crate) mod tests;

@@ -22,7 +22,8 @@ fn var(shape: &[usize], seed: u64) -> Var {
     Var::from_tensor(&Tensor::from_vec(values(n, seed), shape, &Device::Cpu).unwrap()).unwrap()
 }
 
-fn max_abs(t: &Tensor) -> f32 {
+/// The largest |value| of `t`.
+pub(crate) fn max_abs(t: &Tensor) -> f32 {
     t.abs()
         .unwrap()
         .flatten_all()
@@ -234,4 +235,47 @@ fn the_vectorised_exp_is_within_an_ulp_or_two_of_libm() {
     assert!(worst < 3e-7, "worst relative error {worst}");
     assert_eq!(exp(0.0), 1.0);
     assert!(exp(-1000.0) > 0.0 && exp(-1000.0) < 1e-37);
+}
+
+#[test]
+fn masked_attention_is_attention_over_the_real_keys_alone() {
+    let (b, n, l, d, heads) = (3, 70, 9, 16, 4);
+    let q = var(&[b, n, d], 11);
+    let k = var(&[b, l, d], 12);
+    let v = var(&[b, l, d], 13);
+    let valid = [1, 9, 4];
+    let fused = attention_masked(&q, &k, &v, heads, &valid).unwrap();
+    let reference = attention_masked_reference(&q, &k, &v, heads, &valid).unwrap();
+    assert!(max_diff(&fused, &reference) < 1e-5);
+    let w = Tensor::from_vec(values(b * n * d, 14), (b, n, d), &Device::Cpu).unwrap();
+    let gf = (&fused * &w)
+        .unwrap()
+        .sum_all()
+        .unwrap()
+        .backward()
+        .unwrap();
+    let gr = (&reference * &w)
+        .unwrap()
+        .sum_all()
+        .unwrap()
+        .backward()
+        .unwrap();
+    for (name, x) in [("q", &q), ("k", &k), ("v", &v)] {
+        let (a, r) = (gf.get(x).unwrap(), gr.get(x).unwrap());
+        assert!(max_diff(a, r) < 1e-4, "{name}: {}", max_diff(a, r));
+    }
+    // The masked keys get no gradient at all.
+    let dk: Vec<Vec<Vec<f32>>> = gf.get(&k).unwrap().to_vec3().unwrap();
+    assert!(dk[0][1..].iter().flatten().all(|&x| x == 0.0));
+    assert!(dk[2][4..].iter().flatten().all(|&x| x == 0.0));
+    // All keys real: the unmasked kernel, bit for bit.
+    let all = attention_masked(&q, &k, &v, heads, &[l; 3]).unwrap();
+    let plain = attention(&q, &k, &v, heads).unwrap();
+    assert_eq!(
+        all.flatten_all().unwrap().to_vec1::<f32>().unwrap(),
+        plain.flatten_all().unwrap().to_vec1::<f32>().unwrap()
+    );
+    // A count of 0 or above L is refused.
+    assert!(attention_masked(&q, &k, &v, heads, &[0, 1, 1]).is_err());
+    assert!(attention_masked(&q, &k, &v, heads, &[1, 10, 1]).is_err());
 }

@@ -29,30 +29,49 @@ fn the_three_configs_load_and_survive_toml() {
     );
     assert_eq!((paper.vocab_size, paper.image_tokens()), (8192, 1024));
     assert!(paper.decoder_self_attention);
-    assert_eq!((paper.input.height, paper.input.width), (512, 2048));
+    assert_eq!(
+        (paper.input.height, paper.input.width),
+        (Some(512), Some(2048))
+    );
+}
+
+/// The field named by the error of `base` edited by `edit`.
+fn refused_field(base: &ModelConfig, edit: &dyn Fn(&mut ModelConfig)) -> String {
+    let mut c = base.clone();
+    edit(&mut c);
+    match c.validate(Path::new("m.toml")) {
+        Err(Error::Config { field, .. }) => field,
+        other => panic!("expected a config error, got {other:?}"),
+    }
 }
 
 #[test]
 fn bad_configs_name_the_field() {
     let path = repo_root().join("xtask/configs/model/tiny.toml");
     let base = ModelConfig::from_toml_file(&path).unwrap();
-    let field_of = |edit: &dyn Fn(&mut ModelConfig)| {
-        let mut c = base.clone();
-        edit(&mut c);
-        match c.validate(Path::new("m.toml")) {
-            Err(Error::Config { field, .. }) => field,
-            other => panic!("expected a config error, got {other:?}"),
-        }
-    };
+    let field_of = |edit: &dyn Fn(&mut ModelConfig)| refused_field(&base, edit);
     assert_eq!(field_of(&|c| c.d_model = 0), "model.d_model");
     assert_eq!(field_of(&|c| c.heads = 5), "model.heads");
-    assert_eq!(field_of(&|c| c.input.channels = 10), "model.input.channels");
     assert_eq!(
-        field_of(&|c| c.backbone.blocks_per_stage.pop().map(drop).unwrap_or(())),
+        field_of(&|c| c.input.channels = Some(10)),
+        "model.input.channels"
+    );
+    assert_eq!(field_of(&|c| c.input.width = None), "model.input.width");
+    assert_eq!(field_of(&|c| c.backbone = None), "model.backbone");
+    assert_eq!(
+        field_of(&|c| {
+            if let Some(b) = &mut c.backbone {
+                b.blocks_per_stage.pop();
+            }
+        }),
         "model.backbone.blocks_per_stage"
     );
     assert_eq!(
-        field_of(&|c| c.backbone.token_cols = 1000),
+        field_of(&|c| {
+            if let Some(b) = &mut c.backbone {
+                b.token_cols = 1000;
+            }
+        }),
         "model.backbone.token_rows"
     );
     assert!(matches!(
@@ -189,4 +208,94 @@ fn the_status_vector_is_the_command_one_hot_then_the_ego_motion() {
     );
     scene.ego.command = ztrs_scene::DrivingCommand::Unknown;
     assert_eq!(crate::ego_status(&scene)[..4], [0.0, 0.0, 0.0, 1.0]);
+}
+
+#[test]
+fn the_scaled_status_is_what_the_config_says() {
+    let mut scene = ztrs_scene::synthetic::road_scene();
+    scene.ego.current.vx = 7.5;
+    scene.ego.current.vy = -0.3;
+    scene.ego.current.ax = 1.5;
+    scene.ego.current.ay = -0.6;
+    let config =
+        ModelConfig::from_toml_file(&repo_root().join("xtask/configs/model/cpu-scene.toml"))
+            .unwrap();
+    let status = config.status.as_ref().unwrap();
+    assert_eq!(
+        (status.speed_scale_mps, status.accel_scale_mps2),
+        (15.0, 3.0)
+    );
+    assert_eq!(status.enters, StatusEntry::BeforeDecoder);
+    let scaled = crate::ego_status_with(&scene, Some(status));
+    assert_eq!(scaled[..4], crate::ego_status(&scene)[..4]);
+    assert_eq!(scaled[4..], [0.5, -0.02, 0.5, -0.2]);
+    // Without [model.status]: raw, as every checkpoint before it.
+    assert_eq!(
+        crate::ego_status_with(&scene, None),
+        crate::ego_status(&scene)
+    );
+    assert_eq!(crate::ego_status(&scene)[4..], [7.5, -0.3, 1.5, -0.6]);
+}
+
+#[test]
+fn scene_configs_load_and_refuse_image_settings() {
+    for name in ["cpu-scene", "tiny-scene"] {
+        let path = repo_root().join(format!("xtask/configs/model/{name}.toml"));
+        let config = ModelConfig::from_toml_file(&path).unwrap();
+        let text = config.to_toml_string().unwrap();
+        assert_eq!(ModelConfig::from_toml_str(&text, &path).unwrap(), config);
+        assert_eq!(config.input.kind, InputKind::Scene);
+        assert_eq!(config.image_tokens(), 0);
+    }
+    let path = repo_root().join("xtask/configs/model/tiny-scene.toml");
+    let base = ModelConfig::from_toml_file(&path).unwrap();
+    let [c, t, w] = base.input_shape();
+    assert_eq!((c, t), (1, 8 + 12));
+    assert_eq!(
+        w,
+        crate::scene_tokens::SceneLayout::new(base.scene.as_ref().unwrap()).row_width()
+    );
+    let field_of = |edit: &dyn Fn(&mut ModelConfig)| refused_field(&base, edit);
+    assert_eq!(
+        field_of(&|c| c.input.height = Some(4)),
+        "model.input.height"
+    );
+    assert_eq!(field_of(&|c| c.scene = None), "model.scene");
+    let camera =
+        ModelConfig::from_toml_file(&repo_root().join("xtask/configs/model/tiny.toml")).unwrap();
+    assert_eq!(
+        field_of(&|c| c.backbone = camera.backbone.clone()),
+        "model.backbone"
+    );
+    assert_eq!(
+        field_of(&|c| {
+            if let Some(s) = &mut c.scene {
+                s.chunk_points = 1;
+            }
+        }),
+        "model.scene.chunk_points"
+    );
+    assert_eq!(
+        field_of(&|c| {
+            if let Some(s) = &mut c.scene {
+                s.speed_scale_mps = 0.0;
+            }
+        }),
+        "model.scene.speed_scale_mps"
+    );
+    assert_eq!(
+        field_of(&|c| {
+            if let Some(s) = &mut c.status {
+                s.accel_scale_mps2 = f64::NAN;
+            }
+        }),
+        "model.status.accel_scale_mps2"
+    );
+    // An image config may not carry scene tokens.
+    let mut image = camera.clone();
+    image.scene = base.scene.clone();
+    assert!(matches!(
+        image.validate(Path::new("m.toml")),
+        Err(Error::Config { field, .. }) if field == "model.scene"
+    ));
 }

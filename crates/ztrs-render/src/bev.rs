@@ -54,7 +54,6 @@
 use crate::config::{BevChannel, BevConfig};
 use crate::error::{Error, Result};
 use crate::frame::{FrameConfig, SensorFrame};
-use crate::past::PastAgents;
 use crate::raster::{self, Filler, Px};
 use std::cell::RefCell;
 use std::collections::HashMap;
@@ -63,6 +62,7 @@ use std::ops::Range;
 use std::path::Path;
 use std::rc::Rc;
 use std::sync::{Arc, Weak};
+use ztrs_scene::PastAgents;
 use ztrs_scene::{Map, MapLayer, MapPolygon, Point, Pose, Scene};
 
 #[cfg(test)]

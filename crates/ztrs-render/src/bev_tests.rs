@@ -4,8 +4,8 @@
 
 use super::*;
 use crate::config::SensorConfig;
-use crate::past::PastBox;
 use std::f64::consts::FRAC_PI_2;
+use ztrs_scene::PastBox;
 use ztrs_scene::synthetic::{self, ROAD_HEADING, agent, at, lane, polygon, rect, road_scene};
 use ztrs_scene::{AgentClass, LightState, Map, TimedEgoState, box_corners};
 

@@ -46,6 +46,11 @@ pub struct CameraConfig {
     pub pitch_deg: f64,
     /// Nothing further than this (m) from the camera is drawn (ground and boxes); beyond is haze.
     pub max_range_m: f64,
+    /// Whether a model's camera input stacks, after the RGB of t0, the RGB of the scene 0.5 s before
+    /// (the ego at its history pose then, the agents at their boxes then from the recording:
+    /// [`ztrs_scene::scene_before`]): 6 channels instead of 3. Absent: false.
+    #[serde(default, skip_serializing_if = "std::ops::Not::not")]
+    pub previous_frame: bool,
 }
 
 impl CameraConfig {
@@ -202,6 +207,7 @@ impl SensorConfig {
                 mount_height_m: 1.5,
                 pitch_deg: 5.0,
                 max_range_m: 80.0,
+                previous_frame: false,
             },
             bev: BevConfig {
                 height_px: 64,

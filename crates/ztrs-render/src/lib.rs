@@ -21,7 +21,6 @@ pub mod camera;
 mod config;
 mod error;
 mod frame;
-mod past;
 mod raster;
 
 pub use bev::render_bev;
@@ -29,7 +28,7 @@ pub use camera::{CameraRenderer, render_camera};
 pub use config::{BevChannel, BevConfig, CameraConfig, CameraView, MAX_SIDE_PX, SensorConfig};
 pub use error::{Error, Result};
 pub use frame::{FrameConfig, RgbImage, SensorFrame, bev_display_colour};
-pub use past::{PastAgents, PastBox};
+pub use ztrs_scene::{PastAgents, PastBox};
 
 #[cfg(test)]
 mod tests;

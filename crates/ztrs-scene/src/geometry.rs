@@ -77,6 +77,21 @@ pub fn box_corners(cx: f64, cy: f64, heading: f64, length: f64, width: f64) -> [
     ]
 }
 
+/// The centre of a box of [`box_corners`] (the mean of its corners).
+pub fn box_centre(corners: &[Point; 4]) -> Point {
+    let c = corners;
+    [
+        (c[0][0] + c[1][0] + c[2][0] + c[3][0]) / 4.0,
+        (c[0][1] + c[1][1] + c[2][1] + c[3][1]) / 4.0,
+    ]
+}
+
+/// The heading of a box of [`box_corners`] (from its rear-left to its front-left corner).
+pub fn box_heading(corners: &[Point; 4]) -> f64 {
+    let [fl, rl, _, _] = corners;
+    (fl[1] - rl[1]).atan2(fl[0] - rl[0])
+}
+
 /// The length of an open polyline.
 pub fn polyline_length(points: &[Point]) -> f64 {
     points

@@ -39,6 +39,7 @@ mod error;
 pub mod files;
 mod geometry;
 mod listing;
+mod past;
 pub mod progress;
 mod recording;
 pub mod rng;
@@ -52,8 +53,12 @@ pub use dataset::{
     write_atomically,
 };
 pub use error::{Error, OutputIsInput, Result, error_chain};
-pub use geometry::{Point, Pose, box_corners, normalize_angle, polyline_length, principal_value};
+pub use geometry::{
+    Point, Pose, box_centre, box_corners, box_heading, normalize_angle, polyline_length,
+    principal_value,
+};
 pub use listing::DatasetDigest;
+pub use past::{PastAgents, PastBox, scene_before};
 pub use progress::{Progress, Silent, Task};
 pub use recording::{
     CutSettings, EgoAlignment, FrameKey, HISTORY_TICKS, HORIZON_TICKS, LightTimeline, ObjectState,

@@ -251,3 +251,39 @@ fn numbers_beyond_the_physical_range_are_refused() {
     far.ego.current.pose.heading = 20.0;
     far.validate().unwrap();
 }
+
+#[test]
+fn the_scene_before_t0_has_the_ego_and_agents_where_they_were_and_no_future() {
+    let scene = crate::synthetic::road_scene();
+    let car = &scene.agents[0];
+    let s = car.frames[0].unwrap();
+    let past = vec![crate::PastAgents {
+        seconds_before_t0: 0.5,
+        boxes: vec![crate::PastBox {
+            id: car.id.clone(),
+            class: car.class,
+            corners: crate::box_corners(s.x - 1.5, s.y - 0.5, s.heading, car.length, car.width),
+        }],
+    }];
+    let before = crate::scene_before(&scene, &past, 0.5).unwrap();
+    let then = scene
+        .ego
+        .history
+        .iter()
+        .find(|h| (h.t + 0.5).abs() < 1e-9)
+        .unwrap();
+    assert_eq!(before.ego.current, then.state);
+    assert!(before.ego.history.iter().all(|h| h.t < then.t));
+    assert!(before.ego.recorded_future.is_none() && before.reference_plan.is_none());
+    let moved = before.agents[0].frames[0].unwrap();
+    assert!((moved.x - (s.x - 1.5)).abs() < 1e-9 && (moved.y - (s.y - 0.5)).abs() < 1e-9);
+    assert!((moved.heading - s.heading).abs() < 1e-9);
+    assert!(before.agents[0].frames[1..].iter().all(Option::is_none));
+    // Agents not seen then are absent; no history state then: none.
+    assert!(
+        before.agents[1..]
+            .iter()
+            .all(|a| a.frames.iter().all(Option::is_none))
+    );
+    assert!(crate::scene_before(&scene, &past, 7.0).is_none());
+}

@@ -49,6 +49,7 @@ pub fn main() -> Result<(), Box<dyn std::error::Error>> {
                 score: 0.05,
             },
         ],
+        shapes: Vec::new(),
     };
 
     // Centred on the ego, its heading up, 0.1 m per pixel: +-32 m around it.

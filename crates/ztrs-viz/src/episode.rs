@@ -106,6 +106,7 @@ impl EpisodeFilm {
                     score: PLAN_SCORE,
                 },
             ],
+            shapes: Vec::new(),
         };
         let options = BevOptions::ego_view(Self::PANEL_PX, Self::PANEL_PX, Self::METRES_PER_PX);
         match render_bev(scene, &options, Some(&overlay)) {

@@ -25,7 +25,7 @@
 //!    filled by class (vehicle blue, pedestrian lavender, bicycle mint, static objects tan) with a dark
 //!    heading tick; boxes under 5 px long become dots;
 //! 8. the overlay's trajectories as 1 px polylines in ascending score order, the best one last at
-//!    2.5 px (all under the ego);
+//!    2.5 px, then its outlines (all under the ego);
 //! 9. the ego: the reference plan (orange), the recorded future (white), the history (magenta dots,
 //!    older ones fainter) and the box at t0 (bright magenta, white outline and heading tick; a magenta
 //!    ring marks it when the box is under 8 px long);
@@ -133,11 +133,29 @@ impl BevOptions {
     }
 }
 
-/// Extra things drawn on top of the scene (under the ego): candidate trajectories with scores.
+/// Extra things drawn on top of the scene (under the ego): candidate trajectories with scores, and
+/// outlines in colours of the caller's choosing (the scene tokens a model sees).
 #[derive(Clone, Debug, Default, PartialEq)]
 pub struct Overlay {
     /// The trajectories, drawn in ascending score order so the best lie on top.
     pub trajectories: Vec<ScoredTrajectory>,
+    /// Outlines, drawn after the trajectories in their order.
+    pub shapes: Vec<OverlayShape>,
+}
+
+/// One outline of an [`Overlay`].
+#[derive(Clone, Debug, PartialEq)]
+pub struct OverlayShape {
+    /// Global points.
+    pub points: Vec<ztrs_scene::Point>,
+    /// Whether the last point joins the first (a box) or not (a polyline).
+    pub closed: bool,
+    /// Colour.
+    pub rgb: [u8; 3],
+    /// Line width, pixels (finite, positive).
+    pub width_px: f32,
+    /// Also a dot on every point.
+    pub dots: bool,
 }
 
 /// One candidate trajectory and its score.

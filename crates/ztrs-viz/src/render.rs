@@ -392,6 +392,29 @@ fn draw_overlay(canvas: &mut Canvas, overlay: &Overlay) -> Result<()> {
         })?;
         canvas.stroke(shape, palette::score(score), Line::solid(2.5));
     }
+    for (i, outline) in overlay.shapes.iter().enumerate() {
+        let mut shape = canvas.shape();
+        let what = || format!("overlay.shapes[{i}].points");
+        let radius = f64::from(outline.width_px) * 1.2;
+        canvas.with_projected(outline.points.iter().copied(), what, |px| {
+            if outline.closed {
+                shape.ring(px);
+            } else {
+                shape.polyline(px);
+            }
+            if outline.dots {
+                for &p in px {
+                    shape.circle(p, radius);
+                }
+            }
+        })?;
+        let [r, g, b] = outline.rgb;
+        canvas.stroke(
+            shape,
+            palette::Rgba(r, g, b, 255),
+            Line::solid(outline.width_px),
+        );
+    }
     Ok(())
 }
 
@@ -463,6 +486,14 @@ pub(crate) fn validate_overlay(overlay: &Overlay) -> Result<()> {
                 index,
                 score: trajectory.score,
             });
+        }
+    }
+    for (index, shape) in overlay.shapes.iter().enumerate() {
+        if !(shape.width_px.is_finite() && shape.width_px > 0.0) {
+            return Err(Error::InvalidOptions(format!(
+                "overlay.shapes[{index}].width_px is {}, expected a finite width above 0",
+                shape.width_px
+            )));
         }
     }
     Ok(())

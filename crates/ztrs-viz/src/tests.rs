@@ -35,6 +35,7 @@ fn test_overlay() -> Overlay {
             fan(-1.75, 12.0, 0.5),
             fan(0.0, 30.0, 0.75),
         ],
+        shapes: Vec::new(),
     }
 }
 
@@ -562,7 +563,10 @@ fn a_few_hundred_lanes_render() {
             }
         })
         .collect();
-    let overlay = Overlay { trajectories };
+    let overlay = Overlay {
+        trajectories,
+        shapes: Vec::new(),
+    };
     let cases = [
         (
             "ego view 1000x1000 at 0.1 m/px",

@@ -1,9 +1,11 @@
-//! [`PastAgents`]: agent boxes before t0, for the BEV's motion channels. A [`ztrs_scene::Scene`] holds its
-//! agents from t0 on only, so the past comes from the recording the scene was cut from (or from the
-//! scene's previous frame, whose frame 0 is t0 − 0.5 s).
+//! [`PastAgents`]: agent boxes before t0, for the sensors' motion (the BEV's past channels, the scene
+//! tokens' agent histories). A [`crate::Scene`] holds its agents from t0 on only, so the past comes from
+//! the recording the scene was cut from (or from the scene's previous frame, whose frame 0 is
+//! t0 − 0.5 s).
 
-use ztrs_scene::{
-    AgentClass, Dataset, EntryOrigin, Point, Recording, RecordingEdit, Scene, TICK_S, box_corners,
+use crate::{
+    AgentClass, Dataset, EntryOrigin, PREVIOUS_TICKS, Point, Recording, RecordingEdit, Scene,
+    TICK_S, box_corners,
 };
 
 /// One agent box before t0.
@@ -31,6 +33,18 @@ impl PastAgents {
     /// was cut from (none for standalone scenes, such as conformance cases).
     #[must_use]
     pub fn of_entry(dataset: &Dataset, index: usize) -> Vec<PastAgents> {
+        Self::of_cut(dataset, index, false)
+    }
+
+    /// The agent boxes 0.5 s and 1.0 s before t0 of entry `index`'s previous frame (the sample
+    /// [`crate::PREVIOUS_TICKS`] before it), from the recording (none for standalone scenes or an entry
+    /// without a previous frame).
+    #[must_use]
+    pub fn of_previous(dataset: &Dataset, index: usize) -> Vec<PastAgents> {
+        Self::of_cut(dataset, index, true)
+    }
+
+    fn of_cut(dataset: &Dataset, index: usize, previous: bool) -> Vec<PastAgents> {
         let Some(EntryOrigin::Recording {
             recording,
             key,
@@ -45,17 +59,17 @@ impl PastAgents {
         ) else {
             return Vec::new();
         };
+        let (scene, t0_tick) = if previous {
+            match &entry.previous {
+                Some(p) => (p, key.scene.t0_tick - PREVIOUS_TICKS),
+                None => return Vec::new(),
+            }
+        } else {
+            (&entry.scene, key.scene.t0_tick)
+        };
         [0.5, 1.0]
             .into_iter()
-            .map(|s| {
-                PastAgents::from_recording(
-                    recording,
-                    edit.as_deref(),
-                    key.scene.t0_tick,
-                    &entry.scene,
-                    s,
-                )
-            })
+            .map(|s| PastAgents::from_recording(recording, edit.as_deref(), t0_tick, scene, s))
             .collect()
     }
 
@@ -114,4 +128,50 @@ impl PastAgents {
             boxes,
         }
     }
+}
+
+/// How far a history state or a [`PastAgents`] entry may be from the time asked and still be taken, s.
+const BEFORE_TOLERANCE_S: f64 = 0.05;
+
+/// `scene` as it was `seconds` before its t0, for a sensor that stacks the earlier view: the ego at its
+/// history state then (`None` when the history has none within 0.05 s), every agent seen then at its
+/// box from `past` (centre and heading from the corners, no velocity), the others absent; map, route
+/// and lights as at t0 (a scene holds no earlier light states). Nothing after t0 is read: the
+/// result's frames after 0 are empty, and it has no recorded future and no reference plan.
+#[must_use]
+pub fn scene_before(scene: &Scene, past: &[PastAgents], seconds: f64) -> Option<Scene> {
+    let then = scene
+        .ego
+        .history
+        .iter()
+        .find(|h| (h.t + seconds).abs() <= BEFORE_TOLERANCE_S)?;
+    let boxes = past
+        .iter()
+        .find(|p| (p.seconds_before_t0 - seconds).abs() <= BEFORE_TOLERANCE_S);
+    let mut out = scene.clone();
+    out.ego.current = then.state;
+    out.ego.history.retain(|h| h.t < then.t);
+    out.ego.recorded_future = None;
+    out.reference_plan = None;
+    for agent in &mut out.agents {
+        let state = boxes
+            .and_then(|p| p.boxes.iter().find(|b| b.id == agent.id))
+            .map(|b| {
+                let [x, y] = crate::box_centre(&b.corners);
+                crate::AgentState {
+                    x,
+                    y,
+                    heading: crate::box_heading(&b.corners),
+                    vx: 0.0,
+                    vy: 0.0,
+                }
+            });
+        for frame in &mut agent.frames {
+            *frame = None;
+        }
+        if let Some(first) = agent.frames.first_mut() {
+            *first = state;
+        }
+    }
+    Some(out)
 }
