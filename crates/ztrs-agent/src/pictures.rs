@@ -65,15 +65,10 @@ impl PlanPictures<'_> {
     /// The sensor's, the model's and the table's errors; [`Error::NoScene`] when the table has no row
     /// for the scene.
     pub fn draw(&self, scene: &Scene, out: &Path, extra: Option<String>) -> Result<()> {
-        let (pixels, status) = ztrs_epo::frames::render_batch(
+        let (image, status) = ztrs_epo::frames::input_tensors(
             self.frames,
             &[scene],
             self.model.config().status.as_ref(),
-        )?;
-        let (image, status) = ztrs_epo::frames::to_tensors(
-            ztrs_epo::Frames::shape(self.frames),
-            pixels,
-            status,
             self.model.device(),
         )?;
         let plan = self.model.plan(&image, &status, self.top.max(1))?;
@@ -187,6 +182,19 @@ pub fn pixmap_to_rgb(pixmap: &ztrs_viz::Pixmap) -> RgbImage {
 }
 
 /// `top` over `bottom` (left-aligned, black where the narrower one ends).
+/// `picture` over a strip of `words`, so that the words hide nothing of it.
+fn with_words(picture: &RgbImage, words: &Annotation) -> Result<RgbImage> {
+    let rows = (words.lines.len() + words.keys.len()) as u32;
+    let strip_h = rows * 12 + 14;
+    let mut strip = ztrs_viz::pixmap_from_rgb(
+        picture.width,
+        strip_h,
+        &vec![0u8; picture.width as usize * strip_h as usize * 3],
+    )?;
+    ztrs_viz::annotate(&mut strip, words, ztrs_viz::Corner::TopLeft);
+    Ok(stack(picture, &pixmap_to_rgb(&strip)))
+}
+
 fn stack(top: &RgbImage, bottom: &RgbImage) -> RgbImage {
     let width = top.width.max(bottom.width);
     let mut data = vec![0u8; width as usize * (top.height + bottom.height) as usize * 3];
@@ -273,18 +281,8 @@ pub fn sensor_picture(
     } else {
         scale
     };
-    let picture = frame.to_rgb().upscaled(scale);
-    // The words go on a strip under the picture, so that they hide nothing of it.
     let words = annotation(sensor, config_path, scene, frame, config);
-    let rows = (words.lines.len() + words.keys.len()) as u32;
-    let strip_h = rows * 12 + 14;
-    let mut strip = ztrs_viz::pixmap_from_rgb(
-        picture.width,
-        strip_h,
-        &vec![0u8; picture.width as usize * strip_h as usize * 3],
-    )?;
-    ztrs_viz::annotate(&mut strip, &words, ztrs_viz::Corner::TopLeft);
-    let mut picture = stack(&picture, &pixmap_to_rgb(&strip));
+    let mut picture = with_words(&frame.to_rgb().upscaled(scale), &words)?;
     if side_by_side {
         let side = picture.height.max(512);
         let bev = render_bev(scene, &BevOptions::ego_view(side, side, 0.1), None)?;
@@ -514,18 +512,7 @@ pub fn scene_tokens_picture(
         ],
         keys,
     };
-    let rows = (words.lines.len() + words.keys.len()) as u32;
-    let strip_h = rows * 12 + 14;
-    let mut strip = ztrs_viz::pixmap_from_rgb(
-        side,
-        strip_h,
-        &vec![0u8; side as usize * strip_h as usize * 3],
-    )?;
-    ztrs_viz::annotate(&mut strip, &words, ztrs_viz::Corner::TopLeft);
-    Ok((
-        stack(&pixmap_to_rgb(&bev), &pixmap_to_rgb(&strip)),
-        tokens.len(),
-    ))
+    Ok((with_words(&pixmap_to_rgb(&bev), &words)?, tokens.len()))
 }
 
 /// What `show-sensor` drew; its `Display` is the line the command prints.

@@ -54,11 +54,11 @@ impl Sensor {
 }
 
 /// Renders one picture sensor of a scene (`past`: the agent boxes before t0 the BEV's motion channels
-/// use); the scene tokens are no picture: [`Sensor::Scene`] gives the BEV raster they are drawn over in
-/// `show-sensor` (`crate::pictures::scene_tokens_picture` draws them).
+/// use).
 ///
 /// # Errors
-/// The renderer's errors.
+/// The renderer's errors; [`Error::Sensor`] for [`Sensor::Scene`]: the scene tokens are no picture
+/// frame (`crate::pictures::scene_tokens_picture` draws them).
 pub fn render(
     sensor: Sensor,
     scene: &Scene,
@@ -67,7 +67,14 @@ pub fn render(
     camera: &CameraRenderer,
 ) -> Result<SensorFrame> {
     Ok(match sensor {
-        Sensor::Bev | Sensor::Scene => render_bev(scene, past, &config.bev)?,
+        Sensor::Bev => render_bev(scene, past, &config.bev)?,
+        Sensor::Scene => {
+            return Err(Error::Sensor {
+                origin: "scene".into(),
+                reason: "the scene tokens are no picture frame;                          crate::pictures::scene_tokens_picture draws them"
+                    .into(),
+            });
+        }
         Sensor::Camera => camera.render(scene)?,
     })
 }
@@ -94,7 +101,7 @@ fn rescaled(
     config: &ztrs_model::ModelConfig,
 ) -> Result<SensorConfig> {
     let width = sensor.camera.width_px() as usize;
-    let [_, height_in, width_in] = config.input_shape();
+    let [c, height_in, width_in] = config.input_shape();
     if (sensor.camera.height_px as usize, width) != (height_in, width_in) {
         sensor.camera.height_px = height_in as u32;
         for view in &mut sensor.camera.views {
@@ -106,8 +113,7 @@ fn rescaled(
         sensor.camera.height_px as usize,
         sensor.camera.width_px() as usize,
     );
-    let [c, h, w] = config.input_shape();
-    let takes = (c, h, w);
+    let takes = (c, height_in, width_in);
     if renders != takes {
         return Err(Error::Sensor {
             origin: origin.to_string(),
@@ -294,7 +300,15 @@ impl ztrs_epo::Frames for SensorFrames<'_> {
                 return Ok(());
             }
             Source::Camera(renderer) => renderer.render(scene),
-            Source::Bev(config) => render_bev(scene, &self.past(scene), config),
+            Source::Bev(config) => {
+                // The recording is read only when a channel draws the past.
+                let past = if config.channels.iter().any(|c| c.past_seconds().is_some()) {
+                    self.past(scene)
+                } else {
+                    Vec::new()
+                };
+                render_bev(scene, &past, config)
+            }
             Source::Scene(config) => {
                 ztrs_model::scene_tokens::write_scene_tokens(scene, &self.past(scene), config, out);
                 return Ok(());

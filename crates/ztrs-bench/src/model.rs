@@ -113,11 +113,10 @@ pub fn batch(
     scenes: &[&Scene],
     device: &Device,
 ) -> Result<(Tensor, Tensor)> {
-    let (pixels, status) = ztrs_epo::frames::render_batch(frames, scenes, config.status.as_ref())?;
-    Ok(ztrs_epo::frames::to_tensors(
-        ztrs_epo::Frames::shape(frames),
-        pixels,
-        status,
+    Ok(ztrs_epo::frames::input_tensors(
+        frames,
+        scenes,
+        config.status.as_ref(),
         device,
     )?)
 }

@@ -80,6 +80,21 @@ pub fn to_tensors(
     ))
 }
 
+/// [`render_batch`] then [`to_tensors`]: the input tensors of `scenes` for a model whose
+/// `[model.status]` is `status_config`, on `device`.
+///
+/// # Errors
+/// As [`render_batch`] and [`to_tensors`].
+pub fn input_tensors(
+    frames: &dyn Frames,
+    scenes: &[&Scene],
+    status_config: Option<&ztrs_model::StatusConfig>,
+    device: &Device,
+) -> Result<(Tensor, Tensor)> {
+    let (pixels, status) = render_batch(frames, scenes, status_config)?;
+    to_tensors(frames.shape(), pixels, status, device)
+}
+
 /// Every frame the evaluation protocol plans for `entries`: each scene, then its previous frame if it
 /// has one (what [`LearnedPlanner::precompute`] takes).
 pub fn planned_frames<'a>(
@@ -192,10 +207,12 @@ impl<'a> LearnedPlanner<'a> {
         let index = match ahead {
             Some(k) => k,
             None => {
-                let (pixels, status) =
-                    render_batch(self.frames, &[scene], self.model.config().status.as_ref())?;
-                let (image, status) =
-                    to_tensors(self.frames.shape(), pixels, status, self.model.device())?;
+                let (image, status) = input_tensors(
+                    self.frames,
+                    &[scene],
+                    self.model.config().status.as_ref(),
+                    self.model.device(),
+                )?;
                 Model::choose_by(&self.model.forward(&image, &status)?, self.selection)?
                     .first()
                     .copied()

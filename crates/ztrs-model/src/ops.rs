@@ -811,10 +811,9 @@ struct Attention {
     valid: Option<std::sync::Arc<[usize]>>,
 }
 
-impl Attention {
-    fn scale(&self, d: usize) -> f32 {
-        1.0 / ((d / self.heads) as f32).sqrt()
-    }
+/// The attention scale of `heads` heads of d / heads: 1 / √(d / heads).
+fn attention_scale(d: usize, heads: usize) -> f32 {
+    1.0 / ((d / heads) as f32).sqrt()
 }
 
 /// Sample `bi`'s number of real keys of `l` (all without a mask).
@@ -837,7 +836,7 @@ impl CustomOp3 for Attention {
         lv: &Layout,
     ) -> CResult<(CpuStorage, Shape)> {
         let ((b, n, l, d), q, k, v) = attention_inputs(self.name(), (sq, lq), (sk, lk), (sv, lv))?;
-        let (heads, hd, scale) = (self.heads, d / self.heads, self.scale(d));
+        let (heads, hd, scale) = (self.heads, d / self.heads, attention_scale(d, self.heads));
         let kt = heads_last(k, l, heads, hd);
         let blocks: Vec<Vec<f32>> = query_blocks(b, n)
             .into_par_iter()
@@ -920,7 +919,7 @@ impl CustomOp3 for AttentionBackward {
             );
         }
         let heads = self.heads;
-        let (hd, scale) = (d / heads, Attention { heads, valid: None }.scale(d));
+        let (hd, scale) = (d / heads, attention_scale(d, heads));
         let kt = heads_last(k, l, heads, hd);
         let vt = heads_last(v, l, heads, hd);
         let blocks = query_blocks(b, n);

@@ -301,20 +301,21 @@ fn map_tokens(scene: &Scene, config: &SceneInputConfig, ego: &Pose) -> Vec<Token
             .fold(0.0, f64::max);
         near - gap <= config.map_range_m
     };
-    let mut lines: Vec<(TokenKind, Option<usize>, Vec<Point>)> = Vec::new();
+    let stops: Vec<[Point; 2]> = map.stop_lines.iter().map(|s| [s.start, s.end]).collect();
+    let mut lines: Vec<(TokenKind, Option<usize>, &[Point])> = Vec::new();
     for (i, lane) in map.lanes.iter().enumerate() {
-        lines.push((TokenKind::Centreline, Some(i), lane.centerline.clone()));
+        lines.push((TokenKind::Centreline, Some(i), &lane.centerline));
         if config.boundaries {
             // A boundary shared with the lane to the left is that lane's right boundary: taken once.
             if lane.left_neighbour.is_none() {
-                lines.push((TokenKind::Boundary, Some(i), lane.left_boundary.clone()));
+                lines.push((TokenKind::Boundary, Some(i), &lane.left_boundary));
             }
-            lines.push((TokenKind::Boundary, Some(i), lane.right_boundary.clone()));
+            lines.push((TokenKind::Boundary, Some(i), &lane.right_boundary));
         }
     }
-    for stop in &map.stop_lines {
+    for (stop, points) in map.stop_lines.iter().zip(&stops) {
         let lane = map.lanes.iter().position(|l| l.id == stop.lane_id);
-        lines.push((TokenKind::StopLine, lane, vec![stop.start, stop.end]));
+        lines.push((TokenKind::StopLine, lane, points));
     }
     let mut chunks: Vec<Chunk> = Vec::new();
     for (line, (kind, lane, points)) in lines.iter().enumerate() {

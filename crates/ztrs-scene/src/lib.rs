@@ -21,6 +21,10 @@
 //! [`PolylineFrame`], [`boxes_overlap`] and [`DrivableArea`] are the spatial queries that placement and
 //! driving checks share.
 //!
+//! [`PastAgents`] are a sample's agent boxes 0.5 s and 1.0 s before its t0 (or its previous frame's),
+//! read from the recording it was cut from: the past every sensor's motion comes from;
+//! [`scene_before`] is a scene as it was then, for a sensor that stacks the earlier view.
+//!
 //! [`files`] holds the file helpers every layer shares (gzip-aware reading, the sorted walk of input
 //! folders, typed JSON and TOML documents, and [`files::Config`]: a config file read and checked in one
 //! call, [`files::read_config`]); [`progress`] is how long jobs report what they do; [`stats`]
